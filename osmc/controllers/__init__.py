@@ -1,0 +1,1 @@
+"""Control laws, named after the law (not the plant), sharing one interface."""

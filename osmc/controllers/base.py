@@ -1,0 +1,66 @@
+"""The controller interface shared by every law and both backends.
+
+A controller is built from a frozen design result and never redesigns inside its law.
+Both backends (``analytic`` here, ``mujoco`` in ``sim``) drive it the same way::
+
+    controller.reset(x0, t0)
+    for k in range(n):
+        u, diag = controller(t_k, x_k)      # held on [t_k, t_k + control_dt)
+
+Hot-path contract (the law runs once per control period on both backends):
+- ``x`` arrives as a sequence of Python floats in the reduced model's state order;
+- ``u`` and ``diag`` are returned as tuples of Python floats, ``u`` in the reduced model's
+  input units, ``diag`` in the order of ``diagnostic_names`` (s, equivalent and switching
+  parts, phi, internal states: whatever the law has);
+- gains are converted to Python floats when the controller is built, so the law itself
+  does plain float arithmetic. Design procedures and tests use numpy freely.
+
+Internal states (phi of an optimal sliding surface, integrators, a rate-bounded thrust, the
+previous sample of a discrete law) are attributes that ``reset`` sets from x0 and t0, and
+that the call advances from the previous call's time to ``t``. A sampled-data law designed
+for one period sets ``control_dt``; the backends refuse to run it at any other period.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+
+__all__ = ["Controller", "check_period"]
+
+
+class Controller(ABC):
+    """Base class of every control law.
+
+    Attributes:
+        input_names: names of the returned controls (reduced-model units).
+        diagnostic_names: names of the returned diagnostics.
+        control_dt: the sampling period (s) the law was designed for, or ``None`` for a
+            continuous-time law that may be sampled at any period the scenario chooses.
+    """
+
+    input_names: tuple[str, ...] = ("u",)
+    diagnostic_names: tuple[str, ...] = ()
+    control_dt: float | None = None
+
+    @abstractmethod
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        """Set every internal state from the initial state ``x0`` at time ``t0`` (s)."""
+
+    @abstractmethod
+    def __call__(
+        self, t: float, x: Sequence[float]
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Return ``(u, diagnostics)`` for state ``x`` at time ``t`` (s)."""
+
+
+def check_period(controller: Controller, control_dt: float, *, rtol: float = 1e-12) -> None:
+    """Refuse a control period that differs from the one a sampled-data law was designed for."""
+    if not control_dt > 0.0:
+        raise ValueError(f"control_dt must be > 0 s, got {control_dt!r}")
+    designed = controller.control_dt
+    if designed is not None and abs(control_dt - designed) > rtol * designed:
+        raise ValueError(
+            f"control_dt={control_dt!r} s does not match the period {designed!r} s that "
+            f"{type(controller).__name__} was designed for"
+        )

@@ -1,0 +1,33 @@
+"""Linear state feedback u = -K x (the optimal control u_opt of eq. 2.54 and its kin)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from osmc.controllers.base import Controller
+
+__all__ = ["LinearStateFeedback"]
+
+
+class LinearStateFeedback(Controller):
+    """u = -K x with K of shape (m, n); continuous law (any control period)."""
+
+    diagnostic_names = ()
+
+    def __init__(self, K, *, input_names: Sequence[str] = ("u",)) -> None:
+        K = np.atleast_2d(np.asarray(K, dtype=float))
+        if K.shape[0] != len(input_names):
+            raise ValueError(f"K must have one row per input {tuple(input_names)}, "
+                             f"got shape {K.shape}")
+        self.input_names = tuple(input_names)
+        self._rows = [tuple(float(v) for v in row) for row in K]
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        if len(x0) != len(self._rows[0]):
+            raise ValueError(f"x0 must have length {len(self._rows[0])}, got {len(x0)}")
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        u = tuple(-sum(k * xi for k, xi in zip(row, x, strict=True)) for row in self._rows)
+        return u, ()

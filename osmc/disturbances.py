@@ -1,0 +1,124 @@
+"""Seeded disturbance generators, held piecewise constant over each control period.
+
+A disturbance is called as ``d(t, x) -> tuple of floats`` (one value per disturbance channel
+of the plant) at the start of each control period and held over it, on both backends, so
+that the analytic and MuJoCo rollouts see the same realisation. Randomness comes only from
+an explicit seed: a generator's value at time t depends on the seed and t alone, never on
+how often or in which order it was queried.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "BandLimitedNoise",
+    "Disturbance",
+    "FunctionDisturbance",
+    "ZeroDisturbance",
+]
+
+
+class Disturbance:
+    """Base class. ``sample_time`` (s) is the period on which the value may change, or
+    ``None`` when it may change at every control period; the backends require it to be a
+    whole multiple of the control period."""
+
+    sample_time: float | None
+    n_channels: int
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class ZeroDisturbance(Disturbance):
+    n_channels: int = 1
+    sample_time: float | None = None
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
+        return (0.0,) * self.n_channels
+
+
+@dataclass(frozen=True)
+class FunctionDisturbance(Disturbance):
+    """A deterministic disturbance ``fn(t, x) -> tuple`` (e.g. eq. 4.38, or the
+    state-dependent one of eq. 4.87). ``name`` says where it comes from."""
+
+    fn: Callable[[float, Sequence[float]], tuple[float, ...]]
+    name: str
+    n_channels: int = 1
+    sample_time: float | None = None
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
+        return tuple(float(v) for v in self.fn(t, x))
+
+
+@dataclass
+class BandLimitedNoise(Disturbance):
+    """Band-limited white noise: a zero-order-held sequence of independent Gaussian samples.
+
+    The model of Simulink's Band-Limited White Noise block, which the dissertation's
+    §2.5.3 and §3.6 figures look like: every ``sample_time`` seconds a new sample
+    ``std * N(0, 1)``, clipped to [-bound, bound] (the text only says the magnitude stays
+    below the bound). Its power spectral density below 1/(2 sample_time) Hz is
+    ``std**2 * sample_time`` (the intensity of the white noise it approximates).
+
+    Args:
+        sample_time: hold time of each sample, s (> 0).
+        std: standard deviation of a sample before clipping, in the disturbance's unit.
+        bound: clipping bound, same unit (> 0); ``math.inf`` disables clipping.
+        seed: the realisation's seed (an int: realisation k of a study uses seed k).
+        n_channels: independent channels, each its own stream of the same generator.
+        t0: the time of sample index 0, s.
+    """
+
+    sample_time: float
+    std: float
+    bound: float
+    seed: int
+    n_channels: int = 1
+    t0: float = 0.0
+    _values: np.ndarray = field(init=False, repr=False)
+    _rng: np.random.Generator = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.sample_time > 0.0:
+            raise ValueError(f"sample_time must be > 0 s, got {self.sample_time!r}")
+        if not self.std >= 0.0:
+            raise ValueError(f"std must be >= 0, got {self.std!r}")
+        if not self.bound > 0.0:
+            raise ValueError(f"bound must be > 0, got {self.bound!r}")
+        if not isinstance(self.seed, int | np.integer):
+            raise ValueError(f"seed must be an int, got {self.seed!r}")
+        self._rng = np.random.default_rng(int(self.seed))
+        self._values = np.empty((0, self.n_channels))
+
+    @property
+    def intensity(self) -> float:
+        """Two-sided PSD of the approximated white noise, unit^2 s (clipping ignored)."""
+        return self.std**2 * self.sample_time
+
+    def index(self, t: float) -> int:
+        # The 1e-9 guard keeps t = k * sample_time on index k despite rounding.
+        return math.floor((t - self.t0) / self.sample_time + 1e-9)
+
+    def values(self, n: int) -> np.ndarray:
+        """The first ``n`` held samples, shape (n, n_channels)."""
+        if n > self._values.shape[0]:
+            extra = self._rng.standard_normal((n - self._values.shape[0], self.n_channels))
+            extra = np.clip(self.std * extra, -self.bound, self.bound)
+            self._values = np.concatenate([self._values, extra])
+        return self._values[:n]
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
+        k = self.index(t)
+        if k < 0:
+            raise ValueError(f"t={t!r} s is before the noise's start t0={self.t0!r} s")
+        if k >= self._values.shape[0]:
+            self.values(max(k + 1, 2 * self._values.shape[0], 1024))
+        return tuple(self._values[k].tolist())

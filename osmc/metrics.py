@@ -1,0 +1,91 @@
+"""Cost functionals and the observables the dissertation's figures show.
+
+Small pure functions of a :class:`~osmc.rollout.Rollout` (or of arrays), each with its own
+test. Integrals over the hold grid: the control part is exact for a piecewise-constant
+control (sum of u_k^2 h_k); the state part uses the trapezoidal rule on the recorded samples
+(error O(h^2) in the sample spacing h).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from osmc.rollout import Rollout
+
+__all__ = [
+    "final_value",
+    "peak_abs",
+    "quadratic_cost",
+    "settling_time",
+]
+
+
+def quadratic_cost(
+    rollout: Rollout,
+    Q: Sequence[Sequence[float]] | np.ndarray,
+    R: Sequence[Sequence[float]] | np.ndarray | None = None,
+    *,
+    t_end: float | None = None,
+) -> float:
+    """∫ (x' Q x + u' R u) dt over the rollout (up to ``t_end``, s, when given).
+
+    I1 of eq. 2.56 is ``quadratic_cost(r, diag(100, 100), [[1]])``; I2 of eq. 2.57 is
+    ``quadratic_cost(r, diag(100, 100))`` (no 1/2 factor: the dissertation's I1, I2 have
+    none, unlike the design cost 2.53).
+    """
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    n = rollout.x.shape[1]
+    if Q.shape != (n, n):
+        raise ValueError(f"Q must be ({n}, {n}) for states {rollout.state_names}, got {Q.shape}")
+    t, x, u = rollout.t, rollout.x, rollout.u
+    if t_end is not None:
+        keep = int(np.searchsorted(t, t_end + 1e-12, side="right"))
+        t, x, u = t[:keep], x[:keep], u[: keep - 1]
+    h = np.diff(t)
+    qx = np.einsum("ki,ij,kj->k", x, Q, x)
+    cost = float(np.sum(0.5 * (qx[:-1] + qx[1:]) * h))
+    if R is not None:
+        R = np.atleast_2d(np.asarray(R, dtype=float))
+        m = rollout.u.shape[1]
+        if R.shape != (m, m):
+            raise ValueError(f"R must be ({m}, {m}) for inputs {rollout.input_names}, "
+                             f"got {R.shape}")
+        cost += float(np.sum(np.einsum("ki,ij,kj->k", u, R, u) * h))
+    return cost
+
+
+def final_value(rollout: Rollout, name: str) -> float:
+    """The last recorded value of a signal."""
+    return float(rollout.signal(name)[-1])
+
+
+def peak_abs(rollout: Rollout, name: str, *, t_start: float = 0.0) -> tuple[float, float]:
+    """(max |signal|, time of that peak) from ``t_start`` on."""
+    sig = rollout.signal(name)
+    t = rollout.t[: sig.shape[0]]
+    mask = t >= t_start
+    if not np.any(mask):
+        raise ValueError(f"t_start={t_start!r} s is after the rollout's end {t[-1]!r} s")
+    idx = int(np.argmax(np.abs(np.where(mask, sig, 0.0))))
+    return float(abs(sig[idx])), float(t[idx])
+
+
+def settling_time(
+    t: np.ndarray, y: np.ndarray, *, band: float, final: float = 0.0
+) -> float:
+    """The first time after which |y - final| stays within ``band`` to the end.
+
+    Returns ``nan`` when the signal is outside the band at its last sample.
+    """
+    if not band > 0.0:
+        raise ValueError(f"band must be > 0, got {band!r}")
+    t = np.asarray(t, dtype=float)[: len(y)]
+    outside = np.abs(np.asarray(y, dtype=float) - final) > band
+    if outside[-1]:
+        return float("nan")
+    if not np.any(outside):
+        return float(t[0])
+    last_out = int(np.nonzero(outside)[0][-1])
+    return float(t[last_out + 1])

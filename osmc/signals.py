@@ -1,0 +1,53 @@
+"""Scalar nonlinearities shared by every sliding-mode law: sign, saturation, real roots.
+
+All functions take and return plain Python floats: they sit on the per-step hot path of
+both backends, where a numpy call on a scalar costs more than the whole law.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["boundary_layer", "odd_power", "sat", "sign"]
+
+
+def sign(s: float) -> float:
+    """Signum: -1.0, 0.0 or 1.0 (``sign(0) == 0``, as in the dissertation's sgn)."""
+    if s > 0.0:
+        return 1.0
+    if s < 0.0:
+        return -1.0
+    return 0.0
+
+
+def sat(y: float) -> float:
+    """Unit saturation: ``y`` clipped to [-1, 1]."""
+    if y > 1.0:
+        return 1.0
+    if y < -1.0:
+        return -1.0
+    return y
+
+
+def boundary_layer(s: float, epsilon: float) -> float:
+    """The boundary-layer function sigma_epsilon(s) of Fig. 2.1: ``sat(s / epsilon)``.
+
+    Args:
+        s: switching-function value.
+        epsilon: boundary-layer half width, > 0 (same unit as ``s``). ``epsilon == 0``
+            is not allowed here; use :func:`sign` for the discontinuous law.
+    """
+    if not epsilon > 0.0:
+        raise ValueError(f"epsilon must be > 0 (boundary-layer width), got {epsilon!r}")
+    return sat(s / epsilon)
+
+
+def odd_power(x: float, p: int, q: int) -> float:
+    """The real value of x**(p/q) for odd p and q: ``sign(x) * |x|**(p/q)``.
+
+    Terminal sliding surfaces (§5.3, p/q = 3/5) use fractional powers of negative
+    numbers; with odd p and q the real root exists and is the one meant.
+    """
+    if p % 2 == 0 or q % 2 == 0 or q <= 0 or p <= 0:
+        raise ValueError(f"odd_power needs positive odd p and q, got p={p!r}, q={q!r}")
+    return math.copysign(abs(x) ** (p / q), x)

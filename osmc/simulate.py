@@ -1,0 +1,298 @@
+"""The analytic backend: the reduced model integrated with the control held per period.
+
+``simulate`` drives a :class:`~osmc.controllers.base.Controller` on a reduced model exactly
+as the MuJoCo backend drives it on the rigid body: at each control instant t_k the law is
+called with the state, the disturbance is sampled, both are held on [t_k, t_k + control_dt),
+and the plant is integrated across the interval. Integration methods:
+
+- ``"exact"``: linear plants only; the zero-order-hold transition matrices (matrix
+  exponential), exact to rounding.
+- ``"rk4"``: classical Runge-Kutta with ``integration_dt`` substeps (default: the largest
+  step <= 1 ms dividing the control period); global error O(integration_dt^4).
+- ``"scipy"``: ``solve_ivp`` (DOP853) restarted on each hold interval with tolerances
+  ``rtol``/``atol``; the accurate reference the other two are tested against.
+- ``"auto"``: ``exact`` for linear plants, ``rk4`` otherwise.
+
+Discrete-time plants are stepped with their own map; their sample time must equal the
+control period.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import scipy.integrate
+import scipy.linalg
+
+from osmc.controllers.base import Controller, check_period
+from osmc.disturbances import Disturbance, ZeroDisturbance
+from osmc.rollout import Rollout, RolloutError, Status
+from osmc.systems.base import ContinuousPlant, DiscretePlant, LinearPlant, check_vector
+
+__all__ = ["METHODS", "simulate", "whole_multiple", "zoh_matrices"]
+
+METHODS = ("auto", "exact", "rk4", "scipy")
+_DEFAULT_MAX_STEP = 1e-3
+
+
+def whole_multiple(name: str, value: float, unit: float, unit_name: str) -> int:
+    """Return n = value / unit when it is a whole number (to 1e-9 relative), else raise.
+
+    A sampled-data period is part of a design: a mismatch is an error, never a rounding.
+    """
+    if not value > 0.0:
+        raise ValueError(f"{name} must be > 0 s, got {value!r}")
+    n = value / unit
+    k = round(n)
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        raise ValueError(
+            f"{name}={value!r} s is not a whole multiple of {unit_name}={unit!r} s "
+            f"(ratio {n!r})"
+        )
+    return int(k)
+
+
+def zoh_matrices(
+    A: np.ndarray, B: np.ndarray, E: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation over ``h`` seconds: (F, G, G_d) with
+    x[k+1] = F x[k] + G u[k] + G_d d[k] (Van Loan's augmented matrix exponential)."""
+    n, m, p = A.shape[0], B.shape[1], E.shape[1]
+    aug = np.zeros((n + m + p, n + m + p))
+    aug[:n, :n] = A
+    aug[:n, n : n + m] = B
+    aug[:n, n + m :] = E
+    phi = scipy.linalg.expm(aug * h)
+    return phi[:n, :n], phi[:n, n : n + m], phi[:n, n + m :]
+
+
+def _rk4_stepper(
+    plant: ContinuousPlant, h: float, substeps: int
+) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    f = plant.f
+
+    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        for i in range(substeps):
+            ti = t + i * h
+            k1 = f(ti, x, u, d)
+            k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1, u, d)
+            k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2, u, d)
+            k4 = f(ti + h, x + h * k3, u, d)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x
+
+    return advance
+
+
+def _scipy_stepper(
+    plant: ContinuousPlant, control_dt: float, rtol: float, atol: float
+) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        sol = scipy.integrate.solve_ivp(
+            lambda tt, xx: plant.f(tt, xx, u, d),
+            (t, t + control_dt),
+            x,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+        )
+        if not sol.success:
+            raise FloatingPointError(f"solve_ivp failed on [{t}, {t + control_dt}]: {sol.message}")
+        return sol.y[:, -1]
+
+    return advance
+
+
+def _exact_stepper(
+    plant: LinearPlant, control_dt: float
+) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    F, G, Gd = zoh_matrices(*plant.matrices(), control_dt)
+
+    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        return F @ x + G @ u + Gd @ d
+
+    return advance
+
+
+def _discrete_stepper(
+    plant: DiscretePlant,
+) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        return np.asarray(plant.step(x, u, d), dtype=float)
+
+    return advance
+
+
+def simulate(
+    plant: ContinuousPlant | DiscretePlant,
+    controller: Controller,
+    x0: Sequence[float],
+    *,
+    duration: float,
+    control_dt: float,
+    disturbance: Disturbance | None = None,
+    t0: float = 0.0,
+    method: str = "auto",
+    integration_dt: float | None = None,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    divergence_bound: float = 1e8,
+    metadata: Mapping[str, Any] | None = None,
+) -> Rollout:
+    """Simulate ``controller`` on ``plant`` from ``x0`` for ``duration`` seconds.
+
+    Args:
+        plant: a reduced model (continuous or discrete).
+        controller: the law; reset here with ``(x0, t0)``.
+        x0: initial state, length ``plant.n_states``.
+        duration: simulated time, s; a whole multiple of ``control_dt``.
+        control_dt: control (hold) period, s; must equal the controller's designed period
+            when it has one, and the plant's sample time for a discrete plant.
+        disturbance: held per control period like the control (default: zero); its
+            ``sample_time``, when set, must be a whole multiple of ``control_dt``.
+        t0: initial time, s.
+        method: one of ``METHODS`` (see the module docstring).
+        integration_dt: RK4 substep, s; ``control_dt`` must be a whole multiple of it.
+        rtol, atol: tolerances of the ``"scipy"`` method.
+        divergence_bound: a state component beyond this magnitude counts as divergence.
+        metadata: stored with the rollout.
+
+    Returns:
+        The rollout, ``status == "completed"``.
+
+    Raises:
+        ValueError: bad arguments (each message names the parameter and value).
+        RolloutError: the run stopped early (NaN, divergence, domain violation, an exception
+            in the law or the plant); ``err.rollout`` holds what was recorded.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    check_period(controller, control_dt)
+    n_steps = whole_multiple("duration", duration, control_dt, "control_dt")
+    x = check_vector("x0", x0, plant.n_states)
+    disturbance = disturbance if disturbance is not None else ZeroDisturbance(
+        n_channels=plant.n_disturbances
+    )
+    if disturbance.n_channels != plant.n_disturbances:
+        raise ValueError(
+            f"disturbance has {disturbance.n_channels} channels, the plant "
+            f"{type(plant).__name__} has {plant.n_disturbances} ({plant.disturbance_names})"
+        )
+    if disturbance.sample_time is not None:
+        whole_multiple("disturbance.sample_time", disturbance.sample_time, control_dt, "control_dt")
+    if len(controller.input_names) != plant.n_inputs:
+        raise ValueError(
+            f"controller returns {len(controller.input_names)} inputs "
+            f"{controller.input_names}, the plant takes {plant.n_inputs} {plant.input_names}"
+        )
+
+    if isinstance(plant, DiscretePlant):
+        if abs(plant.sample_time - control_dt) > 1e-12 * plant.sample_time:
+            raise ValueError(
+                f"control_dt={control_dt!r} s must equal the discrete plant's sample time "
+                f"{plant.sample_time!r} s"
+            )
+        used_method, used_dt = "discrete", control_dt
+        advance = _discrete_stepper(plant)
+    else:
+        if method == "auto":
+            method = "exact" if isinstance(plant, LinearPlant) else "rk4"
+        if method == "exact":
+            if not isinstance(plant, LinearPlant):
+                raise ValueError(
+                    f"method='exact' needs a linear plant, {type(plant).__name__} is not"
+                )
+            used_method, used_dt = "exact", control_dt
+            advance = _exact_stepper(plant, control_dt)
+        elif method == "rk4":
+            if integration_dt is None:
+                substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
+            else:
+                substeps = whole_multiple("control_dt", control_dt, integration_dt, "integration_dt")
+            used_method, used_dt = "rk4", control_dt / substeps
+            advance = _rk4_stepper(plant, used_dt, substeps)
+        else:
+            used_method, used_dt = "scipy", control_dt
+            advance = _scipy_stepper(plant, control_dt, rtol, atol)
+
+    n_diag = len(controller.diagnostic_names)
+    t_rec = t0 + control_dt * np.arange(n_steps + 1)
+    x_rec = np.full((n_steps + 1, plant.n_states), np.nan)
+    u_rec = np.full((n_steps, plant.n_inputs), np.nan)
+    d_rec = np.full((n_steps, plant.n_disturbances), np.nan)
+    g_rec = np.full((n_steps, n_diag), np.nan)
+    x_rec[0] = x
+    meta = {
+        "backend": "analytic",
+        "plant": type(plant).__name__,
+        "controller": type(controller).__name__,
+        "control_dt": control_dt,
+        "method": used_method,
+        "integration_dt": used_dt,
+        **(metadata or {}),
+    }
+
+    def stop(k: int, status: Status, why: str) -> RolloutError:
+        # Keep samples 0..k of x and intervals 0..k-1 of u, d, diagnostics.
+        rollout = Rollout(
+            t=t_rec[: k + 1],
+            x=x_rec[: k + 1],
+            u=u_rec[:k],
+            d=d_rec[:k],
+            diagnostics=g_rec[:k],
+            state_names=plant.state_names,
+            input_names=plant.input_names,
+            disturbance_names=plant.disturbance_names,
+            diagnostic_names=controller.diagnostic_names,
+            status=status,
+            message=why,
+            metadata=meta,
+        )
+        return RolloutError(why, rollout, float(t_rec[k]), x_rec[k])
+
+    controller.reset(x.tolist(), t0)
+    for k in range(n_steps):
+        tk = float(t_rec[k])
+        xl = x.tolist()
+        try:
+            u, diag = controller(tk, xl)
+            d = disturbance(tk, xl)
+        except Exception as exc:
+            raise stop(k, Status.FAILED, f"the controller raised at t={tk:.6g} s, x={xl}: "
+                       f"{type(exc).__name__}: {exc}") from exc
+        if len(diag) != n_diag or len(u) != plant.n_inputs:
+            raise stop(k, Status.FAILED, f"{type(controller).__name__} returned {len(u)} "
+                       f"inputs and {len(diag)} diagnostics, expected {plant.n_inputs} and "
+                       f"{n_diag}")
+        u_rec[k] = u
+        d_rec[k] = d
+        g_rec[k] = diag
+        try:
+            x = advance(tk, x, u_rec[k], d_rec[k])
+        except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError) as exc:
+            raise stop(k, Status.FAILED, f"the plant failed on [{tk:.6g}, "
+                       f"{tk + control_dt:.6g}] s from x={xl}: {exc}") from exc
+        x_rec[k + 1] = x
+        if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > divergence_bound:
+            raise stop(k + 1, Status.DIVERGED, f"the state diverged at "
+                       f"t={t_rec[k + 1]:.6g} s: x={x.tolist()}")
+        why = plant.domain_violation(x)
+        if why is not None:
+            raise stop(k + 1, Status.DOMAIN, f"the state left the model's domain at "
+                       f"t={t_rec[k + 1]:.6g} s ({why}): x={x.tolist()}")
+
+    return Rollout(
+        t=t_rec,
+        x=x_rec,
+        u=u_rec,
+        d=d_rec,
+        diagnostics=g_rec,
+        state_names=plant.state_names,
+        input_names=plant.input_names,
+        disturbance_names=plant.disturbance_names,
+        diagnostic_names=controller.diagnostic_names,
+        metadata=meta,
+    )

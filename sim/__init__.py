@@ -1,0 +1,4 @@
+"""sim: everything that touches MuJoCo, files, video, MCAP, the wall clock and the CLI.
+
+Importing ``sim`` imports nothing heavy; each command imports what it needs.
+"""

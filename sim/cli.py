@@ -1,0 +1,63 @@
+"""The headless command line: ``python -m sim`` or ``osmc-sim``.
+
+``main()`` only parses, calls and writes; the work is in library functions.
+Exit codes: 0 ok, 1 the run failed, 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def _cmd_published(args: argparse.Namespace) -> int:
+    from osmc.published import collect
+    from sim.published import render_markdown, write_table
+
+    try:
+        entries = collect(args.only)
+    except ValueError as exc:
+        print(f"osmc-sim published: {exc}", file=sys.stderr)
+        return 2
+    json_path, md_path = write_table(entries, Path(args.out))
+    if not args.quiet:
+        print(render_markdown(entries))
+        print(f"wrote {json_path} and {md_path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="osmc-sim",
+        description="Optimal sliding-mode control: recompute the dissertation's numbers and "
+        "validate its controllers.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n  python -m sim published            # recompute every printed "
+        "number\n  python -m sim published --only ch2_double_integrator",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser(
+        "published",
+        help="recompute every number the dissertation prints; write results/published.*",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="example:\n  python -m sim published --out results",
+    )
+    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument("--only", nargs="+", metavar="MODULE", help="only these osmc.published modules")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_published)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
+        return int(exc.code or 0)
+    return int(args.func(args))
