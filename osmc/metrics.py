@@ -50,8 +50,9 @@ def quadratic_cost(
         R = np.atleast_2d(np.asarray(R, dtype=float))
         m = rollout.u.shape[1]
         if R.shape != (m, m):
-            raise ValueError(f"R must be ({m}, {m}) for inputs {rollout.input_names}, "
-                             f"got {R.shape}")
+            raise ValueError(
+                f"R must be ({m}, {m}) for inputs {rollout.input_names}, got {R.shape}"
+            )
         cost += float(np.sum(np.einsum("ki,ij,kj->k", u, R, u) * h))
     return cost
 
@@ -72,9 +73,7 @@ def peak_abs(rollout: Rollout, name: str, *, t_start: float = 0.0) -> tuple[floa
     return float(abs(sig[idx])), float(t[idx])
 
 
-def settling_time(
-    t: np.ndarray, y: np.ndarray, *, band: float, final: float = 0.0
-) -> float:
+def settling_time(t: np.ndarray, y: np.ndarray, *, band: float, final: float = 0.0) -> float:
     """The first time after which |y - final| stays within ``band`` to the end.
 
     Returns ``nan`` when the signal is outside the band at its last sample.

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -27,7 +27,7 @@ import numpy as np
 __all__ = ["Rollout", "RolloutError", "Status"]
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """How a rollout ended."""
 
     COMPLETED = "completed"
@@ -81,8 +81,7 @@ class Rollout:
         for name, shape in expected.items():
             if arrays[name].shape != shape:
                 raise ValueError(
-                    f"{name} must have shape {shape} for {n + 1} samples, "
-                    f"got {arrays[name].shape}"
+                    f"{name} must have shape {shape} for {n + 1} samples, got {arrays[name].shape}"
                 )
 
     # ------------------------------------------------------------------ access

@@ -49,8 +49,7 @@ def whole_multiple(name: str, value: float, unit: float, unit_name: str) -> int:
     k = round(n)
     if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
         raise ValueError(
-            f"{name}={value!r} s is not a whole multiple of {unit_name}={unit!r} s "
-            f"(ratio {n!r})"
+            f"{name}={value!r} s is not a whole multiple of {unit_name}={unit!r} s (ratio {n!r})"
         )
     return int(k)
 
@@ -173,8 +172,8 @@ def simulate(
     check_period(controller, control_dt)
     n_steps = whole_multiple("duration", duration, control_dt, "control_dt")
     x = check_vector("x0", x0, plant.n_states)
-    disturbance = disturbance if disturbance is not None else ZeroDisturbance(
-        n_channels=plant.n_disturbances
+    disturbance = (
+        disturbance if disturbance is not None else ZeroDisturbance(n_channels=plant.n_disturbances)
     )
     if disturbance.n_channels != plant.n_disturbances:
         raise ValueError(
@@ -211,7 +210,9 @@ def simulate(
             if integration_dt is None:
                 substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
             else:
-                substeps = whole_multiple("control_dt", control_dt, integration_dt, "integration_dt")
+                substeps = whole_multiple(
+                    "control_dt", control_dt, integration_dt, "integration_dt"
+                )
             used_method, used_dt = "rk4", control_dt / substeps
             advance = _rk4_stepper(plant, used_dt, substeps)
         else:
@@ -261,28 +262,45 @@ def simulate(
             u, diag = controller(tk, xl)
             d = disturbance(tk, xl)
         except Exception as exc:
-            raise stop(k, Status.FAILED, f"the controller raised at t={tk:.6g} s, x={xl}: "
-                       f"{type(exc).__name__}: {exc}") from exc
+            raise stop(
+                k,
+                Status.FAILED,
+                f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}",
+            ) from exc
         if len(diag) != n_diag or len(u) != plant.n_inputs:
-            raise stop(k, Status.FAILED, f"{type(controller).__name__} returned {len(u)} "
-                       f"inputs and {len(diag)} diagnostics, expected {plant.n_inputs} and "
-                       f"{n_diag}")
+            raise stop(
+                k,
+                Status.FAILED,
+                f"{type(controller).__name__} returned {len(u)} "
+                f"inputs and {len(diag)} diagnostics, expected {plant.n_inputs} and "
+                f"{n_diag}",
+            )
         u_rec[k] = u
         d_rec[k] = d
         g_rec[k] = diag
         try:
             x = advance(tk, x, u_rec[k], d_rec[k])
         except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError) as exc:
-            raise stop(k, Status.FAILED, f"the plant failed on [{tk:.6g}, "
-                       f"{tk + control_dt:.6g}] s from x={xl}: {exc}") from exc
+            raise stop(
+                k,
+                Status.FAILED,
+                f"the plant failed on [{tk:.6g}, {tk + control_dt:.6g}] s from x={xl}: {exc}",
+            ) from exc
         x_rec[k + 1] = x
         if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > divergence_bound:
-            raise stop(k + 1, Status.DIVERGED, f"the state diverged at "
-                       f"t={t_rec[k + 1]:.6g} s: x={x.tolist()}")
+            raise stop(
+                k + 1,
+                Status.DIVERGED,
+                f"the state diverged at t={t_rec[k + 1]:.6g} s: x={x.tolist()}",
+            )
         why = plant.domain_violation(x)
         if why is not None:
-            raise stop(k + 1, Status.DOMAIN, f"the state left the model's domain at "
-                       f"t={t_rec[k + 1]:.6g} s ({why}): x={x.tolist()}")
+            raise stop(
+                k + 1,
+                Status.DOMAIN,
+                f"the state left the model's domain at "
+                f"t={t_rec[k + 1]:.6g} s ({why}): x={x.tolist()}",
+            )
 
     return Rollout(
         t=t_rec,

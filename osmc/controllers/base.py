@@ -48,9 +48,7 @@ class Controller(ABC):
         """Set every internal state from the initial state ``x0`` at time ``t0`` (s)."""
 
     @abstractmethod
-    def __call__(
-        self, t: float, x: Sequence[float]
-    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Return ``(u, diagnostics)`` for state ``x`` at time ``t`` (s)."""
 
 

@@ -19,8 +19,9 @@ class LinearStateFeedback(Controller):
     def __init__(self, K, *, input_names: Sequence[str] = ("u",)) -> None:
         K = np.atleast_2d(np.asarray(K, dtype=float))
         if K.shape[0] != len(input_names):
-            raise ValueError(f"K must have one row per input {tuple(input_names)}, "
-                             f"got shape {K.shape}")
+            raise ValueError(
+                f"K must have one row per input {tuple(input_names)}, got shape {K.shape}"
+            )
         self.input_names = tuple(input_names)
         self._rows = [tuple(float(v) for v in row) for row in K]
 

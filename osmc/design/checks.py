@@ -55,8 +55,9 @@ def check_positive_definite(name: str, M) -> np.ndarray:
     return M
 
 
-def check_controllable(A: np.ndarray, B: np.ndarray, *, names: str = "(A, B)",
-                       rtol: float = 1e-9) -> None:
+def check_controllable(
+    A: np.ndarray, B: np.ndarray, *, names: str = "(A, B)", rtol: float = 1e-9
+) -> None:
     """Refuse an uncontrollable pair (rank test on the Kalman matrix, SVD with ``rtol``)."""
     n = A.shape[0]
     blocks = [B]

@@ -51,8 +51,9 @@ class Entry:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"status of {self.key!r} must be one of {STATUSES}, "
-                             f"got {self.status!r}")
+            raise ValueError(
+                f"status of {self.key!r} must be one of {STATUSES}, got {self.status!r}"
+            )
         if not self.reason:
             raise ValueError(f"entry {self.key!r} needs a one-line reason")
 

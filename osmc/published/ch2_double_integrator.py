@@ -22,15 +22,17 @@ def _eq_2_54() -> list[Entry]:
     out = []
     for i, p in enumerate(printed):
         ok = judge_printed(p, K[i])
-        out.append(Entry(
-            key=f"eq2.54.k{i + 1}",
-            printed=float(p),
-            ours=float(K[i]),
-            status="match" if ok else "mismatch",
-            reason="LQR gain of eq. 2.53 (Q = diag(100,100), R = 1), u = -Kx; "
-                   + ("agrees to the printed digits" if ok else "differs beyond the printed digits"),
-            source="eq. 2.54, l. 1944",
-        ))
+        out.append(
+            Entry(
+                key=f"eq2.54.k{i + 1}",
+                printed=float(p),
+                ours=float(K[i]),
+                status="match" if ok else "mismatch",
+                reason="LQR gain of eq. 2.53 (Q = diag(100,100), R = 1), u = -Kx; "
+                + ("agrees to the printed digits" if ok else "differs beyond the printed digits"),
+                source="eq. 2.54, l. 1944",
+            )
+        )
     return out
 
 

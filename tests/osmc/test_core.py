@@ -64,9 +64,15 @@ def test_noise_is_clipped_and_has_the_stated_std():
 # -------------------------------------------------------------------------- rollout
 def _tiny_rollout(**kw):
     args = dict(
-        t=[0.0, 0.1, 0.2], x=[[1.0], [2.0], [3.0]], u=[[0.0], [1.0]], d=[[0.0], [0.0]],
-        diagnostics=np.zeros((2, 0)), state_names=("x",), input_names=("u",),
-        disturbance_names=("d",), diagnostic_names=(),
+        t=[0.0, 0.1, 0.2],
+        x=[[1.0], [2.0], [3.0]],
+        u=[[0.0], [1.0]],
+        d=[[0.0], [0.0]],
+        diagnostics=np.zeros((2, 0)),
+        state_names=("x",),
+        input_names=("u",),
+        disturbance_names=("d",),
+        diagnostic_names=(),
     )
     args.update(kw)
     return Rollout(**args)
@@ -99,8 +105,15 @@ def test_integrators_agree_with_exact_zoh(method):
     plant = DoubleIntegrator()
     noise = BandLimitedNoise(sample_time=0.01, std=5.0, bound=15.0, seed=1)
     runs = {
-        m: simulate(plant, LinearStateFeedback(_lqr_gain()), [3.0, 0.0], duration=2.0,
-                    control_dt=0.01, disturbance=noise, method=m)
+        m: simulate(
+            plant,
+            LinearStateFeedback(_lqr_gain()),
+            [3.0, 0.0],
+            duration=2.0,
+            control_dt=0.01,
+            disturbance=noise,
+            method=m,
+        )
         for m in ("exact", method)
     }
     # The plant is linear with u and d held, so RK4 at h = 1 ms has local error
@@ -116,11 +129,31 @@ def test_rk4_error_shrinks_at_fourth_order():
             return np.array([x[1], 10 * np.sin(x[0]) - 10 * x[1] + u[0] + d[0]])
 
     plant, ctrl = Pendulum(), LinearStateFeedback([[30.0, 5.0]])
-    ref = simulate(plant, ctrl, [1.0, 0.0], duration=1.0, control_dt=0.02, method="scipy",
-                   rtol=1e-13, atol=1e-14).x
+    ref = simulate(
+        plant,
+        ctrl,
+        [1.0, 0.0],
+        duration=1.0,
+        control_dt=0.02,
+        method="scipy",
+        rtol=1e-13,
+        atol=1e-14,
+    ).x
     errors = [
-        np.max(np.abs(simulate(plant, ctrl, [1.0, 0.0], duration=1.0, control_dt=0.02,
-                               method="rk4", integration_dt=h).x - ref))
+        np.max(
+            np.abs(
+                simulate(
+                    plant,
+                    ctrl,
+                    [1.0, 0.0],
+                    duration=1.0,
+                    control_dt=0.02,
+                    method="rk4",
+                    integration_dt=h,
+                ).x
+                - ref
+            )
+        )
         for h in (0.02, 0.01, 0.005)
     ]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
@@ -138,8 +171,10 @@ def test_zoh_matrices_of_double_integrator_closed_form():
     ("kwargs", "match"),
     [
         (dict(duration=1.0, control_dt=0.3), "duration=1.0 s is not a whole multiple"),
-        (dict(duration=1.0, control_dt=0.01, method="rk4", integration_dt=0.003),
-         "control_dt=0.01 s is not a whole multiple of integration_dt"),
+        (
+            dict(duration=1.0, control_dt=0.01, method="rk4", integration_dt=0.003),
+            "control_dt=0.01 s is not a whole multiple of integration_dt",
+        ),
         (dict(duration=1.0, control_dt=0.01, method="euler"), "method must be one of"),
         (dict(duration=1.0, control_dt=-0.01), "control_dt must be > 0"),
     ],
@@ -154,16 +189,23 @@ def test_simulate_refuses_wrong_x0_length_and_noise_period():
     with pytest.raises(ValueError, match="x0 must be a vector of length 2"):
         simulate(DoubleIntegrator(), ctrl, [3.0], duration=1.0, control_dt=0.01)
     noise = BandLimitedNoise(sample_time=0.015, std=1.0, bound=3.0, seed=0)
-    with pytest.raises(ValueError, match="disturbance.sample_time"):
-        simulate(DoubleIntegrator(), ctrl, [3.0, 0.0], duration=1.0, control_dt=0.01,
-                 disturbance=noise)
+    with pytest.raises(ValueError, match=r"disturbance\.sample_time"):
+        simulate(
+            DoubleIntegrator(), ctrl, [3.0, 0.0], duration=1.0, control_dt=0.01, disturbance=noise
+        )
 
 
 def test_divergence_stops_with_time_state_and_partial_rollout():
     unstable = LinearStateFeedback([[-100.0, -100.0]])  # positive feedback
     with pytest.raises(RolloutError, match=r"diverged at t=") as info:
-        simulate(DoubleIntegrator(), unstable, [1.0, 0.0], duration=10.0, control_dt=0.01,
-                 divergence_bound=1e6)
+        simulate(
+            DoubleIntegrator(),
+            unstable,
+            [1.0, 0.0],
+            duration=10.0,
+            control_dt=0.01,
+            divergence_bound=1e6,
+        )
     err = info.value
     r = err.rollout
     assert r.status is Status.DIVERGED
@@ -182,7 +224,7 @@ def test_a_raising_controller_keeps_what_was_recorded():
                 raise ArithmeticError("boom")
             return (0.0,), ()
 
-    with pytest.raises(RolloutError, match="raised at t=0.5") as info:
+    with pytest.raises(RolloutError, match=r"raised at t=0\.5") as info:
         simulate(DoubleIntegrator(), Breaks(), [1.0, 1.0], duration=1.0, control_dt=0.1)
     r = info.value.rollout
     assert r.status is Status.FAILED and r.n_intervals == 5
@@ -191,8 +233,14 @@ def test_a_raising_controller_keeps_what_was_recorded():
 
 def test_state_dependent_disturbance_is_sampled_at_the_hold_start():
     d = FunctionDisturbance(fn=lambda t, x: (-x[1],), name="viscous")
-    r = simulate(DoubleIntegrator(), LinearStateFeedback([[0.0, 0.0]]), [0.0, 1.0],
-                 duration=0.3, control_dt=0.1, disturbance=d)
+    r = simulate(
+        DoubleIntegrator(),
+        LinearStateFeedback([[0.0, 0.0]]),
+        [0.0, 1.0],
+        duration=0.3,
+        control_dt=0.1,
+        disturbance=d,
+    )
     assert np.allclose(r.d[:, 0], -r.x[:-1, 1])
 
 
@@ -205,8 +253,7 @@ def test_quadratic_cost_closed_form():
         def f(self, t, x, u, d):
             return u + d
 
-    r = simulate(Integrator(), LinearStateFeedback([[1.0]]), [1.0], duration=20.0,
-                 control_dt=1e-3)
+    r = simulate(Integrator(), LinearStateFeedback([[1.0]]), [1.0], duration=20.0, control_dt=1e-3)
     # Sampled hold at h = 1 ms: the trajectory is (1 - h)^k, cost error O(h) ~ 1e-3.
     assert quadratic_cost(r, [[3.0]], [[1.0]]) == pytest.approx(2.0, rel=2e-3)
     assert quadratic_cost(r, [[3.0]]) == pytest.approx(1.5, rel=2e-3)
