@@ -266,3 +266,40 @@ def test_settling_time_and_peak():
     assert math.isnan(settling_time(t, 1.0 + 0 * t, band=0.5))
     r = _tiny_rollout()
     assert peak_abs(r, "x") == (3.0, 0.2)
+
+
+# ------------------------------------------------------------------- sliding mode law
+def test_conventional_smc_is_eq_2_55():
+    from osmc.controllers.sliding_mode import LinearForm, SlidingModeControl
+
+    # Eq. 2.55: u = -2 x2 - 15 sigma_eps(2 x1 + x2), eps = 0.1: C = [2, 1], C A x = 2 x2.
+    law = SlidingModeControl(
+        C=[2.0, 1.0], CB=1.0, drift=LinearForm([0.0, 2.0]), M=15.0, epsilon=0.1
+    )
+    law.reset([3.0, 0.0])
+    for x in ([3.0, 0.0], [0.01, 0.02], [-0.3, 0.5]):
+        s = 2 * x[0] + x[1]
+        (u,), _ = law(0.0, x)
+        assert u == pytest.approx(-2 * x[1] - 15 * max(-1.0, min(1.0, s / 0.1)), abs=1e-14)
+
+
+def test_dynamic_surface_stays_in_boundary_layer_under_bounded_noise():
+    # Theorem 2.1: s(0) = 0 and M > rho |CB| keep |s| < eps for all t; sampled at 1 ms the
+    # hold adds at most |CB| rho h + |C A| |dx| h ~ 0.02 to the invariant layer eps = 0.1.
+    from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
+
+    law = SlidingModeControl(
+        C=[0.0, 1.0],
+        CB=1.0,
+        drift=LinearForm([0.0, 0.0]),
+        M=18.6,
+        epsilon=0.1,
+        surface_rate=LinearSurfaceRate([-10, 175, -186]),
+    )
+    noise = BandLimitedNoise(sample_time=0.01, std=5.0, bound=15.0, seed=2)
+    r = simulate(
+        DoubleIntegrator(), law, [3.0, 0.0], duration=5.0, control_dt=1e-3, disturbance=noise
+    )
+    s = r.signal("s")
+    assert s[0] == 0.0
+    assert np.max(np.abs(s)) < 0.1

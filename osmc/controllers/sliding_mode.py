@@ -1,0 +1,118 @@
+"""Sliding-mode control on a (possibly time-varying) surface s = C x + phi (eqs 2.17-2.20).
+
+One law serves every single-input plant of the form x' = f(x) + B (u + xi) (Chapters 2
+and 3)::
+
+    s   = C x + phi
+    u   = -(CB)^-1 [ C f(x) + phi' + M sigma_eps(s) ]          (2.18, 3.5)
+    phi' = v(t, x, phi)   (the optimal part: LQR, minimum energy, HJB, CLF, SDRE)
+
+With ``surface_rate=None`` the surface is static (phi = 0): the conventional sliding-mode
+control, e.g. eq. 2.55 u = -2 x2 - 15 sigma_eps(2 x1 + x2) is C = [2, 1], M = 15.
+With a surface rate, ``reset`` sets phi(0) = -C x(0) so that s(0) = 0 (no reaching
+phase, Theorem 2.1).
+
+Sampled-data implementation (a decision the dissertation's continuous-time text leaves
+open): at each control instant t_k the law computes v_k = v(t_k, x_k, phi_k) and holds
+u_k; phi is advanced by forward Euler, phi_{k+1} = phi_k + (t_{k+1} - t_k) v_k. The
+phi the plant sees is then exactly the ramp of slope v_k that u_k's equivalent part
+assumed, so s stays consistent with the law across the hold; the difference from a
+continuous phi is O(control_dt).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from osmc.controllers.base import Controller
+from osmc.signals import boundary_layer, sign
+
+__all__ = ["LinearForm", "LinearSurfaceRate", "SlidingModeControl"]
+
+
+class LinearForm:
+    """x -> c . x with the coefficients held as Python floats (C A x of a linear plant)."""
+
+    def __init__(self, c: Sequence[float]) -> None:
+        self.c = tuple(float(v) for v in c)
+
+    def __call__(self, x: Sequence[float]) -> float:
+        return sum(ci * xi for ci, xi in zip(self.c, x, strict=True))
+
+
+class LinearSurfaceRate:
+    """phi' = k[:n] . x + k[n] phi (eq. 2.26) with k = [k1, ..., kn, k_{n+1}]."""
+
+    def __init__(self, k: Sequence[float]) -> None:
+        k = tuple(float(v) for v in k)
+        self.kx, self.kphi = k[:-1], k[-1]
+
+    def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
+        return sum(ki * xi for ki, xi in zip(self.kx, x, strict=True)) + self.kphi * phi
+
+
+class SlidingModeControl(Controller):
+    """u = -(CB)^-1 [C f(x) + phi' + M sigma_eps(s)], s = C x + phi.
+
+    Args:
+        C: surface coefficients (n,), with C B != 0.
+        CB: the scalar C B (the plant's input direction seen by the surface).
+        drift: x -> C f(x), the surface's derivative along the uncontrolled flow
+            (C A x for a linear plant: ``LinearForm(C @ A)``).
+        M: switching gain (> the disturbance bound times |CB|, eq. 2.18).
+        epsilon: boundary-layer width (> 0); ``0`` selects the discontinuous sign law.
+        surface_rate: (t, x, phi) -> phi', or ``None`` for a static surface.
+        input_name: name of the single control.
+    """
+
+    diagnostic_names = ("s", "phi", "phi_dot", "u_eq", "u_sw")
+
+    def __init__(
+        self,
+        *,
+        C: Sequence[float],
+        CB: float,
+        drift: Callable[[Sequence[float]], float],
+        M: float,
+        epsilon: float,
+        surface_rate: Callable[[float, Sequence[float], float], float] | None = None,
+        input_name: str = "u",
+    ) -> None:
+        if CB == 0.0:
+            raise ValueError("CB must be nonzero (the surface must see the input), got 0")
+        if not M > 0.0:
+            raise ValueError(f"M must be > 0, got {M!r}")
+        if not epsilon >= 0.0:
+            raise ValueError(f"epsilon must be >= 0 (0: sign law), got {epsilon!r}")
+        self.C = tuple(float(v) for v in C)
+        self.inv_CB = 1.0 / float(CB)
+        self.drift = drift
+        self.M = float(M)
+        self.epsilon = float(epsilon)
+        self.surface_rate = surface_rate
+        self.input_names = (input_name,)
+        self.phi = 0.0
+        self._t_prev = 0.0
+        self._v_prev = 0.0
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        if len(x0) != len(self.C):
+            raise ValueError(f"x0 must have length {len(self.C)}, got {len(x0)}")
+        cx = sum(c * xi for c, xi in zip(self.C, x0, strict=True))
+        self.phi = -cx if self.surface_rate is not None else 0.0
+        self._t_prev = float(t0)
+        self._v_prev = 0.0
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        if self.surface_rate is not None:
+            self.phi += (t - self._t_prev) * self._v_prev
+            v = self.surface_rate(t, x, self.phi)
+        else:
+            v = 0.0
+        self._t_prev = t
+        self._v_prev = v
+        s = sum(c * xi for c, xi in zip(self.C, x, strict=True)) + self.phi
+        sw = boundary_layer(s, self.epsilon) if self.epsilon > 0.0 else sign(s)
+        u_eq = -self.inv_CB * (self.drift(x) + v)
+        u_sw = -self.inv_CB * self.M * sw
+        return (u_eq + u_sw,), (s, self.phi, v, u_eq, u_sw)
