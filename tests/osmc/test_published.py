@@ -1,0 +1,61 @@
+"""The published-numbers table: regenerated, it equals the committed results/published.json."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from osmc.published import STATUSES, Entry, collect, judge_printed, printed_tolerance
+
+COMMITTED = Path(__file__).resolve().parents[2] / "results" / "published.json"
+
+
+def _close(a, b) -> bool:
+    """Equal structure; numbers equal to 1e-7 relative (the file keeps 10 significant
+    digits, and BLAS/LAPACK builds differ in the last few bits of a Riccati solve)."""
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return math.isclose(a, b, rel_tol=1e-7, abs_tol=1e-9)
+    return a == b
+
+
+@pytest.fixture(scope="module")
+def regenerated():
+    return [e.as_dict() for e in collect()]
+
+
+def test_regenerated_table_equals_committed(regenerated):
+    committed = json.loads(COMMITTED.read_text())["entries"]
+    assert [e["key"] for e in regenerated] == [e["key"] for e in committed]
+    for new, old in zip(regenerated, committed, strict=True):
+        assert new["status"] == old["status"], new["key"]
+        assert _close(new["ours"], old["ours"]), (new["key"], new["ours"], old["ours"])
+        assert new["printed"] == old["printed"], new["key"]
+
+
+def test_every_entry_has_status_reason_and_source(regenerated):
+    for e in regenerated:
+        assert e["status"] in STATUSES
+        assert e["reason"] and e["source"], e["key"]
+
+
+def test_printed_tolerance_is_half_a_unit_of_the_last_digit():
+    assert printed_tolerance("175.0455") == pytest.approx(5e-5)
+    assert printed_tolerance("10") == pytest.approx(0.5)
+    assert judge_printed("10.9545", 10.95445115)
+    assert not judge_printed("10.9545", 10.9546)
+    assert judge_printed(["0", "1"], [0.2, 1.4])
+
+
+def test_entry_refuses_unknown_status():
+    with pytest.raises(ValueError, match="status of 'k' must be one of"):
+        Entry(key="k", printed=1.0, ours=1.0, status="ok", reason="r")
+
+
+def test_collect_refuses_unknown_module():
+    with pytest.raises(ValueError, match="unknown published module"):
+        collect(["no_such_chapter"])
