@@ -5,7 +5,9 @@ Layout (N recorded intervals):
 - ``x`` (N+1, n_states): the reduced state at each ``t``;
 - ``u`` (N, n_inputs): the control held on [t[k], t[k+1]);
 - ``d`` (N, n_disturbances): the disturbance held on [t[k], t[k+1]);
-- ``diagnostics`` (N, n_diagnostics): the controller's diagnostics returned with ``u[k]``.
+- ``diagnostics`` (N, n_diagnostics): the controller's diagnostics returned with ``u[k]``;
+- ``channels``: backend-specific extra arrays of N or N+1 rows (the MuJoCo backend's qpos,
+  qvel and applied ctrl, for example).
 
 A rollout that stopped early (divergence, a domain violation, an exception in the law) has
 ``status`` other than ``"completed"``, a ``message`` naming the time and state, and holds
@@ -54,6 +56,7 @@ class Rollout:
     status: Status = Status.COMPLETED
     message: str = ""
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    channels: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         arrays = {}
@@ -133,13 +136,18 @@ class Rollout:
             d=self.d,
             diagnostics=self.diagnostics,
             header=np.array(json.dumps(header, default=_json_default)),
+            **{f"channel:{k}": v for k, v in self.channels.items()},
         )
 
     @classmethod
     def load(cls, path: str | Path) -> Rollout:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(str(data["header"]))
+            channels = {
+                k.removeprefix("channel:"): data[k] for k in data.files if k.startswith("channel:")
+            }
             return cls(
+                channels=channels,
                 t=data["t"],
                 x=data["x"],
                 u=data["u"],

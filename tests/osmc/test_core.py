@@ -86,11 +86,14 @@ def test_rollout_validates_shapes_and_time():
 
 
 def test_rollout_save_load_round_trip(tmp_path):
-    r = _tiny_rollout(metadata={"seed": 3, "K": np.array([1.0, 2.0])})
+    r = _tiny_rollout(
+        metadata={"seed": 3, "K": np.array([1.0, 2.0])}, channels={"q": [[1], [2], [3]]}
+    )
     r.save(tmp_path / "r.npz")
     back = Rollout.load(tmp_path / "r.npz")
     assert np.array_equal(back.x, r.x) and np.array_equal(back.t, r.t)
     assert back.metadata["K"] == [1.0, 2.0] and back.status is Status.COMPLETED
+    assert np.array_equal(back.channels["q"], [[1], [2], [3]])
     with pytest.raises(KeyError, match="valid names: x, u, d"):
         r.signal("y")
 
