@@ -59,6 +59,8 @@ def zoh_matrices(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation over ``h`` seconds: (F, G, G_d) with
     x[k+1] = F x[k] + G u[k] + G_d d[k] (Van Loan's augmented matrix exponential)."""
+    if not (np.isfinite(h) and h > 0.0):
+        raise ValueError(f"h must be > 0 s (the hold period), got {h!r}")
     n, m, p = A.shape[0], B.shape[1], E.shape[1]
     aug = np.zeros((n + m + p, n + m + p))
     aug[:n, :n] = A

@@ -1,0 +1,587 @@
+"""Chapter 4, discrete-time optimal sliding-mode control: eqs 4.36-4.37, Table 4.1,
+Figs 4.1-4.9 (§4.2.3, the sampled double integrator) and eqs 4.87-4.90, Figs 4.10-4.12
+(§4.3.4, the abstract second-order system).
+
+Figure readings. The reference text keeps only the tick labels of each plot. The figures
+are MATLAB plots with automatic axis limits, which put each limit at the first tick beyond
+the data, so an extreme of a plotted signal lies in the outermost tick interval on its
+side: a figure entry's ``printed`` is the middle of that interval and its tolerance half the
+interval. All figure entries are ``figure-only`` (the reason says whether ours lies inside
+the reading), except those of Controller 2 (Figs 4.4-4.6), which are ``thesis-error``:
+Controller 2 is Controller 1 with C and eps both scaled by 0.1, and the law 4.15 with the
+optimal surface 4.31 is invariant under that scaling (only s scales by 0.1; see
+``tests/osmc/test_odsmc.py::test_scaling_c_and_epsilon_leaves_state_and_control_unchanged``),
+so Figs 4.4 and 4.6 must repeat Figs 4.1 and 4.3, and Fig. 4.5 must be Fig. 4.2 divided by
+10. They do not (Fig. 4.6 reaches -16..-18, Fig. 4.3 stays above -4.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+import scipy.linalg
+
+from osmc.controllers.discrete_sliding_mode import ReachingLawDiscreteSMC, SwitchedGainDiscreteSMC
+from osmc.design.odsmc import (
+    RateBoundedOdsmc,
+    StateDependentOdsmc,
+    common_lyapunov_box_bound,
+    lyapunov_residual,
+    odsmc_rate_bounded,
+    odsmc_state_dependent,
+    sampled_pair,
+    theorem_4_8_bound,
+)
+from osmc.disturbances import FunctionDisturbance
+from osmc.published import Entry, judge_figure, judge_printed
+from osmc.rollout import Rollout
+from osmc.simulate import simulate
+from osmc.systems.discrete_second_order import DiscreteSecondOrder, LinearStateDisturbance
+from osmc.systems.double_integrator import DoubleIntegrator
+
+__all__ = [
+    "CONTROLLERS",
+    "Table41Controller",
+    "disturbance_4_38",
+    "entries",
+    "fig_4_1_to_4_9_rollout",
+    "fig_4_10_to_4_12_rollout",
+    "first_entry_step",
+    "state_dependent_design",
+    "table_4_1_design",
+]
+
+# ------------------------------------------------------------------ §4.2.3 problem data
+X0_4_35 = (1.0, 0.0)  # x1(0) = 1, x2(0) = 0 (l. 4649)
+Q_4_40 = np.diag([10.0, 10.0])  # eq. 4.40 (l. 4680)
+DELTA_D_4_39 = 10.0  # |d_k - d_{k-1}| < 10 T (eq. 4.39, l. 4672), per second
+DURATION_FIGS_4_1_TO_4_9 = 10.0  # s, the time axes of Figs 4.1-4.9
+
+
+@dataclass(frozen=True)
+class Table41Controller:
+    """One column of Table 4.1 (l. 4705-4712): T (s), r, C, eps."""
+
+    T: float
+    r: float
+    C: tuple[float, float]
+    epsilon: float
+
+
+CONTROLLERS = {
+    1: Table41Controller(T=0.05, r=0.5, C=(1.0, 1.0), epsilon=0.6),  # Table 4.1
+    2: Table41Controller(T=0.05, r=0.5, C=(0.1, 0.1), epsilon=0.06),  # Table 4.1
+    3: Table41Controller(T=0.01, r=0.5, C=(1.0, 1.0), epsilon=0.2),  # Table 4.1
+}
+# Table 4.1, row K (l. 4710)
+K_TABLE_4_1 = {
+    1: ("0.3535", "0.3590", "0.5"),
+    2: ("0.0353", "0.0359", "0.5"),
+    3: ("0.4689", "0.4700", "0.5"),
+}
+FIGS_BY_CONTROLLER = {1: (1, 2, 3), 2: (4, 5, 6), 3: (7, 8, 9)}
+
+# ------------------------------------------------------------------ §4.3.4 problem data
+Q_4_87 = np.diag([1.0, 10.0])  # l. 5453-5456
+R_4_87 = 0.5  # r = 0.5 (l. 5528)
+M_4_87 = 0.1  # M = 0.1 (l. 5528)
+Q_BOUND_4_87 = 0.1  # |q1| < 0.1, |q2| < 0.1 (l. 5439)
+Q_SIM_4_87 = (0.09, -0.05)  # d_k = [0.09, -0.05] x_k (l. 5524)
+X0_4_87 = (1.0, 0.0)  # l. 5525
+DURATION_FIGS_4_10_TO_4_12 = 5.0  # s, the time axes of Figs 4.10-4.12
+
+
+def disturbance_4_38() -> FunctionDisturbance:
+    """d_k = 0.5 sin(20 k T) + 1 (eq. 4.38), sampled at the control instants t = kT."""
+    return FunctionDisturbance(
+        fn=lambda t, x: (0.5 * math.sin(20.0 * t) + 1.0,),
+        name="eq. 4.38: d_k = 0.5 sin(20 kT) + 1",
+    )
+
+
+@cache
+def table_4_1_design(i: int) -> RateBoundedOdsmc:
+    """The ODSMC of controller ``i`` (1-3) of Table 4.1 on the double integrator sampled
+    with a zero-order hold (eqs 4.35-4.37)."""
+    c = CONTROLLERS[i]
+    F, G, _ = sampled_pair(DoubleIntegrator(), c.T)
+    return odsmc_rate_bounded(
+        F, G, c.C, T=c.T, r=c.r, epsilon=c.epsilon, delta_d=DELTA_D_4_39, Q=Q_4_40
+    )
+
+
+@cache
+def fig_4_1_to_4_9_rollout(i: int) -> Rollout:
+    """Controller ``i`` on the continuous double integrator (exact ZOH) under eq. 4.38."""
+    design = table_4_1_design(i)
+    return simulate(
+        DoubleIntegrator(),
+        ReachingLawDiscreteSMC.from_design(design),
+        X0_4_35,
+        duration=DURATION_FIGS_4_1_TO_4_9,
+        control_dt=design.T,
+        disturbance=disturbance_4_38(),
+        method="exact",
+        metadata={"scenario": f"Table 4.1 controller {i}"},
+    )
+
+
+@cache
+def state_dependent_design() -> StateDependentOdsmc:
+    """The ODSMC of §4.3.4 for eq. 4.87."""
+    F, G, _ = DiscreteSecondOrder().matrices()
+    return odsmc_state_dependent(F, G, Q_4_87, r=R_4_87, M=M_4_87, q=Q_BOUND_4_87)
+
+
+@cache
+def fig_4_10_to_4_12_rollout() -> Rollout:
+    """The law 4.74 on eq. 4.87 with d_k = [0.09, -0.05] x_k (Figs 4.10-4.12)."""
+    plant = DiscreteSecondOrder()
+    return simulate(
+        plant,
+        SwitchedGainDiscreteSMC.from_design(state_dependent_design(), T=plant.sample_time),
+        X0_4_87,
+        duration=DURATION_FIGS_4_10_TO_4_12,
+        control_dt=plant.sample_time,
+        disturbance=LinearStateDisturbance(q=Q_SIM_4_87),
+        metadata={"scenario": "eq. 4.87, Figs 4.10-4.12"},
+    )
+
+
+def first_entry_step(s: np.ndarray, band: np.ndarray | float, *, start: int = 0) -> int:
+    """The first index k >= ``start`` with |s_k| <= band_k (len(s) when none)."""
+    inside = np.abs(np.asarray(s)) <= np.broadcast_to(band, np.shape(s))
+    hits = np.nonzero(inside[start:])[0]
+    return int(start + hits[0]) if hits.size else len(s)
+
+
+# ------------------------------------------------------------------------- judging
+def _flat(values) -> list:
+    return list(np.ravel(np.asarray(values, dtype=object)))
+
+
+def _matrix_entry(key: str, printed, ours, source: str, what: str) -> Entry:
+    ok = judge_printed([str(p) for p in _flat(printed)], np.ravel(ours))
+    return Entry(
+        key=key,
+        printed=np.asarray(printed, dtype=float).tolist(),
+        ours=np.asarray(ours, dtype=float).tolist(),
+        status="match" if ok else "mismatch",
+        reason=what + ("; agrees to the printed digits" if ok else "; differs beyond them"),
+        source=source,
+    )
+
+
+def _reading(lo: float, hi: float) -> tuple[float, float, str]:
+    """A plotted extreme in the outermost tick interval [lo, hi]: middle, half width, how."""
+    how = f"read off the axis as the outermost tick interval [{lo:g}, {hi:g}]"
+    return 0.5 * (lo + hi), 0.5 * (hi - lo), how
+
+
+def _ends_on_zero(tick: float) -> tuple[float, float, str]:
+    """A curve that ends on the zero line: 0 within half the axis's tick spacing."""
+    return 0.0, 0.5 * tick, f"the curve ends on 0 (within half the tick spacing {tick:g})"
+
+
+def _figure_entry(
+    key: str,
+    reading: tuple[float, float, str],
+    ours: float,
+    source: str,
+    what: str,
+    *,
+    erroneous_if_outside: str = "",
+    note: str = "",
+    unit: str = "",
+) -> Entry:
+    """A figure-only entry; with ``erroneous_if_outside`` (the evidence), an ours outside
+    the reading is a thesis-error instead."""
+    read, tol, how = reading
+    inside = judge_figure(read, ours, abs_tol=tol * (1.0 + 1e-9))
+    reason = f"{what}; {how} (reading {read:g} +- {tol:g}); ours is "
+    reason += "inside" if inside else "outside"
+    status = "figure-only"
+    if erroneous_if_outside and not inside:
+        status = "thesis-error"
+        reason += f"; {erroneous_if_outside}"
+    if note:
+        reason += f"; {note}"
+    return Entry(
+        key=key,
+        printed=read,
+        ours=float(ours),
+        status=status,
+        reason=reason,
+        source=source,
+        unit=unit,
+    )
+
+
+# ----------------------------------------------------------------------- eqs 4.36-4.37
+def _sampled_pairs() -> list[Entry]:
+    printed = {
+        "eq4.36": (0.05, (("1", "0.05"), ("0", "1")), ("0.00125", "0.05"), 4655),
+        "eq4.37": (0.01, (("1", "0.01"), ("0", "1")), ("0.00005", "0.01"), 4663),
+    }
+    out = []
+    for eq, (T, F_p, G_p, line) in printed.items():
+        F, G, _ = sampled_pair(DoubleIntegrator(), T)
+        what = f"exact ZOH of the double integrator (4.35) at T = {T} s (expm, Van Loan)"
+        out.append(_matrix_entry(f"{eq}.F", F_p, F, f"eq. {eq[2:]}, l. {line}", what))
+        out.append(_matrix_entry(f"{eq}.G", G_p, G.ravel(), f"eq. {eq[2:]}, l. {line}", what))
+    return out
+
+
+# ----------------------------------------------------------------------------- Table 4.1
+def _table_4_1() -> list[Entry]:
+    out = []
+    for i, printed in K_TABLE_4_1.items():
+        d = table_4_1_design(i)
+        K = d.K.ravel()
+        ok = judge_printed(list(printed), K)
+        out.append(
+            Entry(
+                key=f"table4.1.controller{i}.K",
+                printed=[float(p) for p in printed],
+                ours=K.tolist(),
+                status="match" if ok else "mismatch",
+                reason=(
+                    f"DARE with cross term (4.32) for T = {d.T}, r = {d.r}, C = "
+                    f"{d.C.ravel().tolist()}, Q = diag(10, 10), R = 1; v = -K [x; phi]; "
+                    + ("agrees to the printed digits" if ok else "differs beyond them")
+                ),
+                source="Table 4.1, l. 4710",
+            )
+        )
+    return out
+
+
+# --------------------------------------------------------------------- Figs 4.1-4.9
+# Outermost tick intervals of the plots (l. 4718-4931): (signal, extreme, interval).
+_READINGS = {
+    1: {"x2_min": (-0.8, -0.6)},  # Fig. 4.1: ticks 1 .. -0.8
+    2: {"s_max": (0.05, 0.06), "s_min": (-0.03, -0.02)},  # Fig. 4.2: 0.06 .. -0.03
+    3: {"u_min": (-4.5, -4.0), "u_max": (0.0, 0.5)},  # Fig. 4.3: 0.5 .. -4.5
+    4: {"x2_min": (-1.0, -0.8)},  # Fig. 4.4: 1 .. -1
+    5: {"s_max": (0.0, 0.01), "s_min": (-0.08, -0.07)},  # Fig. 4.5: 0.01 .. -0.08
+    6: {"u_min": (-18.0, -16.0), "u_max": (-2.0, 0.0)},  # Fig. 4.6: 0 .. -18
+    7: {"x2_min": (-0.6, -0.4)},  # Fig. 4.7: 1 .. -0.6
+    8: {"s_max": (0.010, 0.012), "s_min": (-0.002, 0.0)},  # Fig. 4.8: 12e-3 .. -2e-3
+    9: {"u_min": (-4.5, -4.0), "u_max": (0.0, 0.5)},  # Fig. 4.9: 0.5 .. -4.5
+}
+_NOTES = {
+    (2, "s_min"): "the plotted minimum sits at -eps T = -0.03, while the disturbance term "
+    "CG (d_k - d_(k-1)) of 4.16 carries s down to -(eps + |CG| delta_d) T (Theorem 4.1)",
+    (8, "s_min"): "the plotted minimum sits at -eps T = -0.002, while the disturbance term "
+    "CG (d_k - d_(k-1)) of 4.16 carries s down to -(eps + |CG| delta_d) T (Theorem 4.1)",
+    (7, "x2_min"): "ours passes the -0.6 tick by 0.003",
+}
+_FIG_LINES = {1: 4741, 2: 4765, 3: 4790, 4: 4819, 5: 4842, 6: 4868, 7: 4890, 8: 4906, 9: 4931}
+_INVARIANCE = (
+    "thesis-error: Controller 2 is Controller 1 with C and eps scaled by 0.1, under which "
+    "4.15 with the optimal surface (4.31) is invariant (same x and u, s / 10), so this "
+    "figure must repeat Controller 1's"
+)
+
+
+def _observables(ro: Rollout) -> dict[str, float]:
+    s, u = ro.signal("s"), ro.signal("u")
+    return {
+        "x1_final": float(ro.x[-1, 0]),
+        "x2_final": float(ro.x[-1, 1]),
+        "x2_min": float(np.min(ro.x[:, 1])),
+        "s_max": float(np.max(s)),
+        "s_min": float(np.min(s)),
+        "u_min": float(np.min(u)),
+        "u_max": float(np.max(u)),
+    }
+
+
+def _figs_4_1_to_4_9() -> list[Entry]:
+    out = []
+    for i, (fx, fs, fu) in FIGS_BY_CONTROLLER.items():
+        d = table_4_1_design(i)
+        ro = fig_4_1_to_4_9_rollout(i)
+        obs = _observables(ro)
+        evidence = _INVARIANCE if i == 2 else ""
+        label = f"controller {i} (T = {d.T} s), 10 s from x = (1, 0) under eq. 4.38"
+        for fig, names in ((fx, ("x2_min",)), (fs, ("s_max", "s_min")), (fu, ("u_min", "u_max"))):
+            for name in names:
+                sig = name.split("_")[0]
+                out.append(
+                    _figure_entry(
+                        f"fig4.{fig}.{name}",
+                        _reading(*_READINGS[fig][name]),
+                        obs[name],
+                        f"Fig. 4.{fig}, l. {_FIG_LINES[fig]}",
+                        f"{'max' if name.endswith('max') else 'min'} of {sig} for {label}",
+                        erroneous_if_outside=evidence,
+                        note=_NOTES.get((fig, name), ""),
+                    )
+                )
+        # The state's final value: the curves settle on 0 (tick spacing 0.2).
+        for j in (1, 2):
+            out.append(
+                _figure_entry(
+                    f"fig4.{fx}.x{j}_final",
+                    _ends_on_zero(0.2),
+                    obs[f"x{j}_final"],
+                    f"Fig. 4.{fx}, l. {_FIG_LINES[fx]}",
+                    f"x{j}(10 s) for {label}",
+                    erroneous_if_outside=evidence,
+                )
+            )
+        # The quasi-sliding band: theory (4.17) vs simulation.
+        s = ro.signal("s")
+        k_in = first_entry_step(s, d.band, start=1)
+        sim_band = float(np.max(np.abs(s[k_in:])))
+        held = sim_band <= d.band
+        out.append(
+            Entry(
+                key=f"fig4.{fs}.s_band",
+                printed=None,
+                ours=sim_band,
+                status="figure-only",
+                reason=(
+                    f"max |s_k| from the step k = {k_in} where s first enters Omega on: "
+                    f"Theorem 4.1 predicts (eps + |CG| delta_d) T = {d.band:.6g} "
+                    f"(delta_d = 10, eq. 4.39); the simulation "
+                    + ("stays inside" if held else "leaves it")
+                    + f"; s_1 = CG d_0 = {s[1]:.6g} because d_(-1) is not measured (taken as 0)"
+                ),
+                source=f"Fig. 4.{fs}, l. {_FIG_LINES[fs]}; eq. 4.17",
+            )
+        )
+    return out
+
+
+# -------------------------------------------------------------------- eqs 4.87-4.90
+def _eqs_4_87_to_4_90() -> list[Entry]:
+    d = state_dependent_design()
+    out = [
+        _matrix_entry(
+            "eq4.87.N",
+            (("10", "0"), ("12", "1")),
+            d.N,
+            "§4.3.4, l. 5445-5447",
+            "controllable canonical transformation z = N x (rows h, h F with h G = 0, h F G = 1)",
+        ),
+        _matrix_entry(
+            "eq4.87.Q_hat",
+            (("14.41", "-12"), ("-12", "10")),
+            d.Q_hat,
+            "§4.3.4, l. 5463-5465",
+            "Q_hat = N^-T Q N^-1 with Q = diag(1, 10)",
+        ),
+        _matrix_entry(
+            "eq4.87.K",
+            ("-0.8315",),
+            d.K.ravel(),
+            "§4.3.4, l. 5466",
+            "LQR of the reduced system (4.66)-(4.70) with the cross term Q_hat12",
+        ),
+        _matrix_entry(
+            "eq4.87.C_star",
+            ("3.6855", "1"),
+            d.C_star.ravel(),
+            "§4.3.4, l. 5468",
+            "C* = [K, 1] N (4.71)",
+        ),
+        _matrix_entry(
+            "eq4.88.Psi",
+            (("1.2", "0.1"), ("-4.4226", "-0.3685")),
+            d.Psi,
+            "eq. 4.88, l. 5477",
+            "Psi = F - G (C*G)^-1 C*F",
+        ),
+    ]
+    P_printed = np.array([[5.6973, -17.3119], [-17.3119, 64.8024]])  # eq. 4.89, l. 5485
+    res_printed = float(np.max(np.abs(lyapunov_residual(d.Psi, P_printed))))
+    res_printed_t = float(np.max(np.abs(lyapunov_residual(d.Psi, P_printed, transposed=True))))
+    P_t = scipy.linalg.solve_discrete_lyapunov(d.Psi, np.eye(2))  # Psi P Psi' - P = -I
+    P_t = 0.5 * (P_t + P_t.T)
+    t_ok = judge_printed(["5.6973", "-17.3119", "-17.3119", "64.8024"], P_t.ravel())
+    out.append(
+        Entry(
+            key="eq4.89.P",
+            printed=P_printed.tolist(),
+            ours=d.P.tolist(),
+            status="thesis-error",
+            reason=(
+                "ours solves the stated Psi'P Psi - P = -I; the printed P leaves a residual "
+                f"of {res_printed:.4g} in it but only {res_printed_t:.2g} (rounding) in the "
+                "transposed Psi P Psi' - P = -I, so it solves the wrong equation"
+            ),
+            source="eq. 4.89, l. 5485",
+        )
+    )
+    out.append(
+        Entry(
+            key="eq4.89.P_transposed",
+            printed=P_printed.tolist(),
+            ours=P_t.tolist(),
+            status="match" if t_ok else "mismatch",
+            reason=(
+                "the solution of the transposed equation Psi P Psi' - P = -I (MATLAB "
+                "dlyap(Psi, I)); "
+                + ("reproduces the printed digits" if t_ok else "differs beyond them")
+            ),
+            source="eq. 4.89, l. 5485",
+        )
+    )
+    worst_q = _vertex_spectral_radius(d.Psi, d.G, d.q_bound)
+    out.append(
+        Entry(
+            key="eq4.90.bound",
+            printed=0.1242,
+            ours=d.q_bound,
+            status="thesis-error",
+            reason=(
+                "sqrt(1/|G'PG|) with the P of the stated Lyapunov equation; the printed "
+                "0.1242 uses the transposed P (eq4.90.bound_transposed). The formula is no "
+                f"certificate either: at |q_i| = {d.q_bound:.4f} the constant q at a vertex "
+                f"gives spectral radius {worst_q:.4f} > 1 (the proof 4.86 drops 2 x'Psi'PG d)"
+            ),
+            source="eq. 4.90, l. 5493",
+        )
+    )
+    b_t = theorem_4_8_bound(P_t, d.G)
+    out.append(
+        Entry(
+            key="eq4.90.bound_transposed",
+            printed=0.1242,
+            ours=b_t,
+            status="match" if judge_printed("0.1242", b_t) else "mismatch",
+            reason="sqrt(1/|G'PG|) with the transposed-equation P: how the printed value arose",
+            source="eq. 4.90, l. 5493",
+        )
+    )
+    q_cert = common_lyapunov_box_bound(d.Psi, d.G, d.P)
+    out.append(
+        Entry(
+            key="eq4.90.bound_certified",
+            printed=0.1242,
+            ours=q_cert,
+            status="thesis-error",
+            reason=(
+                "corrected Theorem 4.8: the largest q for which x'Px (stated P) decreases for "
+                "every time-varying q_k in the box |q_i| <= q (exact vertex test); the "
+                f"example's q = {Q_BOUND_4_87} is certified, so the conclusion of 4.90 holds "
+                "although the printed bound is not what the theorem computes"
+            ),
+            source="eq. 4.90, l. 5493; Theorem 4.8",
+        )
+    )
+    return out
+
+
+def _vertex_spectral_radius(Psi: np.ndarray, G: np.ndarray, q: float) -> float:
+    """max over the box vertices |q_i| = q of the spectral radius of Psi + G q'."""
+    n = Psi.shape[0]
+    worst = 0.0
+    for signs in np.array(np.meshgrid(*[(-1.0, 1.0)] * n)).T.reshape(-1, n):
+        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(Psi + G @ (q * signs[None]))))))
+    return worst
+
+
+# ------------------------------------------------------------------- Figs 4.10-4.12
+def _figs_4_10_to_4_12() -> list[Entry]:
+    ro = fig_4_10_to_4_12_rollout()
+    s, delta, u = ro.signal("s"), ro.signal("delta"), ro.signal("u")
+    k_in = first_entry_step(s, delta)
+    exits = int(np.sum(np.abs(s[k_in:]) > delta[k_in:]))
+    T = float(ro.metadata["control_dt"])
+    label = "law 4.74 on eq. 4.87, d = [0.09, -0.05] x, from x = (1, 0)"
+    note = f"time axis uses T = {T} s per step (not given)"
+    out = [
+        _figure_entry(
+            "fig4.10.x1_max",
+            _reading(1.0, 1.5),
+            float(np.max(ro.x[:, 0])),
+            "Fig. 4.10, l. 5522",
+            f"max of x1, {label}",
+        ),
+        _figure_entry(
+            "fig4.10.x2_min",
+            _reading(-3.5, -3.0),
+            float(np.min(ro.x[:, 1])),
+            "Fig. 4.10, l. 5522",
+            f"min of x2, {label}",
+            note="no variant tried (delta with q = 0, d = 0, d of either sign) stays above -3.5",
+        ),
+    ]
+    for j in (1, 2):
+        out.append(
+            _figure_entry(
+                f"fig4.10.x{j}_final",
+                _ends_on_zero(0.5),
+                float(ro.x[-1, j - 1]),
+                "Fig. 4.10, l. 5522",
+                f"x{j} at the end of the plot (step 50)",
+                note=note,
+            )
+        )
+    out.append(
+        _figure_entry(
+            "fig4.11.s_max",
+            _reading(3.5, 4.0),
+            float(np.max(np.abs(s))),
+            "Fig. 4.11, l. 5560",
+            f"max |s_k| (= |C* x_0| = {abs(s[0]):.5g}), {label}",
+        )
+    )
+    out.append(
+        Entry(
+            key="fig4.11.exits_after_entry",
+            printed=0,
+            ours=exits,
+            status="match" if exits == 0 else "mismatch",
+            reason=(
+                f"samples with |s_k| > delta_k after s first enters the layer (step {k_in}); "
+                "the text (l. 5529) says s_k converges to the layer and then to zero"
+            ),
+            source="Fig. 4.11, l. 5528-5531",
+        )
+    )
+    out.append(
+        _figure_entry(
+            "fig4.11.s_final",
+            _ends_on_zero(0.5),
+            float(abs(s[-1])),
+            "Fig. 4.11, l. 5560",
+            "|s_k| at the end of the plot (step 50)",
+            note=note,
+        )
+    )
+    out.append(
+        _figure_entry(
+            "fig4.12.u_min",
+            _reading(-4.0, -3.5),
+            float(np.min(u)),
+            "Fig. 4.12, l. 5583",
+            f"min of u_k (u_0), {label}",
+        )
+    )
+    out.append(
+        _figure_entry(
+            "fig4.12.u_max",
+            _reading(-0.5, 0.0),
+            float(np.max(u)),
+            "Fig. 4.12, l. 5583",
+            f"max of u_k, {label}",
+        )
+    )
+    return out
+
+
+def entries() -> list[Entry]:
+    return (
+        _sampled_pairs()
+        + _table_4_1()
+        + _figs_4_1_to_4_9()
+        + _eqs_4_87_to_4_90()
+        + (_figs_4_10_to_4_12())
+    )
