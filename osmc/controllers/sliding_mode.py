@@ -4,10 +4,12 @@ One law serves every single-input plant of the form x' = f(x) + B (u + xi) (Chap
 and 3)::
 
     s   = C x + phi
-    u   = -(CB)^-1 [ C f(x) + phi' + M sigma_eps(s) ]          (2.18, 3.5)
+    u   = -(CB)^-1 [ C f(x) + phi' + M sigma_eps(s) + k s ]    (2.18, 3.5; k = 0 there)
     phi' = v(t, x, phi)   (the optimal part: LQR, minimum energy, HJB, CLF, SDRE)
 
-With ``surface_rate=None`` the surface is static (phi = 0): the conventional sliding-mode
+The optional proportional reaching term k s (``linear_gain``, reaching law
+s' = -M sigma(s) - k s) serves the yaw law 5.28 of the quadrotor. With
+``surface_rate=None`` the surface is static (phi = 0): the conventional sliding-mode
 control, e.g. eq. 2.55 u = -2 x2 - 15 sigma_eps(2 x1 + x2) is C = [2, 1], M = 15.
 With a surface rate, ``reset`` sets phi(0) = -C x(0) so that s(0) = 0 (no reaching
 phase, Theorem 2.1).
@@ -62,6 +64,7 @@ class SlidingModeControl(Controller):
         M: switching gain (> the disturbance bound times |CB|, eq. 2.18).
         epsilon: boundary-layer width (> 0); ``0`` selects the discontinuous sign law.
         surface_rate: (t, x, phi) -> phi', or ``None`` for a static surface.
+        linear_gain: k >= 0 (1/s) of the proportional reaching term; part of ``u_sw``.
         input_name: name of the single control.
     """
 
@@ -76,6 +79,7 @@ class SlidingModeControl(Controller):
         M: float,
         epsilon: float,
         surface_rate: Callable[[float, Sequence[float], float], float] | None = None,
+        linear_gain: float = 0.0,
         input_name: str = "u",
     ) -> None:
         if CB == 0.0:
@@ -84,6 +88,9 @@ class SlidingModeControl(Controller):
             raise ValueError(f"M must be > 0, got {M!r}")
         if not epsilon >= 0.0:
             raise ValueError(f"epsilon must be >= 0 (0: sign law), got {epsilon!r}")
+        if not linear_gain >= 0.0:
+            raise ValueError(f"linear_gain must be >= 0 (1/s), got {linear_gain!r}")
+        self.linear_gain = float(linear_gain)
         self.C = tuple(float(v) for v in C)
         self.inv_CB = 1.0 / float(CB)
         self.drift = drift
@@ -114,5 +121,5 @@ class SlidingModeControl(Controller):
         s = sum(c * xi for c, xi in zip(self.C, x, strict=True)) + self.phi
         sw = boundary_layer(s, self.epsilon) if self.epsilon > 0.0 else sign(s)
         u_eq = -self.inv_CB * (self.drift(x) + v)
-        u_sw = -self.inv_CB * self.M * sw
+        u_sw = -self.inv_CB * (self.M * sw + self.linear_gain * s)
         return (u_eq + u_sw,), (s, self.phi, v, u_eq, u_sw)

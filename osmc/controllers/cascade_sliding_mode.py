@@ -1,0 +1,213 @@
+"""Sliding-mode control of a plant in the cascaded normal form 5.2 (eqs 5.5-5.7, 5.12-5.14).
+
+Generic over the plant: the plant-specific parts are
+
+- a :class:`~osmc.design.cascade.CascadeForm` (f1, f2, b, the Jacobians of f1 and, in
+  Case 1, ``e4_drift``) in cascade coordinates x = [x1; x2; x3; x4];
+- optionally a :class:`CascadeTransformation` from the plant's own state to x and from the
+  cascade control u back to the plant's input (e.g. the TORA's 5.18); without one the plant
+  state *is* x and the plant input *is* u.
+
+Two objects:
+
+- :class:`CascadeSlidingModeLaw`: the law alone on cascade coordinates,
+  ``law(x) -> (u, s, u_eq, u_sw, M)``; for composite controllers (the quadrotor builds its
+  own x from (x, y, theta, psi) and its thrust and calls this).
+- :class:`CascadeSlidingModeControl`: a :class:`~osmc.controllers.base.Controller` wrapping
+  the law and a transformation.
+
+The law (errors e1 = x1, e2 = x2, e3 = f1, e4 = J1 x2 + J2 f1 + J3 x4, Ji = df1/dxi):
+
+    Case 1: s = c1 e1 + c2 e2 + c3 e3 + e4,  s'_drift = c1 x2 + c2 f1 + c3 e4 + e4_drift(x),
+            J = J3;
+    Case 2: s = c1 e1 + c2 e2 + e3,  s'_drift = c1 x2 + c2 f1 + J1 x2 + J2 f1 + J3 x4 + J4 f2,
+            J = J4;
+    u_eq = -(J b)^-1 s'_drift                                                 (5.5, 5.12)
+    u_sw = -(J b)^-1 [M(x) sign(s) + lambda s]                                 (5.6, 5.13)
+    u = u_eq + u_sw,  M(x) = M_const + M_E ||E|| + M_xi ||xi(x)||              (5.7, 5.14)
+
+(E = (e1, e2, e3) in Case 1, (e1, e2) in Case 2; sign(s) componentwise, replaced by
+sat(s / epsilon) when the design has epsilon > 0.) Eq. 5.5 is garbled in the text; the
+equivalent control here is derived from s' = 0 along the nominal flow, which is what the
+text's s' = ... in 5.8 assumes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from osmc.controllers.base import Controller
+from osmc.design.cascade import CascadeForm, CascadeSMCDesign
+from osmc.signals import boundary_layer, sign
+
+__all__ = [
+    "CascadeSlidingModeControl",
+    "CascadeSlidingModeLaw",
+    "CascadeTransformation",
+    "solve_small",
+]
+
+
+def solve_small(A: Sequence[Sequence[float]], y: Sequence[float]) -> tuple[float, ...]:
+    """Solve A z = y for a small n x n matrix of Python floats (Gaussian elimination with
+    partial pivoting; closed forms for n = 1 and 2). Raises ZeroDivisionError when A is
+    singular."""
+    n = len(y)
+    if n == 1:
+        return (y[0] / A[0][0],)
+    if n == 2:
+        a, b = A[0]
+        c, d = A[1]
+        det = a * d - b * c
+        if det == 0.0:
+            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
+        return ((d * y[0] - b * y[1]) / det, (a * y[1] - c * y[0]) / det)
+    M = [[float(v) for v in row] + [float(y[i])] for i, row in enumerate(A)]
+    for k in range(n):
+        p = max(range(k, n), key=lambda i: abs(M[i][k]))
+        if M[p][k] == 0.0:
+            raise ZeroDivisionError("singular matrix in the cascade law")
+        M[k], M[p] = M[p], M[k]
+        for i in range(k + 1, n):
+            f = M[i][k] / M[k][k]
+            for j in range(k, n + 1):
+                M[i][j] -= f * M[k][j]
+    z = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        z[i] = (M[i][n] - sum(M[i][j] * z[j] for j in range(i + 1, n))) / M[i][i]
+    return tuple(z)
+
+
+class CascadeSlidingModeLaw:
+    """The cascaded-form sliding-mode law on cascade coordinates (no internal state).
+
+    Args:
+        design: the frozen result of :func:`~osmc.design.cascade.cascade_smc_design`.
+        form: the same :class:`~osmc.design.cascade.CascadeForm` the design checked.
+
+    Calling ``law(x)`` with the 4n cascade coordinates (Python floats) returns
+    ``(u, s, u_eq, u_sw, M)``: tuples of n floats for u, s, u_eq, u_sw and the float M(x).
+    """
+
+    def __init__(self, design: CascadeSMCDesign, form: CascadeForm) -> None:
+        if int(form.n) != design.n:
+            raise ValueError(f"form.n={form.n!r} does not match the design's n={design.n!r}")
+        self.form = form
+        self.n = design.n
+        self.case = design.case
+        self.c = tuple(float(v) for v in design.c)
+        self.M_const = float(design.M_const)
+        self.M_E = float(design.M_E)
+        self.M_xi = float(design.M_xi)
+        self.lam = float(design.lam)
+        self.epsilon = float(design.epsilon)
+
+    def __call__(
+        self, x: Sequence[float]
+    ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...], float]:
+        n, form = self.n, self.form
+        r = range(n)
+        x1, x2, x4 = x[:n], x[n : 2 * n], x[3 * n : 4 * n]
+        f1 = form.f1(x)
+        f2 = form.f2(x)
+        b = form.b(x)
+        J1, J2, J3, J4 = form.jacobians(x)
+        e4 = [sum(J1[i][j] * x2[j] + J2[i][j] * f1[j] + J3[i][j] * x4[j] for j in r) for i in r]
+        if self.case == 1:
+            c1, c2, c3 = self.c
+            s = [c1 * x1[i] + c2 * x2[i] + c3 * f1[i] + e4[i] for i in r]
+            d4 = form.e4_drift(x)
+            drift = [c1 * x2[i] + c2 * f1[i] + c3 * e4[i] + d4[i] for i in r]
+            J = J3
+            e_sq = sum(x1[i] ** 2 + x2[i] ** 2 + f1[i] ** 2 for i in r)
+        else:
+            c1, c2 = self.c
+            s = [c1 * x1[i] + c2 * x2[i] + f1[i] for i in r]
+            drift = [c1 * x2[i] + c2 * f1[i] + e4[i] + sum(J4[i][j] * f2[j] for j in r) for i in r]
+            J = J4
+            e_sq = sum(x1[i] ** 2 + x2[i] ** 2 for i in r)
+        Jb = [[sum(J[i][k] * b[k][j] for k in r) for j in r] for i in r]
+        M = self.M_const
+        if self.M_E != 0.0:
+            M += self.M_E * math.sqrt(e_sq)
+        if self.M_xi != 0.0:
+            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
+        eps = self.epsilon
+        sw = [boundary_layer(si, eps) if eps > 0.0 else sign(si) for si in s]
+        u_eq = solve_small(Jb, [-d for d in drift])
+        u_sw = solve_small(Jb, [-(M * sw[i] + self.lam * s[i]) for i in r])
+        u = tuple(u_eq[i] + u_sw[i] for i in r)
+        return u, tuple(s), u_eq, u_sw, M
+
+
+class CascadeTransformation:
+    """The plant-specific map between a plant's own coordinates and the cascade form.
+
+    Subclasses implement ``to_cascade(state) -> x`` (the 4n cascade coordinates, Python
+    floats) and ``to_plant_input(state, x, u) -> tuple`` (the plant's inputs from the
+    cascade control u, given the plant state and its cascade image). This base class is the
+    identity (the plant is already in cascade form and takes u directly).
+    """
+
+    def to_cascade(self, state: Sequence[float]) -> Sequence[float]:
+        return state
+
+    def to_plant_input(
+        self, state: Sequence[float], x: Sequence[float], u: Sequence[float]
+    ) -> tuple[float, ...]:
+        del state, x
+        return tuple(u)
+
+
+class CascadeSlidingModeControl(Controller):
+    """Controller: plant state -> cascade x -> law -> cascade u -> plant input.
+
+    Args:
+        design: the frozen cascade SMC design.
+        form: the cascade form the design checked.
+        transformation: the plant <-> cascade map (default: identity).
+        input_names: names of the plant inputs (default ``("u",)`` for n = 1, else
+            ``("u1", ..., "un")``).
+
+    Diagnostics: s, u_eq, u_sw (each n values, named with an index when n > 1), the
+    switching gain M, and the cascade control u (``u_cascade``; differs from the plant input
+    when the transformation maps it, e.g. the TORA's v).
+    """
+
+    def __init__(
+        self,
+        design: CascadeSMCDesign,
+        form: CascadeForm,
+        transformation: CascadeTransformation | None = None,
+        *,
+        input_names: Sequence[str] | None = None,
+    ) -> None:
+        self.law = CascadeSlidingModeLaw(design, form)
+        self.transformation = transformation or CascadeTransformation()
+        n = design.n
+        idx = [""] if n == 1 else [str(i + 1) for i in range(n)]
+        self.input_names = (
+            tuple(input_names) if input_names is not None else tuple(f"u{i}" for i in idx)
+        )
+        names = []
+        for stem in ("s", "u_eq", "u_sw"):
+            names += [f"{stem}{i}" for i in idx]
+        names.append("M")
+        names += [f"u_cascade{i}" for i in idx]
+        self.diagnostic_names = tuple(names)
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        del t0
+        x = self.transformation.to_cascade([float(v) for v in x0])
+        if len(x) != 4 * self.law.n:
+            raise ValueError(
+                f"x0 maps to {len(x)} cascade coordinates, the law needs {4 * self.law.n}"
+            )
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        del t
+        xc = self.transformation.to_cascade(x)
+        u, s, u_eq, u_sw, M = self.law(xc)
+        plant_u = self.transformation.to_plant_input(x, xc, u)
+        return tuple(plant_u), (*s, *u_eq, *u_sw, M, *u)

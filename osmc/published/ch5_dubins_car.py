@@ -1,0 +1,308 @@
+"""Chapter 5, the Dubins car (§5.3.3, l. 6949-7045): Table 5.5 and Figs 5.11-5.14.
+
+The example: the two-stage chained-form SMC of eqs 5.37-5.48 with the parameters of
+Table 5.5 on the car of eq. 5.36 (l = 1 m) from (x, y, theta, phi)(0) = (3, 1, 0, 0), for
+the 8 s the figures show. The text claims the car is stabilised (l. 6949-6966, §5.4).
+
+The extracted text holds the figures' axis tick labels but not their curves, so the only
+readings possible are the axis extents and the values the claim implies (every state at 0
+at t = 8 s). What the text does not give, and this module chooses:
+
+- the control period: 1 ms (zero-order hold of (v1, v2), RK4 with one 1 ms step);
+- epsilon of eq. 5.48: 0.01 (:data:`DEAD_ZONE`);
+- the law as printed (no regularisation of the negative powers) for the published run; the
+  corrected variant floors them (see :mod:`osmc.design.chained_form`).
+
+Finding: the claim does not hold for Table 5.5. With u1 = -1 held, the ideal sliding
+motion from x(0) needs 3.487 s to bring x2..x4 to zero (reaching s2 = 0 in 1/3 s, s1 = 0 at
+2.669 s, x4 = 0 at 3.487 s), more than Delta = 2 s; after the switch at t = 2 s the surfaces
+jump (s1 0.864, s2 1.621) and the second interval ends at T = 4 s with the ideal chained
+state (3, 0.157, -0.283, 0.170), far from zero. Stage 2 then has only x1(T) = 3 of travel
+(u1 = -k x1, the integral of |u1| is x1(T)), and its u2, switched by the sign of u1 and off
+in the dead zone, leaves the car at y = 0.065 m, theta = 0.18 rad, phi = 0.25 rad at 8 s.
+The sampled runs approach the ideal motion as the period shrinks (within M control_dt at
+1 ms and 0.1 ms), and the 10 ms and 1 ms runs, with epsilon from 0.001 to 0.1, all end
+with |x(8 s)| > 0.3: the failure is the design's, not the simulation's.
+
+Corrected variant ("single interval"): the remark after eq. 5.46 says the states converge
+within Delta "if Delta is large enough". Keeping every Table 5.5 gain and T = 4 s but not
+switching u1 inside the first stage (Delta = T, allowed since 3.487 s < 4 s) and flooring
+the negative powers for the 1 ms period, the car reaches the origin to within M control_dt.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from osmc.controllers.chained_form_sliding_mode import (
+    ChainedFormSlidingModeControl,
+    InChainedCoordinates,
+)
+from osmc.design.chained_form import (
+    ChainedFormSmcDesign,
+    chained_form_smc_design,
+    first_stage_convergence_time,
+    ideal_first_stage,
+    single_interval_design,
+)
+from osmc.published import Entry, judge_figure, judge_printed
+from osmc.rollout import Rollout
+from osmc.simulate import simulate
+from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
+
+__all__ = [
+    "CONTROL_DT",
+    "DEAD_ZONE",
+    "DURATION",
+    "PARAMETERS",
+    "TABLE_5_5",
+    "X0",
+    "corrected_design",
+    "entries",
+    "example_rollout",
+    "published_design",
+]
+
+# Table 5.5 (l. 6924-6932): Delta = 2, T = 4, p1 = 3, q1 = 5, p2 = 3, q2 = 5, c1 = 1,
+# c2 = 1, M = 3, k = 2.
+TABLE_5_5 = {
+    "switching_interval": 2.0,
+    "first_stage_duration": 4.0,
+    "p1": 3,
+    "q1": 5,
+    "p2": 3,
+    "q2": 5,
+    "c1": 1.0,
+    "c2": 1.0,
+    "switching_gain": 3.0,
+    "second_stage_gain": 2.0,
+}
+# Epsilon of eq. 5.48: "a small positive number" (l. 6947), not in Table 5.5: our choice.
+DEAD_ZONE = 0.01
+# (x, y, theta, phi)(0) = (3, 1, 0, 0) (m, m, rad, rad), l. 6956-6958.
+X0 = (3.0, 1.0, 0.0, 0.0)
+# l = 1 (l. 6953).
+PARAMETERS = DubinsCarParameters(wheelbase=1.0)
+# Not given: our control period (s).
+CONTROL_DT = 1e-3
+# The figures' time axes run to 8 s (l. 6985, 7006, 7044).
+DURATION = 8.0
+
+
+def published_design(control_dt: float | None = None) -> ChainedFormSmcDesign:
+    """Table 5.5 with our epsilon; ``control_dt=None`` is the law as printed (no floors)."""
+    return chained_form_smc_design(**TABLE_5_5, dead_zone=DEAD_ZONE, control_dt=control_dt)
+
+
+def corrected_design(control_dt: float = CONTROL_DT) -> ChainedFormSmcDesign:
+    """The single-interval variant: Table 5.5, Delta = T, floors for ``control_dt``."""
+    z0 = DubinsCarChainedTransform(PARAMETERS).to_chained(X0)
+    return single_interval_design(published_design(control_dt), z0)
+
+
+def example_rollout(
+    design: ChainedFormSmcDesign,
+    *,
+    control_dt: float = CONTROL_DT,
+    duration: float = DURATION,
+    x0=X0,
+) -> Rollout:
+    """The §5.3.3 closed loop on the car of eq. 5.36 (analytic backend)."""
+    transform = DubinsCarChainedTransform(PARAMETERS)
+    controller = InChainedCoordinates(ChainedFormSlidingModeControl(design), transform)
+    return simulate(DubinsCar(PARAMETERS), controller, x0, duration=duration, control_dt=control_dt)
+
+
+def _stage_switch_time(r: Rollout) -> float:
+    stage = r.signal("stage")
+    return float(r.t_control[int(np.argmax(stage == 2.0))])
+
+
+def entries() -> list[Entry]:
+    design = published_design()
+    transform = DubinsCarChainedTransform(PARAMETERS)
+    z0 = transform.to_chained(X0)
+    t_c = first_stage_convergence_time(design, z0)
+    ideal = ideal_first_stage(design, z0)
+    z_t = ideal[-1].z_end
+    r = example_rollout(design)
+    final = r.x[-1]
+    evidence = (
+        f"the ideal sliding motion with u1 = -1 needs {t_c:.4g} s > Delta = 2 s to zero "
+        f"x2..x4, and ends stage 1 at z(T) = ({z_t[0]:.4g}, {z_t[1]:.4g}, {z_t[2]:.4g}, "
+        f"{z_t[3]:.4g}), which the sampled law approaches as the period shrinks; stage 2 has "
+        "only x1(T) = 3 of travel (u1 = -k x1); 10 ms and 1 ms runs end alike"
+    )
+    src_fig11 = "Fig. 5.11, l. 6970-6986; claim l. 6949-6966"
+    out: list[Entry] = []
+
+    t_switch = _stage_switch_time(r)
+    out.append(
+        Entry(
+            key="table5.5.T.stage_switch",
+            printed=4.0,
+            ours=t_switch,
+            status="match" if judge_printed("4", t_switch) else "mismatch",
+            reason="first control instant of stage 2 in the 1 ms rollout (T of Table 5.5)",
+            source="Table 5.5, l. 6926",
+            unit="s",
+        )
+    )
+    out.append(
+        Entry(
+            key="sec5.3.2.first_interval_convergence_time",
+            printed=2.0,
+            ours=t_c,
+            status="thesis-error" if t_c > design.switching_interval else "match",
+            reason=(
+                "the two-stage design needs x2..x4 to converge within Delta (l. 6905-6909); "
+                "with Table 5.5 the ideal motion (s2 ramp at M = 3, then the finite-time "
+                "formulas below 5.40) takes "
+                + ("longer than" if t_c > design.switching_interval else "no longer than")
+                + " Delta = 2 s from x(0)"
+            ),
+            source="remark after eq. 5.46, l. 6905-6909; Table 5.5",
+            unit="s",
+        )
+    )
+    names = (("x", "m", 0.05), ("y", "m", 0.05), ("theta", "rad", 0.05), ("phi", "rad", 0.05))
+    for i, (name, unit, tol) in enumerate(names):
+        ok = judge_figure(0.0, final[i], abs_tol=tol)
+        out.append(
+            Entry(
+                key=f"fig5.11.{name}_final",
+                printed=0.0,
+                ours=float(final[i]),
+                status="figure-only" if ok else "thesis-error",
+                reason=(
+                    f"{name}(8 s); reading: stabilised to 0 (the text's claim), tolerance "
+                    f"{tol} {unit}; " + ("agrees" if ok else "does not converge: " + evidence)
+                ),
+                source=src_fig11,
+                unit=unit,
+            )
+        )
+    norm = float(np.linalg.norm(final))
+    out.append(
+        Entry(
+            key="fig5.11.final_norm",
+            printed=0.0,
+            ours=norm,
+            status="figure-only" if norm <= 0.05 else "thesis-error",
+            reason="|(x, y, theta, phi)(8 s)|; reading 0 (the claim), tolerance 0.05; " + evidence,
+            source=src_fig11,
+        )
+    )
+    end_xy = [float(final[0]), float(final[1])]
+    out.append(
+        Entry(
+            key="fig5.13.end_xy",
+            printed=[0.0, 0.0],
+            ours=end_xy,
+            status="figure-only" if math.hypot(*end_xy) <= 0.05 else "thesis-error",
+            reason="end of the x-y path at 8 s; reading: the origin, tolerance 0.05 m; " + evidence,
+            source="Fig. 5.13, l. 7010-7026",
+            unit="m",
+        )
+    )
+
+    v1_min = float(np.min(r.signal("v1")))
+    theta_t = float(r.x[round(4.0 / CONTROL_DT), 2])
+    out.append(
+        Entry(
+            key="fig5.12.v1_min",
+            printed=-6.0,
+            ours=v1_min,
+            status="figure-only",
+            reason=(
+                "reading: the v1 axis bottoms at -6 (tick labels 2, -2, -4, -6), which is "
+                "v1(T) = -k x1(T)/cos theta(T) "
+                "= -6 when theta(T) = 0 (stage 1 converged), tolerance 0.1; ours: "
+                f"theta(T) = {theta_t:.4g} rad, min v1 = {v1_min:.4g} m/s: "
+                + ("agrees" if judge_figure(-6.0, v1_min, abs_tol=0.1) else "disagrees")
+            ),
+            source="Fig. 5.12, l. 6988-7007",
+            unit="m/s",
+        )
+    )
+    v2_peak = float(np.max(np.abs(r.signal("v2"))))
+    out.append(
+        Entry(
+            key="fig5.12.v2_peak",
+            printed=10.0,
+            ours=v2_peak,
+            status="figure-only",
+            reason=(
+                "reading: the v2 axis spans +-10 (tick labels 10, -5, -10 survive in the "
+                "text), so the peak |v2| lies in (5, 10] if the axis was auto-scaled; ours "
+                + ("agrees" if 5.0 < v2_peak <= 10.0 else "lies outside that range")
+            ),
+            source="Fig. 5.12, l. 6988-7007",
+            unit="rad/s",
+        )
+    )
+    s_all = np.concatenate([r.signal("s1"), r.signal("s2")])
+    s_range = [float(np.min(s_all)), float(np.max(s_all))]
+    inside = s_range[0] >= -0.2 and s_range[1] <= 1.2
+    out.append(
+        Entry(
+            key="fig5.14.s_range",
+            printed=[-0.2, 1.2],
+            ours=s_range,
+            status="figure-only",
+            reason=(
+                "reading: the axis extent of Fig. 5.14 (both s1 and s2); by eqs 5.38-5.43 "
+                "with u1(0) = -1, s1(0) = x3 - c1 x4^(3/5) = -1 and s2(0) = -1, and the "
+                "surfaces jump at the u1 switches; ours "
+                + (
+                    "lies inside"
+                    if inside
+                    else "leaves the axis: the figure cannot show "
+                    "the printed law from the printed x(0)"
+                )
+            ),
+            source="Fig. 5.14, l. 7028-7045",
+        )
+    )
+
+    # The corrected variant (separately named keys).
+    fixed = corrected_design()
+    rc = example_rollout(fixed)
+    fixed_norm = float(np.linalg.norm(rc.x[-1]))
+    x1_t = float(rc.x[round(fixed.first_stage_duration / CONTROL_DT), 0])
+    band = fixed.switching_gain * CONTROL_DT + abs(x1_t) * math.exp(
+        -fixed.second_stage_gain * (DURATION - fixed.first_stage_duration)
+    )
+    out.append(
+        Entry(
+            key="fig5.11.single_interval.final_norm",
+            printed=0.0,
+            ours=fixed_norm,
+            status="figure-only",
+            reason=(
+                "corrected variant (Table 5.5 gains, Delta = T = 4 s, negative powers floored "
+                "for 1 ms): |x(8 s)|, reading 0 (the claim), tolerance M control_dt + "
+                f"|x1(T)| exp(-k (8 - T)) = {band:.3g}; "
+                + ("agrees" if fixed_norm <= band else "disagrees")
+            ),
+            source=src_fig11,
+        )
+    )
+    v2_fixed = float(np.max(np.abs(rc.signal("v2"))))
+    out.append(
+        Entry(
+            key="fig5.12.single_interval.v2_peak",
+            printed=10.0,
+            ours=v2_fixed,
+            status="figure-only",
+            reason=(
+                "corrected variant: peak |v2| against the +-10 axis of Fig. 5.12 (reading: in "
+                "(5, 10]); ours " + ("agrees" if 5.0 < v2_fixed <= 10.0 else "disagrees")
+            ),
+            source="Fig. 5.12, l. 6988-7007",
+            unit="rad/s",
+        )
+    )
+    return out

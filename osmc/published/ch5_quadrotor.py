@@ -1,0 +1,638 @@
+"""Chapter 5, quadrotor (§5.2.4, l. 6230-6600): Tables 5.3-5.4, eqs 5.27-5.33, Figs 5.6-5.9.
+
+One closed-loop run of the published controller (thrust PID 5.24-5.25, yaw SMC 5.28,
+cascaded SMC Case 1 after 5.31, Table 5.4) on the reduced model from the initial state of
+Table 5.3, for the 50 s the figures show.
+
+Figure readings. The reference text holds only the tick labels of Figs 5.6-5.9, not the
+curves. Each range entry reads the axis: with MATLAB's automatic limits the curve's
+extreme lies in the outermost tick interval (e.g. the z axis of Fig. 5.6 ends at 3 with
+ticks 1 m apart, so max z is read as 2.5 +- 0.5); final values are read as "ends on the
+target" with a quarter of the tick spacing. Where the reduced model's response lies
+outside a reading, the entry is a mismatch and says why.
+
+Choices: control period 1 ms (the sign laws chatter with an amplitude set by it, so force
+peaks depend on it; positions and angles do not, see the tests), RK4 with 1 ms substeps,
+initial velocities zero (Table 5.3 lists positions and angles only), C = 1 m
+(:mod:`osmc.systems.quadrotor`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+import scipy.signal
+
+from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
+from osmc.design.quadrotor_cascade import (
+    TABLE_5_4,
+    QuadrotorCascadeDesign,
+    quadrotor_cascade_design,
+)
+from osmc.metrics import settling_time
+from osmc.published import Entry
+from osmc.rollout import Rollout
+from osmc.simulate import simulate
+from osmc.systems.quadrotor import Quadrotor, QuadrotorParameters, inputs_to_rotor_forces
+
+__all__ = ["CONTROL_DT", "DURATION", "X0", "closed_loop", "entries", "observables"]
+
+# Table 5.3 (l. 6503-6510): x(0) = 2 m, y(0) = 1 m, z(0) = 0, theta = psi = phi = 0;
+# velocities are not listed and are taken zero.
+X0 = (2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+DURATION = 50.0  # s, the time axis of Figs 5.6-5.9 (l. 6560)
+CONTROL_DT = 1e-3  # s, this project's choice
+
+# Line of each figure's caption in the reference text.
+_FIG_LINES = {"5.6": 6576, "5.7": 6622, "5.8": 6662, "5.9": 6682}
+# Settling bands: 2 % of the initial offset from the target.
+_BAND = {"x": 0.04, "y": 0.02, "z": 0.06, "phi": math.radians(1.2)}
+
+
+@functools.lru_cache(maxsize=1)
+def closed_loop() -> tuple[QuadrotorCascadeDesign, Rollout]:
+    """The published design and its 50 s closed-loop rollout (deterministic; memoised)."""
+    params = QuadrotorParameters()
+    design = quadrotor_cascade_design(params, TABLE_5_4, X0)
+    rollout = simulate(
+        Quadrotor(params),
+        QuadrotorCascadeControl(design),
+        X0,
+        duration=DURATION,
+        control_dt=CONTROL_DT,
+        method="rk4",
+    )
+    return design, rollout
+
+
+def linear_altitude_step(design: QuadrotorCascadeDesign, t: np.ndarray) -> np.ndarray:
+    """z(t) of the altitude loop when u1 = u1d exactly (5.24 with the tilt compensated):
+    z'' = kz1 (z_d - z) + kz2 ∫(z_d - z) - kz3 z' - (K3/m) z', from rest at z = 0."""
+    th, p = design.thrust, design.params
+    num = [th.kp * th.reference, th.ki * th.reference]
+    den = [1.0, th.kd + p.drag_z / p.mass, th.kp, th.ki]
+    _, z = scipy.signal.step(scipy.signal.lti(num, den), T=t)
+    return z
+
+
+def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, float]:
+    """What Figs 5.6-5.9 and the text's claims show, from one rollout (SI, angles in deg)."""
+    t, X = rollout.t, rollout.x
+    tc = rollout.t_control
+    deg = np.degrees
+    obs: dict[str, float] = {}
+    for i, name in enumerate(("x", "y", "z")):
+        obs[f"{name}_final"] = float(X[-1, i])
+        obs[f"{name}_min"] = float(np.min(X[:, i]))
+        obs[f"{name}_max"] = float(np.max(X[:, i]))
+    obs["z_peak_time"] = float(t[np.argmax(X[:, 2])])
+    for i, name in ((3, "theta"), (4, "psi"), (5, "phi")):
+        obs[f"{name}_final_deg"] = float(deg(X[-1, i]))
+        obs[f"{name}_min_deg"] = float(deg(np.min(X[:, i])))
+        obs[f"{name}_max_deg"] = float(deg(np.max(X[:, i])))
+    targets = {"x": 0.0, "y": 0.0, "z": design.data.z_d, "phi": design.data.phi_d}
+    index = {"x": 0, "y": 1, "z": 2, "phi": 5}
+    for name, band in _BAND.items():
+        obs[f"{name}_settling"] = settling_time(
+            t, X[:, index[name]], band=band, final=targets[name]
+        )
+    after5 = t >= 5.0
+    obs["phi_dot_max_after_5s"] = float(np.max(np.abs(X[after5, 11])))
+    obs["phi_error_max_after_5s_deg"] = float(deg(np.max(np.abs(X[after5, 5] - design.data.phi_d))))
+    F = np.column_stack([rollout.signal(f"F{i}") for i in range(1, 5)])
+    for i in range(4):
+        obs[f"F{i + 1}_max"] = float(np.max(F[:, i]))
+        obs[f"F{i + 1}_min"] = float(np.min(F[:, i]))
+        obs[f"F{i + 1}_0"] = float(F[0, i])
+        obs[f"F{i + 1}_final_mean"] = float(np.mean(F[tc >= DURATION - 1.0, i]))
+    obs["F_min"] = float(np.min(F))
+    obs["F_min_time"] = float(tc[np.unravel_index(np.argmin(F), F.shape)[0]])
+    u1, u1d = rollout.signal("u1"), rollout.signal("u1_d")
+    for i in range(4):
+        obs[f"u{i + 1}_0"] = float(rollout.u[0, i])
+    obs["u1_min"] = float(np.min(u1))
+    obs["u1_final"] = float(u1[-1])
+    obs["u1_tracking_max"] = float(np.max(np.abs(u1 - u1d)))
+    obs["u1_rate_max"] = float(np.max(np.abs(np.diff(u1)) / np.diff(tc)))
+    tilt = np.cos(X[:-1, 3]) * np.cos(X[:-1, 4])
+    g = design.params.gravity
+    outside = np.nonzero(np.abs(u1 - g / tilt) > design.data.eta)[0]
+    obs["eta_time"] = float(tc[outside[-1] + 1]) if outside.size else float(tc[0])
+    obs["thrust_vertical_min"] = float(np.min(u1 * tilt))
+    s = np.column_stack([rollout.signal("s1"), rollout.signal("s2")])
+    obs["s_max_after_1s"] = float(np.max(np.abs(s[tc >= 1.0])))
+    obs["s_phi_max_after_1s"] = float(np.max(np.abs(rollout.signal("s_phi")[tc >= 1.0])))
+    return obs
+
+
+def _interval_entry(
+    key: str,
+    fig: str,
+    ours: float,
+    interval: tuple[float, float, str],
+    what: str,
+    *,
+    why_outside: str = "",
+    unit: str = "",
+) -> Entry:
+    """A figure reading as an interval: (lo, hi, kind) with kind '[]', '(]' or '[)' saying
+    which ends belong to it. ``printed`` is the midpoint; ours outside is a mismatch."""
+    lo, hi, kind = interval
+    above = ours > lo if kind[0] == "(" else ours >= lo
+    below = ours < hi if kind[1] == ")" else ours <= hi
+    inside = above and below
+    reading = f"{kind[0]}{lo:g}, {hi:g}{kind[1]}"
+    reason = f"{what}: read as {reading}; ours is " + ("inside" if inside else "outside")
+    if not inside and why_outside:
+        reason += f": {why_outside}"
+    return Entry(
+        key=key,
+        printed=0.5 * (lo + hi),
+        ours=float(ours),
+        status="figure-only" if inside else "mismatch",
+        reason=reason,
+        source=f"Fig. {fig}, l. {_FIG_LINES[fig]}",
+        unit=unit,
+    )
+
+
+def _design_entries(design: QuadrotorCascadeDesign) -> list[Entry]:
+    cd, b = design.cascade, design.bounds
+    M_needed = design.initial_required_gain
+    e1_limit = (design.data.M - design.data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
+    out = [
+        Entry(
+            key="table5.4.M",
+            printed=design.data.M,
+            ours=M_needed,
+            status="thesis-error",
+            reason=(
+                "the switching gain 5.6 the text defines, (c1 d1 + c2 d2) ||E1|| + beta3 d4 "
+                f"||x4|| + rho with d1 = k/(g - eta) = {b.d1:.4f}, d2 = {b.d2:.4f} (5.32-5.33), "
+                f"at the initial state of Table 5.3 (||E1|| = ||x1(0)|| = sqrt(5)/12.8): the "
+                f"printed constant M = 5 meets it only for ||E1|| <= {e1_limit:.4f}, so the "
+                "sufficient condition of Theorem 5.1 fails at t = 0 (the loop converges "
+                "anyway; the state-dependent variant is tested)"
+            ),
+            source="Table 5.4, l. 6519; eq. 5.6, l. 5925",
+        ),
+        Entry(
+            key="sec5.2.4.gamma_vs_lambda_left",
+            printed=None,
+            ours=[cd.gamma, cd.lambda_left],
+            status="match" if cd.text_condition else "mismatch",
+            reason=(
+                f"[gamma, lambda_left]: the text's condition gamma = max(d1, d2) < "
+                f"lambda_left(-A_n1) (l. 5905) with c = (20, 22, 8), eigenvalues "
+                f"{_fmt_eigs(cd.eigenvalues)} " + ("holds" if cd.text_condition else "fails")
+            ),
+            source="Table 5.4, l. 6518; l. 5905, l. 6484-6488",
+        ),
+        Entry(
+            key="sec5.2.4.lyapunov_ratio",
+            printed=cd.lambda_left,
+            ours=cd.lyapunov_margin,
+            status="thesis-error",
+            reason=(
+                "lambda_min(Q)/(2 lambda_max(P)) with Q = I, P A_n1 + A_n1' P = -I: the text "
+                "says it equals lambda_left(-A_n1) (l. 5993), true only for a normal matrix; "
+                f"for this companion A_n1 it is {cd.lyapunov_margin:.4f} < gamma = "
+                f"{cd.gamma:.4f}, so the proof's condition (5.11) "
+                + ("holds" if cd.lyapunov_condition else "does not hold")
+                + " for the quadrotor"
+            ),
+            source="eq. 5.11, l. 5985-5995; Table 5.4",
+        ),
+    ]
+    return out
+
+
+def _gain_slope(design: QuadrotorCascadeDesign) -> float:
+    b, (c1, c2, c3) = design.bounds, design.data.c
+    return c1 * b.d1 + c2 * b.d2 + c3 * (b.beta1 * b.d1 + b.beta2 * b.d2)
+
+
+def _fmt_eigs(eigs: np.ndarray) -> str:
+    vals = sorted({complex(round(v.real, 6), round(abs(v.imag), 6)) for v in eigs}, key=abs)
+    return ", ".join(f"{v.real:g}" + (f" +- {v.imag:g}i" if v.imag else "") for v in vals)
+
+
+def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    data, g = design.data, design.params.gravity
+    bound_530 = g - data.eta
+    yaw_pole = -design.yaw.c
+    slowest_cascade = float(np.max(design.cascade.eigenvalues.real))
+    phi_first = obs["phi_settling"] < min(obs["x_settling"], obs["y_settling"], obs["z_settling"])
+    return [
+        Entry(
+            key="eq5.27.u1_rate_max",
+            printed=data.k,
+            ours=obs["u1_rate_max"],
+            status="match" if obs["u1_rate_max"] <= data.k else "mismatch",
+            reason="max |u1'| over the run against the bound |u1'| <= k of 5.27 "
+            + ("(holds)" if obs["u1_rate_max"] <= data.k else "(violated)"),
+            source="eq. 5.27, l. 6366; Table 5.4",
+            unit="m/s^3",
+        ),
+        Entry(
+            key="eq5.30.thrust_vertical_min",
+            printed=bound_530,
+            ours=obs["thrust_vertical_min"],
+            status="match" if obs["thrust_vertical_min"] >= bound_530 else "mismatch",
+            reason="min over the run of u1 cos(theta) cos(psi) against g - eta of 5.30 (the "
+            "bound behind d1, d2 of 5.32-5.33) "
+            + ("(holds from t = 0)" if obs["thrust_vertical_min"] >= bound_530 else "(violated)"),
+            source="eq. 5.30, l. 6400; Table 5.4 (eta = 1)",
+            unit="m/s^2",
+        ),
+        Entry(
+            key="eq5.29.eta_time",
+            printed=None,
+            ours=obs["eta_time"],
+            status="match",
+            reason=f"|u1 - g/(cos theta cos psi)| <= eta = {data.eta:g} ('after some time', "
+            "5.29) holds from this time on",
+            source="eq. 5.29, l. 6394",
+            unit="s",
+        ),
+        Entry(
+            key="fig5.7.phi_settles_first",
+            printed=None,
+            ours=[obs[f"{n}_settling"] for n in ("phi", "x", "y", "z")],
+            status="match" if phi_first else "mismatch",
+            reason=(
+                "2 % settling times [phi, x, y, z] (s): the text says phi converges faster "
+                "than the other states (l. 6590); "
+                + (
+                    "it does"
+                    if phi_first
+                    else "x and y settle first: on its surface the yaw error decays as "
+                    f"exp({yaw_pole:g} t) (c_phi), on theirs the cascade errors as "
+                    f"exp({slowest_cascade:g} t) or faster (c of Table 5.4); only z (PID) is "
+                    "slower"
+                )
+            ),
+            source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6590",
+            unit="s",
+        ),
+        Entry(
+            key="fig5.7.phi_constant_after_5s",
+            printed=None,
+            ours=[obs["phi_dot_max_after_5s"], obs["phi_error_max_after_5s_deg"]],
+            status="match",
+            reason="[max |phi'| (rad/s), max |phi - phi_d| (deg)] for t >= 5 s: the text takes "
+            "phi time invariant after 5 s (l. 6592)",
+            source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6592",
+        ),
+        Entry(
+            key="fig5.9.u1_tracking",
+            printed=None,
+            ours=obs["u1_tracking_max"],
+            status="match",
+            reason="max |u1 - u1d|: 'u1 successfully tracks u1d with a small time delay' "
+            "(l. 6596); the rate bound k is never reached (eq5.27.u1_rate_max)",
+            source=f"Fig. 5.9, l. {_FIG_LINES['5.9']}; l. 6596",
+            unit="m/s^2",
+        ),
+    ]
+
+
+def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    z_lin = linear_altitude_step(design, np.linspace(0.0, DURATION, 50001))
+    z_d = design.data.z_d
+    z_peak = float(np.max(z_lin))
+    z_evidence = (
+        "with u1 = u1d, 5.24 and the Table 5.4 gains make z a linear PID loop whose step "
+        f"response peaks at {z_peak:.3f} m ({100 * (z_peak / z_d - 1):.0f} % overshoot), so "
+        f"a z axis ending at {z_d:g} m is not the response of 5.24 (ours peaks at "
+        f"{obs['z_max']:.3f} m at {obs['z_peak_time']:.2f} s)"
+    )
+    no_overshoot = "ours reaches the target without crossing it"
+    tilt = max(abs(obs["theta_min_deg"]), abs(obs["theta_max_deg"]))
+    big_tilt = (
+        "the reaching phase of the cascade law (s(0) = c1 x1(0), M = 5, sign law) tilts "
+        f"the body by up to {tilt:.1f} deg while x, y converge within "
+        f"{max(obs['x_settling'], obs['y_settling']):.1f} s"
+    )
+    # (key, figure, observable, (lo, hi, kind), what the reading says, evidence, unit)
+    # Final values: "ends on the target" to a quarter of the tick spacing.
+    rows = [
+        (
+            "fig5.6.x_final",
+            "5.6",
+            "x_final",
+            (-0.5, 0.5, "[]"),
+            "x(50 s), ends on 0 (ticks 2 m)",
+            "",
+            "m",
+        ),
+        (
+            "fig5.6.y_final",
+            "5.6",
+            "y_final",
+            (-0.25, 0.25, "[]"),
+            "y(50 s), ends on 0 (ticks 1 m)",
+            "",
+            "m",
+        ),
+        (
+            "fig5.6.z_final",
+            "5.6",
+            "z_final",
+            (z_d - 0.25, z_d + 0.25, "[]"),
+            "z(50 s), ends on z_d (ticks 1 m)",
+            "",
+            "m",
+        ),
+        (
+            "fig5.6.x_max",
+            "5.6",
+            "x_max",
+            (2.0, 4.0, "(]"),
+            "max x, axis [-2, 4] with ticks 2 m: the curve rises above x(0) = 2",
+            no_overshoot,
+            "m",
+        ),
+        (
+            "fig5.6.x_min",
+            "5.6",
+            "x_min",
+            (-2.0, 0.0, "[)"),
+            "min x, axis [-2, 4]: the curve goes below 0",
+            no_overshoot,
+            "m",
+        ),
+        (
+            "fig5.6.y_max",
+            "5.6",
+            "y_max",
+            (1.0, 2.0, "(]"),
+            "max y, axis [-1, 2] with ticks 1 m: the curve rises above y(0) = 1",
+            no_overshoot,
+            "m",
+        ),
+        (
+            "fig5.6.y_min",
+            "5.6",
+            "y_min",
+            (-1.0, 0.0, "[)"),
+            "min y, axis [-1, 2]: the curve goes below 0",
+            no_overshoot,
+            "m",
+        ),
+        (
+            "fig5.6.z_max",
+            "5.6",
+            "z_max",
+            (2.0, 3.0, "(]"),
+            "max z, axis [0, 3] with ticks 1 m",
+            z_evidence,
+            "m",
+        ),
+        (
+            "fig5.7.theta_min_deg",
+            "5.7",
+            "theta_min_deg",
+            (-4.0, -2.0, "[)"),
+            "min theta, axis [-4, 2] deg with ticks 2",
+            big_tilt,
+            "deg",
+        ),
+        (
+            "fig5.7.theta_max_deg",
+            "5.7",
+            "theta_max_deg",
+            (0.0, 2.0, "(]"),
+            "max theta, axis [-4, 2] deg",
+            big_tilt,
+            "deg",
+        ),
+        (
+            "fig5.7.psi_min_deg",
+            "5.7",
+            "psi_min_deg",
+            (-2.0, -1.0, "[)"),
+            "min psi, axis [-2, 1] deg with ticks 1",
+            big_tilt,
+            "deg",
+        ),
+        (
+            "fig5.7.psi_max_deg",
+            "5.7",
+            "psi_max_deg",
+            (0.0, 1.0, "(]"),
+            "max psi, axis [-2, 1] deg",
+            big_tilt,
+            "deg",
+        ),
+        (
+            "fig5.7.theta_final_deg",
+            "5.7",
+            "theta_final_deg",
+            (-0.5, 0.5, "[]"),
+            "theta(50 s), ends on 0 (ticks 2 deg)",
+            "",
+            "deg",
+        ),
+        (
+            "fig5.7.psi_final_deg",
+            "5.7",
+            "psi_final_deg",
+            (-0.25, 0.25, "[]"),
+            "psi(50 s), ends on 0 (ticks 1 deg)",
+            "",
+            "deg",
+        ),
+        (
+            "fig5.7.phi_final_deg",
+            "5.7",
+            "phi_final_deg",
+            (47.5, 72.5, "[]"),
+            "phi(50 s), ends on phi_d = 60 deg (ticks 50 deg)",
+            "",
+            "deg",
+        ),
+        (
+            "fig5.7.phi_max_deg",
+            "5.7",
+            "phi_max_deg",
+            (50.0, 100.0, "(]"),
+            "max phi, axis [0, 100] deg with ticks 50",
+            "",
+            "deg",
+        ),
+    ]
+    return [
+        _interval_entry(key, fig, obs[name], iv, what, why_outside=why, unit=unit)
+        for key, fig, name, iv, what, why, unit in rows
+    ]
+
+
+def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    p = design.params
+    chatter = (
+        "the sign laws 5.6 and 5.28 sampled at 1 ms chatter (u2, u3 by +-M, u4 by +-M_phi: "
+        f"+-{p.inertia_yaw * design.yaw.M / (4 * p.moment_factor):.3g} N per rotor from yaw "
+        "alone), so peaks depend on the control period; the reaching transient adds the rest"
+    )
+    # (axis, tick) per rotor: F1, F2 [0, 20] ticks 10; F3 [0, 10] ticks 5; F4 [-10, 10].
+    axes = {1: (0.0, 20.0, 10.0), 2: (0.0, 20.0, 10.0), 3: (0.0, 10.0, 5.0), 4: (-10.0, 10.0, 10.0)}
+    out = []
+    for i, (lo, hi, tick) in axes.items():
+        ax = f"axis [{lo:g}, {hi:g}] N with ticks {tick:g}"
+        out.append(
+            _interval_entry(
+                f"fig5.8.F{i}_max",
+                "5.8",
+                obs[f"F{i}_max"],
+                (hi - tick, hi, "(]"),
+                f"max F{i}, {ax}",
+                why_outside=chatter,
+                unit="N",
+            )
+        )
+        out.append(
+            _interval_entry(
+                f"fig5.8.F{i}_min",
+                "5.8",
+                obs[f"F{i}_min"],
+                (lo, lo + tick, "[)"),
+                f"min F{i}, {ax}",
+                why_outside=chatter,
+                unit="N",
+            )
+        )
+    # t = 0: fixed by the laws (u2, u3 at full switching gain), independent of control_dt.
+    # F_i(0) = a_i + b_i / C (inverse of 5.21): a from (u1, u2, u3), b from u4 at C = 1.
+    u0 = [obs[f"u{i}_0"] for i in range(1, 5)]
+    unit_c = dataclasses.replace(p, moment_factor=1.0)
+    a = inputs_to_rotor_forces([u0[0], u0[1], u0[2], 0.0], unit_c).tolist()
+    b = inputs_to_rotor_forces([0.0, 0.0, 0.0, u0[3]], unit_c).tolist()
+    c_lo, c_hi = _moment_factor_interval(a, b, [ax[:2] for ax in axes.values()])
+    ours0 = [obs[f"F{i}_0"] for i in range(1, 5)]
+    inside0 = all(lo <= f <= hi for f, (lo, hi, _) in zip(ours0, axes.values(), strict=True))
+    span = f"C in [{c_lo:.3g}, {c_hi:.3g}] m" if c_lo <= c_hi else "no C > 0"
+    f4_axis = -10.0
+    if a[3] + b[3] / p.moment_factor < f4_axis:
+        c_f4 = abs(b[3]) / (a[3] - f4_axis) if a[3] > f4_axis else math.inf
+        f4_note = (
+            f"; F4(0) = {a[3]:.3f} - {abs(b[3]):.3f}/C N is below the -10 N end of its axis "
+            f"for every C < {c_f4:.3g} m"
+        )
+    else:
+        f4_note = ""
+    out.append(
+        Entry(
+            key="fig5.8.F_t0",
+            printed=None,
+            ours=ours0,
+            status="figure-only" if inside0 else "mismatch",
+            reason=(
+                "[F1..F4](0) from 5.21 inverted at u(0) = ("
+                + ", ".join(f"{v:.6g}" for v in u0)
+                + ") (independent of the control period); F_i(0) = a_i + b_i / C, and "
+                + f"{span} would put all four inside their axes"
+                + f4_note
+            ),
+            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}; eq. 5.21",
+            unit="N",
+        )
+    )
+    out.append(
+        Entry(
+            key="fig5.8.F_min",
+            printed=-5.0,
+            ours=obs["F_min"],
+            status="figure-only" if obs["F_min"] >= -10.0 else "mismatch",
+            reason=(
+                f"min over rotors and time of F_i (at t = {obs['F_min_time']:.3f} s); Fig. 5.8 "
+                "shows F4 < 0 (axis [-10, 10] N: reading -5 +- 5); the reduced model allows "
+                "negative thrust, which a fixed-pitch rotor cannot give; " + chatter
+            ),
+            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
+            unit="N",
+        )
+    )
+    hover = p.mass * p.gravity / 4.0
+    finals = [obs[f"F{i}_final_mean"] for i in range(1, 5)]
+    ok = all(abs(f - hover) <= 0.25 for f in finals)
+    out.append(
+        Entry(
+            key="fig5.8.F_final_mean",
+            printed=hover,
+            ours=finals,
+            status="figure-only" if ok else "mismatch",
+            reason="mean of F1..F4 over the last second against the hover thrust m g / 4 "
+            "(tolerance 0.25 N); the yaw chatter averages out",
+            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
+            unit="N",
+        )
+    )
+    return out
+
+
+def _moment_factor_interval(
+    a: list[float], b: list[float], bounds: list[tuple[float, float]]
+) -> tuple[float, float]:
+    """The interval of C > 0 for which lo_i <= a_i + b_i / C <= hi_i for every i
+    (empty when lo > hi), via w = 1/C > 0."""
+    w_lo, w_hi = 0.0, math.inf
+    for ai, bi, (lo, hi) in zip(a, b, bounds, strict=True):
+        if bi == 0.0:
+            if not lo <= ai <= hi:
+                return math.inf, 0.0
+            continue
+        w1, w2 = (lo - ai) / bi, (hi - ai) / bi
+        w_lo, w_hi = max(w_lo, min(w1, w2)), min(w_hi, max(w1, w2))
+    if w_lo > w_hi or w_hi <= 0.0:
+        return math.inf, 0.0
+    return (1.0 / w_hi, 1.0 / w_lo if w_lo > 0.0 else math.inf)
+
+
+def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    g, p = design.params.gravity, design.params
+    t = np.linspace(0.0, DURATION, 50001)
+    z = linear_altitude_step(design, t)
+    z_dot = np.gradient(z, t)
+    u1d_lin = g + np.gradient(z_dot, t) + p.drag_z / p.mass * z_dot  # = PID + g (5.24)
+    dip = (
+        f"with u1 = u1d the PID loop's u1d = g + z'' + (K3/m) z' has its minimum "
+        f"{float(np.min(u1d_lin)):.3f} m/s^2; going below 8 needs a harder braking of z "
+        "than 5.24 with Table 5.4 gives"
+    )
+    rows = [
+        (
+            "fig5.9.u1_0",
+            obs["u1_0"],
+            (12.0, 13.0, "(]"),
+            "u1(0) = u1d(0) = kz1 z_d + g (l. 6364), axis [7, 13] with ticks 1",
+            "",
+        ),
+        ("fig5.9.u1_min", obs["u1_min"], (7.0, 8.0, "[)"), "min u1, axis [7, 13]", dip),
+        (
+            "fig5.9.u1_final",
+            obs["u1_final"],
+            (g - 0.25, g + 0.25, "[]"),
+            "u1(50 s), ends on the hover value g (ticks 1)",
+            "",
+        ),
+    ]
+    return [
+        _interval_entry(key, "5.9", ours, iv, what, why_outside=why, unit="m/s^2")
+        for key, ours, iv, what, why in rows
+    ]
+
+
+def entries() -> list[Entry]:
+    design, rollout = closed_loop()
+    obs = observables(design, rollout)
+    return (
+        _design_entries(design)
+        + _claim_entries(design, obs)
+        + _fig_5_6_and_5_7(design, obs)
+        + _fig_5_8(design, obs)
+        + _fig_5_9(design, obs)
+    )

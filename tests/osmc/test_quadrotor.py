@@ -1,0 +1,508 @@
+"""Quadrotor of §5.2.4: reduced model 5.20-5.23, rotor map 5.21, transformation 5.31, the
+thrust PID 5.24-5.25, the yaw SMC 5.28 and the composite controller (Figs 5.6-5.9)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.signal
+from scipy.spatial.transform import Rotation
+
+from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
+from osmc.controllers.rate_bounded_pid import RateBoundedPid, rate_bounded_pid_design
+from osmc.controllers.sliding_mode import LinearForm, SlidingModeControl
+from osmc.design.quadrotor_cascade import (
+    TABLE_5_4,
+    disturbance_bounds,
+    quadrotor_cascade_design,
+    required_switching_gain,
+)
+from osmc.published import ch5_quadrotor
+from osmc.simulate import simulate
+from osmc.systems.quadrotor import (
+    ROTOR_POSITIONS,
+    ROTOR_YAW_SIGNS,
+    Quadrotor,
+    QuadrotorCascadeForm,
+    QuadrotorParameters,
+    cascade_derivative,
+    cascade_disturbances,
+    cascade_drift,
+    from_cascade,
+    inputs_to_rotor_forces,
+    rotation_matrix,
+    rotor_forces_to_inputs,
+    thrust_direction,
+    to_cascade,
+)
+
+P = QuadrotorParameters()
+X0 = ch5_quadrotor.X0
+RNG_SEED = 20070601
+
+
+def _random_state(rng: np.random.Generator) -> np.ndarray:
+    s = rng.uniform(-1.0, 1.0, 12)
+    s[3:5] = rng.uniform(-1.2, 1.2, 2)  # inside (-pi/2, pi/2)
+    s[5] = rng.uniform(-math.pi, math.pi)
+    return s
+
+
+# ------------------------------------------------------------------------- the model
+def test_thrust_direction_is_body_z_of_zyx_euler_rotation():
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(20):
+        phi, theta, psi = rng.uniform(-1.5, 1.5, 3)
+        # Intrinsic z-y'-x'' = Rz(phi) Ry(theta) Rx(psi) (scipy's upper-case sequence).
+        R = Rotation.from_euler("ZYX", [phi, theta, psi]).as_matrix()
+        np.testing.assert_allclose(rotation_matrix(phi, theta, psi), R, atol=1e-14)
+        np.testing.assert_allclose(thrust_direction(phi, theta, psi), R[:, 2], atol=1e-14)
+
+
+def test_z_row_is_cos_theta_cos_psi_of_eq_5_22_not_the_cos_phi_of_5_20():
+    phi, theta, psi = 1.0, 0.2, 0.1
+    x = np.zeros(12)
+    x[3:6] = theta, psi, phi
+    x[8] = 0.4  # z'
+    u = np.array([12.0, 0.0, 0.0, 0.0])
+    zdd = Quadrotor().f(0.0, x, u, np.zeros(6))[8]
+    expected = 12.0 * math.cos(theta) * math.cos(psi) - P.gravity - P.drag_z * 0.4 / P.mass
+    assert zdd == pytest.approx(expected, abs=1e-13)
+    printed_520 = 12.0 * math.cos(phi) * math.cos(psi) - P.gravity - P.drag_z * 0.4 / P.mass
+    assert abs(zdd - printed_520) > 4.0  # the typo would change z'' by 4.5 m/s^2 here
+
+
+def test_translational_rows_are_thrust_along_body_z_minus_gravity_and_drag():
+    rng = np.random.default_rng(RNG_SEED + 1)
+    plant = Quadrotor()
+    drag = np.array([P.drag_x, P.drag_y, P.drag_z]) / P.mass
+    for _ in range(10):
+        x, u, d = _random_state(rng), rng.uniform(0.0, 15.0, 4), rng.normal(size=6)
+        R = Rotation.from_euler("ZYX", [x[5], x[3], x[4]]).as_matrix()
+        acc = u[0] * R[:, 2] - np.array([0.0, 0.0, P.gravity]) - drag * x[6:9] + d[:3]
+        xdot = plant.f(0.0, x, u, d)
+        np.testing.assert_allclose(xdot[:6], x[6:], atol=0)
+        np.testing.assert_allclose(xdot[6:9], acc, atol=1e-12)
+        ang = (
+            u[1:]
+            + d[3:]
+            - np.array(
+                [
+                    P.arm_length * P.drag_pitch / P.inertia_pitch * x[9],
+                    P.arm_length * P.drag_roll / P.inertia_roll * x[10],
+                    P.drag_yaw / P.inertia_yaw * x[11],
+                ]
+            )
+        )
+        np.testing.assert_allclose(xdot[9:], ang, atol=1e-12)
+
+
+def test_rotor_map_is_the_moments_of_four_thrusts_at_the_arm_positions():
+    rng = np.random.default_rng(RNG_SEED + 2)
+    for _ in range(10):
+        F = rng.uniform(-5.0, 20.0, 4)
+        torque = np.zeros(3)
+        for (px, py), sgn, Fi in zip(ROTOR_POSITIONS, ROTOR_YAW_SIGNS, F, strict=True):
+            r = P.arm_length * np.array([px, py, 0.0])
+            torque += np.cross(r, [0.0, 0.0, Fi])
+            torque[2] += sgn * P.moment_factor * Fi
+        expected = [
+            F.sum() / P.mass,
+            torque[1] / P.inertia_pitch,  # pitch theta about y
+            torque[0] / P.inertia_roll,  # roll psi about x
+            torque[2] / P.inertia_yaw,
+        ]
+        np.testing.assert_allclose(rotor_forces_to_inputs(F), expected, atol=1e-13)
+
+
+def test_rotor_map_round_trip_and_hover_forces():
+    rng = np.random.default_rng(RNG_SEED + 3)
+    for _ in range(10):
+        F = rng.uniform(-10.0, 20.0, 4)
+        np.testing.assert_allclose(inputs_to_rotor_forces(rotor_forces_to_inputs(F)), F, atol=1e-12)
+        u = rng.normal(size=4)
+        np.testing.assert_allclose(rotor_forces_to_inputs(inputs_to_rotor_forces(u)), u, atol=1e-13)
+    hover = inputs_to_rotor_forces(Quadrotor().hover_inputs())
+    np.testing.assert_allclose(hover, [P.mass * P.gravity / 4.0] * 4, atol=1e-13)
+
+
+def test_hover_is_an_equilibrium():
+    x = np.zeros(12)
+    x[:3], x[5] = (0.3, -1.0, 2.0), 0.7
+    xdot = Quadrotor().f(0.0, x, Quadrotor().hover_inputs(), np.zeros(6))
+    np.testing.assert_allclose(xdot, 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("theta", "psi", "bad"),
+    [(1.5, 0.0, None), (math.pi / 2, 0.0, "theta"), (0.0, -math.pi / 2, "psi"), (0.2, 2.0, "psi")],
+)
+def test_domain_violation_at_the_euler_singularity(theta, psi, bad):
+    x = np.zeros(12)
+    x[3], x[4] = theta, psi
+    why = Quadrotor().domain_violation(x)
+    assert (why is None) if bad is None else (bad in why)
+
+
+@pytest.mark.parametrize(("field", "value"), [("mass", 0.0), ("moment_factor", -1.0)])
+def test_parameters_refuse_nonpositive_constants(field, value):
+    with pytest.raises(ValueError, match=field):
+        QuadrotorParameters(**{field: value})
+
+
+def test_parameters_refuse_negative_drag():
+    with pytest.raises(ValueError, match="drag_yaw"):
+        QuadrotorParameters(drag_yaw=-0.1)
+
+
+# ----------------------------------------------------------------- cascade form (5.31)
+def test_cascade_transformation_round_trip():
+    rng = np.random.default_rng(RNG_SEED + 4)
+    for _ in range(10):
+        s, u1 = _random_state(rng), rng.uniform(5.0, 15.0)
+        back = from_cascade(to_cascade(s.tolist(), u1), u1, s[5])
+        np.testing.assert_allclose(back, s[[0, 1, 3, 4, 6, 7, 9, 10]], atol=1e-13)
+        xc = rng.normal(size=8)
+        again = to_cascade(_embed(from_cascade(xc.tolist(), u1, s[5]), s), u1)
+        np.testing.assert_allclose(again, xc, atol=1e-13)
+
+
+def _embed(part, s: np.ndarray) -> list[float]:
+    full = s.copy()
+    full[[0, 1, 3, 4, 6, 7, 9, 10]] = part
+    return full.tolist()
+
+
+def test_cascade_transformation_refuses_zero_thrust():
+    with pytest.raises(ValueError, match="u1"):
+        to_cascade([0.0] * 12, 0.0)
+
+
+def test_cascade_derivative_is_the_chain_rule_of_the_transformation():
+    """d/dt to_cascade(x(t), u1(t)) by central differences along (f(x, u), u1') equals
+    cascade_derivative, the phi' J x terms included."""
+    rng = np.random.default_rng(RNG_SEED + 5)
+    plant = Quadrotor()
+    for _ in range(10):
+        s, u = _random_state(rng), np.array([rng.uniform(6.0, 14.0), *rng.normal(size=3)])
+        u1_dot = rng.normal()
+        flow = plant.f(0.0, s, u, np.zeros(6))
+        h = 1e-6
+        fd = (
+            np.array(to_cascade((s + h * flow).tolist(), u[0] + h * u1_dot))
+            - np.array(to_cascade((s - h * flow).tolist(), u[0] - h * u1_dot))
+        ) / (2 * h)
+        np.testing.assert_allclose(cascade_derivative(s, u, u1_dot), fd, atol=1e-8)
+
+
+def test_cascade_derivative_is_the_book_form_when_the_yaw_rate_vanishes():
+    rng = np.random.default_rng(RNG_SEED + 6)
+    for _ in range(5):
+        s, u = _random_state(rng), np.array([rng.uniform(6.0, 14.0), *rng.normal(size=3)])
+        u1_dot = rng.normal()
+        xc = np.array(to_cascade(s.tolist(), u[0]))
+        f1, _ = cascade_drift(xc[4:6])
+        s0 = s.copy()
+        s0[11] = 0.0
+        d1, d2, d3 = cascade_disturbances(s0.tolist(), u[0], u1_dot)
+        book = np.concatenate([xc[2:4] + d1, np.asarray(f1) + d2, xc[6:8], u[1:3] + d3])
+        np.testing.assert_allclose(cascade_derivative(s0, u, u1_dot), book, atol=1e-14)
+        extra = cascade_derivative(s, u, u1_dot) - book
+        J = np.array([[0.0, -1.0], [1.0, 0.0]])
+        np.testing.assert_allclose(extra[:2], s[11] * J @ xc[:2], atol=1e-14)
+        np.testing.assert_allclose(extra[2:4], s[11] * J @ xc[2:4], atol=1e-14)
+
+
+def test_cascade_form_e4_drift_matches_finite_differences():
+    form = QuadrotorCascadeForm()
+    rng = np.random.default_rng(RNG_SEED + 7)
+    for _ in range(5):
+        x = rng.normal(size=8) * 0.5
+        flow = np.concatenate([x[2:4], form.f1(x.tolist()), x[6:8], [0.0, 0.0]])
+        h = 1e-6
+
+        def e4(z):
+            _, _, J, _ = form.jacobians(z.tolist())
+            return np.array(J) @ z[6:8]
+
+        fd = (e4(x + h * flow) - e4(x - h * flow)) / (2 * h)
+        np.testing.assert_allclose(form.e4_drift(x.tolist()), fd, atol=1e-8)
+
+
+def test_design_finds_case_1_and_the_true_sliding_eigenvalues():
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0)
+    assert d.cascade.case == 1
+    # Nominal: s^3 + 8 s^2 + 22 s + 20 = (s + 2)(s^2 + 6 s + 10).
+    np.testing.assert_allclose(
+        np.sort_complex(np.unique(np.round(d.cascade.eigenvalues, 9))), [-3 - 1j, -3 + 1j, -2]
+    )
+    # With the drag of d2, d3 (K1 = K2, K4 = K5): per axis x1' = x2, x2' = f - a x2,
+    # f' = w, w' = u - b w on s = c1 x1 + c2 x2 + c3 f + w = 0 (linearised, f = theta).
+    a = P.drag_x / P.mass
+    c1, c2, c3 = TABLE_5_4.c
+    A = np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [-c1, -c2, -c3]])
+    # w = -(c1 x1 + c2 x2 + c3 f) on the surface, so the drag b drops out.
+    expected = np.sort_complex(np.linalg.eigvals(A))
+    got = np.sort_complex(np.unique(np.round(d.cascade.actual_sliding_eigenvalues, 6)))
+    np.testing.assert_allclose(got, expected, atol=1e-5)
+
+
+def test_disturbance_bounds_of_eqs_5_32_to_5_34():
+    b = disturbance_bounds(P, TABLE_5_4)
+    assert b.d1 == pytest.approx(5.0 / 8.8, rel=1e-15)
+    assert b.d2 == pytest.approx(5.0 / 8.8 + 0.010 / 2.0, rel=1e-15)
+    assert b.d4 == pytest.approx(0.2 * 0.012 / 1.25, rel=1e-15)
+    with pytest.raises(ValueError, match="eta"):
+        disturbance_bounds(P, dataclasses.replace(TABLE_5_4, eta=10.0))
+
+
+def test_table_M_is_below_the_texts_switching_gain_at_the_initial_state():
+    """Pins table5.4.M: 5.6 with 5.32-5.33 needs M = (c1 d1 + c2 d2) sqrt(5)/12.8 + rho."""
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0)
+    d1, d2 = 5.0 / 8.8, 5.0 / 8.8 + 0.005
+    needed = (20.0 * d1 + 22.0 * d2) * math.sqrt(5.0) / 12.8 + 1.0
+    assert d.initial_required_gain == pytest.approx(needed, rel=1e-13)
+    assert needed > TABLE_5_4.M
+    xc = to_cascade(list(X0), 12.8)
+    assert required_switching_gain(d.bounds, TABLE_5_4.c, 1.0, xc) == pytest.approx(needed)
+
+
+def test_lyapunov_margin_of_the_sliding_matrix_is_below_gamma():
+    """Pins sec5.2.4.lyapunov_ratio: with Q = I the proof's bound 1/(2 lambda_max(P)) is
+    not lambda_left(-A_n1) = 2 (l. 5993) but 0.119, below gamma = 0.573."""
+    c1, c2, c3 = TABLE_5_4.c
+    A11 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-c1, -c2, -c3]])
+    Pm = scipy.linalg.solve_continuous_lyapunov(A11.T, -np.eye(3))
+    margin = 1.0 / (2.0 * np.max(np.linalg.eigvalsh(Pm)))
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0)
+    assert d.cascade.lyapunov_margin == pytest.approx(margin, rel=1e-9)
+    assert d.cascade.lambda_left == pytest.approx(2.0, rel=1e-12)
+    assert d.cascade.gamma > margin and d.cascade.text_condition
+
+
+# ------------------------------------------------------------------ thrust law 5.24-5.25
+def _thrust_law(**over) -> RateBoundedPid:
+    gains = dict(kp=1.0, ki=0.1, kd=1.0, rate_bound=5.0, k0=1.0, k1=5.0, epsilon=0.1)
+    gains.update(over)
+    design = rate_bounded_pid_design(**gains, reference=3.0, feedforward=9.8)
+    return RateBoundedPid(
+        design,
+        output_index=2,
+        rate_index=8,
+        n_states=12,
+        input_gain=lambda x: math.cos(x[3]) * math.cos(x[4]),
+        input_name="u1",
+    )
+
+
+def test_thrust_starts_at_its_desired_value():
+    law = _thrust_law()
+    x0 = [0.0] * 12
+    x0[3], x0[4] = 0.1, -0.2
+    law.reset(x0, 0.0)
+    (u1,), diag = law(0.0, x0)
+    assert u1 == pytest.approx((3.0 + 9.8) / (math.cos(0.1) * math.cos(0.2)), rel=1e-15)
+    assert diag[0] == u1 and diag[1] == 0.0  # u1d, u1' (no tracking error)
+
+
+def test_thrust_ramps_at_the_rate_bound_when_saturated():
+    law = _thrust_law()
+    law.reset([0.0] * 12, 0.0)  # u1(0) = 12.8
+    x = [0.0] * 12
+    x[2] = 3.0  # at the set point: u1d = g = 9.8, tracking error -3 -> sat = -1
+    h = 0.01
+    out = [law(k * h, x)[0][0] for k in range(1, 31)]
+    # First call (t = h) still holds u1(0) (its u1' was computed at the reset state, 0).
+    expected = [12.8] + [12.8 - 5.0 * k * h for k in range(1, 30)]
+    np.testing.assert_allclose(out, expected, atol=1e-12)
+
+
+def test_thrust_tracking_inside_the_band_follows_the_linear_rate_loop():
+    """Inside sat's band, e = u1d - u1 obeys e'' = -(k/eps)(k1 e' + k0 e) (5.25)."""
+    law = _thrust_law()
+    delta = 1e-3
+    x0 = [0.0] * 12
+    x0[2] = 3.0 - delta  # u1(0) = 9.8 + delta
+    law.reset(x0, 0.0)
+    x = [0.0] * 12
+    x[2] = 3.0
+    h, n = 1e-5, 2000
+    law(0.0, x0)
+    e = []
+    for k in range(1, n + 1):
+        (u1,), _ = law(k * h, x)
+        e.append(9.8 - u1)
+    # Continuous: state (∫e, e), e(0) = -delta, started at t = h (the first command after
+    # the tracking error appears is the held u1(0)); the law's forward Euler is O(h): on the
+    # fast mode lambda = -249.8/s its global error is below h |lambda| delta / (2 e).
+    kk, eps = 5.0, 0.1
+    A = np.array([[0.0, 1.0], [-kk * 1.0 / eps, -kk * 5.0 / eps]])
+    t = h * np.arange(n)
+    exact = np.array([(scipy.linalg.expm(A * tk) @ np.array([0.0, -delta]))[1] for tk in t])
+    assert np.max(np.abs(np.array(e) - exact)) <= h * 250.0 * delta / (2 * math.e)
+
+
+def test_rate_loop_poles_and_design_checks():
+    d = rate_bounded_pid_design(kp=1.0, ki=0.1, kd=1.0, rate_bound=5.0, k0=1.0, k1=5.0, epsilon=0.1)
+    disc = math.sqrt(250.0**2 - 4 * 50.0)
+    np.testing.assert_allclose(
+        np.sort(d.rate_loop_poles.real), [(-250.0 - disc) / 2, (-250.0 + disc) / 2], rtol=1e-12
+    )
+    with pytest.raises(ValueError, match="Hurwitz"):
+        rate_bounded_pid_design(kp=1.0, ki=2.0, kd=1.0, rate_bound=5, k0=1, k1=5, epsilon=0.1)
+    with pytest.raises(ValueError, match="epsilon"):
+        rate_bounded_pid_design(kp=1.0, ki=0.1, kd=1.0, rate_bound=5, k0=1, k1=5, epsilon=0.0)
+
+
+# ----------------------------------------------------------------------- yaw law 5.28
+def test_yaw_law_is_eq_5_28():
+    c, M, k = 1.0, 5.0, 0.1
+    law = SlidingModeControl(
+        C=(c, 1.0), CB=1.0, drift=LinearForm((0.0, c)), M=M, epsilon=0.0, linear_gain=k
+    )
+    rng = np.random.default_rng(RNG_SEED + 8)
+    law.reset((0.0, 0.0), 0.0)
+    for _ in range(10):
+        e, w = rng.normal(size=2)
+        s = c * e + w
+        (u4,), diag = law(0.0, (e, w))
+        assert u4 == pytest.approx(-c * w - M * math.copysign(1.0, s) - k * s, abs=1e-14)
+        assert diag[0] == pytest.approx(s, abs=1e-15)
+
+
+def test_linear_reaching_refuses_negative_gain():
+    with pytest.raises(ValueError, match="linear_gain must be >= 0"):
+        SlidingModeControl(
+            C=(1.0, 1.0), CB=1.0, drift=LinearForm((0.0, 1.0)), M=5.0, epsilon=0, linear_gain=-1
+        )
+
+
+# ----------------------------------------------------------------- composite controller
+def test_composite_control_at_the_initial_state():
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0)
+    ctrl = QuadrotorCascadeControl(d)
+    ctrl.reset(X0, 0.0)
+    u, diag = ctrl(0.0, list(X0))
+    # u1 = kz1 z_d + g; x1(0) = (2, -1)/12.8 at phi = 0, s = c1 x1, J = I:
+    s = (20.0 * 2.0 / 12.8, -20.0 / 12.8)
+    expected = (
+        12.8,
+        -(5.0 + 0.1 * s[0]),
+        -(-5.0 + 0.1 * s[1]),
+        5.0 + 0.1 * math.pi / 3.0,  # -c phi' - M sgn(-pi/3) - k (-pi/3)
+    )
+    np.testing.assert_allclose(u, expected, atol=1e-13)
+    names = ctrl.diagnostic_names
+    F = [diag[names.index(f"F{i}")] for i in range(1, 5)]
+    np.testing.assert_allclose(F, np.linalg.solve(P.mixer(), expected), atol=1e-12)
+    assert F[3] < 0.0  # negative rotor thrust from t = 0 (Fig. 5.8's F4 < 0)
+
+
+# ------------------------------------------------------------- closed loop (Figs 5.6-5.9)
+@pytest.fixture(scope="module")
+def published_run():
+    return ch5_quadrotor.closed_loop()
+
+
+def test_closed_loop_reaches_the_target(published_run):
+    design, r = published_run
+    xf = r.x[-1]
+    assert np.max(np.abs(xf[[0, 1]])) < 1e-4  # x, y (m)
+    assert np.max(np.abs(xf[[3, 4]])) < 1e-6  # theta, psi (rad)
+    assert xf[5] == pytest.approx(math.pi / 3.0, abs=1e-4)
+    # z converges on the slow PID pole (-0.111/s): z(50) - 3 follows the linear loop.
+    z_lin = ch5_quadrotor.linear_altitude_step(design, r.t)
+    assert xf[2] - 3.0 == pytest.approx(z_lin[-1] - 3.0, abs=2e-4)
+
+
+def test_altitude_is_the_linear_pid_loop_up_to_the_thrust_lag(published_run):
+    """z - z_lin is driven by the acceleration error (u1 - u1d) cos theta cos psi through
+    G(s) = s / (s^3 + (kz3 + K3/m) s^2 + kz1 s + kz2): |z - z_lin| <= ||g||_1 max|error|."""
+    design, r = published_run
+    t = r.t
+    X = r.x
+    err = (r.signal("u1") - r.signal("u1_d")) * np.cos(X[:-1, 3]) * np.cos(X[:-1, 4])
+    den = [1.0, 1.0 + P.drag_z / P.mass, 1.0, 0.1]
+    tt = np.linspace(0.0, 200.0, 200001)
+    _, g = scipy.signal.impulse(scipy.signal.lti([1.0, 0.0], den), T=tt)
+    l1 = float(np.sum(np.abs(g)) * (tt[1] - tt[0]))
+    bound = l1 * float(np.max(np.abs(err)))
+    gap = float(np.max(np.abs(X[:, 2] - ch5_quadrotor.linear_altitude_step(design, t))))
+    assert gap <= bound
+    assert float(np.max(X[:, 2])) > 3.8  # the 29 % PID overshoot that Fig. 5.6 lacks
+
+
+def test_rate_and_thrust_bounds_of_eqs_5_27_and_5_30_hold(published_run):
+    _, r = published_run
+    u1 = r.signal("u1")
+    assert np.max(np.abs(np.diff(u1))) / 1e-3 <= TABLE_5_4.k
+    assert np.max(np.abs(r.signal("u1_dot"))) <= TABLE_5_4.k
+    tilt = np.cos(r.x[:-1, 3]) * np.cos(r.x[:-1, 4])
+    assert np.min(u1 * tilt) >= P.gravity - TABLE_5_4.eta
+
+
+def test_sliding_variables_stay_in_the_sampled_chattering_band(published_run):
+    """After reaching, a sign law held over h = 1 ms moves s by at most (M + D) h per
+    interval, D < M the unmatched part of s' (the sliding condition), so |s| < 2 M h."""
+    _, r = published_run
+    tc = r.t_control
+    band = 2.0 * TABLE_5_4.M * 1e-3
+    for name in ("s1", "s2"):
+        assert np.max(np.abs(r.signal(name)[tc >= 1.0])) <= band
+    assert np.max(np.abs(r.signal("s_phi")[tc >= 1.0])) <= 2.0 * TABLE_5_4.M_phi * 1e-3
+
+
+def test_yaw_does_not_settle_before_x_and_y(published_run):
+    """Pins fig5.7.phi_settles_first: the text says phi converges faster than the other
+    states (l. 6590); the yaw surface decays as exp(-t) (c_phi = 1), the cascade's sliding
+    dynamics as exp(-2 t) or faster, and x, y settle first."""
+    design, r = published_run
+    obs = ch5_quadrotor.observables(design, r)
+    assert obs["phi_settling"] > max(obs["x_settling"], obs["y_settling"])
+    assert obs["phi_settling"] < obs["z_settling"]
+    assert -design.yaw.c > np.max(design.cascade.eigenvalues.real)
+    assert obs["phi_dot_max_after_5s"] < 0.02  # but phi is nearly constant after 5 s
+
+
+def test_rotor_forces_go_negative(published_run):
+    _, r = published_run
+    F = np.column_stack([r.signal(f"F{i}") for i in range(1, 5)])
+    assert np.min(F) < 0.0
+    np.testing.assert_allclose(F[::997], [inputs_to_rotor_forces(u) for u in r.u[::997]], atol=1e-9)
+    np.testing.assert_allclose(np.mean(F[-1000:], axis=0), P.mass * P.gravity / 4.0, atol=1e-3)
+
+
+def test_positions_and_angles_do_not_depend_on_the_control_period():
+    """10 s at 1 ms and at 0.5 ms: the tilt extremes agree (the force peaks do not)."""
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0)
+    runs = [
+        simulate(Quadrotor(), QuadrotorCascadeControl(d), X0, duration=10.0, control_dt=dt)
+        for dt in (1e-3, 5e-4)
+    ]
+    theta = [np.degrees(np.min(r.x[:, 3])) for r in runs]
+    assert theta[0] == pytest.approx(theta[1], abs=0.01)
+    assert np.max(np.abs(runs[0].x[::2][:, :3] - runs[1].x[::4][:, :3])) < 2e-3
+
+
+def test_state_dependent_gain_variant_starts_at_the_required_gain():
+    d = quadrotor_cascade_design(P, TABLE_5_4, X0, state_dependent_gain=True)
+    r = simulate(Quadrotor(), QuadrotorCascadeControl(d), X0, duration=8.0, control_dt=1e-3)
+    assert r.signal("M")[0] == pytest.approx(d.initial_required_gain, rel=1e-12)
+    assert np.max(np.abs(r.x[-1, :2])) < 1e-3
+
+
+def test_published_entries(published_run):
+    es = {e.key: e for e in ch5_quadrotor.entries()}
+    assert len(es) == len(ch5_quadrotor.entries())
+    assert es["table5.4.M"].status == "thesis-error"
+    assert es["fig5.6.z_max"].status == "mismatch"
+    assert es["fig5.6.z_final"].status == "figure-only"
+    assert es["eq5.27.u1_rate_max"].status == "match"
+    assert es["fig5.8.F_t0"].ours[3] == pytest.approx(
+        (2 * 12.8 + 6.25 * (-5.3125) - 6.25 * 5.15625 - 2.5 * (5 + 0.1 * math.pi / 3)) / 4,
+        abs=1e-12,
+    )
