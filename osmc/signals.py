@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["boundary_layer", "odd_power", "sat", "sign"]
+__all__ = ["boundary_layer", "odd_power", "real_power", "sat", "sign"]
 
 
 def sign(s: float) -> float:
@@ -51,3 +51,20 @@ def odd_power(x: float, p: int, q: int) -> float:
     if p % 2 == 0 or q % 2 == 0 or q <= 0 or p <= 0:
         raise ValueError(f"odd_power needs positive odd p and q, got p={p!r}, q={q!r}")
     return math.copysign(abs(x) ** (p / q), x)
+
+
+def real_power(x: float, num: int, den: int, floor: float = 0.0) -> float:
+    """The real value of x**(num/den) for an odd positive ``den`` and any integer ``num``:
+    sgn(x)**num * |x|**(num/den).
+
+    For ``num < 0`` the magnitude of a nonzero base is floored at ``floor`` (>= 0), and a
+    base of exactly zero gives 0.0 (the limit of every product it appears in along a
+    terminal sliding motion, §5.3). For ``num > 0`` the floor is ignored.
+    """
+    if num > 0:
+        v = abs(x) ** (num / den)
+    elif x == 0.0:
+        return 0.0
+    else:
+        v = max(abs(x), floor) ** (num / den)
+    return -v if (num % 2 == 1 and x < 0.0) else v

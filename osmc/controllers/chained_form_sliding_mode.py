@@ -24,8 +24,8 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from osmc.controllers.base import Controller
-from osmc.design.chained_form import ChainedFormSmcDesign, real_power
-from osmc.signals import odd_power, sign
+from osmc.design.chained_form import ChainedFormSmcDesign
+from osmc.signals import odd_power, real_power, sign
 
 __all__ = ["ChainedFormSlidingModeControl", "ChainedTransform", "InChainedCoordinates"]
 

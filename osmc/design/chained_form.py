@@ -57,7 +57,7 @@ import numpy as np
 import scipy.integrate
 
 from osmc.design.checks import check_positive
-from osmc.signals import odd_power
+from osmc.signals import odd_power, real_power
 
 __all__ = [
     "ChainedFormSmcDesign",
@@ -66,29 +66,11 @@ __all__ = [
     "first_stage_convergence_time",
     "ideal_first_stage",
     "ideal_interval",
-    "real_power",
     "single_interval_design",
     "surfaces",
     "terminal_floor",
     "terminal_time",
 ]
-
-
-def real_power(x: float, num: int, den: int, floor: float = 0.0) -> float:
-    """The real value of x**(num/den) for an odd positive ``den`` and any integer ``num``:
-    sgn(x)**num * |x|**(num/den).
-
-    For ``num < 0`` the magnitude of a nonzero base is floored at ``floor`` (>= 0), and a
-    base of exactly zero gives 0.0 (the convention of this module's docstring). For
-    ``num > 0`` the floor is ignored. Plain floats (hot path).
-    """
-    if num > 0:
-        v = abs(x) ** (num / den)
-    elif x == 0.0:
-        return 0.0
-    else:
-        v = max(abs(x), floor) ** (num / den)
-    return -v if (num % 2 == 1 and x < 0.0) else v
 
 
 def _check_odd_pair(name_p: str, p: int, name_q: str, q: int) -> None:

@@ -306,3 +306,13 @@ def test_dynamic_surface_stays_in_boundary_layer_under_bounded_noise():
     s = r.signal("s")
     assert s[0] == 0.0
     assert np.max(np.abs(s)) < 0.1
+
+
+def test_real_power_even_and_negative_exponents():
+    from osmc.signals import real_power
+
+    assert real_power(-32.0, 3, 5) == pytest.approx(-8.0, rel=1e-14)
+    assert real_power(-32.0, 2, 5) == pytest.approx(4.0, rel=1e-14)  # even numerator: positive
+    assert real_power(-32.0, -1, 5) == pytest.approx(-0.5, rel=1e-14)
+    assert real_power(0.0, -2, 5) == 0.0
+    assert real_power(1e-12, -1, 1, floor=1e-3) == pytest.approx(1e3, rel=1e-12)
