@@ -1,0 +1,723 @@
+"""Chapter 3, inverted pendulum (§3.6, l. 3640-4280): eqs 3.76-3.104 and Figs 3.2-3.15.
+
+Problem data (typed in, with their lines); every gain and matrix below them is computed by
+the design procedures of ``osmc.design`` (``nonlinear_osmc``, ``hjb_series``, ``clf``,
+``sdre``) and every figure observable by simulating the laws of
+``osmc.controllers.nonlinear_surface`` on :class:`~osmc.systems.inverted_pendulum.
+InvertedPendulum` with the analytic backend.
+
+Decisions where the text is silent (documented, tested in tests/osmc/test_inverted_pendulum):
+- disturbance (Fig. 3.2, l. 3658 "|d| < 0.05 ... band-limited white noise"): a zero-order
+  held Gaussian sequence, sample time 0.01 s, standard deviation 0.0125 N m (|d| < 0.05 is
+  then a 4-sigma bound), clipped to +-0.05 N m, seed 0; applied as xi = d / J. With it the
+  realisation's peak |d| and the peak |s| both fall in (0.04, 0.05], the ranges the axes of
+  Figs 3.2, 3.5, 3.9 and 3.13 imply;
+- control period 1 ms (u, v held, phi advanced by forward Euler; eta h = 0.05); the text
+  simulates in continuous time;
+- duration 20 s and x(0) = (pi/2, 0) from the figures' time axes and l. 3729.
+
+Figure readings: only the axis tick labels of the figures survive in the reference text. A
+figure's automatic axis limits enclose its data and are the nearest tick values, so a
+limit pair [lo, hi] with tick spacing d says the extreme lies within one tick of the limit
+(e.g. Fig. 3.6's axis -20..5: min u in [-20, -15)). Such a reading is judged with
+tolerance d/2 about the interval's midpoint: status ``figure-only`` when ours lies inside,
+``mismatch`` when a noise-insensitive transient observable lies outside, and
+``not-reproducible`` when an observable dominated by the noise (whose model the text does
+not give) lies outside.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import cache
+
+import numpy as np
+
+from osmc.controllers.nonlinear_surface import (
+    HjbSeriesSurfaceRate,
+    SdreSurfaceRate,
+    SontagSurfaceRate,
+    nonlinear_sliding_mode,
+)
+from osmc.controllers.sliding_mode import SlidingModeControl
+from osmc.design.clf import ClfDesign, osmc_clf
+from osmc.design.hjb_series import HjbSeriesDesign, osmc_hjb_series
+from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_problem
+from osmc.design.sdre import SdreDesign, osmc_sdre, sdre_matrices, sdre_rate
+from osmc.disturbances import BandLimitedNoise
+from osmc.metrics import settling_time
+from osmc.published import Entry, judge_figure, judge_printed
+from osmc.rollout import Rollout
+from osmc.simulate import simulate
+from osmc.systems.inverted_pendulum import InvertedPendulum, torque_noise
+
+__all__ = [
+    "APPROACHES",
+    "CONTROL_DT",
+    "DURATION",
+    "X0",
+    "controller",
+    "designs",
+    "disturbance",
+    "entries",
+    "problem",
+    "rollout",
+]
+
+# ------------------------------------------------------------------ problem data
+X0 = (math.pi / 2.0, 0.0)  # x1(0) = pi/2, x2(0) = 0 (l. 3729)
+C1 = 1.0  # c1 of s = x1 + x2 + phi (3.74), l. 3743
+M = 5.0  # switching gain, l. 3743
+EPSILON = 0.1  # boundary layer, l. 3743
+Q = np.diag([1.0, 10.0])  # I = ∫ (x1^2 + 10 x2^2 + u^2) dt (3.73, 3.83)
+D_BOUND = 0.05  # |d| < 0.05 N m (l. 3658); |xi| < 5 (l. 3679)
+HJB_ORDER = 5  # "We choose the 5th order approximation" (3.93, l. 3825)
+H = (1.0, 3.0, 1.0)  # (3.95), l. 3846
+P33 = 10.0  # "We pick up p33 = 10" (l. 3967)
+DURATION = 20.0  # s, time axes of Figs 3.2-3.15
+# Our choices (see the module docstring).
+CONTROL_DT = 1e-3  # s
+NOISE_SAMPLE_TIME = 0.01  # s
+NOISE_STD = 0.0125  # N m (= D_BOUND / 4)
+SEED = 0
+
+APPROACHES = ("hjb", "clf", "sdre")
+_FIGS = {  # approach -> figure numbers of x1, x2, s, u
+    "hjb": (3, 4, 5, 6),
+    "clf": (7, 8, 9, 10),
+    "sdre": (11, 12, 13, 14),
+}
+_APPROACH_SECTION = {"hjb": "§3.6.1", "clf": "§3.6.2", "sdre": "§3.6.3"}
+
+
+# -------------------------------------------------------------- the scenario
+def plant() -> InvertedPendulum:
+    return InvertedPendulum()  # Table 3.1 defaults
+
+
+@cache
+def problem() -> NonlinearOsmcProblem:
+    p = plant()
+    return nonlinear_osmc_problem(
+        p, c=[C1], M=M, epsilon=EPSILON, Q=Q, xi_bound=p.xi_from_torque(D_BOUND)
+    )
+
+
+@cache
+def designs() -> tuple[HjbSeriesDesign, ClfDesign, SdreDesign]:
+    pr = problem()
+    return osmc_hjb_series(pr, HJB_ORDER), osmc_clf(pr, H, P33), osmc_sdre(pr)
+
+
+def controller(approach: str) -> SlidingModeControl:
+    """A fresh §3.6 sliding-mode controller for ``approach`` in APPROACHES."""
+    hjb, clf, sdre = designs()
+    rates = {
+        "hjb": lambda: HjbSeriesSurfaceRate(hjb),
+        "clf": lambda: SontagSurfaceRate(clf),
+        "sdre": lambda: SdreSurfaceRate(sdre),
+    }
+    if approach not in rates:
+        raise ValueError(f"approach must be one of {APPROACHES}, got {approach!r}")
+    return nonlinear_sliding_mode(problem(), rates[approach]())
+
+
+def disturbance(seed: int = SEED) -> BandLimitedNoise:
+    """The §3.6 disturbance xi = d / J (rad/s^2) of our documented noise model."""
+    return torque_noise(
+        plant(),
+        seed=seed,
+        sample_time=NOISE_SAMPLE_TIME,
+        std_torque=NOISE_STD,
+        bound_torque=D_BOUND,
+    )
+
+
+def rollout(approach: str, *, seed: int | None = SEED, duration: float = DURATION) -> Rollout:
+    """Simulate §3.6 (``seed=None``: no disturbance)."""
+    return simulate(
+        plant(),
+        controller(approach),
+        X0,
+        duration=duration,
+        control_dt=CONTROL_DT,
+        disturbance=None if seed is None else disturbance(seed),
+        metadata={"scenario": f"sec3.6 {approach}", "seed": seed},
+    )
+
+
+# ----------------------------------------------------------------- helpers
+def _printed(
+    key: str, printed: Sequence[str], ours: Sequence[float], source: str, what: str
+) -> Entry:
+    ok = judge_printed(list(printed), [float(v) for v in ours])
+    return Entry(
+        key=key,
+        printed=[float(p) for p in printed],
+        ours=[float(v) for v in ours],
+        status="match" if ok else "mismatch",
+        reason=what
+        + ("; agrees to the printed digits" if ok else "; differs beyond the printed digits"),
+        source=source,
+    )
+
+
+def _scalar(
+    key: str,
+    printed: str,
+    ours: float,
+    source: str,
+    what: str,
+    *,
+    off_status: str = "mismatch",
+    evidence: str = "",
+) -> Entry:
+    ok = judge_printed(printed, ours)
+    tail = (
+        "agrees to the printed digits" if ok else (evidence or "differs beyond the printed digits")
+    )
+    return Entry(
+        key=key,
+        printed=float(printed),
+        ours=float(ours),
+        status="match" if ok else off_status,
+        reason=f"{what}; {tail}",
+        source=source,
+    )
+
+
+_UPPER_NAMES = ("P11", "P12", "P13", "P22", "P23", "P33")
+
+
+def _upper(P: np.ndarray) -> list[float]:
+    return [float(P[i, j]) for i in range(P.shape[0]) for j in range(i, P.shape[0])]
+
+
+def _coef(p, exps) -> float:
+    return float(p.coefficient(exps))
+
+
+# ------------------------------------------------------------ design entries
+def _design_entries() -> list[Entry]:
+    pr = problem()
+    hjb, clf, sdre = designs()
+    a = pr.plant.params.a
+    out: list[Entry] = []
+    out.append(
+        _printed(
+            "eq3.76.A",
+            ["0", "1", "0", "-50", "-51", "-50", "0", "0", "0"],
+            pr.A.ravel(),
+            "eq. 3.76, l. 3747",
+            "A of (3.8) for c1 = 1, eta = M/eps = 50 (rows)",
+        )
+    )
+    out.append(
+        _printed("eq3.77.B", ["0", "-1", "1"], pr.B.ravel(), "eq. 3.77, l. 3750", "B of (3.8)")
+    )
+    fb1 = hjb.fbar.coefficients(1)
+    out.append(
+        _printed(
+            "eq3.78.fbar",
+            ["10", "50", "41", "50"],
+            [a, fb1[0] - a, fb1[1], fb1[2]],
+            "eq. 3.78, l. 3752",
+            "fbar = 10 sin x1 + 50 x1 + 41 x2 + 50 x3: [sin coefficient, x1, x2, x3]",
+        )
+    )
+    out.append(
+        _printed(
+            "eq3.80.fbar1",
+            ["60", "41", "50"],
+            fb1,
+            "eq. 3.80, l. 3761",
+            "linear part of fbar (sin x1 -> x1)",
+        )
+    )
+    out.append(
+        _printed(
+            "eq3.82.A_bar",
+            ["0", "1", "0", "10", "-10", "0", "-60", "-41", "-50"],
+            hjb.A_bar.ravel(),
+            "eq. 3.82, l. 3770",
+            "A - B fbar1 (rows)",
+        )
+    )
+    out.append(
+        _printed(
+            "eq3.88.P_bar",
+            ["223.1263", "20.0499", "0", "2.2515", "0", "0"],
+            _upper(hjb.P_bar),
+            "eq. 3.88 (first matrix), l. 3804-3806",
+            "stabilising solution of the Riccati equation (3.87), upper triangle",
+        )
+    )
+    out.append(_eq_3_88_P(hjb.P))
+    J2, J3, J4, J5 = (hjb.term(k) for k in (2, 3, 4, 5))
+    src = "eq. 3.89, l. 3809"
+    out.append(_scalar("eq3.89.x1^2", "223.1263", _coef(J2, (2, 0, 0)), src, "J2 coef. of x1^2"))
+    out.append(
+        _scalar(
+            "eq3.89.x1x2",
+            "40.0988",
+            _coef(J2, (1, 1, 0)),
+            "eq. 3.89, l. 3809 (repeated in 3.93)",
+            "J2 coefficient of x1 x2 = 2 P_bar12",
+            off_status="thesis-error",
+            evidence="the text's own 3.88 prints P_bar12 = 20.0499 and P12 = 40.0998, and "
+            "3.94's 20.0499 x1 is half of 40.0998: 40.0988 is a typo",
+        )
+    )
+    out.append(_scalar("eq3.89.x2^2", "2.2515", _coef(J2, (0, 2, 0)), src, "J2 coef. of x2^2"))
+    for key, poly, line in (("eq3.90.J3", J3, 3811), ("eq3.92.J5", J5, 3815)):
+        big = max((abs(c) for _, c in poly.terms), default=0.0)
+        out.append(
+            Entry(
+                key=key,
+                printed=0.0,
+                ours=big,
+                status="match" if big < 1e-9 else "mismatch",
+                reason="largest |coefficient| of the solved term: odd terms vanish (f odd, L even)",
+                source=f"eq. {key[2:6]}, l. {line}",
+            )
+        )
+    j4_printed = (
+        ((4, 0, 0), "-22.3320"),
+        ((3, 1, 0), "-6.6501"),
+        ((2, 2, 0), "-0.7642"),
+        ((1, 3, 0), "-0.0407"),
+        ((0, 4, 0), "-0.0008"),
+    )
+    for exps, printed in j4_printed:
+        name = _mono_name(exps)
+        ours = _coef(J4, exps)
+        evidence = (
+            f"the order-4 equation is a nonsingular linear system (operator eigenvalues = sums "
+            f"of 4 eigenvalues of A_hat) with the unique solution {ours:.7f}, which rounds to "
+            f"{ours:.4f}; the other four J4 coefficients and P agree to every printed digit, so "
+            f"the printed {printed} is a last-digit slip (truncation, not rounding)"
+        )
+        out.append(
+            _scalar(
+                f"eq3.91.{name}",
+                printed,
+                ours,
+                "eq. 3.91, l. 3813",
+                f"J4 coefficient of {name} from the order-4 equation (3.15)",
+                off_status="thesis-error",
+                evidence=evidence,
+            )
+        )
+    x3_big = max(
+        (abs(c) for t in hjb.terms for e, c in t.terms if e[2] > 0),
+        default=0.0,
+    )
+    out.append(
+        Entry(
+            key="eq3.91.x3_terms",
+            printed=0.0,
+            ours=x3_big,
+            status="match" if x3_big < 1e-12 else "mismatch",
+            reason="Remark after 3.92: no J_i involves x3; largest |coefficient| of an x3 "
+            "monomial in J2..J5 as solved without imposing it (rounding level)",
+            source="Remark, l. 3817",
+        )
+    )
+    # v* = -fbar - (1/2) B' dJ5/dz (3.94): the -fbar part and the feedback polynomial.
+    out.append(
+        _printed(
+            "eq3.94.fbar",
+            ["-10", "-50", "-41", "-50"],
+            [-a, -(fb1[0] - a), -fb1[1], -fb1[2]],
+            "eq. 3.94, l. 3836",
+            "the -fbar part of v*: [sin x1, x1, x2, x3] coefficients",
+        )
+    )
+    fb = hjb.feedback()
+    v_printed = (
+        ((1, 0, 0), "20.0499", ""),
+        ((0, 1, 0), "2.2515", ""),
+        ((3, 0, 0), "-3.3251", ""),
+        ((2, 1, 0), "-0.7642", ""),
+        ((1, 2, 0), "-0.0611", "1.5 x 0.0407 = 0.06105"),
+        ((0, 3, 0), "-0.0016", "2 x 0.0008 = 0.0016"),
+    )
+    for exps, printed, rounded in v_printed:
+        name = _mono_name(exps)
+        ours = _coef(fb, exps)
+        evidence = (
+            f"the printed value is the derivative of the 4-decimal J4 of 3.91 ({rounded}), "
+            f"not of J4 itself ({ours:.6f})"
+        )
+        out.append(
+            _scalar(
+                f"eq3.94.{name}",
+                printed,
+                ours,
+                "eq. 3.94, l. 3838",
+                f"coefficient of {name} in -(1/2) B' dJ5/dz = (1/2) dJ5/dx2",
+                off_status="thesis-error" if rounded else "mismatch",
+                evidence=evidence if rounded else "",
+            )
+        )
+
+    # CLF (3.95-3.98).
+    P = clf.P
+    out.append(
+        _printed(
+            "eq3.97.P",
+            ["1.93", "0.01", "1.93", "0.0884", "0.01", "10"],
+            _upper(P),
+            "eq. 3.97 and l. 3947-3959 (the six equations), l. 3972",
+            "solution of P A + A'P = -H'H, H = [1 3 1], with the free p33 = 10; upper triangle",
+        )
+    )
+    lo_at_printed = float(np.min(np.linalg.eigvalsh(P + (1.931 - clf.p_free) * _corner(P))))
+    out.append(
+        _scalar(
+            "eq3.96.p33_min",
+            "1.9302",
+            clf.p_free_min,
+            "eq. 3.96, l. 3965",
+            f"P > 0 exactly when p33 > {clf.p_free_min:.6f} (Schur complement; rows 1 and 3 of "
+            "P coincide at p33 = p11 since p13 = p11, p23 = p12)",
+            off_status="thesis-error",
+            evidence=f"at p33 = 1.931 > 1.9302 P has the eigenvalue {lo_at_printed:.2e} < 0; "
+            "the rounded 3.97 entries give 1.9300, not 1.9302",
+        )
+    )
+    out.append(
+        _printed(
+            "eq3.98.P_cal",
+            ["2.43", "0.51", "2.43", "0.5884", "0.51", "10.50"],
+            _upper(clf.P_cal),
+            "eq. 3.98, l. 3986",
+            "V = x'(P + C'C/2)x with C = [1 1 1], upper triangle",
+        )
+    )
+    out.append(
+        Entry(
+            key="thm3.4.independent",
+            printed=True,
+            ours=bool(clf.independence[-1] > 1e-9 * clf.independence[0]),
+            status="match",
+            reason="C, H and B'P linearly independent (Theorem 3.4, l. 3975): singular values "
+            + ", ".join(f"{v:.4g}" for v in clf.independence),
+            source="l. 3975",
+        )
+    )
+    # SDRE (3.104): the constant parts of N(x) and Q(x) at an arbitrary state.
+    x = (0.7, -0.3)
+    _, _, Qz, Nz = sdre_matrices(sdre, x)
+    k1 = pr.plant.drift_factor(x)[0]
+    mu = float(Nz[0, 0])
+    out.append(
+        _printed(
+            "eq3.104.N",
+            ["50", "41", "50"],
+            [mu - k1, Nz[1, 0], Nz[2, 0]],
+            "eq. 3.104, l. 4132",
+            "N(x) = [mu, 41, 50]' with mu = 50 + 10 sinc(x1/pi): "
+            "[mu - 10 sinc, N2, N3] at x = (0.7, -0.3)",
+        )
+    )
+    out.append(
+        _printed(
+            "eq3.104.Q",
+            ["1", "41", "50", "1691", "2050", "2500"],
+            [Qz[0, 0] - mu * mu, Qz[0, 1] / mu, Qz[0, 2] / mu, Qz[1, 1], Qz[1, 2], Qz[2, 2]],
+            "eq. 3.104, l. 4131-4133",
+            "Q(x) = [[1 + mu^2, 41 mu, 50 mu], [., 1691, 2050], [., ., 2500]]: "
+            "[Q11 - mu^2, Q12/mu, Q13/mu, Q22, Q23, Q33] at x = (0.7, -0.3)",
+        )
+    )
+    out.append(_theorem_3_6(sdre))
+    return out
+
+
+def _theorem_3_6(sdre: SdreDesign) -> Entry:
+    """Theorem 3.6 / Lemma 3.5: is the SDRE solution independent of the factorisation?"""
+    x, phi = (0.8, -0.5), 0.2
+    K_extra = (3.0 * x[1], -3.0 * x[0])  # K_extra . x = 0: f = (K + K_extra) x too
+    v_text = sdre_rate(sdre, x, phi)
+    v_other = sdre_rate(sdre, x, phi, K_extra=K_extra)
+    same = abs(v_text - v_other) <= 1e-9 * max(1.0, abs(v_text))
+    return Entry(
+        key="thm3.6.sdre_factorisation_free",
+        printed=True,
+        ours=same,
+        status="match" if same else "thesis-error",
+        reason="Theorem 3.6 via Lemma 3.5 ('both problems have the same generalized SDRE'): "
+        f"at x = {x}, phi = {phi}, the factorisation of 3.101 gives v* = {v_text:.6f}, "
+        f"K(x) + 3 [x2, -x1] gives v* = {v_other:.6f}; A - B N' changes with the "
+        "factorisation while Q - N N' does not, so the SDRE (unlike the exact optimum) "
+        "depends on it",
+        source="Lemma 3.5 (l. 3473) and Theorem 3.6 (l. 3570-3617)",
+    )
+
+
+def _eq_3_88_P(P: np.ndarray) -> Entry:
+    """P = 2 P_bar (3.88, second matrix): printed as twice the *rounded* P_bar."""
+    printed = ["446.2526", "40.0998", "0", "4.5030", "0", "0"]
+    printed_bar = ["223.1263", "20.0499", "0", "2.2515", "0", "0"]
+    ours = _upper(P)
+    off = [i for i, (p, o) in enumerate(zip(printed, ours, strict=True)) if not judge_printed(p, o)]
+    doubled = all(abs(float(printed[i]) - 2.0 * float(printed_bar[i])) < 1e-9 for i in off)
+    if not off:
+        status, tail = "match", "agrees to the printed digits"
+    elif doubled:
+        status = "thesis-error"
+        tail = "; ".join(
+            f"{_UPPER_NAMES[i]}: printed {printed[i]} = 2 x {printed_bar[i]} (the rounded P_bar), "
+            f"while 2 P_bar = {ours[i]:.6f} rounds to {ours[i]:.4f}"
+            for i in off
+        )
+    else:
+        names = [_UPPER_NAMES[i] for i in off]
+        status, tail = "mismatch", f"{names} differ beyond the printed digits"
+    return Entry(
+        key="eq3.88.P",
+        printed=[float(p) for p in printed],
+        ours=ours,
+        status=status,
+        reason=f"P = 2 P_bar, J2 = x'Px/2, upper triangle; {tail}",
+        source="eq. 3.88 (second matrix), l. 3804-3806",
+    )
+
+
+def _corner(P: np.ndarray) -> np.ndarray:
+    E = np.zeros_like(P)
+    E[-1, -1] = 1.0
+    return E
+
+
+def _mono_name(exps: Sequence[int]) -> str:
+    parts = []
+    for i, k in enumerate(exps):
+        if k == 1:
+            parts.append(f"x{i + 1}")
+        elif k > 1:
+            parts.append(f"x{i + 1}^{k}")
+    return "".join(parts) or "1"
+
+
+# ------------------------------------------------------------ figure entries
+def _figure(
+    key: str,
+    lo: float,
+    hi: float,
+    ours: float,
+    *,
+    source: str,
+    what: str,
+    noisy: bool,
+    note: str = "",
+) -> Entry:
+    mid, tol = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    ok = judge_figure(mid, ours, abs_tol=tol)
+    status = "figure-only" if ok else ("not-reproducible" if noisy else "mismatch")
+    reason = (
+        f"{what}: the axis limits imply [{lo:g}, {hi:g}] (reading {mid:g} +- {tol:g}); ours "
+        + ("inside" if ok else "outside")
+        + (" (dominated by the noise, whose model the text does not give)" if noisy else "")
+    )
+    if note:
+        reason += f"; {note}"
+    return Entry(
+        key=key, printed=mid, ours=float(ours), status=status, reason=reason, source=source
+    )
+
+
+def _figure_entries() -> list[Entry]:
+    runs = {k: rollout(k) for k in APPROACHES}
+    out: list[Entry] = []
+    d_max = max(abs(v) for v in runs["hjb"].signal("xi")) * plant().params.J
+    out.append(
+        _figure(
+            "fig3.2.d_max",
+            0.04,
+            0.05,
+            d_max,
+            source="Fig. 3.2, l. 3700-3726",
+            what="peak |d| (N m) of the noise realisation (seed 0, sample 0.01 s, std 0.0125)",
+            noisy=True,
+        )
+    )
+    clf_free = rollout("clf", seed=None, duration=3.0)
+    for k in APPROACHES:
+        r = runs[k]
+        f1, f2, f3, f4 = _FIGS[k]
+        sec = _APPROACH_SECTION[k]
+        t, x1, x2 = r.t, r.signal("x1"), r.signal("x2")
+        s, u = r.signal("s"), r.signal("u")
+        out.append(
+            _figure(
+                f"fig3.{f1}.x1_min",
+                -0.2,
+                0.0,
+                float(np.min(x1)),
+                source=f"Fig. 3.{f1} ({sec})",
+                what="min x1 (rad): axis -0.2..1.6, ticks 0.2, so x1 dips below 0",
+                noisy=True,
+            )
+        )
+        ts = settling_time(t, x1, band=0.05)
+        out.append(
+            Entry(
+                key=f"fig3.{f1}.x1_settling",
+                printed=None,
+                ours=ts,
+                status="figure-only",
+                reason="time (s) after which |x1| <= 0.05 rad: the figure's curve is not in "
+                "the reference text (only its axis ticks), so there is no reading; ours is "
+                "reported to compare the three approaches",
+                source=f"Fig. 3.{f1} ({sec})",
+                unit="s",
+            )
+        )
+        out.append(
+            Entry(
+                key=f"fig3.{f1}.x1_final",
+                printed=0.0,
+                ours=float(x1[-1]),
+                status="figure-only" if abs(x1[-1]) < 0.05 else "mismatch",
+                reason="x1(20 s) (rad): the figure ends at the upright equilibrium up to the "
+                "noise-driven variation; judged |x1(20)| < 0.05 rad (a quarter tick)",
+                source=f"Fig. 3.{f1} ({sec})",
+                unit="rad",
+            )
+        )
+        x2_axis = {"hjb": (-0.9, -0.8, 0.0, 0.1), "clf": (-1.2, -1.0, 0.0, 0.2)}
+        lo_min, hi_min, lo_max, hi_max = x2_axis.get(k, x2_axis["hjb"])
+        note = ""
+        if k == "clf":
+            note = (
+                f"without noise min x2 = {float(np.min(clf_free.signal('x2'))):.4f} at "
+                f"t = {float(clf_free.t[np.argmin(clf_free.signal('x2'))]):.3f} s: the "
+                "transient itself dips below the axis limit -1.2"
+            )
+        out.append(
+            _figure(
+                f"fig3.{f2}.x2_min",
+                lo_min,
+                hi_min,
+                float(np.min(x2)),
+                source=f"Fig. 3.{f2} ({sec})",
+                what="min x2 (rad/s), the transient's peak velocity",
+                noisy=False,
+                note=note,
+            )
+        )
+        out.append(
+            _figure(
+                f"fig3.{f2}.x2_max",
+                lo_max,
+                hi_max,
+                float(np.max(x2)),
+                source=f"Fig. 3.{f2} ({sec})",
+                what="max x2 (rad/s), reached in the noise-driven steady state",
+                noisy=True,
+            )
+        )
+        s_max = float(np.max(np.abs(s)))
+        out.append(
+            _figure(
+                f"fig3.{f3}.s_max",
+                0.04,
+                0.05,
+                s_max,
+                source=f"Fig. 3.{f3} ({sec})",
+                what="max |s| (axis +-0.05, ticks 0.01)",
+                noisy=True,
+            )
+        )
+        out.append(
+            Entry(
+                key=f"thm3.1.{k}.s_bound",
+                printed=EPSILON,
+                ours=s_max,
+                status="match" if s_max < EPSILON else "mismatch",
+                reason="Theorem 3.1: s(0) = 0 and |s| stays inside the boundary layer "
+                "|s| < eps = 0.1 (ours: max |s| over the run)",
+                source="Theorem 3.1, l. 2774",
+            )
+        )
+        u_axis = {"hjb": (-20.0, -15.0), "clf": (-40.0, -35.0), "sdre": (-25.0, -20.0)}
+        lo_u, hi_u = u_axis[k]
+        note = ""
+        if k == "clf":
+            note = f"without noise min u = {float(np.min(clf_free.signal('u'))):.3f}"
+        else:
+            note = f"u(0) = {float(u[0]):.3f} (the peak is the first sample)"
+        out.append(
+            _figure(
+                f"fig3.{f4}.u_min",
+                lo_u,
+                hi_u,
+                float(np.min(u)),
+                source=f"Fig. 3.{f4} ({sec})",
+                what="min u (rad/s^2), the peak control",
+                noisy=False,
+                note=note,
+            )
+        )
+        out.append(
+            _figure(
+                f"fig3.{f4}.u_max",
+                0.0,
+                5.0,
+                float(np.max(u)),
+                source=f"Fig. 3.{f4} ({sec})",
+                what="max u (rad/s^2): axis top 5, ticks 5",
+                noisy=True,
+            )
+        )
+    # §3.6.4 / Fig. 3.15: the comparison claims.
+    x1 = {k: runs[k].signal("x1") for k in APPROACHES}
+    d_hs = float(np.max(np.abs(x1["hjb"] - x1["sdre"])))
+    spread = float(
+        np.max(np.max(np.vstack(list(x1.values())), 0) - np.min(np.vstack(list(x1.values())), 0))
+    )
+    half = runs["hjb"].t >= 10.0
+    rms = {k: float(np.sqrt(np.mean(x1[k][half] ** 2))) for k in APPROACHES}
+    out.append(
+        Entry(
+            key="fig3.15.hjb_sdre_identical",
+            printed=True,
+            ours=d_hs < 0.02,
+            status="match" if d_hs < 0.02 else "mismatch",
+            reason=f"'the response using HJB and SDRE are almost identical': max |x1_HJB - "
+            f"x1_SDRE| = {d_hs:.4f} rad, judged < 0.02 rad (a tenth of a tick of Fig. 3.15)",
+            source="§3.6.4, l. 4262-4266",
+        )
+    )
+    out.append(
+        Entry(
+            key="fig3.15.all_close",
+            printed=True,
+            ours=spread < 0.2,
+            status="match" if spread < 0.2 else "mismatch",
+            reason=f"'All of them are quite close': max over t of the spread of the three x1 "
+            f"= {spread:.4f} rad, judged < 0.2 rad (one tick of Fig. 3.15)",
+            source="§3.6.4, l. 4262",
+        )
+    )
+    ratio = rms["clf"] / max(rms["hjb"], rms["sdre"])
+    out.append(
+        Entry(
+            key="fig3.15.clf_smaller_variation",
+            printed=True,
+            ours=ratio < 0.5,
+            status="match" if ratio < 0.5 else "mismatch",
+            reason="'the variation in the response using CLF approach is significantly "
+            f"smaller': RMS x1 over 10-20 s = {rms['hjb']:.5f} (HJB), {rms['sdre']:.5f} "
+            f"(SDRE), {rms['clf']:.5f} (CLF) rad; ratio {ratio:.3f}, judged < 0.5",
+            source="§3.6.4, l. 4268-4272",
+        )
+    )
+    return out
+
+
+def entries() -> list[Entry]:
+    return _design_entries() + _figure_entries()

@@ -1,0 +1,221 @@
+"""§3.6: the inverted pendulum (3.70-3.72, Table 3.1), the transformed problem (3.74-3.79),
+the Chapter 3 law, and the closed-loop claims of Figs 3.2-3.15."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from osmc.controllers.nonlinear_surface import (
+    HjbSeriesSurfaceRate,
+    SdreSurfaceRate,
+    nonlinear_sliding_mode,
+)
+from osmc.design.polynomial import Polynomial
+from osmc.published import ch3_inverted_pendulum as ch3
+from osmc.simulate import simulate
+from osmc.systems.inverted_pendulum import InvertedPendulum, PendulumParameters
+
+
+# ------------------------------------------------------------------------ plant
+def test_table_3_1_gives_the_coefficients_of_eq_3_72():
+    p = PendulumParameters()
+    assert p.a == pytest.approx(10.0, rel=1e-15)  # m g l / J
+    assert p.b == pytest.approx(10.0, rel=1e-15)  # beta / J
+    plant = InvertedPendulum()
+    rng = np.random.default_rng(0)
+    for x1, x2, u, xi in rng.normal(size=(10, 4)):
+        dx = plant.f(0.0, np.array([x1, x2]), np.array([u]), np.array([xi]))
+        assert dx == pytest.approx([x2, 10 * math.sin(x1) - 10 * x2 + u + xi], rel=1e-14)
+        # (3.70): J omega' = m g l sin(theta) - beta omega + tau + d with tau = J u, d = J xi.
+        J = p.J
+        torque_balance = p.m * p.g * p.l * math.sin(x1) - p.beta * x2 + plant.torque(u) + J * xi
+        assert J * dx[1] == pytest.approx(torque_balance, rel=1e-13)
+    assert plant.f(0.0, np.zeros(2), np.zeros(1), np.zeros(1)) == pytest.approx([0.0, 0.0])
+
+
+def test_drift_factor_and_series_reproduce_the_drift():
+    plant = InvertedPendulum()
+    for x in [(0.0, 0.3), (1e-9, -1.0), (1e-5, 2.0), (1.2, -0.7), (-3.0, 0.1)]:
+        k1, k2 = plant.drift_factor(x)
+        assert k1 * x[0] + k2 * x[1] == pytest.approx(plant.drift(x), rel=1e-15, abs=1e-15)
+    assert plant.drift_factor((0.0, 0.0)) == (10.0, -10.0)  # sinc(0) = 1 (3.102)
+    series = plant.drift_series(7)
+    assert series.coefficient((3, 0)) == pytest.approx(-10 / 6)
+    assert series.coefficient((5, 0)) == pytest.approx(10 / 120)
+    for h in (0.2, 0.1):
+        x = (h, 0.5 * h)
+        assert abs(series(x) - plant.drift(x)) < 10 * h**9 / math.factorial(9) * 1.01
+
+
+def test_pendulum_refuses_bad_parameters():
+    with pytest.raises(ValueError, match="J must be > 0"):
+        PendulumParameters(J=0.0)
+    with pytest.raises(ValueError, match="beta must be >= 0"):
+        PendulumParameters(beta=-0.1)
+
+
+def test_disturbance_is_band_limited_torque_noise_in_xi_units():
+    noise = ch3.disturbance(0)
+    assert noise.sample_time == 0.01 and noise.bound == pytest.approx(5.0)  # 0.05 N m / J
+    d = noise.values(200_000)[:, 0] * 0.01
+    assert np.max(np.abs(d)) <= 0.05
+    assert np.std(d) == pytest.approx(0.0125, rel=0.01)  # std 0.0125 N m before clipping
+    assert ch3.disturbance(0)(3.0, [0, 0]) == noise(3.0, [0, 0])
+
+
+# --------------------------------------------------------- transformed problem
+def test_transformed_problem_is_eqs_3_76_to_3_79():
+    pr = ch3.problem()
+    assert pr.eta == pytest.approx(50.0)
+    assert pr.A == pytest.approx(np.array([[0, 1, 0], [-50, -51, -50], [0, 0, 0]]), abs=0)
+    assert pr.B[:, 0] == pytest.approx([0.0, -1.0, 1.0], abs=0)
+    z = (0.3, -0.2, 0.4)
+    fbar = 10 * math.sin(0.3) + 50 * 0.3 + 41 * -0.2 + 50 * 0.4  # (3.78)
+    assert pr.fbar(z) == pytest.approx(fbar, rel=1e-14)
+    assert pr.L(z) == pytest.approx(0.3**2 + 10 * 0.2**2)  # 3.79 (printed "x1 + 10 x2^2")
+    fs = pr.fbar_series(3)
+    assert fs.homogeneous(1) == Polynomial.linear([60.0, 41.0, 50.0])  # (3.80)
+
+
+def test_augmented_dynamics_are_linear_inside_the_layer():
+    """z' = A z + B v + e2 xi (3.7-3.8) whatever f is, under u = -(fbar + v) (3.6)."""
+    pr, plant = ch3.problem(), ch3.plant()
+    rng = np.random.default_rng(1)
+    for z, v, xi in zip(
+        rng.normal(size=(10, 3)), rng.normal(size=10), rng.normal(size=10), strict=True
+    ):
+        u = pr.control(z, v)
+        x_dot = plant.f(0.0, z[:2], np.array([u]), np.array([xi]))
+        z_dot = pr.A @ z + pr.B[:, 0] * v + np.array([0.0, xi, 0.0])
+        assert z_dot == pytest.approx([*x_dot, v], rel=1e-12, abs=1e-12)
+
+
+def test_sliding_mode_law_is_eq_3_75():
+    hjb, _, _ = ch3.designs()
+    rate = HjbSeriesSurfaceRate(hjb)
+    law = nonlinear_sliding_mode(ch3.problem(), rate)
+    rng = np.random.default_rng(2)
+    for x1, x2, dphi in rng.normal(size=(10, 3)) * [1.0, 1.0, 0.3]:
+        law.reset([x1, x2], 0.0)
+        phi = -(x1 + x2) + dphi  # a surface value inside and outside the layer
+        law.phi = phi
+        (u,), diag = law(0.0, [x1, x2])
+        s = x1 + x2 + phi
+        v = rate(0.0, (x1, x2), phi)
+        # (3.75) inside the layer; M sat(s/eps) outside (3.4).
+        switching = 50.0 * s if abs(s) <= 0.1 else 5.0 * math.copysign(1.0, s)
+        expected = -x2 - 10 * math.sin(x1) + 10 * x2 - v - switching
+        assert u == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        assert diag[0] == pytest.approx(s)
+    law.reset([1.0, 0.5])
+    assert law.phi == -1.5  # phi(0) = -c1 x1(0) - x2(0) (3.23)
+
+
+def test_hjb_plant_input_is_the_series_optimal_feedback():
+    """Inside the layer u = -(fbar + v*) = -(1/2) dJ5/dx2: the HJB OSMC gives the plant the
+    power-series optimal control of the original problem, whatever phi is."""
+    hjb, _, _ = ch3.designs()
+    rate, pr = HjbSeriesSurfaceRate(hjb), ch3.problem()
+    dJ_dx2 = hjb.value.diff(1)
+    for phi in (-2.0, 0.0, 1.0):
+        z = (0.7, -0.3, phi)
+        assert pr.control(z, rate(0.0, z[:2], phi)) == pytest.approx(-0.5 * dJ_dx2(z), rel=1e-12)
+
+
+# ------------------------------------------------------------------- closed loop
+def test_rk4_backend_agrees_with_the_accurate_reference():
+    kwargs = dict(duration=0.5, control_dt=ch3.CONTROL_DT, disturbance=ch3.disturbance(0))
+    a = simulate(ch3.plant(), ch3.controller("hjb"), ch3.X0, method="rk4", **kwargs)
+    b = simulate(ch3.plant(), ch3.controller("hjb"), ch3.X0, method="scipy", **kwargs)
+    assert np.abs(a.x - b.x).max() < 1e-9
+
+
+def test_first_control_samples_are_the_closed_forms_of_figs_3_6_and_3_14():
+    hjb, _, _ = ch3.designs()
+    x0 = ch3.X0
+    z0 = (*x0, -(x0[0] + x0[1]))
+    law = ch3.controller("hjb")
+    law.reset(list(x0))
+    assert law(0.0, list(x0))[0][0] == pytest.approx(-0.5 * hjb.value.diff(1)(z0), rel=1e-12)
+    assert law(0.0, list(x0))[0][0] == pytest.approx(-18.607, abs=5e-4)
+    law = ch3.controller("sdre")
+    law.reset(list(x0))
+    k1 = 10.0 / (math.pi / 2)  # 10 sinc(1/2)
+    p12 = k1 + math.sqrt(k1 * k1 + 1.0)
+    assert law(0.0, list(x0))[0][0] == pytest.approx(-p12 * math.pi / 2, rel=1e-12)
+    assert -25.0 <= -p12 * math.pi / 2 < -20.0  # Fig. 3.14's axis -25..5
+
+
+def test_clf_transient_dips_below_fig_3_8_axis_without_noise():
+    """Pins the Fig. 3.8 discrepancy: the noise-free min x2 is -1.2165 < -1.2 (axis limit),
+    while min u = -38.47 sits inside Fig. 3.10's [-40, -35)."""
+    r = ch3.rollout("clf", seed=None, duration=1.0)
+    assert float(np.min(r.signal("x2"))) == pytest.approx(-1.2165, abs=5e-4)
+    assert -40.0 <= float(np.min(r.signal("u"))) < -35.0
+
+
+def test_boundary_layer_is_invariant_under_the_noise_for_every_approach():
+    """Theorem 3.1: s(0) = 0 and |s| < eps with M = 5 >= sup |xi| = 5 (l. 3680)."""
+    for approach in ch3.APPROACHES:
+        r = ch3.rollout(approach, duration=4.0)
+        s = r.signal("s")
+        assert s[0] == 0.0
+        assert np.max(np.abs(s)) < ch3.EPSILON
+
+
+def test_care_solver_drives_the_same_closed_loop():
+    _, _, sdre = ch3.designs()
+    law = nonlinear_sliding_mode(ch3.problem(), SdreSurfaceRate(sdre, solver="care"))
+    a = simulate(ch3.plant(), law, ch3.X0, duration=0.05, control_dt=ch3.CONTROL_DT)
+    b = ch3.rollout("sdre", seed=None, duration=0.05)
+    assert np.abs(a.x - b.x).max() < 1e-9
+
+
+@pytest.fixture(scope="module")
+def published():
+    return {e.key: e for e in ch3.entries()}
+
+
+def test_published_figure_claims(published):
+    # §3.6.4: HJB ~ SDRE, all close, CLF steadier; Theorem 3.1 for each approach.
+    for key in (
+        "fig3.15.hjb_sdre_identical",
+        "fig3.15.all_close",
+        "fig3.15.clf_smaller_variation",
+        "thm3.1.hjb.s_bound",
+        "thm3.1.clf.s_bound",
+        "thm3.1.sdre.s_bound",
+    ):
+        assert published[key].status == "match", published[key].reason
+    # Transient readings consistent with the figures' axes ...
+    for key in (
+        "fig3.4.x2_min",
+        "fig3.6.u_min",
+        "fig3.10.u_min",
+        "fig3.12.x2_min",
+        "fig3.14.u_min",
+    ):
+        assert published[key].status == "figure-only", published[key].reason
+    # ... except Fig. 3.8 (pinned above).
+    assert published["fig3.8.x2_min"].status == "mismatch"
+    for approach_fig in (3, 7, 11):
+        e = published[f"fig3.{approach_fig}.x1_final"]
+        assert e.status == "figure-only" and abs(e.ours) < 0.05
+
+
+def test_published_design_numbers(published):
+    for key in ("eq3.88.P_bar", "eq3.97.P", "eq3.98.P_cal", "eq3.94.x1", "eq3.91.x1^3x2"):
+        assert published[key].status == "match", published[key].reason
+    for key in (
+        "eq3.88.P",
+        "eq3.89.x1x2",
+        "eq3.91.x1^4",
+        "eq3.94.x1x2^2",
+        "eq3.94.x2^3",
+        "eq3.96.p33_min",
+        "thm3.6.sdre_factorisation_free",
+    ):
+        assert published[key].status == "thesis-error", published[key].reason
