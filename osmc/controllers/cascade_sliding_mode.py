@@ -4,7 +4,8 @@ Generic over the plant: the plant-specific parts are
 
 - a :class:`~osmc.design.cascade.CascadeForm` (f1, f2, b, the Jacobians of f1 and, in
   Case 1, ``e4_drift``) in cascade coordinates x = [x1; x2; x3; x4];
-- optionally a :class:`CascadeTransformation` from the plant's own state to x and from the
+- optionally a :class:`~osmc.design.cascade.CascadeTransformation` (re-exported here) from
+  the plant's own state to x and from the
   cascade control u back to the plant's input (e.g. the TORA's 5.18); without one the plant
   state *is* x and the plant input *is* u.
 
@@ -38,7 +39,7 @@ import math
 from collections.abc import Sequence
 
 from osmc.controllers.base import Controller
-from osmc.design.cascade import CascadeForm, CascadeSMCDesign
+from osmc.design.cascade import CascadeForm, CascadeSMCDesign, CascadeTransformation
 from osmc.signals import boundary_layer, sign
 
 __all__ = [
@@ -139,25 +140,6 @@ class CascadeSlidingModeLaw:
         u_sw = solve_small(Jb, [-(M * sw[i] + self.lam * s[i]) for i in r])
         u = tuple(u_eq[i] + u_sw[i] for i in r)
         return u, tuple(s), u_eq, u_sw, M
-
-
-class CascadeTransformation:
-    """The plant-specific map between a plant's own coordinates and the cascade form.
-
-    Subclasses implement ``to_cascade(state) -> x`` (the 4n cascade coordinates, Python
-    floats) and ``to_plant_input(state, x, u) -> tuple`` (the plant's inputs from the
-    cascade control u, given the plant state and its cascade image). This base class is the
-    identity (the plant is already in cascade form and takes u directly).
-    """
-
-    def to_cascade(self, state: Sequence[float]) -> Sequence[float]:
-        return state
-
-    def to_plant_input(
-        self, state: Sequence[float], x: Sequence[float], u: Sequence[float]
-    ) -> tuple[float, ...]:
-        del state, x
-        return tuple(u)
 
 
 class CascadeSlidingModeControl(Controller):

@@ -76,6 +76,7 @@ from osmc.design.checks import check_positive
 __all__ = [
     "CascadeForm",
     "CascadeSMCDesign",
+    "CascadeTransformation",
     "DisturbanceBounds",
     "cascade_smc_design",
     "companion_from_poles",
@@ -150,6 +151,25 @@ class CascadeForm(ABC):
         raise NotImplementedError(
             f"{type(self).__name__} must implement xi(x) for a switching gain with d4 > 0"
         )
+
+
+class CascadeTransformation:
+    """The plant-specific map between a plant's own coordinates and the cascade form.
+
+    Subclasses implement ``to_cascade(state) -> x`` (the 4n cascade coordinates, Python
+    floats) and ``to_plant_input(state, x, u) -> tuple`` (the plant's inputs from the
+    cascade control u, given the plant state and its cascade image). This base class is the
+    identity (the plant is already in cascade form and takes u directly).
+    """
+
+    def to_cascade(self, state: Sequence[float]) -> Sequence[float]:
+        return state
+
+    def to_plant_input(
+        self, state: Sequence[float], x: Sequence[float], u: Sequence[float]
+    ) -> tuple[float, ...]:
+        del state, x
+        return tuple(u)
 
 
 def error_variables(form: CascadeForm, x: Sequence[float]) -> tuple[Vector, Vector, Vector, Vector]:
