@@ -1,0 +1,283 @@
+"""§2.5.3, double integrator: eq. 2.54, Table 2.1, Tables 2.2-2.3 and Figs 2.2-2.6 as
+computed by osmc.published.ch2_double_integrator, against closed forms and exact
+expectations, and the findings about the printed values pinned with their evidence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.linalg
+
+from osmc.design.lqr import lqr
+from osmc.published import ch2_double_integrator as di
+from osmc.published import judge_printed
+from osmc.simulate import simulate, zoh_matrices
+from osmc.systems.double_integrator import DoubleIntegrator
+
+PLANT = DoubleIntegrator()
+A, B, E = PLANT.matrices()
+
+
+@pytest.fixture(scope="module")
+def study():
+    return di.cost_study()  # 10 realisations x 4 controllers x 20 s at 1 ms (cached)
+
+
+@pytest.fixture(scope="module")
+def table():
+    entries = di.entries()
+    keys = [e.key for e in entries]
+    assert len(keys) == len(set(keys))
+    return {e.key: e for e in entries}
+
+
+# ------------------------------------------------------------------ designs
+def test_eq_2_54_gain_is_the_closed_form(table):
+    # Double integrator, Q = diag(q1, q2), R = 1: K = [sqrt(q1), sqrt(q2 + 2 sqrt(q1))].
+    K = di.designs().optimal.K[0]
+    assert K == pytest.approx([10.0, math.sqrt(120.0)], rel=1e-12)
+    assert table["eq2.54.k1"].status == "match" and table["eq2.54.k2"].status == "match"
+
+
+def test_table_2_1_entries_follow_the_stated_sign_convention(table):
+    assert table["table2.1.k.negated_phi"].status == "match"
+    assert judge_printed(["-10", "175.0455", "-186"], table["table2.1.k.negated_phi"].ours)
+    # In eq. 2.26's own convention k1, k2 flip sign; k3 = -M/eps agrees.
+    assert table["table2.1.k1"].ours == pytest.approx(10.0, rel=1e-9)
+    assert table["table2.1.k2"].ours == pytest.approx(10.0 * math.sqrt(1.2) - 186.0, rel=1e-9)
+    assert [table[f"table2.1.k{i}"].status for i in (1, 2, 3)] == [
+        "thesis-error",
+        "thesis-error",
+        "match",
+    ]
+    assert table["table2.1.c2"].status == "match"
+
+
+def test_table_2_1_M_does_not_follow_from_the_search(table):
+    d = di.designs()
+    assert d.search.at_bound and d.search.M == pytest.approx(di.SEARCH_M_BOUNDS[1])
+    assert d.search_with_control.M == pytest.approx(di.OSMC_M, rel=1e-6)
+    assert table["table2.1.M"].status == "thesis-error"
+    assert table["table2.1.M"].ours == pytest.approx(di.SEARCH_M_BOUNDS[1])
+
+
+# --------------------------------------------------------------- lock step
+def test_lockstep_matches_simulate():
+    laws = di.controllers()
+    runs = di.simulate_lockstep(
+        PLANT,
+        [laws[n] for n in di.CONTROLLERS],
+        di.X0,
+        duration=2.0,
+        control_dt=di.CONTROL_DT,
+        disturbances=[di.noise(3) for _ in di.CONTROLLERS],
+    )
+    for name, r in zip(di.CONTROLLERS, runs, strict=True):
+        ref = simulate(
+            PLANT,
+            di.controllers()[name],
+            di.X0,
+            duration=2.0,
+            control_dt=di.CONTROL_DT,
+            disturbance=di.noise(3),
+            method="exact",
+        )
+        # Same arithmetic up to the order of a 4-term sum: rounding only.
+        assert np.max(np.abs(r.x - ref.x)) <= 1e-11
+        assert np.max(np.abs(r.u - ref.u)) <= 1e-9
+        assert np.array_equal(r.d, ref.d)
+
+
+# ------------------------------------------------------------- the tables
+def test_osmc_is_the_optimal_control_inside_the_layer(study):
+    # Inside |s| <= eps the OSMC control is u = -(Chat + k) z = -K_lqr x for any phi.
+    for a, b in zip(study.I1["osmc"], study.I1["optimal"], strict=True):
+        assert a == pytest.approx(b, rel=1e-10)
+    for a, b in zip(study.I2["osmc"], study.I2["optimal"], strict=True):
+        assert a == pytest.approx(b, rel=1e-8)
+    assert max(study.noise_max) < di.NOISE_BOUND < di.OSMC_M  # Theorem 2.1's condition
+    s = study.figure["osmc"].signal("s")
+    # |s| <= max|xi| / (M/eps): s_{k+1} = (1 - h M/eps) s_k + h xi_k (CA = 0 here).
+    assert np.max(np.abs(s)) <= max(study.noise_max) / (di.OSMC_M / di.EPSILON) + 1e-12
+
+
+def _held_noise_expectation(name: str) -> tuple[float, float]:
+    """E[I1] - I1(noise-free), E[I2] - I2(noise-free) of a linear sampled loop under the
+    held Gaussian noise, exactly: the covariance of [w; xi] is propagated step by step
+    through the ZOH loop (xi re-drawn every NOISE_SAMPLE_TIME) and summed with the same
+    trapezoid/rectangle weights as osmc.metrics.quadratic_cost. Clipping at 15 = 4.7
+    sigma is ignored (it changes the variance by < 1e-5 relative)."""
+    h = di.CONTROL_DT
+    F, G, Gd = zoh_matrices(A, B, E, h)
+    d = di.designs()
+    if name in ("optimal", "osmc"):
+        L = d.optimal.K
+        Phi, Gam = F - G @ L, Gd
+    elif name == "smc":  # inside the layer: u = -(C A + (M/eps) C) x / CB
+        C = np.asarray(di.SMC_C)
+        L = ((C @ A + (di.SMC_M / di.EPSILON) * C) / di.SMC_C[1])[None, :]
+        Phi, Gam = F - G @ L, Gd
+    else:  # osmc_on_surface in z = [x; phi]: u = -(Chat + k') z / CB, phi+ = phi + h k'.z
+        o, kv = d.osmc, d.osmc_on_surface_k[None, :]
+        L = (o.system.C_hat + kv) / o.CB
+        Phi = np.zeros((3, 3))
+        Phi[:2, :2] = F
+        Phi[:2, :] -= G @ L
+        Phi[2, :] = np.array([0.0, 0.0, 1.0]) + h * kv[0]
+        Gam = np.vstack([Gd, [[0.0]]])
+    nw = Phi.shape[0]
+    T = np.eye(nw + 1)
+    T[:nw, :nw], T[:nw, nw:] = Phi, Gam
+    Qw = np.zeros((nw, nw))
+    Qw[:2, :2] = di.Q_2_53
+    m = round(di.NOISE_SAMPLE_TIME / h)
+    N = round(di.DURATION / h)
+    S = np.zeros((nw + 1, nw + 1))
+    q = np.empty(N + 1)
+    uu = np.empty(N)
+    for k in range(N):
+        if k % m == 0:  # a new independent sample: no correlation with the past
+            S[nw, :], S[:, nw] = 0.0, 0.0
+            S[nw, nw] = di.NOISE_STD**2
+        q[k] = np.trace(Qw @ S[:nw, :nw])
+        uu[k] = (L @ S[:nw, :nw] @ L.T)[0, 0]
+        S = T @ S @ T.T
+    q[N] = np.trace(Qw @ S[:nw, :nw])
+    k10 = round(di.I2_START / h)
+    trap = lambda v: h * (np.sum(v) - 0.5 * (v[0] + v[-1]))  # noqa: E731
+    return 0.5 * (trap(q) + h * np.sum(uu)), 0.5 * trap(q[k10:])
+
+
+@pytest.mark.parametrize("name", di.CONTROLLERS)
+def test_tables_agree_with_the_exact_held_noise_expectation(study, name):
+    e1, e2 = _held_noise_expectation(name)
+    free = study.noise_free[name]
+    checks = [("I2", e2 + di.i2(free))]
+    if name != "smc":  # the SMC is linear only after its reaching phase (I2's window)
+        checks.append(("I1", e1 + di.i1(free)))
+    for fn, expected in checks:
+        values = np.asarray(getattr(study, fn)[name])
+        sem = np.std(values, ddof=1) / math.sqrt(values.size)
+        # Ten fixed seeds: the mean lies within 3 standard errors of the expectation.
+        assert abs(values.mean() - expected) <= 3.0 * sem, (fn, values.mean(), expected, sem)
+
+
+def test_printed_I2_magnitudes_fit_the_10_to_20_s_window_with_intensity_near_0_1(study):
+    # White-noise limit, x1'' + a x1' + b x1 = xi: var x1 = W/(2ab), var x2 = W/(2a);
+    # I2 = 10 s x (1/2)(100 var x1 + 100 var x2).
+    def white(a, b):
+        return 10.0 * 0.5 * (100.0 / (2 * a * b) + 100.0 / (2 * a))
+
+    lqr_unit, smc_unit = white(math.sqrt(120.0), 10.0), white(152.0, 300.0)
+    assert di.white_noise_i2("optimal", 1.0) == pytest.approx(lqr_unit, rel=1e-10)
+    assert di.white_noise_i2("smc", 1.0) == pytest.approx(smc_unit, rel=1e-10)
+    assert di.white_noise_i2("osmc", 1.0) == pytest.approx(lqr_unit, rel=1e-9)
+    # The printed means imply W = 0.1027 (optimal) and 0.0977 (SMC): both near 0.1, our W.
+    assert di.noise(0).intensity == pytest.approx(0.1, rel=1e-12)
+    assert 2.577 / lqr_unit == pytest.approx(0.10265, abs=5e-5)
+    assert 0.1612 / smc_unit == pytest.approx(0.09769, abs=5e-5)
+    # The window [10, 20] s holds noise only; over [0, 20] s without the 1/2 the
+    # deterministic part alone would be x0'P x0 = 944.6 for the optimal control.
+    for name in ("optimal", "smc"):
+        assert di.i2(study.noise_free[name]) < 1e-5
+    P = lqr(A, B, di.Q_2_53, di.R_2_53).P
+    x0 = np.asarray(di.X0)
+    state_part = 2.0 * (
+        di.i1(study.noise_free["optimal"])
+        - 0.5 * float(np.sum(study.noise_free["optimal"].u[:, 0] ** 2) * di.CONTROL_DT)
+    )
+    assert state_part == pytest.approx(944.58, abs=0.01)
+    assert float(x0 @ P @ x0) > state_part  # the rest is the control term
+
+
+def test_printed_I1_of_optimal_and_osmc_is_below_the_finite_horizon_minimum(study, table):
+    d = di.designs()
+    P = lqr(A, B, di.Q_2_53, di.R_2_53).P
+    x0 = np.asarray(di.X0)
+    # The 20 s horizon loses exp(-2 * 1.005 * 20) of the infinite-horizon value.
+    assert d.finite_horizon_cost == pytest.approx(0.5 * float(x0 @ P @ x0), rel=1e-9)
+    for name in ("optimal", "osmc"):
+        printed = [float(v) for v in di._TABLE_2_2[name]]
+        assert max(printed) < d.finite_horizon_cost - 6.0
+        assert table[f"table2.2.{name}.mean"].status == "thesis-error"
+    # Our sampled noise-free optimal control pays slightly more than the minimum.
+    free = di.i1(study.noise_free["optimal"])
+    assert 0.0 < free - d.finite_horizon_cost < 1e-2
+
+
+def test_smc_noise_free_I1_exceeds_the_printed_mean(study, table):
+    # Continuous-time SMC of eq. 2.55, in closed form. Reaching phase (s = 2 x1 + x2 > eps):
+    # u = -2 x2 - 15, so x2 = -7.5 (1 - e^-2t), x1 = 3 - 7.5 t + 3.75 (1 - e^-2t),
+    # u = -15 e^-2t and s = 6 - 15 t, reaching s = eps at t_r = 5.9 / 15. Inside the layer
+    # the loop is linear (s' = -150 s keeps it there): the rest of the cost is
+    # (1/2) x(t_r)' Y x(t_r) with a Lyapunov equation (the tail beyond 20 s is e^-78).
+    t_r = (6.0 - di.EPSILON) / di.SMC_M
+
+    def x_reach(t):
+        e = math.exp(-2.0 * t)
+        return 3.0 - 7.5 * t + 3.75 * (1.0 - e), -7.5 * (1.0 - e), -15.0 * e
+
+    def integrand(t):
+        x1, x2, u = x_reach(t)
+        return 0.5 * (100.0 * x1 * x1 + 100.0 * x2 * x2 + u * u)
+
+    phase1 = scipy.integrate.quad(integrand, 0.0, t_r, epsabs=1e-12, epsrel=1e-13)[0]
+    C = np.asarray(di.SMC_C)
+    L = ((C @ A + (di.SMC_M / di.EPSILON) * C) / di.SMC_C[1])[None, :]
+    A_cl = A - B @ L
+    Y = scipy.linalg.solve_continuous_lyapunov(A_cl.T, -(di.Q_2_53 + L.T @ L))
+    xr = np.array(x_reach(t_r)[:2])
+    assert 2.0 * xr[0] + xr[1] == pytest.approx(di.EPSILON, abs=1e-12)
+    continuous = phase1 + 0.5 * float(xr @ Y @ xr)
+    # The sampled law converges at first order: Richardson from h and 2h.
+    h = di.CONTROL_DT
+    j_h = di.i1(study.noise_free["smc"])
+    r2 = simulate(PLANT, di.controllers()["smc"], di.X0, duration=di.DURATION, control_dt=2 * h)
+    j_2h = di.i1(r2)
+    assert (j_2h - continuous) / (j_h - continuous) == pytest.approx(2.0, rel=0.1)
+    assert 2.0 * j_h - j_2h == pytest.approx(continuous, abs=0.1 * abs(j_h - continuous))
+    assert continuous > 1.03 * 559.6  # printed mean (Table 2.2), and noise only adds
+    assert table["table2.2.smc.mean"].status == "mismatch"
+
+
+def test_claims_and_their_statuses(study, table):
+    m2 = {n: np.mean(study.I2[n]) for n in di.CONTROLLERS}
+    assert table["sec2.5.3.I2_osmc_over_optimal"].ours == pytest.approx(1.0, rel=1e-8)
+    assert table["sec2.5.3.I2_osmc_over_optimal"].status == "thesis-error"
+    assert table["table2.3.osmc.mean"].status == "thesis-error"
+    # The corrected variant achieves the robustness claim (I2 a few % of the optimal's).
+    assert m2["osmc_on_surface"] / m2["optimal"] < 0.0597
+    assert table["sec2.5.3.I1_optimal_best"].ours is True
+    assert table["sec2.5.3.I1_smc_worst"].ours is True
+    assert table["fig2.6.osmc_over_optimal_x1_spread_after_6s"].ours is False
+    assert table["fig2.6.smc_over_optimal_x1_spread_after_6s"].ours is True
+
+
+# ------------------------------------------------------------------ figures
+def test_figure_observables_against_closed_forms(study, table):
+    free = study.noise_free
+    # u(0): -K x0 = -30 (optimal, OSMC), -2 x2 - 15 sat(6/0.1) = -15 (SMC).
+    assert free["optimal"].u[0, 0] == pytest.approx(-30.0, rel=1e-12)
+    assert free["osmc"].u[0, 0] == pytest.approx(-30.0, rel=1e-12)
+    assert free["smc"].u[0, 0] == pytest.approx(-15.0, rel=1e-12)
+    # SMC reaching phase: s' = -15 from s(0) = 6 until |s| = eps: t = 5.9 / 15 s.
+    s = free["smc"].signal("s")
+    t_reach = free["smc"].t[int(np.argmax(np.abs(s) <= di.EPSILON))]
+    assert abs(t_reach - 5.9 / 15.0) <= di.CONTROL_DT
+    # Noise-free optimal x2: 3 l1 l2 (e^{l1 t} - e^{l2 t}) / (l2 - l1), peak at
+    # t* = ln(l2 / l1) / (l1 - l2); the sampled loop differs by O(h |l_fast|) ~ 1%.
+    l1, l2 = np.sort(np.roots([1.0, math.sqrt(120.0), 10.0]).real)[::-1]
+    t_star = math.log(l2 / l1) / (l1 - l2)
+    x2_peak = abs(3 * l1 * l2 * (math.exp(l1 * t_star) - math.exp(l2 * t_star)) / (l2 - l1))
+    got = float(np.max(np.abs(free["optimal"].signal("x2"))))
+    assert got == pytest.approx(x2_peak, rel=di.CONTROL_DT * abs(l2))
+    for key in ("fig2.4.s_bound", "fig2.5.s_bound", "fig2.2.noise_max"):
+        assert table[key].status == "match"
+    assert all(
+        table[k].status == "figure-only"
+        for k in table
+        if k.startswith("fig2.") and k.split(".")[-1] in ("x1_final", "x2_peak", "u_peak")
+    )
