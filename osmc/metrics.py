@@ -27,13 +27,18 @@ def quadratic_cost(
     Q: Sequence[Sequence[float]] | np.ndarray,
     R: Sequence[Sequence[float]] | np.ndarray | None = None,
     *,
+    t_start: float | None = None,
     t_end: float | None = None,
 ) -> float:
-    """∫ (x' Q x + u' R u) dt over the rollout (up to ``t_end``, s, when given).
+    """∫ (x' Q x + u' R u) dt over the rollout, from ``t_start`` to ``t_end`` (s) when given.
 
-    I1 of eq. 2.56 is ``quadratic_cost(r, diag(100, 100), [[1]])``; I2 of eq. 2.57 is
-    ``quadratic_cost(r, diag(100, 100))`` (no 1/2 factor: the dissertation's I1, I2 have
-    none, unlike the design cost 2.53).
+    Both ends must be sample times of the rollout (to 1e-9 s) or beyond its span. I1 of
+    eq. 2.56 is ``0.5 * quadratic_cost(r, diag(100, 100), [[1]], t_end=20)`` and I2 of
+    eq. 2.57 is ``0.5 * quadratic_cost(r, diag(100, 100), t_start=10, t_end=20)`` (the
+    printed magnitudes fix the factor 1/2 and I2's window, see
+    ``osmc.published.ch2_double_integrator``). A window starting late is computed on its
+    own samples, not as a difference of two costs from t = 0 (which would lose a small
+    late cost to cancellation).
     """
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     n = rollout.x.shape[1]
@@ -41,8 +46,15 @@ def quadratic_cost(
         raise ValueError(f"Q must be ({n}, {n}) for states {rollout.state_names}, got {Q.shape}")
     t, x, u = rollout.t, rollout.x, rollout.u
     if t_end is not None:
-        keep = int(np.searchsorted(t, t_end + 1e-12, side="right"))
+        keep = int(np.searchsorted(t, t_end + 1e-9, side="right"))
         t, x, u = t[:keep], x[:keep], u[: keep - 1]
+    if t_start is not None:
+        first = int(np.searchsorted(t, t_start - 1e-9, side="left"))
+        if first >= t.shape[0] - 1:
+            raise ValueError(f"t_start={t_start!r} s leaves no interval before {t[-1]!r} s")
+        if first > 0 and abs(t[first] - t_start) > 1e-9:
+            raise ValueError(f"t_start={t_start!r} s is not a sample time of the rollout")
+        t, x, u = t[first:], x[first:], u[first:]
     h = np.diff(t)
     qx = np.einsum("ki,ij,kj->k", x, Q, x)
     cost = float(np.sum(0.5 * (qx[:-1] + qx[1:]) * h))

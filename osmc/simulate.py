@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from operator import mul
 from typing import Any
 
 import numpy as np
@@ -70,59 +71,61 @@ def zoh_matrices(
     return phi[:n, :n], phi[:n, n : n + m], phi[:n, n + m :]
 
 
-def _rk4_stepper(
-    plant: ContinuousPlant, h: float, substeps: int
-) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+Stepper = Callable[[float, list[float], Sequence[float], Sequence[float]], list[float]]
+
+
+def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
     f = plant.f
 
-    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        x, ua, da = np.array(xl), np.array(u, dtype=float), np.array(d, dtype=float)
         for i in range(substeps):
             ti = t + i * h
-            k1 = f(ti, x, u, d)
-            k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1, u, d)
-            k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2, u, d)
-            k4 = f(ti + h, x + h * k3, u, d)
+            k1 = f(ti, x, ua, da)
+            k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1, ua, da)
+            k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2, ua, da)
+            k4 = f(ti + h, x + h * k3, ua, da)
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return x
+        return x.tolist()
 
     return advance
 
 
-def _scipy_stepper(
-    plant: ContinuousPlant, control_dt: float, rtol: float, atol: float
-) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
-    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+def _scipy_stepper(plant: ContinuousPlant, control_dt: float, rtol: float, atol: float) -> Stepper:
+    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        ua, da = np.array(u, dtype=float), np.array(d, dtype=float)
         sol = scipy.integrate.solve_ivp(
-            lambda tt, xx: plant.f(tt, xx, u, d),
+            lambda tt, xx: plant.f(tt, xx, ua, da),
             (t, t + control_dt),
-            x,
+            np.array(xl),
             method="DOP853",
             rtol=rtol,
             atol=atol,
         )
         if not sol.success:
             raise FloatingPointError(f"solve_ivp failed on [{t}, {t + control_dt}]: {sol.message}")
-        return sol.y[:, -1]
+        return sol.y[:, -1].tolist()
 
     return advance
 
 
-def _exact_stepper(
-    plant: LinearPlant, control_dt: float
-) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+def _exact_stepper(plant: LinearPlant, control_dt: float) -> Stepper:
+    # x+ = F x + G u + Gd d in plain floats: one row of [F | G | Gd] per state (for the
+    # small plants here this is several times cheaper than three numpy matrix products).
     F, G, Gd = zoh_matrices(*plant.matrices(), control_dt)
+    rows = [tuple(float(v) for v in row) for row in np.hstack([F, G, Gd])]
 
-    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        return F @ x + G @ u + Gd @ d
+    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        w = [*xl, *u, *d]
+        return [sum(map(mul, row, w)) for row in rows]
 
     return advance
 
 
-def _discrete_stepper(
-    plant: DiscretePlant,
-) -> Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
-    def advance(t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        return np.asarray(plant.step(x, u, d), dtype=float)
+def _discrete_stepper(plant: DiscretePlant) -> Stepper:
+    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        x_next = plant.step(np.array(xl), np.array(u, dtype=float), np.array(d, dtype=float))
+        return np.asarray(x_next, dtype=float).tolist()
 
     return advance
 
@@ -221,13 +224,8 @@ def simulate(
             used_method, used_dt = "scipy", control_dt
             advance = _scipy_stepper(plant, control_dt, rtol, atol)
 
-    n_diag = len(controller.diagnostic_names)
-    t_rec = t0 + control_dt * np.arange(n_steps + 1)
-    x_rec = np.full((n_steps + 1, plant.n_states), np.nan)
-    u_rec = np.full((n_steps, plant.n_inputs), np.nan)
-    d_rec = np.full((n_steps, plant.n_disturbances), np.nan)
-    g_rec = np.full((n_steps, n_diag), np.nan)
-    x_rec[0] = x
+    n_diag, n_u = len(controller.diagnostic_names), plant.n_inputs
+    t_rec = (t0 + control_dt * np.arange(n_steps + 1)).tolist()
     meta = {
         "backend": "analytic",
         "plant": type(plant).__name__,
@@ -237,82 +235,74 @@ def simulate(
         "integration_dt": used_dt,
         **(metadata or {}),
     }
+    # The hot loop records into Python lists (cheaper per step than numpy row writes).
+    xl = x.tolist()
+    x_rec: list[list[float]] = [xl]
+    u_rec: list[Sequence[float]] = []
+    d_rec: list[Sequence[float]] = []
+    g_rec: list[Sequence[float]] = []
 
-    def stop(k: int, status: Status, why: str) -> RolloutError:
-        # Keep samples 0..k of x and intervals 0..k-1 of u, d, diagnostics.
-        rollout = Rollout(
+    def build(k: int, status: Status = Status.COMPLETED, message: str = "") -> Rollout:
+        # Samples 0..k of x; intervals 0..k-1 of u, d and the diagnostics.
+        return Rollout(
             t=t_rec[: k + 1],
             x=x_rec[: k + 1],
-            u=u_rec[:k],
-            d=d_rec[:k],
-            diagnostics=g_rec[:k],
+            u=np.array(u_rec[:k], dtype=float).reshape(k, n_u),
+            d=np.array(d_rec[:k], dtype=float).reshape(k, plant.n_disturbances),
+            diagnostics=np.array(g_rec[:k], dtype=float).reshape(k, n_diag),
             state_names=plant.state_names,
             input_names=plant.input_names,
             disturbance_names=plant.disturbance_names,
             diagnostic_names=controller.diagnostic_names,
             status=status,
-            message=why,
+            message=message,
             metadata=meta,
         )
-        return RolloutError(why, rollout, float(t_rec[k]), x_rec[k])
 
-    controller.reset(x.tolist(), t0)
+    def stop(k: int, status: Status, why: str) -> RolloutError:
+        return RolloutError(why, build(k, status, why), t_rec[k], np.array(x_rec[k]))
+
+    controller.reset(list(xl), t0)
+    bound = divergence_bound
     for k in range(n_steps):
-        tk = float(t_rec[k])
-        xl = x.tolist()
+        tk = t_rec[k]
         try:
             u, diag = controller(tk, xl)
             d = disturbance(tk, xl)
         except Exception as exc:
-            raise stop(
-                k,
-                Status.FAILED,
-                f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}",
-            ) from exc
-        if len(diag) != n_diag or len(u) != plant.n_inputs:
+            why = f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}"
+            raise stop(k, Status.FAILED, why) from exc
+        if len(diag) != n_diag or len(u) != n_u:
             raise stop(
                 k,
                 Status.FAILED,
                 f"{type(controller).__name__} returned {len(u)} "
-                f"inputs and {len(diag)} diagnostics, expected {plant.n_inputs} and "
-                f"{n_diag}",
+                f"inputs and {len(diag)} diagnostics, expected {n_u} and {n_diag}",
             )
-        u_rec[k] = u
-        d_rec[k] = d
-        g_rec[k] = diag
+        u_rec.append(u)
+        d_rec.append(d)
+        g_rec.append(diag)
         try:
-            x = advance(tk, x, u_rec[k], d_rec[k])
+            x_next = advance(tk, xl, u, d)
         except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError) as exc:
             raise stop(
                 k,
                 Status.FAILED,
                 f"the plant failed on [{tk:.6g}, {tk + control_dt:.6g}] s from x={xl}: {exc}",
             ) from exc
-        x_rec[k + 1] = x
-        if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > divergence_bound:
-            raise stop(
-                k + 1,
-                Status.DIVERGED,
-                f"the state diverged at t={t_rec[k + 1]:.6g} s: x={x.tolist()}",
-            )
-        why = plant.domain_violation(x)
+        x_rec.append(x_next)
+        xl = x_next
+        for v in xl:
+            if not abs(v) <= bound:  # also catches NaN
+                raise stop(
+                    k + 1, Status.DIVERGED, f"the state diverged at t={t_rec[k + 1]:.6g} s: x={xl}"
+                )
+        why = plant.domain_violation(xl)
         if why is not None:
             raise stop(
                 k + 1,
                 Status.DOMAIN,
-                f"the state left the model's domain at "
-                f"t={t_rec[k + 1]:.6g} s ({why}): x={x.tolist()}",
+                f"the state left the model's domain at t={t_rec[k + 1]:.6g} s ({why}): x={xl}",
             )
 
-    return Rollout(
-        t=t_rec,
-        x=x_rec,
-        u=u_rec,
-        d=d_rec,
-        diagnostics=g_rec,
-        state_names=plant.state_names,
-        input_names=plant.input_names,
-        disturbance_names=plant.disturbance_names,
-        diagnostic_names=controller.diagnostic_names,
-        metadata=meta,
-    )
+    return build(n_steps)

@@ -24,9 +24,9 @@ for one period sets ``control_dt``; the backends refuse to run it at any other p
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-__all__ = ["Controller", "check_period"]
+__all__ = ["Controller", "ObservedStateController", "check_period"]
 
 
 class Controller(ABC):
@@ -62,3 +62,27 @@ def check_period(controller: Controller, control_dt: float, *, rtol: float = 1e-
             f"control_dt={control_dt!r} s does not match the period {designed!r} s that "
             f"{type(controller).__name__} was designed for"
         )
+
+
+class ObservedStateController(Controller):
+    """Run ``inner`` on ``measure(x)``: a law on a reduced state driving a larger plant.
+
+    Args:
+        inner: the controller (its inputs, diagnostics and control period are kept).
+        measure: plant state -> the inner law's state, Python floats.
+    """
+
+    def __init__(
+        self, inner: Controller, measure: Callable[[Sequence[float]], Sequence[float]]
+    ) -> None:
+        self.inner = inner
+        self.measure = measure
+        self.input_names = inner.input_names
+        self.diagnostic_names = inner.diagnostic_names
+        self.control_dt = inner.control_dt
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        self.inner.reset(list(self.measure(x0)), t0)
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        return self.inner(t, self.measure(x))

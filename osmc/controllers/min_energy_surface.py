@@ -19,9 +19,9 @@ a measurement map. It is generic; its natural home is ``osmc/controllers/base.py
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-from osmc.controllers.base import Controller
+from osmc.controllers.base import ObservedStateController
 from osmc.controllers.sliding_mode import LinearForm, SlidingModeControl
 from osmc.design.osmc_min_energy import MinEnergyOsmcDesign
 
@@ -86,27 +86,3 @@ def min_energy_sliding_mode(
         surface_rate=MinEnergySurfaceRate(design),
         input_name=input_name,
     )
-
-
-class ObservedStateController(Controller):
-    """Run ``inner`` on ``measure(x)``: a law on a reduced state driving a larger plant.
-
-    Args:
-        inner: the controller (its inputs, diagnostics and control period are kept).
-        measure: plant state -> the inner law's state, Python floats.
-    """
-
-    def __init__(
-        self, inner: Controller, measure: Callable[[Sequence[float]], Sequence[float]]
-    ) -> None:
-        self.inner = inner
-        self.measure = measure
-        self.input_names = inner.input_names
-        self.diagnostic_names = inner.diagnostic_names
-        self.control_dt = inner.control_dt
-
-    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
-        self.inner.reset(list(self.measure(x0)), t0)
-
-    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        return self.inner(t, self.measure(x))

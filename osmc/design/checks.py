@@ -10,6 +10,7 @@ __all__ = [
     "check_positive",
     "check_positive_definite",
     "check_positive_semidefinite",
+    "check_stabilizable",
 ]
 
 
@@ -71,3 +72,23 @@ def check_controllable(
             f"the pair {names} is not controllable: controllability matrix rank {rank} < {n} "
             f"(singular values {sv.tolist()})"
         )
+
+
+def check_stabilizable(
+    A: np.ndarray, B: np.ndarray, *, names: str = "(A, B)", rtol: float = 1e-9
+) -> None:
+    """Refuse a pair with an uncontrollable mode of Re(lambda) >= 0 (PBH test: the smallest
+    singular value of [A - lambda I, B] relative to the pair's scale)."""
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.atleast_2d(np.asarray(B, dtype=float))
+    n = A.shape[0]
+    scale = max(1.0, float(np.max(np.abs(A))), float(np.max(np.abs(B))))
+    for lam in np.linalg.eigvals(A):
+        if lam.real < -1e-12 * scale:
+            continue
+        sv = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]), compute_uv=False)
+        if sv[-1] <= rtol * scale:
+            raise ValueError(
+                f"the pair {names} is not stabilizable: the mode lambda={lam!r} "
+                f"(Re >= 0) is uncontrollable (PBH singular value {sv[-1]!r})"
+            )

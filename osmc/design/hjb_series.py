@@ -35,13 +35,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from osmc.design.checks import as_matrix, check_positive_semidefinite
+from osmc.design.checks import as_matrix, check_positive_semidefinite, check_stabilizable
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 from osmc.design.polynomial import Polynomial, monomials
 
 __all__ = [
     "HjbSeriesDesign",
-    "check_stabilizable",
     "hjb_residual",
     "hjb_series",
     "osmc_hjb_series",
@@ -98,20 +97,6 @@ class HjbSeriesDesign:
         if fbar_value is None:
             fbar_value = self.problem.fbar(z) if self.problem is not None else self.fbar(z)
         return -fbar_value - 0.5 * self.B_grad(z)
-
-
-def check_stabilizable(A: np.ndarray, B: np.ndarray, *, names: str = "(A, B)") -> None:
-    """PBH test: rank [A - lambda I, B] = n for every eigenvalue with Re(lambda) >= 0."""
-    n = A.shape[0]
-    scale = max(1.0, float(np.max(np.abs(A))), float(np.max(np.abs(B))))
-    for lam in np.linalg.eigvals(A):
-        if lam.real >= -1e-12 * scale:
-            sv = np.linalg.svd(np.hstack([A - lam * np.eye(n), B]), compute_uv=False)
-            if sv[-1] <= 1e-9 * scale:
-                raise ValueError(
-                    f"the pair {names} is not stabilizable: the mode lambda={lam!r} is "
-                    f"uncontrollable (PBH singular value {sv[-1]!r})"
-                )
 
 
 def _operator_matrix(A_hat: np.ndarray, degree: int) -> np.ndarray:

@@ -18,6 +18,7 @@ from osmc.design.checks import (
     check_controllable,
     check_positive_definite,
     check_positive_semidefinite,
+    check_stabilizable,
 )
 
 __all__ = ["LqrDesign", "lqr", "riccati_residual"]
@@ -33,8 +34,11 @@ class LqrDesign:
     E: np.ndarray
 
 
-def lqr(A, B, Q, R, N=None) -> LqrDesign:
-    """Solve the continuous LQR problem; refuses uncontrollable pairs and indefinite weights."""
+def lqr(A, B, Q, R, N=None, *, require: str = "controllable") -> LqrDesign:
+    """Solve the continuous LQR problem; refuses indefinite weights and, by ``require``,
+    uncontrollable (``"controllable"``) or unstabilizable (``"stabilizable"``) pairs."""
+    if require not in ("controllable", "stabilizable"):
+        raise ValueError(f"require must be 'controllable' or 'stabilizable', got {require!r}")
     A = as_matrix("A", A)
     n = A.shape[0]
     B = as_matrix("B", B)
@@ -46,7 +50,10 @@ def lqr(A, B, Q, R, N=None) -> LqrDesign:
     N = np.zeros((n, m)) if N is None else as_matrix("N", N, (n, m))
     # The joint weight [[Q, N], [N', R]] must be PSD for the problem to be well posed.
     check_positive_semidefinite("[[Q, N], [N', R]]", np.block([[Q, N], [N.T, R]]))
-    check_controllable(A, B)
+    if require == "controllable":
+        check_controllable(A, B)
+    else:
+        check_stabilizable(A, B)
     P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(R, B.T @ P + N.T)

@@ -55,7 +55,12 @@ import scipy.integrate
 import scipy.linalg
 import scipy.optimize
 
-from osmc.design.checks import as_matrix, check_positive, check_positive_semidefinite
+from osmc.design.checks import (
+    as_matrix,
+    check_positive,
+    check_positive_semidefinite,
+    check_stabilizable,
+)
 from osmc.design.lqr import riccati_residual
 from osmc.design.sliding_surface import AugmentedSystem, augmented_system
 
@@ -91,22 +96,6 @@ def _plant(A, B, C) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
             f"with B={B[:, 0].tolist()}"
         )
     return A, B, C, CB
-
-
-def _check_stabilizable(A: np.ndarray, B: np.ndarray, *, rtol: float = 1e-9) -> None:
-    """PBH test: every eigenvalue with Re >= 0 must be controllable."""
-    n = A.shape[0]
-    scale = max(1.0, float(np.max(np.abs(A))), float(np.max(np.abs(B))))
-    for lam in np.linalg.eigvals(A):
-        if lam.real < 0.0:
-            continue
-        pbh = np.hstack([lam * np.eye(n) - A, B])
-        sv = np.linalg.svd(pbh, compute_uv=False)
-        if sv[-1] <= rtol * scale:
-            raise ValueError(
-                f"the pair (A, B) is not stabilizable: the eigenvalue {lam!r} of A "
-                f"(Re >= 0) is not controllable"
-            )
 
 
 def _check_M(M: float, CB: float, disturbance_bound: float | None) -> float:
@@ -219,7 +208,7 @@ def osmc_lqr(
     epsilon = check_positive("epsilon", epsilon)
     R = check_positive("R", R)
     Q = check_positive_semidefinite("Q", as_matrix("Q", Q, (n, n)))
-    _check_stabilizable(A, B)
+    check_stabilizable(A, B)
     aug = augmented_system(A, B, C, M, epsilon, Q=Q, R=R)
     # (Abar, Bbar) is only stabilizable (its uncontrollable mode is s, eigenvalue -M/eps);
     # scipy's Schur method handles that, and the result is checked below.

@@ -38,9 +38,7 @@ Decisions where the text is silent (each tested in tests/osmc/test_double_integr
   choice reproduces both I2 columns and the bound at once.
 - Tables 2.2-2.3 are computed for the three controllers and the corrected OSMC variant
   (``osmc_on_surface``, :func:`osmc.design.osmc_lqr.on_surface_rate_gains`) on the same
-  realisations; the four rollouts of one seed run in lock step (:func:`simulate_lockstep`,
-  the exact-ZOH method of :func:`osmc.simulate.simulate` with a cheaper per-step loop; a
-  test checks it against ``simulate``).
+  realisations, each with :func:`osmc.simulate.simulate` (exact ZOH at 1 ms).
 
 Every gain is computed here from the problem data; the printed values appear only as the
 ``printed`` side of the entries.
@@ -50,13 +48,11 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
-from operator import mul
+from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.controllers.base import Controller, check_period
+from osmc.controllers.base import Controller
 from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.design.lqr import LqrDesign, lqr
@@ -70,12 +66,11 @@ from osmc.design.osmc_lqr import (
     osmc_lqr_finite,
     stationary_cost_rate,
 )
-from osmc.disturbances import BandLimitedNoise, Disturbance, ZeroDisturbance
+from osmc.disturbances import BandLimitedNoise
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
 from osmc.published import Entry, judge_figure, judge_printed
 from osmc.rollout import Rollout
-from osmc.simulate import whole_multiple, zoh_matrices
-from osmc.systems.base import LinearPlant, check_vector
+from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
 
 __all__ = [
@@ -87,7 +82,6 @@ __all__ = [
     "designs",
     "entries",
     "noise",
-    "simulate_lockstep",
 ]
 
 # Eq. 2.53: Q = diag(100, 100), R = 1 (l. 1924-1930).
@@ -205,91 +199,6 @@ def noise(seed: int) -> BandLimitedNoise:
     )
 
 
-# ------------------------------------------------------------------- lock step
-def simulate_lockstep(
-    plant: LinearPlant,
-    laws: Sequence[Controller],
-    x0: Sequence[float],
-    *,
-    duration: float,
-    control_dt: float,
-    disturbances: Sequence[Disturbance | None],
-    t0: float = 0.0,
-) -> list[Rollout]:
-    """Rollouts of several controllers on one linear plant, stepped together.
-
-    The same computation as :func:`osmc.simulate.simulate` with ``method="exact"`` (the
-    law and the disturbance sampled at t_k, held over the period, the ZOH transition
-    matrices), with the plant update done in plain floats so that the per-step cost is
-    little more than the laws' own (``simulate``'s per-step numpy bookkeeping costs several
-    times a law call). Without ``simulate``'s domain checks (a linear plant has no domain);
-    a non-finite state raises FloatingPointError at the end.
-    """
-    n_laws = len(laws)
-    if len(disturbances) != n_laws:
-        raise ValueError(f"need one disturbance per law, got {len(disturbances)} for {n_laws}")
-    n_steps = whole_multiple("duration", duration, control_dt, "control_dt")
-    x = check_vector("x0", x0, plant.n_states)
-    dists = [d if d is not None else ZeroDisturbance(plant.n_disturbances) for d in disturbances]
-    for law in laws:
-        check_period(law, control_dt)
-    F, G, Gd = zoh_matrices(*plant.matrices(), control_dt)
-    # The ZOH update in plain floats: x+ = F x + G u + Gd d, one row of [F | G | Gd] per state.
-    rows_fgd = [tuple(float(v) for v in row) for row in np.hstack([F, G, Gd])]
-    t_rec = t0 + control_dt * np.arange(n_steps + 1)
-    x_start = tuple(x.tolist())
-    xs = [x_start] * n_laws
-    x_rec: list[list[tuple[float, ...]]] = [[x_start] for _ in laws]
-    u_rec: list[list[tuple[float, ...]]] = [[] for _ in laws]
-    d_rec: list[list[tuple[float, ...]]] = [[] for _ in laws]
-    g_rec: list[list[tuple[float, ...]]] = [[] for _ in laws]
-    for law in laws:
-        law.reset(list(x_start), t0)
-    for k in range(n_steps):
-        tk = float(t_rec[k])
-        for i, law in enumerate(laws):
-            xi = xs[i]
-            xl = list(xi)
-            u, diag = law(tk, xl)
-            d = dists[i](tk, xl)
-            w = xi + tuple(u) + tuple(d)
-            x_next = tuple(sum(map(mul, row, w)) for row in rows_fgd)
-            xs[i] = x_next
-            x_rec[i].append(x_next)
-            u_rec[i].append(u)
-            d_rec[i].append(d)
-            g_rec[i].append(diag)
-    out = []
-    for i, law in enumerate(laws):
-        x_arr = np.array(x_rec[i], dtype=float)
-        if not np.all(np.isfinite(x_arr)):
-            raise FloatingPointError(f"the lock-step rollout of law {i} became non-finite")
-        out.append(
-            Rollout(
-                t=t_rec,
-                x=x_arr,
-                u=np.array(u_rec[i], dtype=float).reshape(n_steps, plant.n_inputs),
-                d=np.array(d_rec[i], dtype=float).reshape(n_steps, plant.n_disturbances),
-                diagnostics=np.array(g_rec[i], dtype=float).reshape(
-                    n_steps, len(law.diagnostic_names)
-                ),
-                state_names=plant.state_names,
-                input_names=plant.input_names,
-                disturbance_names=plant.disturbance_names,
-                diagnostic_names=law.diagnostic_names,
-                metadata={
-                    "backend": "analytic",
-                    "plant": type(plant).__name__,
-                    "controller": type(law).__name__,
-                    "control_dt": control_dt,
-                    "method": "exact",
-                    "integration_dt": control_dt,
-                },
-            )
-        )
-    return out
-
-
 # ------------------------------------------------------------------ cost study
 def i1(rollout: Rollout) -> float:
     """I1 of eq. 2.56: (1/2) ∫_0^20 (100 x1^2 + 100 x2^2 + u^2) dt."""
@@ -297,25 +206,8 @@ def i1(rollout: Rollout) -> float:
 
 
 def i2(rollout: Rollout) -> float:
-    """I2 of eq. 2.57: (1/2) ∫_10^20 (100 x1^2 + 100 x2^2) dt, on the rollout's samples from
-    t = 10 s on (``quadratic_cost`` has no start time; differencing two costs from t = 0
-    would lose the small noise-free I2 to cancellation)."""
-    return 0.5 * quadratic_cost(_from(rollout, I2_START), Q_2_53, t_end=DURATION)
-
-
-def _from(rollout: Rollout, t_start: float) -> Rollout:
-    """The part of a rollout from the sample at ``t_start`` on."""
-    k = int(np.searchsorted(rollout.t, t_start - 1e-9))
-    if k >= rollout.n_intervals or abs(rollout.t[k] - t_start) > 1e-9:
-        raise ValueError(f"t_start={t_start!r} s is not a sample time of the rollout")
-    return replace(
-        rollout,
-        t=rollout.t[k:],
-        x=rollout.x[k:],
-        u=rollout.u[k:],
-        d=rollout.d[k:],
-        diagnostics=rollout.diagnostics[k:],
-    )
+    """I2 of eq. 2.57: (1/2) ∫_10^20 (100 x1^2 + 100 x2^2) dt."""
+    return 0.5 * quadratic_cost(rollout, Q_2_53, t_start=I2_START, t_end=DURATION)
 
 
 @dataclass(frozen=True)
@@ -342,15 +234,17 @@ def cost_study() -> CostStudy:
     figure: dict[str, Rollout] = {}
     for seed in SEEDS:
         laws = controllers()
-        xi = [noise(seed) for _ in CONTROLLERS]
-        runs = simulate_lockstep(
-            plant,
-            [laws[n] for n in CONTROLLERS],
-            X0,
-            duration=DURATION,
-            control_dt=CONTROL_DT,
-            disturbances=xi,
-        )
+        runs = [
+            simulate(
+                plant,
+                laws[n],
+                X0,
+                duration=DURATION,
+                control_dt=CONTROL_DT,
+                disturbance=noise(seed),
+            )
+            for n in CONTROLLERS
+        ]
         noise_max.append(float(np.max(np.abs(runs[0].d))))
         for name, r in zip(CONTROLLERS, runs, strict=True):
             I1[name].append(i1(r))
@@ -358,14 +252,9 @@ def cost_study() -> CostStudy:
             if seed == SEEDS[0]:
                 figure[name] = r
     laws = controllers()
-    free = simulate_lockstep(
-        plant,
-        [laws[n] for n in CONTROLLERS],
-        X0,
-        duration=DURATION,
-        control_dt=CONTROL_DT,
-        disturbances=[None] * len(CONTROLLERS),
-    )
+    free = [
+        simulate(plant, laws[n], X0, duration=DURATION, control_dt=CONTROL_DT) for n in CONTROLLERS
+    ]
     return CostStudy(
         I1={k: tuple(v) for k, v in I1.items()},
         I2={k: tuple(v) for k, v in I2.items()},

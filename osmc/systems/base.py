@@ -9,8 +9,9 @@ Conventions (all plants):
 - ``x``, ``u``, ``d`` are 1-D float arrays of lengths ``n_states``, ``n_inputs`` and
   ``n_disturbances``; ``u`` is in the reduced model's own units (the unit the dissertation's
   control law is written in, e.g. the pendulum's u is an angular acceleration, rad/s^2).
-- ``domain_violation(x)`` returns a message when x leaves the set on which the model is
-  valid (e.g. the quadrotor's Euler-angle singularity), ``None`` otherwise.
+- ``domain_violation(x)`` returns a message when x (a sequence of floats: the backends
+  pass a list) leaves the set on which the model is valid (e.g. the quadrotor's Euler-angle
+  singularity), ``None`` otherwise.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ class _PlantNames:
     def n_disturbances(self) -> int:
         return len(self.disturbance_names)
 
-    def domain_violation(self, x: np.ndarray) -> str | None:
+    def domain_violation(self, x: Sequence[float]) -> str | None:
         """A message when ``x`` is outside the model's valid domain, else ``None``."""
         del x
         return None

@@ -316,3 +316,28 @@ def test_real_power_even_and_negative_exponents():
     assert real_power(-32.0, -1, 5) == pytest.approx(-0.5, rel=1e-14)
     assert real_power(0.0, -2, 5) == 0.0
     assert real_power(1e-12, -1, 1, floor=1e-3) == pytest.approx(1e3, rel=1e-12)
+
+
+def test_quadratic_cost_window_and_refusals():
+    r = _tiny_rollout()  # x = 1, 2, 3 at t = 0, 0.1, 0.2; u = 0, 1
+    # Trapezoid of x^2 over [0.1, 0.2]: 0.05 * (4 + 9); u^2 = 1 over the same interval.
+    assert quadratic_cost(r, [[1.0]], [[1.0]], t_start=0.1) == pytest.approx(0.05 * 13 + 0.1)
+    assert quadratic_cost(r, [[1.0]], t_end=0.1) == pytest.approx(0.05 * 5)
+    with pytest.raises(ValueError, match="not a sample time"):
+        quadratic_cost(r, [[1.0]], t_start=0.05)
+    with pytest.raises(ValueError, match="leaves no interval"):
+        quadratic_cost(r, [[1.0]], t_start=0.2)
+
+
+def test_lqr_stabilizable_pair_needs_require_stabilizable():
+    from osmc.design.lqr import lqr, riccati_residual
+
+    # x1' = -x1 (uncontrollable but stable), x2' = u: stabilizable, not controllable.
+    A, B = np.diag([-1.0, 0.0]), np.array([[0.0], [1.0]])
+    with pytest.raises(ValueError, match="not controllable"):
+        lqr(A, B, np.eye(2), [[1.0]])
+    d = lqr(A, B, np.eye(2), [[1.0]], require="stabilizable")
+    assert np.max(np.abs(riccati_residual(A, B, np.eye(2), [[1.0]], d.P))) < 1e-10
+    assert d.K[0] == pytest.approx([0.0, 1.0], abs=1e-10)  # scalar integrator: K = sqrt(q/r)
+    with pytest.raises(ValueError, match="not stabilizable"):
+        lqr(np.diag([1.0, 0.0]), B, np.eye(2), [[1.0]], require="stabilizable")

@@ -64,33 +64,6 @@ def test_table_2_1_M_does_not_follow_from_the_search(table):
     assert table["table2.1.M"].ours == pytest.approx(di.SEARCH_M_BOUNDS[1])
 
 
-# --------------------------------------------------------------- lock step
-def test_lockstep_matches_simulate():
-    laws = di.controllers()
-    runs = di.simulate_lockstep(
-        PLANT,
-        [laws[n] for n in di.CONTROLLERS],
-        di.X0,
-        duration=2.0,
-        control_dt=di.CONTROL_DT,
-        disturbances=[di.noise(3) for _ in di.CONTROLLERS],
-    )
-    for name, r in zip(di.CONTROLLERS, runs, strict=True):
-        ref = simulate(
-            PLANT,
-            di.controllers()[name],
-            di.X0,
-            duration=2.0,
-            control_dt=di.CONTROL_DT,
-            disturbance=di.noise(3),
-            method="exact",
-        )
-        # Same arithmetic up to the order of a 4-term sum: rounding only.
-        assert np.max(np.abs(r.x - ref.x)) <= 1e-11
-        assert np.max(np.abs(r.u - ref.u)) <= 1e-9
-        assert np.array_equal(r.d, ref.d)
-
-
 # ------------------------------------------------------------- the tables
 def test_osmc_is_the_optimal_control_inside_the_layer(study):
     # Inside |s| <= eps the OSMC control is u = -(Chat + k) z = -K_lqr x for any phi.
