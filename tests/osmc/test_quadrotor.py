@@ -506,3 +506,28 @@ def test_published_entries(published_run):
         (2 * 12.8 + 6.25 * (-5.3125) - 6.25 * 5.15625 - 2.5 * (5 + 0.1 * math.pi / 3)) / 4,
         abs=1e-12,
     )
+
+
+def test_leaving_the_euler_chart_stops_with_time_state_and_partial_rollout():
+    from osmc.controllers.base import Controller
+    from osmc.rollout import RolloutError, Status
+
+    class ConstantPitch(Controller):
+        """Hover thrust and a constant pitch acceleration u2 = 1 rad/s^2 (drag aside,
+        theta = t^2 / 2 reaches pi/2 at t = sqrt(pi) = 1.77 s)."""
+
+        input_names = ("u1", "u2", "u3", "u4")
+
+        def reset(self, x0, t0=0.0):
+            pass
+
+        def __call__(self, t, x):
+            return (P.gravity, 1.0, 0.0, 0.0), ()
+
+    with pytest.raises(RolloutError, match=r"left the model's domain at t=") as info:
+        simulate(Quadrotor(P), ConstantPitch(), [0.0] * 12, duration=5.0, control_dt=0.01)
+    err = info.value
+    assert err.rollout.status is Status.DOMAIN
+    assert abs(err.x[3]) >= math.pi / 2 > np.max(np.abs(err.rollout.x[:-1, 3]))
+    # Pitch drag -l K4 theta'/I1 only slows the rotation: the stop comes at or after 1.77 s.
+    assert math.sqrt(math.pi) - 0.01 <= err.t < 5.0
