@@ -97,22 +97,26 @@ def plant() -> InvertedPendulum:
 
 
 @cache
-def problem() -> NonlinearOsmcProblem:
-    p = plant()
+def problem(pendulum: InvertedPendulum | None = None) -> NonlinearOsmcProblem:
+    """The §3.6 design problem on ``pendulum`` (default: Table 3.1; the MuJoCo scenarios pass
+    the plant read from the compiled MJCF)."""
+    p = pendulum if pendulum is not None else plant()
     return nonlinear_osmc_problem(
         p, c=[C1], M=M, epsilon=EPSILON, Q=Q, xi_bound=p.xi_from_torque(D_BOUND)
     )
 
 
 @cache
-def designs() -> tuple[HjbSeriesDesign, ClfDesign, SdreDesign]:
-    pr = problem()
+def designs(
+    pendulum: InvertedPendulum | None = None,
+) -> tuple[HjbSeriesDesign, ClfDesign, SdreDesign]:
+    pr = problem(pendulum)
     return osmc_hjb_series(pr, HJB_ORDER), osmc_clf(pr, H, P33), osmc_sdre(pr)
 
 
-def controller(approach: str) -> SlidingModeControl:
+def controller(approach: str, pendulum: InvertedPendulum | None = None) -> SlidingModeControl:
     """A fresh §3.6 sliding-mode controller for ``approach`` in APPROACHES."""
-    hjb, clf, sdre = designs()
+    hjb, clf, sdre = designs(pendulum)
     rates = {
         "hjb": lambda: HjbSeriesSurfaceRate(hjb),
         "clf": lambda: SontagSurfaceRate(clf),
@@ -120,13 +124,13 @@ def controller(approach: str) -> SlidingModeControl:
     }
     if approach not in rates:
         raise ValueError(f"approach must be one of {APPROACHES}, got {approach!r}")
-    return nonlinear_sliding_mode(problem(), rates[approach]())
+    return nonlinear_sliding_mode(problem(pendulum), rates[approach]())
 
 
-def disturbance(seed: int = SEED) -> BandLimitedNoise:
+def disturbance(seed: int = SEED, pendulum: InvertedPendulum | None = None) -> BandLimitedNoise:
     """The §3.6 disturbance xi = d / J (rad/s^2) of our documented noise model."""
     return torque_noise(
-        plant(),
+        pendulum if pendulum is not None else plant(),
         seed=seed,
         sample_time=NOISE_SAMPLE_TIME,
         std_torque=NOISE_STD,

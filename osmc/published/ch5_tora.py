@@ -97,21 +97,23 @@ FIGURE_DURATION = 10.0  # Figs 5.3-5.4 span 0-10 s
 VARIANTS = ("published", "text_gain", "corrected")
 
 
-def _form() -> ToraCascadeForm:
-    return ToraCascadeForm(ToraParameters(), fictitious_gain=FICTITIOUS_GAIN)
+def _form(params: ToraParameters | None = None) -> ToraCascadeForm:
+    return ToraCascadeForm(params or ToraParameters(), fictitious_gain=FICTITIOUS_GAIN)
 
 
-def _design_samples() -> list[tuple[float, ...]]:
-    eps = ToraParameters().epsilon
+def _design_samples(params: ToraParameters | None = None) -> list[tuple[float, ...]]:
+    eps = (params or ToraParameters()).epsilon
     states = [TABLE_5_1_X0, (-0.5, 0.8, 2.0, -1.5), (0.3, -0.2, -math.pi / 2, 2.0)]
     return [to_cascade(z, eps) for z in states]
 
 
-def text_bounds(*, corrected: bool = False) -> DisturbanceBounds:
+def text_bounds(
+    *, corrected: bool = False, params: ToraParameters | None = None
+) -> DisturbanceBounds:
     """The constants of Assumptions 4-8 for the TORA (l. 6182-6192): d1 = d3 = 0,
     d2 = 2.2 (printed), beta1 = |df1/dx1| = 1, beta2 = 0, beta3 = 12 eps. ``corrected``
     adds the bound |de4/dx2| = |df1/dx1| = 1 on the term the text's M omits."""
-    form = _form()
+    form = _form(params)
     return DisturbanceBounds(
         d2=float(D2_BOUND),
         beta1=abs(form.jacobians((0.0, 0.0, 0.0, 0.0))[0][0][0]),
@@ -121,18 +123,31 @@ def text_bounds(*, corrected: bool = False) -> DisturbanceBounds:
 
 
 @cache
-def design(variant: str = "published") -> CascadeSMCDesign:
-    """The frozen design of one of ``VARIANTS``."""
-    form = _form()
-    common = {"samples": _design_samples(), "x3_box": [2.0 * math.pi]}
+def design(variant: str = "published", params: ToraParameters | None = None) -> CascadeSMCDesign:
+    """The frozen design of one of ``VARIANTS`` (on ``params``, default Table 5.1; the MuJoCo
+    scenarios pass the parameters read from the compiled MJCF)."""
+    form = _form(params)
+    common = {"samples": _design_samples(params), "x3_box": [2.0 * math.pi]}
     t = TABLE_5_2
     if variant == "published":
         return cascade_smc_design(
-            form, t["c"], lam=t["lam"], rho=t["rho"], M=t["M"], bounds=text_bounds(), **common
+            form,
+            t["c"],
+            lam=t["lam"],
+            rho=t["rho"],
+            M=t["M"],
+            bounds=text_bounds(params=params),
+            **common,
         )
     if variant == "text_gain":
         return cascade_smc_design(
-            form, t["c"], lam=t["lam"], rho=t["rho"], M=None, bounds=text_bounds(), **common
+            form,
+            t["c"],
+            lam=t["lam"],
+            rho=t["rho"],
+            M=None,
+            bounds=text_bounds(params=params),
+            **common,
         )
     if variant == "corrected":
         c = surface_for_sliding_poles(form, CORRECTED_POLES)
@@ -142,18 +157,20 @@ def design(variant: str = "published") -> CascadeSMCDesign:
             lam=t["lam"],
             rho=t["rho"],
             M=None,
-            bounds=text_bounds(corrected=True),
+            bounds=text_bounds(corrected=True, params=params),
             sliding_check="actual",
             **common,
         )
     raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
 
 
-def controller(variant: str = "published") -> CascadeSlidingModeControl:
+def controller(
+    variant: str = "published", params: ToraParameters | None = None
+) -> CascadeSlidingModeControl:
     """The cascade SMC of ``variant`` acting on the TORA's own state, output v."""
-    params = ToraParameters()
+    params = params or ToraParameters()
     return CascadeSlidingModeControl(
-        design(variant), _form(), ToraTransformation(params), input_names=("v",)
+        design(variant, params), _form(params), ToraTransformation(params), input_names=("v",)
     )
 
 

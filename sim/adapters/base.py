@@ -1,20 +1,32 @@
 """The adapter interface between a reduced model and its MJCF twin.
 
-An adapter is built from a compiled ``MjModel``; it resolves every joint, actuator and
-dof by name once (MuJoCo's own KeyError lists the valid names on a typo) and then maps:
+An adapter is built from a compiled ``MjModel``; it resolves every joint, actuator, body,
+site and dof by name once (MuJoCo's own KeyError lists the valid names on a typo) and then
+maps:
 
-- ``state(data)``: MjData -> the reduced state, a list of Python floats;
-- ``set_state(data, x)``: the reduced state -> qpos/qvel (a right inverse of ``state``);
-- ``apply(data, u, d)``: the reduced control -> ``ctrl`` and the disturbance (in the reduced
-  model's units) -> ``qfrc_applied`` (a generalised force).
+- ``state_from(qpos, qvel)`` / ``state(data)``: MuJoCo state -> the reduced state, a list of
+  Python floats in the reduced model's order and units;
+- ``set_state(data, x)``: the reduced state -> qpos/qvel (a right inverse of ``state``:
+  ``state(set_state(x)) == x``, tested per adapter);
+- ``apply(data, u, d)``: once per control period, the reduced control -> ``ctrl`` and the
+  disturbance (reduced-model units) -> ``qfrc_applied`` (a generalised force);
+- ``before_step(data)``: only where ``has_step_forces`` is true, called before every
+  physics step for forces that depend on the state within a control period (tire forces,
+  aerodynamic drag not expressible as MuJoCo damping);
+- ``reduced_plant(model)`` (a classmethod): the reduced model (an ``osmc`` plant) whose
+  parameters the controller is designed with, read from the compiled model (masses,
+  inertias, COM offsets, damping, gear, geometry): the one source of truth, never typed a
+  second time.
 
-``reduced_parameters()`` reads the parameters the controller is designed with from the
-compiled model (masses, inertias, COM offsets, damping, gear): one source of truth.
+Conventions are stated in each adapter's docstring (frames, signs, the free joint's
+quaternion order w, x, y, z, its angular velocity in the body frame, its linear velocity in
+the world frame).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import mujoco
 
@@ -23,9 +35,19 @@ __all__ = ["Adapter"]
 
 class Adapter:
     stem: str = ""
+    has_step_forces: bool = False
 
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
+
+    @classmethod
+    def reduced_plant(cls, model: mujoco.MjModel) -> Any:
+        """The reduced model (an ``osmc`` plant) with parameters read from ``model``."""
+        raise NotImplementedError
+
+    def state_from(self, qpos, qvel) -> list[float]:
+        """The reduced state from one (qpos, qvel) pair of arrays."""
+        raise NotImplementedError
 
     def state(self, data: mujoco.MjData) -> list[float]:
         return self.state_from(data.qpos, data.qvel)
@@ -36,6 +58,5 @@ class Adapter:
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
         raise NotImplementedError
 
-    def state_from(self, qpos, qvel) -> list[float]:
-        """The reduced state from one recorded (qpos, qvel) row; used after the loop."""
-        raise NotImplementedError
+    def before_step(self, data: mujoco.MjData) -> None:
+        """State-dependent forces within a control period (only if ``has_step_forces``)."""

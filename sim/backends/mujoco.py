@@ -131,6 +131,7 @@ def simulate(
             },
         )
 
+    step_forces = adapter.has_step_forces
     i = 0
     for k in range(n_ctrl):
         tk = t0 + k * control_dt
@@ -146,6 +147,8 @@ def simulate(
         g_ctrl[k] = diag
         adapter.apply(data, u, d)
         for _ in range(n_sub):
+            if step_forces:
+                adapter.before_step(data)
             mujoco.mj_step(model, data)
             i += 1
             qpos[i] = data.qpos
@@ -160,3 +163,23 @@ def simulate(
             i_ok = k * n_sub
             raise RolloutError(why, finish(i_ok, Status.DIVERGED, why), t_bad, np.array(x))
     return finish(n_phys, Status.COMPLETED, "")
+
+
+def run(prepared, *, duration: float, seed: int) -> Rollout:
+    """The scenario on its (possibly perturbed) MJCF twin."""
+    case, scenario = prepared.case, prepared.scenario
+    adapter = scenario.adapter(prepared.model, nominal=prepared.nominal)
+    plant = case.plant
+    return simulate(
+        prepared.model,
+        adapter,
+        case.make_controller(),
+        case.x0,
+        duration=duration,
+        control_dt=case.control_dt,
+        disturbance=None if case.make_disturbance is None else case.make_disturbance(seed),
+        state_names=plant.state_names,
+        input_names=plant.input_names,
+        disturbance_names=plant.disturbance_names,
+        metadata={"scenario": scenario.name, "seed": seed, **prepared.model_metadata},
+    )
