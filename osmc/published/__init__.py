@@ -7,14 +7,21 @@ line); every ``ours`` is computed at run time by the design procedures and simul
 
 Statuses:
 - ``match``: ours agrees with the printed value to the printed precision (half a unit in
-  the last printed digit) or a tolerance stated in ``reason``;
+  the last printed digit) or a tolerance stated in ``reason``; for a printed *claim* (an
+  inequality, a bound, "converges"), ``match`` means the claim holds for ours, judged by a
+  criterion the reason states;
 - ``mismatch``: it does not, and we have no evidence the dissertation is wrong;
 - ``thesis-error``: it does not, and the evidence (a residual, a derivation, a
   self-inconsistency of the text) shows the printed value is wrong;
 - ``not-reproducible``: the dissertation lacks what is needed to recompute it (an
   unstated constant or noise model) and our value depends on our documented choice;
 - ``figure-only``: the value is read off a figure (no printed digits); ``printed`` is our
-  reading of the plot, judged with the tolerance ``reason`` states.
+  reading of the plot, and ours lies inside the interval ``reason`` states. A figure
+  reading that ours falls *outside* is a ``mismatch`` (or ``thesis-error`` with evidence):
+  use :func:`judge_interval`, never a hand-written status.
+
+Every status is computed from the numbers (a verdict typed in as a string cannot fail);
+every number quoted in a reason is formatted from a computed value.
 """
 
 from __future__ import annotations
@@ -27,7 +34,15 @@ from dataclasses import dataclass
 from decimal import Decimal
 from typing import Any
 
-__all__ = ["STATUSES", "Entry", "collect", "judge_figure", "judge_printed", "printed_tolerance"]
+__all__ = [
+    "STATUSES",
+    "Entry",
+    "collect",
+    "judge_figure",
+    "judge_interval",
+    "judge_printed",
+    "printed_tolerance",
+]
 
 STATUSES = ("match", "mismatch", "thesis-error", "not-reproducible", "figure-only")
 
@@ -112,6 +127,19 @@ def judge_printed(printed: str | Sequence[str], ours: Any, *, slack: float = 1e-
 def judge_figure(read_off: float, ours: float, *, abs_tol: float) -> bool:
     """True when ours lies within ``abs_tol`` of the value read off a figure."""
     return abs(float(ours) - float(read_off)) <= abs_tol
+
+
+def judge_interval(
+    ours: float, lo: float, hi: float, *, fail_status: str = "mismatch"
+) -> str:
+    """The status of a figure reading: ``figure-only`` when ``lo <= ours <= hi`` (the
+    interval the figure implies, which the entry's reason must state), else
+    ``fail_status`` (``mismatch``, or ``thesis-error`` where the reason gives evidence)."""
+    if fail_status not in STATUSES or fail_status == "figure-only":
+        raise ValueError(f"fail_status must be a failing status, got {fail_status!r}")
+    if not lo <= hi:
+        raise ValueError(f"the interval must have lo <= hi, got [{lo!r}, {hi!r}]")
+    return "figure-only" if lo <= float(ours) <= hi else fail_status
 
 
 def collect(only: Sequence[str] | None = None) -> list[Entry]:

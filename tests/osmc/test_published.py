@@ -59,3 +59,13 @@ def test_entry_refuses_unknown_status():
 def test_collect_refuses_unknown_module():
     with pytest.raises(ValueError, match="unknown published module"):
         collect(["no_such_chapter"])
+
+
+def test_judge_interval_fails_outside_the_reading():
+    from osmc.published import judge_interval
+
+    assert judge_interval(0.5, 0.0, 1.0) == "figure-only"
+    assert judge_interval(1.5, 0.0, 1.0) == "mismatch"
+    assert judge_interval(-1.0, 0.0, 1.0, fail_status="thesis-error") == "thesis-error"
+    with pytest.raises(ValueError, match="fail_status"):
+        judge_interval(0.5, 0.0, 1.0, fail_status="figure-only")
