@@ -39,8 +39,10 @@
   </worldbody>
 
   <actuator>
-    <!-- v: rotor torque (N m = normalised torque) -->
-    <motor name="rotor_torque" joint="hinge" gear="1" ctrlrange="-100 100"/>
+    <!-- v: rotor torque (N m = normalised torque). The range is wide enough for every
+         published law (the text's M(x) variant commands about 300 N m at t = 0): the exact
+         twin must not clamp; actuator limits are a separate fidelity rung. -->
+    <motor name="rotor_torque" joint="hinge" gear="1" ctrlrange="-1000 1000"/>
   </actuator>
 
   <sensor>

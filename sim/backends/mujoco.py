@@ -156,12 +156,14 @@ def simulate(
             ctrl[i - 1] = data.ctrl
         bad = _warning_count(data) != warnings0
         if bad or not (np.all(np.isfinite(qpos[i])) and np.all(np.isfinite(qvel[i]))):
-            t_bad = t0 + i * timestep
             what = "a MuJoCo warning (bad qacc/qvel/qpos/ctrl)" if bad else "NaN"
-            why = f"{what} at t={t_bad:.6g} s, last good state x={x}"
+            why = (
+                f"{what} in the control period from t={tk:.6g} s (u={list(u)}); "
+                f"last good state x={x}"
+            )
             # Keep only the control periods before the failing one.
             i_ok = k * n_sub
-            raise RolloutError(why, finish(i_ok, Status.DIVERGED, why), t_bad, np.array(x))
+            raise RolloutError(why, finish(i_ok, Status.DIVERGED, why), tk, np.array(x))
     return finish(n_phys, Status.COMPLETED, "")
 
 
