@@ -84,6 +84,7 @@ class BandLimitedNoise(Disturbance):
     n_channels: int = 1
     t0: float = 0.0
     _values: np.ndarray = field(init=False, repr=False)
+    _rows: list[tuple[float, ...]] = field(init=False, repr=False)
     _rng: np.random.Generator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -97,6 +98,7 @@ class BandLimitedNoise(Disturbance):
             raise ValueError(f"seed must be an int, got {self.seed!r}")
         self._rng = np.random.default_rng(int(self.seed))
         self._values = np.empty((0, self.n_channels))
+        self._rows = []
 
     @property
     def intensity(self) -> float:
@@ -113,12 +115,13 @@ class BandLimitedNoise(Disturbance):
             extra = self._rng.standard_normal((n - self._values.shape[0], self.n_channels))
             extra = np.clip(self.std * extra, -self.bound, self.bound)
             self._values = np.concatenate([self._values, extra])
+            self._rows = [tuple(row) for row in self._values.tolist()]
         return self._values[:n]
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
-        k = self.index(t)
+        k = math.floor((t - self.t0) / self.sample_time + 1e-9)  # self.index(t), inlined
         if k < 0:
             raise ValueError(f"t={t!r} s is before the noise's start t0={self.t0!r} s")
-        if k >= self._values.shape[0]:
-            self.values(max(k + 1, 2 * self._values.shape[0], 1024))
-        return tuple(self._values[k].tolist())
+        if k >= len(self._rows):
+            self.values(max(k + 1, 2 * len(self._rows), 1024))
+        return self._rows[k]

@@ -25,6 +25,7 @@ continuous phi is O(control_dt).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from operator import mul
 
 from osmc.controllers.base import Controller
 from osmc.signals import boundary_layer, sign
@@ -39,7 +40,7 @@ class LinearForm:
         self.c = tuple(float(v) for v in c)
 
     def __call__(self, x: Sequence[float]) -> float:
-        return sum(ci * xi for ci, xi in zip(self.c, x, strict=True))
+        return sum(map(mul, self.c, x))
 
 
 class LinearSurfaceRate:
@@ -50,7 +51,7 @@ class LinearSurfaceRate:
         self.kx, self.kphi = k[:-1], k[-1]
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        return sum(ki * xi for ki, xi in zip(self.kx, x, strict=True)) + self.kphi * phi
+        return sum(map(mul, self.kx, x)) + self.kphi * phi
 
 
 class SlidingModeControl(Controller):
@@ -105,7 +106,7 @@ class SlidingModeControl(Controller):
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != len(self.C):
             raise ValueError(f"x0 must have length {len(self.C)}, got {len(x0)}")
-        cx = sum(c * xi for c, xi in zip(self.C, x0, strict=True))
+        cx = sum(map(mul, self.C, x0))
         self.phi = -cx if self.surface_rate is not None else 0.0
         self._t_prev = float(t0)
         self._v_prev = 0.0
@@ -118,7 +119,7 @@ class SlidingModeControl(Controller):
             v = 0.0
         self._t_prev = t
         self._v_prev = v
-        s = sum(c * xi for c, xi in zip(self.C, x, strict=True)) + self.phi
+        s = sum(map(mul, self.C, x)) + self.phi
         sw = boundary_layer(s, self.epsilon) if self.epsilon > 0.0 else sign(s)
         u_eq = -self.inv_CB * (self.drift(x) + v)
         u_sw = -self.inv_CB * (self.M * sw + self.linear_gain * s)

@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import mujoco
+import numpy as np
 
 __all__ = ["Adapter"]
 
@@ -51,6 +52,11 @@ class Adapter:
 
     def state(self, data: mujoco.MjData) -> list[float]:
         return self.state_from(data.qpos, data.qvel)
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """Reduced states of recorded rows (``qpos`` (N, nq), ``qvel`` (N, nv)) -> (N, n).
+        The default loops over ``state_from``; simple adapters override it vectorised."""
+        return np.array([self.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         raise NotImplementedError

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
+import numpy as np
 
 from osmc.systems.double_integrator import DoubleIntegrator
 from sim.adapters.base import Adapter
@@ -28,6 +29,9 @@ class DoubleIntegratorAdapter(Adapter):
         self._act = int(model.actuator("force").id)
         self.mass = float((nominal if nominal is not None else model).body("block").mass[0])
         self._gear = float(model.actuator_gear[self._act, 0])
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        return np.column_stack([qpos[:, self._qpos], qvel[:, self._dof]])
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._qpos] = x[0]

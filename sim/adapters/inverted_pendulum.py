@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
+import numpy as np
 
 from osmc.systems.inverted_pendulum import InvertedPendulum, PendulumParameters
 from sim.adapters.base import Adapter
@@ -46,6 +47,9 @@ class InvertedPendulumAdapter(Adapter):
 
     def state_from(self, qpos, qvel) -> list[float]:
         return [float(qpos[self._qpos]), float(qvel[self._dof])]
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        return np.column_stack([qpos[:, self._qpos], qvel[:, self._dof]])
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._qpos] = x[0]

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
+import numpy as np
 
 from osmc.systems.tora import ToraParameters, ToraPlant
 from sim.adapters.base import Adapter
@@ -59,6 +60,10 @@ class ToraAdapter(Adapter):
             float(qpos[self._q[1]]),
             float(qvel[self._v[1]]),
         ]
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        q, v = self._q, self._v
+        return np.column_stack([qpos[:, q[0]], qvel[:, v[0]], qpos[:, q[1]], qvel[:, v[1]]])
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._q[0]], data.qvel[self._v[0]] = x[0], x[1]

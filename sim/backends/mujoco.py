@@ -36,8 +36,7 @@ FATAL_WARNINGS = tuple(
 )
 
 
-def _warning_count(data: mujoco.MjData) -> int:
-    return sum(data.warning[i].number for i in FATAL_WARNINGS)
+_QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
 
 
 def simulate(
@@ -77,12 +76,15 @@ def simulate(
 
     n_phys = n_ctrl * n_sub
     n_u, n_d, n_g = len(input_names), len(disturbance_names), len(controller.diagnostic_names)
-    qpos = np.empty((n_phys + 1, model.nq))
-    qvel = np.empty((n_phys + 1, model.nv))
-    ctrl = np.empty((n_phys, model.nu))
-    u_ctrl = np.empty((n_ctrl, n_u))
-    d_ctrl = np.empty((n_ctrl, n_d))
-    g_ctrl = np.empty((n_ctrl, n_g))
+    nq, nv = model.nq, model.nv
+    # One mj_getState row (qpos, qvel) per physics step; the rest once per control period,
+    # into lists (cheaper per step than numpy row writes).
+    spec = _QPOS_QVEL
+    buf = np.empty((n_phys + 1, mujoco.mj_stateSize(model, spec)))
+    u_rec: list[Sequence[float]] = []
+    d_rec: list[Sequence[float]] = []
+    g_rec: list[Sequence[float]] = []
+    c_rec: list[list[float]] = []
     meta = {
         "backend": "mujoco",
         "controller": type(controller).__name__,
@@ -96,26 +98,33 @@ def simulate(
     data.time = t0
     adapter.set_state(data, x0.tolist())
     mujoco.mj_forward(model, data)
-    qpos[0] = data.qpos
-    qvel[0] = data.qvel
-    warnings0 = _warning_count(data)
+    mujoco.mj_getState(model, data, buf[0], spec)
+    w_qacc, w_qvel, w_qpos, w_ctrl = (data.warning[i] for i in FATAL_WARNINGS)
+    warned0 = w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number
+    # Adapters that only define state_from read cached views (no MjData attribute lookups).
+    fast_state = type(adapter).state is Adapter.state
+    qpos_view, qvel_view, ctrl_view = data.qpos, data.qvel, data.ctrl
+    state_from = adapter.state_from
     controller.reset(adapter.state(data), t0)
 
     def finish(n_done_phys: int, status: Status, message: str) -> Rollout:
         k_done = -(-n_done_phys // n_sub)  # control periods touched
         idx = np.arange(n_done_phys) // n_sub
-        qp, qv = qpos[: n_done_phys + 1], qvel[: n_done_phys + 1]
+        qp, qv = buf[: n_done_phys + 1, :nq], buf[: n_done_phys + 1, nq : nq + nv]
         lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
         limited = model.actuator_ctrllimited.astype(bool)
-        applied = ctrl[:n_done_phys].copy()
+        applied = np.array(c_rec[:k_done], dtype=float).reshape(k_done, model.nu)[idx]
         applied[:, limited] = np.clip(applied[:, limited], lo[limited], hi[limited])
-        x = np.array([adapter.state_from(q, v) for q, v in zip(qp, qv, strict=True)])
+
+        def per_period(rows: list, width: int) -> np.ndarray:
+            return np.array(rows[:k_done], dtype=float).reshape(k_done, width)[idx]
+
         return Rollout(
             t=t0 + timestep * np.arange(n_done_phys + 1),
-            x=x.reshape(n_done_phys + 1, len(state_names)),
-            u=u_ctrl[:k_done][idx],
-            d=d_ctrl[:k_done][idx],
-            diagnostics=g_ctrl[:k_done][idx],
+            x=adapter.states_from(qp, qv).reshape(n_done_phys + 1, len(state_names)),
+            u=per_period(u_rec, n_u),
+            d=per_period(d_rec, n_d),
+            diagnostics=per_period(g_rec, n_g),
             state_names=state_names,
             input_names=input_names,
             disturbance_names=disturbance_names,
@@ -124,46 +133,45 @@ def simulate(
             message=message,
             metadata=meta,
             channels={
-                "qpos": qp,
-                "qvel": qv,
+                "qpos": qp.copy(),
+                "qvel": qv.copy(),
                 "ctrl_applied": applied,
                 "control_index": idx.astype(float),
             },
         )
 
     step_forces = adapter.has_step_forces
+    step, get_state = mujoco.mj_step, mujoco.mj_getState
     i = 0
     for k in range(n_ctrl):
         tk = t0 + k * control_dt
-        x = adapter.state(data)
+        x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
         try:
             u, diag = controller(tk, x)
             d = disturbance(tk, x)
         except Exception as exc:
             why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
             raise RolloutError(why, finish(i, Status.FAILED, why), tk, np.array(x)) from exc
-        u_ctrl[k] = u
-        d_ctrl[k] = d
-        g_ctrl[k] = diag
+        u_rec.append(u)
+        d_rec.append(d)
+        g_rec.append(diag)
         adapter.apply(data, u, d)
+        c_rec.append(ctrl_view.tolist())
         for _ in range(n_sub):
             if step_forces:
                 adapter.before_step(data)
-            mujoco.mj_step(model, data)
+            step(model, data)
             i += 1
-            qpos[i] = data.qpos
-            qvel[i] = data.qvel
-            ctrl[i - 1] = data.ctrl
-        bad = _warning_count(data) != warnings0
-        if bad or not (np.all(np.isfinite(qpos[i])) and np.all(np.isfinite(qvel[i]))):
-            what = "a MuJoCo warning (bad qacc/qvel/qpos/ctrl)" if bad else "NaN"
+            get_state(model, data, buf[i], spec)
+        # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
+        # ctrl) and counts a warning: the counters are the complete divergence test.
+        if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
             why = (
-                f"{what} in the control period from t={tk:.6g} s (u={list(u)}); "
-                f"last good state x={x}"
+                f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period from "
+                f"t={tk:.6g} s (u={list(u)}); last good state x={x}"
             )
             # Keep only the control periods before the failing one.
-            i_ok = k * n_sub
-            raise RolloutError(why, finish(i_ok, Status.DIVERGED, why), tk, np.array(x))
+            raise RolloutError(why, finish(k * n_sub, Status.DIVERGED, why), tk, np.array(x))
     return finish(n_phys, Status.COMPLETED, "")
 
 
