@@ -31,6 +31,39 @@ def _cmd_published(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_list(args: argparse.Namespace) -> int:
+    from sim.scenarios import all_scenarios
+
+    for sc in all_scenarios():
+        if args.tag and args.tag not in sc.tags:
+            continue
+        print(f"{sc.name:40s} {' '.join(sc.tags)}\n    {sc.description}")
+    return 0
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sim.robustness import DOUBLE_INTEGRATOR, FACTORS, PENDULUM, sweep, write_table
+
+    scenarios = args.scenarios or (*DOUBLE_INTEGRATOR, *PENDULUM)
+    seeds = range(args.seeds)
+    if args.workers > 1:
+        import multiprocessing
+
+        with ProcessPoolExecutor(
+            args.workers, mp_context=multiprocessing.get_context("fork")
+        ) as ex:
+            results = sweep(scenarios, FACTORS, seeds, executor=ex)
+    else:
+        results = sweep(scenarios, FACTORS, seeds)
+    json_path, md_path = write_table(results, Path(args.out))
+    if not args.quiet:
+        print(md_path.read_text())
+        print(f"wrote {json_path} and {md_path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="osmc-sim",
@@ -51,6 +84,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="+", metavar="MODULE", help="only these osmc.published modules")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_published)
+
+    p = sub.add_parser(
+        "list",
+        help="the scenarios with their tags and descriptions",
+        epilog="example:\n  python -m sim list --tag exact-twin",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--tag", help="only scenarios with this tag")
+    p.set_defaults(func=_cmd_list)
+
+    p = sub.add_parser(
+        "robustness",
+        help="mass/inertia mismatch sweep in MuJoCo; write results/robustness.*",
+        epilog="example:\n  python -m sim robustness --seeds 10 --workers 2",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument("--seeds", type=int, default=10, help="noise realisations per case")
+    p.add_argument("--workers", type=int, default=2, help="processes (fork)")
+    p.add_argument("--scenarios", nargs="+", help="scenario names (default: all swept)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_robustness)
     return parser
 
 

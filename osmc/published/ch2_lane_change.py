@@ -48,7 +48,7 @@ from osmc.systems.lane_change import (
     nominal_lateral_model,
 )
 
-__all__ = ["LaneChangeRuns", "entries", "lane_change_runs"]
+__all__ = ["LaneChangeRuns", "controller", "design", "entries", "lane_change_runs"]
 
 PRINTED_A_Y = "0"  # l. 2638
 PRINTED_A_ETA = "-3.7471"  # l. 2638
@@ -118,10 +118,34 @@ def lane_change_runs() -> LaneChangeRuns:
     )
 
 
-def _bicycle_run(vehicle: LaneChangeVehicle, design: MinEnergyOsmcDesign) -> Rollout:
-    law = ObservedStateController(
-        min_energy_sliding_mode(design, input_name="delta"), vehicle.lateral_state
+@lru_cache(maxsize=8)
+def design(vehicle: LaneChangeVehicle | None = None) -> MinEnergyOsmcDesign:
+    """The minimum-energy OSMC of §2.7.2 on the nominal lateral model of ``vehicle``
+    (default: Table 2.4 at U = 30 m/s; the MuJoCo scenario passes the vehicle read from
+    the compiled MJCF)."""
+    vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL) if vehicle is None else vehicle
+    A, B, _ = nominal_lateral_model(vehicle).matrices()
+    return min_energy_osmc(
+        A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, t0=0.0
     )
+
+
+def controller(
+    vehicle: LaneChangeVehicle | None = None,
+    designed: MinEnergyOsmcDesign | None = None,
+) -> ObservedStateController:
+    """A fresh law for the bicycle model: the OSMC of ``designed`` (default:
+    ``design(vehicle)``) fed (y_E, eta) from the bicycle state through
+    ``vehicle.lateral_state``."""
+    vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL) if vehicle is None else vehicle
+    designed = design(vehicle) if designed is None else designed
+    return ObservedStateController(
+        min_energy_sliding_mode(designed, input_name="delta"), vehicle.lateral_state
+    )
+
+
+def _bicycle_run(vehicle: LaneChangeVehicle, design: MinEnergyOsmcDesign) -> Rollout:
+    law = controller(vehicle, design)
     return simulate(
         vehicle,
         law,
