@@ -21,11 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from osmc.metrics import quadratic_cost
-from osmc.published import ch2_double_integrator as ch2
-from osmc.published import ch3_inverted_pendulum as ch3
 from osmc.rollout import RolloutError
 from sim.runner import prepare, run
+from sim.scenarios.double_integrator import costs as di_costs
+from sim.scenarios.inverted_pendulum import cost as pendulum_cost
 
 __all__ = ["FACTORS", "CaseResult", "RobustnessCase", "run_case", "sweep", "write_table"]
 
@@ -57,12 +56,8 @@ class CaseResult:
 
 def _costs(name: str, rollout) -> dict[str, float]:
     if name.startswith("double-integrator/"):
-        end = min(ch2.DURATION, float(rollout.t[-1]))
-        out = {"I1": 0.5 * quadratic_cost(rollout, ch2.Q_2_53, ch2.R_2_53, t_end=end)}
-        if end > ch2.I2_START:
-            out["I2"] = 0.5 * quadratic_cost(rollout, ch2.Q_2_53, t_start=ch2.I2_START, t_end=end)
-        return out
-    return {"I_3_73": quadratic_cost(rollout, ch3.Q, [[1.0]])}
+        return di_costs(rollout)
+    return {"I_3_73": pendulum_cost(rollout)["I_3_73"]}
 
 
 def run_case(case: RobustnessCase) -> CaseResult:

@@ -19,7 +19,7 @@ from sim.models import load_model
 from sim.perturb import perturb_model
 from sim.scenario import Case, Scenario
 
-__all__ = ["BACKENDS", "Prepared", "prepare", "run"]
+__all__ = ["BACKENDS", "Prepared", "prepare", "run", "validate"]
 
 BACKENDS = ("analytic", "mujoco")
 
@@ -85,3 +85,33 @@ def run(
         duration=prepared.case.duration if duration is None else duration,
         seed=prepared.scenario.default_seed if seed is None else seed,
     )
+
+
+def validate(
+    scenario: str | Scenario | Prepared,
+    *,
+    seed: int | None = None,
+    duration: float | None = None,
+    thresholds: float | Mapping[str, float] = 1e-6,
+    **prepare_options: Any,
+):
+    """Run both backends on one prepared scenario and compare them (MuJoCo as ``a``,
+    analytic as ``b``), with the scenario's observables on each side. A backend that stops
+    early contributes its partial rollout; the comparison then covers the shared span."""
+    from osmc.rollout import RolloutError
+    from sim.comparison import compare
+
+    prepared = scenario if isinstance(scenario, Prepared) else prepare(scenario, **prepare_options)
+    rollouts = {}
+    for backend in ("mujoco", "analytic"):
+        try:
+            rollouts[backend] = run(prepared, backend, seed=seed, duration=duration)
+        except RolloutError as err:
+            rollouts[backend] = err.rollout
+    comparison = compare(
+        rollouts["mujoco"],
+        rollouts["analytic"],
+        thresholds=thresholds,
+        observables=prepared.scenario.figures,
+    )
+    return comparison, rollouts

@@ -59,3 +59,15 @@ class Scenario:
     short_duration: float = 1.0
     default_seed: int = 0
     exact_twin: bool = False
+    observables: Callable[[Any], dict[str, float]] | None = None
+
+    def figures(self, rollout: Any) -> dict[str, float]:
+        """The observables the dissertation reports for this example (costs, peaks, final
+        values), evaluated on ``rollout``: the scenario's own, plus every state's final
+        value and every input's peak magnitude."""
+        out = {f"{n}_final": float(rollout.x[-1, i]) for i, n in enumerate(rollout.state_names)}
+        for i, n in enumerate(rollout.input_names):
+            out[f"{n}_peak"] = float(abs(rollout.u[:, i]).max()) if rollout.u.size else 0.0
+        if self.observables is not None:
+            out.update(self.observables(rollout))
+        return out
