@@ -60,6 +60,21 @@ def _dot(a: tuple[float, ...], x: Sequence[float]) -> float:
     return sum(ai * xi for ai, xi in zip(a, x, strict=True))
 
 
+def _surface_data(F, G, C, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The checks both laws share: F (n, n), G and C of n finite entries with C G != 0,
+    0 < r < 1. Returns (F, G as a column, C as a row, C G)."""
+    F = np.atleast_2d(np.asarray(F, dtype=float))
+    n = F.shape[0]
+    G_col = np.asarray(_row("G", G, n)).reshape(n, 1)
+    C_row = np.asarray(_row("C", C, n)).reshape(1, n)
+    CG = float((C_row @ G_col)[0, 0])
+    if CG == 0.0:
+        raise ValueError(f"C G must be nonzero, got C={C_row.ravel().tolist()}")
+    if not 0.0 < r < 1.0:
+        raise ValueError(f"r must satisfy 0 < r < 1, got {r!r}")
+    return F, G_col, C_row, CG
+
+
 class ReachingLawDiscreteSMC(Controller):
     """The reaching law with one-step-delayed disturbance compensation, eq. 4.15.
 
@@ -86,15 +101,8 @@ class ReachingLawDiscreteSMC(Controller):
         K=None,
         input_name: str = "u",
     ) -> None:
-        F = np.atleast_2d(np.asarray(F, dtype=float))
+        F, G_col, C_row, CG = _surface_data(F, G, C, r)
         n = F.shape[0]
-        G_col = np.asarray(_row("G", G, n)).reshape(n, 1)
-        C_row = np.asarray(_row("C", C, n)).reshape(1, n)
-        CG = float((C_row @ G_col)[0, 0])
-        if CG == 0.0:
-            raise ValueError(f"C G must be nonzero, got C={C_row.ravel().tolist()}")
-        if not 0.0 < r < 1.0:
-            raise ValueError(f"r must satisfy 0 < r < 1, got {r!r}")
         if not epsilon > 0.0:
             raise ValueError(f"epsilon must be > 0, got {epsilon!r}")
         self.control_dt = _check_dt(T)
@@ -188,15 +196,8 @@ class SwitchedGainDiscreteSMC(Controller):
         q: float = 0.0,
         input_name: str = "u",
     ) -> None:
-        F = np.atleast_2d(np.asarray(F, dtype=float))
+        F, _, C_row, CG = _surface_data(F, G, C, r)
         n = F.shape[0]
-        G_col = np.asarray(_row("G", G, n)).reshape(n, 1)
-        C_row = np.asarray(_row("C", C, n)).reshape(1, n)
-        CG = float((C_row @ G_col)[0, 0])
-        if CG == 0.0:
-            raise ValueError(f"C G must be nonzero, got C={C_row.ravel().tolist()}")
-        if not 0.0 < r < 1.0:
-            raise ValueError(f"r must satisfy 0 < r < 1, got {r!r}")
         if not M > 0.0:
             raise ValueError(f"M must be > 0, got {M!r}")
         if not q >= 0.0:

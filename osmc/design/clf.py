@@ -37,8 +37,8 @@ from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 __all__ = [
     "ClfDesign",
     "clf_design",
+    "continuous_lyapunov_residual",
     "lyapunov_family",
-    "lyapunov_residual",
     "osmc_clf",
     "sontag_formula",
 ]
@@ -158,13 +158,13 @@ def lyapunov_family(A, H) -> tuple[np.ndarray, np.ndarray]:
     P0 = 0.5 * (P0 + P0.T)
     E = np.zeros((N, N))
     E[-1, -1] = 1.0
-    res = lyapunov_residual(A, H, P0)
+    res = continuous_lyapunov_residual(A, H, P0)
     if np.max(np.abs(res)) > 1e-9 * max(1.0, float(np.max(np.abs(H.T @ H)))):
         raise ValueError(f"the Lyapunov equation P A + A'P = -H'H has no solution (residual {res})")
     return P0, E
 
 
-def lyapunov_residual(A, H, P) -> np.ndarray:
+def continuous_lyapunov_residual(A, H, P) -> np.ndarray:
     """P A + A' P + H'H: zero at a solution."""
     A, P = np.asarray(A, dtype=float), np.asarray(P, dtype=float)
     H = np.reshape(np.asarray(H, dtype=float), (1, -1))

@@ -69,11 +69,13 @@ __all__ = [
     "controllable_canonical_transform",
     "dare_residual",
     "dare_residual_eq_4_32",
-    "lyapunov_residual",
+    "discrete_lyapunov_residual",
+    "discrete_lyapunov_solution",
     "odsmc_rate_bounded",
     "odsmc_state_dependent",
     "sampled_pair",
     "theorem_4_8_bound",
+    "vertex_spectral_radius",
 ]
 
 
@@ -124,13 +126,23 @@ def dare_residual_eq_4_32(F_bar, G_bar, Q_bar, H, R_bar, P) -> np.ndarray:
     return A.T @ inner @ A + (Q_bar - H @ np.linalg.solve(R_bar, H.T)) - P
 
 
-def lyapunov_residual(Psi, P, *, transposed: bool = False) -> np.ndarray:
+def discrete_lyapunov_residual(Psi, P, *, transposed: bool = False) -> np.ndarray:
     """Psi'P Psi - P + I (the equation stated above Theorem 4.8), or with ``transposed``
     Psi P Psi' - P + I (the one the printed P of eq. 4.89 solves)."""
     Psi = np.atleast_2d(np.asarray(Psi, dtype=float))
     P = np.atleast_2d(np.asarray(P, dtype=float))
     A = Psi.T if transposed else Psi
     return A.T @ P @ A - P + np.eye(P.shape[0])
+
+
+def discrete_lyapunov_solution(Psi, *, transposed: bool = False) -> np.ndarray:
+    """The symmetric P with Psi'P Psi - P = -I (the equation stated above Theorem 4.8), or
+    with ``transposed`` Psi P Psi' - P = -I (MATLAB's ``dlyap(Psi, I)``, the equation the
+    printed P of eq. 4.89 solves): the zero of :func:`discrete_lyapunov_residual`."""
+    Psi = as_matrix("Psi", Psi)
+    # solve_discrete_lyapunov(a, q) solves a X a' - X + q = 0.
+    P = scipy.linalg.solve_discrete_lyapunov(Psi if transposed else Psi.T, np.eye(Psi.shape[0]))
+    return 0.5 * (P + P.T)
 
 
 def theorem_4_8_bound(P, G) -> float:
@@ -142,16 +154,28 @@ def theorem_4_8_bound(P, G) -> float:
     return float(np.sqrt(1.0 / abs(gpg)))
 
 
+def _box_vertex_loops(Psi: np.ndarray, G: np.ndarray, q: float):
+    """Psi + G q' for each vertex q of the box |q_i| <= q (2^n matrices)."""
+    n = Psi.shape[0]
+    for signs in itertools.product((-1.0, 1.0), repeat=n):
+        yield Psi + G @ (q * np.array([signs]))
+
+
+def vertex_spectral_radius(Psi, G, q: float) -> float:
+    """max over the box vertices |q_i| = q of the spectral radius of Psi + G q': above 1, a
+    constant disturbance d_k = q'x_k with |q_i| <= q destabilises x[k+1] = Psi x + G d."""
+    Psi = as_matrix("Psi", Psi)
+    G = np.asarray(G, dtype=float).reshape(-1, 1)
+    return max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in _box_vertex_loops(Psi, G, q))
+
+
 def _worst_decrease(Psi: np.ndarray, G: np.ndarray, P: np.ndarray, q: float) -> float:
     """max over the vertices of the box |q_i| <= q of the largest eigenvalue of
     (Psi + G q')' P (Psi + G q') - P. For fixed x, x'(...)x is convex in q, so the vertices
     give the maximum over the whole box."""
-    n = Psi.shape[0]
-    worst = -np.inf
-    for signs in itertools.product((-1.0, 1.0), repeat=n):
-        Acl = Psi + G @ (q * np.array([signs]))
-        worst = max(worst, float(np.max(np.linalg.eigvalsh(Acl.T @ P @ Acl - P))))
-    return worst
+    return max(
+        float(np.max(np.linalg.eigvalsh(A.T @ P @ A - P))) for A in _box_vertex_loops(Psi, G, q)
+    )
 
 
 def common_lyapunov_box_bound(Psi, G, P, *, q_max: float = 1e3, rtol: float = 1e-12) -> float:
@@ -415,9 +439,7 @@ def odsmc_state_dependent(F, G, Q, *, r: float, M: float, q: float) -> StateDepe
     rho = float(np.max(np.abs(np.linalg.eigvals(Psi))))
     if not rho < 1.0:  # Corollary 4.6 guarantees it; a failure means a numerical problem
         raise ValueError(f"Psi is not stable (spectral radius {rho!r}); Corollary 4.6 fails")
-    # Psi'P Psi - P = -I: solve_discrete_lyapunov(a, q) solves a X a' - X + q = 0.
-    P = scipy.linalg.solve_discrete_lyapunov(Psi.T, np.eye(n))
-    P = 0.5 * (P + P.T)
+    P = discrete_lyapunov_solution(Psi)  # Psi'P Psi - P = -I
     return StateDependentOdsmc(
         F=F,
         G=G,

@@ -5,14 +5,16 @@ Figs 4.1-4.9 (§4.2.3, the sampled double integrator) and eqs 4.87-4.90, Figs 4.
 Figure readings. The reference text keeps only the tick labels of each plot. The figures
 are MATLAB plots with automatic axis limits, which put each limit at the first tick beyond
 the data, so an extreme of a plotted signal lies in the outermost tick interval on its
-side: a figure entry's ``printed`` is the middle of that interval and its tolerance half the
-interval. All figure entries are ``figure-only`` (the reason says whether ours lies inside
-the reading), except those of Controller 2 (Figs 4.4-4.6), which are ``thesis-error``:
-Controller 2 is Controller 1 with C and eps both scaled by 0.1, and the law 4.15 with the
-optimal surface 4.31 is invariant under that scaling (only s scales by 0.1; see
+side: a figure entry's ``printed`` is the middle of that interval, and the entry is judged
+by :func:`osmc.published.judge_interval` on the interval itself: ``figure-only`` when ours
+lies inside, ``mismatch`` outside, and ``thesis-error`` outside for Controller 2 (Figs
+4.4-4.6): Controller 2 is Controller 1 with C and eps both scaled by 0.1, and the law 4.15
+with the optimal surface 4.31 is invariant under that scaling (only s scales by 0.1; see
 ``tests/osmc/test_odsmc.py::test_scaling_c_and_epsilon_leaves_state_and_control_unchanged``),
 so Figs 4.4 and 4.6 must repeat Figs 4.1 and 4.3, and Fig. 4.5 must be Fig. 4.2 divided by
-10. They do not (Fig. 4.6 reaches -16..-18, Fig. 4.3 stays above -4.5).
+10. They do not (Fig. 4.6 reaches -16..-18, Fig. 4.3 stays above -4.5). That evidence is
+computed: the entries are ``thesis-error`` only while our rollouts of the two controllers
+agree (:func:`controller_2_invariance`).
 """
 
 from __future__ import annotations
@@ -22,21 +24,22 @@ from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
-import scipy.linalg
 
 from osmc.controllers.discrete_sliding_mode import ReachingLawDiscreteSMC, SwitchedGainDiscreteSMC
 from osmc.design.odsmc import (
     RateBoundedOdsmc,
     StateDependentOdsmc,
     common_lyapunov_box_bound,
-    lyapunov_residual,
+    discrete_lyapunov_residual,
+    discrete_lyapunov_solution,
     odsmc_rate_bounded,
     odsmc_state_dependent,
     sampled_pair,
     theorem_4_8_bound,
+    vertex_spectral_radius,
 )
-from osmc.disturbances import FunctionDisturbance
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.disturbances import FunctionDisturbance, ZeroDisturbance
+from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.discrete_second_order import DiscreteSecondOrder, LinearStateDisturbance
@@ -45,11 +48,14 @@ from osmc.systems.double_integrator import DoubleIntegrator
 __all__ = [
     "CONTROLLERS",
     "Table41Controller",
+    "controller_2_invariance",
     "disturbance_4_38",
     "entries",
     "fig_4_1_to_4_9_rollout",
     "fig_4_10_to_4_12_rollout",
+    "fig_4_10_x2_min_variants",
     "first_entry_step",
+    "printed_p_residuals",
     "state_dependent_design",
     "table_4_1_design",
 ]
@@ -91,6 +97,8 @@ M_4_87 = 0.1  # M = 0.1 (l. 5528)
 Q_BOUND_4_87 = 0.1  # |q1| < 0.1, |q2| < 0.1 (l. 5439)
 Q_SIM_4_87 = (0.09, -0.05)  # d_k = [0.09, -0.05] x_k (l. 5524)
 X0_4_87 = (1.0, 0.0)  # l. 5525
+P_4_89 = (("5.6973", "-17.3119"), ("-17.3119", "64.8024"))  # eq. 4.89, l. 5485
+Q_BOUND_4_90 = "0.1242"  # eq. 4.90, l. 5493
 DURATION_FIGS_4_10_TO_4_12 = 5.0  # s, the time axes of Figs 4.10-4.12
 
 
@@ -151,6 +159,36 @@ def fig_4_10_to_4_12_rollout() -> Rollout:
     )
 
 
+@cache
+def fig_4_10_x2_min_variants() -> dict[str, float]:
+    """min x2 over Fig. 4.10's time axis for variants of the law 4.74 and the disturbance:
+    the layer 4.76 with the design's q (``Q_BOUND_4_87``) or q = 0 (the nominal 4.47), under
+    d_k = q_sim'x_k, d_k = -q_sim'x_k and d = 0 (q_sim = [0.09, -0.05], l. 5524)."""
+    d = state_dependent_design()
+    plant = DiscreteSecondOrder()
+    disturbances = {
+        "d = q_sim'x": LinearStateDisturbance(q=Q_SIM_4_87),
+        "d = -q_sim'x": LinearStateDisturbance(q=tuple(-v for v in Q_SIM_4_87)),
+        "d = 0": ZeroDisturbance(),
+    }
+    out = {}
+    for layer_q in (d.q, 0.0):
+        for name, dist in disturbances.items():
+            law = SwitchedGainDiscreteSMC(
+                F=d.F, G=d.G, C=d.C_star, r=d.r, M=d.M, q=layer_q, T=plant.sample_time
+            )
+            ro = simulate(
+                plant,
+                law,
+                X0_4_87,
+                duration=DURATION_FIGS_4_10_TO_4_12,
+                control_dt=plant.sample_time,
+                disturbance=dist,
+            )
+            out[f"layer q = {layer_q:g}, {name}"] = float(np.min(ro.x[:, 1]))
+    return out
+
+
 def first_entry_step(s: np.ndarray, band: np.ndarray | float, *, start: int = 0) -> int:
     """The first index k >= ``start`` with |s_k| <= band_k (len(s) when none)."""
     inside = np.abs(np.asarray(s)) <= np.broadcast_to(band, np.shape(s))
@@ -161,6 +199,10 @@ def first_entry_step(s: np.ndarray, band: np.ndarray | float, *, start: int = 0)
 # ------------------------------------------------------------------------- judging
 def _flat(values) -> list:
     return list(np.ravel(np.asarray(values, dtype=object)))
+
+
+def _diag(M: np.ndarray) -> str:
+    return "diag(" + ", ".join(f"{v:g}" for v in np.diag(M)) + ")"
 
 
 def _matrix_entry(key: str, printed, ours, source: str, what: str) -> Entry:
@@ -176,14 +218,14 @@ def _matrix_entry(key: str, printed, ours, source: str, what: str) -> Entry:
 
 
 def _reading(lo: float, hi: float) -> tuple[float, float, str]:
-    """A plotted extreme in the outermost tick interval [lo, hi]: middle, half width, how."""
-    how = f"read off the axis as the outermost tick interval [{lo:g}, {hi:g}]"
-    return 0.5 * (lo + hi), 0.5 * (hi - lo), how
+    """A plotted extreme in the outermost tick interval [lo, hi]: the interval, how."""
+    return lo, hi, f"read off the axis as the outermost tick interval [{lo:g}, {hi:g}]"
 
 
 def _ends_on_zero(tick: float) -> tuple[float, float, str]:
     """A curve that ends on the zero line: 0 within half the axis's tick spacing."""
-    return 0.0, 0.5 * tick, f"the curve ends on 0 (within half the tick spacing {tick:g})"
+    how = f"the curve ends on 0 (within half the tick spacing {tick:g})"
+    return -0.5 * tick, 0.5 * tick, how
 
 
 def _figure_entry(
@@ -193,20 +235,25 @@ def _figure_entry(
     source: str,
     what: str,
     *,
-    erroneous_if_outside: str = "",
+    evidence: str = "",
     note: str = "",
     unit: str = "",
 ) -> Entry:
-    """A figure-only entry; with ``erroneous_if_outside`` (the evidence), an ours outside
-    the reading is a thesis-error instead."""
-    read, tol, how = reading
-    inside = judge_figure(read, ours, abs_tol=tol * (1.0 + 1e-9))
+    """A figure reading judged by :func:`judge_interval` on the reading's interval:
+    figure-only inside; outside, mismatch, or thesis-error when ``evidence`` (a computed
+    reason why the figure is wrong) is given."""
+    lo, hi, how = reading
+    fail = "thesis-error" if evidence else "mismatch"
+    status = judge_interval(ours, lo, hi, fail_status=fail)
+    read, tol = 0.5 * (lo + hi), 0.5 * (hi - lo)
     reason = f"{what}; {how} (reading {read:g} +- {tol:g}); ours is "
-    reason += "inside" if inside else "outside"
-    status = "figure-only"
-    if erroneous_if_outside and not inside:
-        status = "thesis-error"
-        reason += f"; {erroneous_if_outside}"
+    if status == "figure-only":
+        reason += "inside"
+    else:
+        tick = lo if ours < lo else hi
+        reason += f"outside (it passes the {tick:g} tick by {abs(ours - tick):.2g})"
+        if evidence:
+            reason += f"; {evidence}"
     if note:
         reason += f"; {note}"
     return Entry(
@@ -250,7 +297,7 @@ def _table_4_1() -> list[Entry]:
                 status="match" if ok else "mismatch",
                 reason=(
                     f"DARE with cross term (4.32) for T = {d.T}, r = {d.r}, C = "
-                    f"{d.C.ravel().tolist()}, Q = diag(10, 10), R = 1; v = -K [x; phi]; "
+                    f"{d.C.ravel().tolist()}, Q = {_diag(d.Q)}, R = {d.R:g}; v = -K [x; phi]; "
                     + ("agrees to the printed digits" if ok else "differs beyond them")
                 ),
                 source="Table 4.1, l. 4710",
@@ -272,19 +319,53 @@ _READINGS = {
     8: {"s_max": (0.010, 0.012), "s_min": (-0.002, 0.0)},  # Fig. 4.8: 12e-3 .. -2e-3
     9: {"u_min": (-4.5, -4.0), "u_max": (0.0, 0.5)},  # Fig. 4.9: 0.5 .. -4.5
 }
-_NOTES = {
-    (2, "s_min"): "the plotted minimum sits at -eps T = -0.03, while the disturbance term "
-    "CG (d_k - d_(k-1)) of 4.16 carries s down to -(eps + |CG| delta_d) T (Theorem 4.1)",
-    (8, "s_min"): "the plotted minimum sits at -eps T = -0.002, while the disturbance term "
-    "CG (d_k - d_(k-1)) of 4.16 carries s down to -(eps + |CG| delta_d) T (Theorem 4.1)",
-    (7, "x2_min"): "ours passes the -0.6 tick by 0.003",
-}
 _FIG_LINES = {1: 4741, 2: 4765, 3: 4790, 4: 4819, 5: 4842, 6: 4868, 7: 4890, 8: 4906, 9: 4931}
-_INVARIANCE = (
-    "thesis-error: Controller 2 is Controller 1 with C and eps scaled by 0.1, under which "
-    "4.15 with the optimal surface (4.31) is invariant (same x and u, s / 10), so this "
-    "figure must repeat Controller 1's"
-)
+# Rollouts that agree to this relative tolerance are the same response (the two
+# controllers' floating-point operations differ only by the scaling, so they agree to
+# rounding; 1e-9 leaves room for other BLAS builds).
+_INVARIANCE_RTOL = 1e-9
+
+
+@cache
+def controller_2_invariance() -> dict[str, float | bool]:
+    """The evidence against Figs 4.4-4.6. ``scale`` = eps2 / eps1; ``scaled``: Controller 2
+    is Controller 1 with C and eps multiplied by ``scale`` (same T, r); ``x``, ``u``, ``s``:
+    max |x2 - x1| / max |x1|, max |u2 - u1| / max |u1| and max |s2 - scale s1| / max |scale s1|
+    of their rollouts."""
+    c1, c2 = CONTROLLERS[1], CONTROLLERS[2]
+    scale = c2.epsilon / c1.epsilon
+    scaled = (
+        c1.T == c2.T
+        and c1.r == c2.r
+        and bool(np.allclose(c2.C, scale * np.asarray(c1.C), rtol=1e-12, atol=0.0))
+    )
+    ro1, ro2 = fig_4_1_to_4_9_rollout(1), fig_4_1_to_4_9_rollout(2)
+
+    def rel(a, b) -> float:
+        return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
+
+    return {
+        "scale": scale,
+        "scaled": scaled,
+        "x": rel(ro2.x, ro1.x),
+        "u": rel(ro2.signal("u"), ro1.signal("u")),
+        "s": rel(ro2.signal("s"), scale * ro1.signal("s")),
+    }
+
+
+def _invariance_evidence() -> str:
+    """The thesis-error evidence for Controller 2's figures, or '' when it does not hold."""
+    inv = controller_2_invariance()
+    worst = max(inv["x"], inv["u"], inv["s"])
+    if not (inv["scaled"] and worst <= _INVARIANCE_RTOL):
+        return ""
+    k = inv["scale"]
+    return (
+        f"thesis-error: Controller 2 is Controller 1 with C and eps scaled by {k:g}, under "
+        f"which 4.15 with the optimal surface (4.31) is invariant (same x and u, s times {k:g}; "
+        f"our two rollouts agree to relative {worst:.1e} <= {_INVARIANCE_RTOL:g}), so this "
+        "figure must repeat Controller 1's"
+    )
 
 
 def _observables(ro: Rollout) -> dict[str, float]:
@@ -300,14 +381,29 @@ def _observables(ro: Rollout) -> dict[str, float]:
     }
 
 
+def _s_min_note(d: RateBoundedOdsmc, fig: int) -> str:
+    """Figs 4.2 and 4.8: why the plotted minimum of s is not ours."""
+    if fig not in (2, 8):
+        return ""
+    return (
+        f"the plotted minimum sits at -eps T = {-d.epsilon * d.T:g}, while the disturbance "
+        "term CG (d_k - d_(k-1)) of 4.16 carries s below it, down to at most "
+        f"-(eps + |CG| delta_d) T = {-d.band:.4g} (Theorem 4.1)"
+    )
+
+
 def _figs_4_1_to_4_9() -> list[Entry]:
     out = []
     for i, (fx, fs, fu) in FIGS_BY_CONTROLLER.items():
         d = table_4_1_design(i)
         ro = fig_4_1_to_4_9_rollout(i)
         obs = _observables(ro)
-        evidence = _INVARIANCE if i == 2 else ""
-        label = f"controller {i} (T = {d.T} s), 10 s from x = (1, 0) under eq. 4.38"
+        evidence = _invariance_evidence() if i == 2 else ""
+        x0 = ", ".join(f"{v:g}" for v in X0_4_35)
+        label = (
+            f"controller {i} (T = {d.T} s), {DURATION_FIGS_4_1_TO_4_9:g} s from x = ({x0}) "
+            "under eq. 4.38"
+        )
         for fig, names in ((fx, ("x2_min",)), (fs, ("s_max", "s_min")), (fu, ("u_min", "u_max"))):
             for name in names:
                 sig = name.split("_")[0]
@@ -318,8 +414,8 @@ def _figs_4_1_to_4_9() -> list[Entry]:
                         obs[name],
                         f"Fig. 4.{fig}, l. {_FIG_LINES[fig]}",
                         f"{'max' if name.endswith('max') else 'min'} of {sig} for {label}",
-                        erroneous_if_outside=evidence,
-                        note=_NOTES.get((fig, name), ""),
+                        evidence=evidence,
+                        note=_s_min_note(d, fig) if name == "s_min" else "",
                     )
                 )
         # The state's final value: the curves settle on 0 (tick spacing 0.2).
@@ -330,26 +426,26 @@ def _figs_4_1_to_4_9() -> list[Entry]:
                     _ends_on_zero(0.2),
                     obs[f"x{j}_final"],
                     f"Fig. 4.{fx}, l. {_FIG_LINES[fx]}",
-                    f"x{j}(10 s) for {label}",
-                    erroneous_if_outside=evidence,
+                    f"x{j}({DURATION_FIGS_4_1_TO_4_9:g} s) for {label}",
+                    evidence=evidence,
                 )
             )
         # The quasi-sliding band: theory (4.17) vs simulation.
         s = ro.signal("s")
         k_in = first_entry_step(s, d.band, start=1)
         sim_band = float(np.max(np.abs(s[k_in:])))
-        held = sim_band <= d.band
+        status = judge_interval(sim_band, 0.0, d.band)
         out.append(
             Entry(
                 key=f"fig4.{fs}.s_band",
                 printed=None,
                 ours=sim_band,
-                status="figure-only",
+                status=status,
                 reason=(
-                    f"max |s_k| from the step k = {k_in} where s first enters Omega on: "
-                    f"Theorem 4.1 predicts (eps + |CG| delta_d) T = {d.band:.6g} "
-                    f"(delta_d = 10, eq. 4.39); the simulation "
-                    + ("stays inside" if held else "leaves it")
+                    f"max |s_k| from the step k = {k_in} where s first enters Omega on, "
+                    f"judged on [0, {d.band:.6g}]: Theorem 4.1 predicts (eps + |CG| delta_d) T "
+                    f"= {d.band:.6g} (delta_d = {d.delta_d:g}, eq. 4.39); the simulation "
+                    + ("stays inside" if status == "figure-only" else "leaves it")
                     + f"; s_1 = CG d_0 = {s[1]:.6g} because d_(-1) is not measured (taken as 0)"
                 ),
                 source=f"Fig. 4.{fs}, l. {_FIG_LINES[fs]}; eq. 4.17",
@@ -374,7 +470,7 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
             (("14.41", "-12"), ("-12", "10")),
             d.Q_hat,
             "§4.3.4, l. 5463-5465",
-            "Q_hat = N^-T Q N^-1 with Q = diag(1, 10)",
+            f"Q_hat = N^-T Q N^-1 with Q = {_diag(d.Q)}",
         ),
         _matrix_entry(
             "eq4.87.K",
@@ -398,22 +494,36 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
             "Psi = F - G (C*G)^-1 C*F",
         ),
     ]
-    P_printed = np.array([[5.6973, -17.3119], [-17.3119, 64.8024]])  # eq. 4.89, l. 5485
-    res_printed = float(np.max(np.abs(lyapunov_residual(d.Psi, P_printed))))
-    res_printed_t = float(np.max(np.abs(lyapunov_residual(d.Psi, P_printed, transposed=True))))
-    P_t = scipy.linalg.solve_discrete_lyapunov(d.Psi, np.eye(2))  # Psi P Psi' - P = -I
-    P_t = 0.5 * (P_t + P_t.T)
-    t_ok = judge_printed(["5.6973", "-17.3119", "-17.3119", "64.8024"], P_t.ravel())
+    res = printed_p_residuals()
+    P_printed = np.array(P_4_89, dtype=float)
+    P_t = discrete_lyapunov_solution(d.Psi, transposed=True)  # Psi P Psi' - P = -I
+    p_ok = judge_printed(_flat(P_4_89), d.P.ravel())
+    t_ok = judge_printed(_flat(P_4_89), P_t.ravel())
+    if p_ok:
+        p_status = "match"
+    elif res["stated"] > res["stated_rounding"]:
+        p_status = "thesis-error"
+    else:
+        p_status = "mismatch"
     out.append(
         Entry(
             key="eq4.89.P",
             printed=P_printed.tolist(),
             ours=d.P.tolist(),
-            status="thesis-error",
+            status=p_status,
             reason=(
-                "ours solves the stated Psi'P Psi - P = -I; the printed P leaves a residual "
-                f"of {res_printed:.4g} in it but only {res_printed_t:.2g} (rounding) in the "
-                "transposed Psi P Psi' - P = -I, so it solves the wrong equation"
+                "ours solves the stated Psi'P Psi - P = -I; the printed P "
+                + ("agrees with ours to the printed digits" if p_ok else "differs from ours")
+                + f" and leaves a residual (max abs) of {res['stated']:.4g} in it, against "
+                f"{res['stated_rounding']:.2g} that rounding P to the printed digits can cause "
+                f"(criterion: thesis-error above that bound); in the transposed "
+                f"Psi P Psi' - P = -I it leaves {res['transposed']:.2g} (rounding bound "
+                f"{res['transposed_rounding']:.2g}), "
+                + (
+                    "so it solves the wrong equation"
+                    if res["transposed"] <= res["transposed_rounding"]
+                    else "so it solves neither"
+                )
             ),
             source="eq. 4.89, l. 5485",
         )
@@ -432,45 +542,71 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
             source="eq. 4.89, l. 5485",
         )
     )
-    worst_q = _vertex_spectral_radius(d.Psi, d.G, d.q_bound)
+    b_t = theorem_4_8_bound(P_t, d.G)
+    b_t_ok = judge_printed(Q_BOUND_4_90, b_t)
+    worst_q = vertex_spectral_radius(d.Psi, d.G, d.q_bound)
+    if judge_printed(Q_BOUND_4_90, d.q_bound):
+        b_status = "match"
+    elif p_status == "thesis-error" and b_t_ok:
+        b_status = "thesis-error"
+    else:
+        b_status = "mismatch"
     out.append(
         Entry(
             key="eq4.90.bound",
-            printed=0.1242,
+            printed=float(Q_BOUND_4_90),
             ours=d.q_bound,
-            status="thesis-error",
+            status=b_status,
             reason=(
                 "sqrt(1/|G'PG|) with the P of the stated Lyapunov equation; the printed "
-                "0.1242 uses the transposed P (eq4.90.bound_transposed). The formula is no "
-                f"certificate either: at |q_i| = {d.q_bound:.4f} the constant q at a vertex "
-                f"gives spectral radius {worst_q:.4f} > 1 (the proof 4.86 drops 2 x'Psi'PG d)"
+                f"{Q_BOUND_4_90} "
+                + (
+                    "is the formula with the printed (transposed-equation) P of eq4.89.P "
+                    f"(eq4.90.bound_transposed = {b_t:.4f})"
+                    if b_t_ok
+                    else f"is not the formula with the transposed P either ({b_t:.4f})"
+                )
+                + f". At |q_i| = {d.q_bound:.4f} a constant q at the worst box vertex gives "
+                f"Psi + G q' the spectral radius {worst_q:.4f}"
+                + (
+                    " > 1, so the formula is no certificate either (the proof 4.86 drops "
+                    "2 x'Psi'PG d)"
+                    if worst_q > 1.0
+                    else " <= 1"
+                )
             ),
             source="eq. 4.90, l. 5493",
         )
     )
-    b_t = theorem_4_8_bound(P_t, d.G)
     out.append(
         Entry(
             key="eq4.90.bound_transposed",
-            printed=0.1242,
+            printed=float(Q_BOUND_4_90),
             ours=b_t,
-            status="match" if judge_printed("0.1242", b_t) else "mismatch",
+            status="match" if b_t_ok else "mismatch",
             reason="sqrt(1/|G'PG|) with the transposed-equation P: how the printed value arose",
             source="eq. 4.90, l. 5493",
         )
     )
     q_cert = common_lyapunov_box_bound(d.Psi, d.G, d.P)
+    certified = q_cert > Q_BOUND_4_87
     out.append(
         Entry(
             key="eq4.90.bound_certified",
-            printed=0.1242,
+            printed=float(Q_BOUND_4_90),
             ours=q_cert,
-            status="thesis-error",
+            status="not-reproducible",
             reason=(
-                "corrected Theorem 4.8: the largest q for which x'Px (stated P) decreases for "
-                "every time-varying q_k in the box |q_i| <= q (exact vertex test); the "
-                f"example's q = {Q_BOUND_4_87} is certified, so the conclusion of 4.90 holds "
-                "although the printed bound is not what the theorem computes"
+                "corrected variant (not in the text): the corrected Theorem 4.8, the largest "
+                "q for which x'Px (stated P) decreases for every time-varying q_k in the box "
+                f"|q_i| <= q (exact vertex test) is {q_cert:.4f}; the example's q = "
+                f"{Q_BOUND_4_87:g} is "
+                + (
+                    "certified, so the conclusion of 4.90 holds although the printed bound "
+                    "is not what the theorem computes"
+                    if certified
+                    else "not certified"
+                )
             ),
             source="eq. 4.90, l. 5493; Theorem 4.8",
         )
@@ -478,13 +614,28 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
     return out
 
 
-def _vertex_spectral_radius(Psi: np.ndarray, G: np.ndarray, q: float) -> float:
-    """max over the box vertices |q_i| = q of the spectral radius of Psi + G q'."""
-    n = Psi.shape[0]
-    worst = 0.0
-    for signs in np.array(np.meshgrid(*[(-1.0, 1.0)] * n)).T.reshape(-1, n):
-        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(Psi + G @ (q * signs[None]))))))
-    return worst
+def _rounding_bound(A: np.ndarray, half_unit: float) -> float:
+    """The largest change of max |A'PA - P + I| when every entry of P moves by at most
+    ``half_unit``: |(A'EA)_kl| <= half_unit c_k c_l with c the column sums of |A|, plus
+    |E_kl| <= half_unit."""
+    c = np.sum(np.abs(A), axis=0)
+    return float(half_unit * (np.max(c) ** 2 + 1.0))
+
+
+@cache
+def printed_p_residuals() -> dict[str, float]:
+    """max |residual| of the printed P (eq. 4.89) in the stated equation Psi'P Psi - P = -I
+    and in the transposed Psi P Psi' - P = -I, each with the bound that rounding P to the
+    printed digits (half a unit of the 4th decimal) can cause (:func:`_rounding_bound`)."""
+    Psi = state_dependent_design().Psi
+    P = np.array(P_4_89, dtype=float)
+    half = max(printed_tolerance(p) for p in _flat(P_4_89))
+    return {
+        "stated": float(np.max(np.abs(discrete_lyapunov_residual(Psi, P)))),
+        "transposed": float(np.max(np.abs(discrete_lyapunov_residual(Psi, P, transposed=True)))),
+        "stated_rounding": _rounding_bound(Psi, half),
+        "transposed_rounding": _rounding_bound(Psi.T, half),
+    }
 
 
 # ------------------------------------------------------------------- Figs 4.10-4.12
@@ -494,8 +645,24 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     k_in = first_entry_step(s, delta)
     exits = int(np.sum(np.abs(s[k_in:]) > delta[k_in:]))
     T = float(ro.metadata["control_dt"])
-    label = "law 4.74 on eq. 4.87, d = [0.09, -0.05] x, from x = (1, 0)"
+    steps = len(ro.t) - 1
+    q_sim = ", ".join(f"{v:g}" for v in Q_SIM_4_87)
+    x0 = ", ".join(f"{v:g}" for v in X0_4_87)
+    label = f"law 4.74 on eq. 4.87, d = [{q_sim}] x, from x = ({x0})"
     note = f"time axis uses T = {T} s per step (not given)"
+    x2_lo, x2_hi = -3.5, -3.0  # Fig. 4.10's lowest tick interval
+    variants = fig_4_10_x2_min_variants()
+    best = max(variants, key=variants.__getitem__)
+    x2_note = (
+        f"the highest min x2 over {len(variants)} variants (layer 4.76 with q = "
+        f"{state_dependent_design().q:g} or 0, d = +-[{q_sim}] x or 0) is "
+        f"{variants[best]:.4g} ({best}), "
+        + (
+            f"below {x2_lo:g} as well"
+            if variants[best] < x2_lo
+            else f"{'inside' if variants[best] <= x2_hi else 'above'} the reading"
+        )
+    )
     out = [
         _figure_entry(
             "fig4.10.x1_max",
@@ -506,11 +673,11 @@ def _figs_4_10_to_4_12() -> list[Entry]:
         ),
         _figure_entry(
             "fig4.10.x2_min",
-            _reading(-3.5, -3.0),
+            _reading(x2_lo, x2_hi),
             float(np.min(ro.x[:, 1])),
             "Fig. 4.10, l. 5522",
             f"min of x2, {label}",
-            note="no variant tried (delta with q = 0, d = 0, d of either sign) stays above -3.5",
+            note=x2_note,
         ),
     ]
     for j in (1, 2):
@@ -520,7 +687,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
                 _ends_on_zero(0.5),
                 float(ro.x[-1, j - 1]),
                 "Fig. 4.10, l. 5522",
-                f"x{j} at the end of the plot (step 50)",
+                f"x{j} at the end of the plot (step {steps})",
                 note=note,
             )
         )
@@ -552,7 +719,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
             _ends_on_zero(0.5),
             float(abs(s[-1])),
             "Fig. 4.11, l. 5560",
-            "|s_k| at the end of the plot (step 50)",
+            f"|s_k| at the end of the plot (step {steps})",
             note=note,
         )
     )

@@ -25,9 +25,10 @@ Findings (pinned in tests/osmc/test_tora.py):
    Q = I (l. 5993); for the companion matrix it is false: 1/(2 lambda_max(P)) = 0.1117, not
    2.5, far below gamma = 2.2.
 3. The printed constant M = 5 is far below the text's own M(x0) = 224.5: from Table 5.1's
-   state s never reaches zero and the loop oscillates with a growing amplitude (z1(10) =
-   -1.40). With the text's M(x) the sliding mode is reached, and the state still does not
-   converge (finding 1).
+   state no sliding mode is reached (s crosses zero but |s| grows, from 13.9 to 25.7 over
+   the second half) and the loop oscillates with a growing amplitude (z1(10) = -1.40). With
+   the text's M(x) the sliding mode is reached, and the state still does not converge
+   (finding 1).
 4. The printed input map below 5.18 is the inverse map (u in terms of v, l. 6127).
 
 Control period: the text gives none; 1 ms (``CONTROL_DT``), RK4 with one substep per period.
@@ -45,12 +46,11 @@ from osmc.design.cascade import (
     CascadeSMCDesign,
     DisturbanceBounds,
     cascade_smc_design,
-    companion_from_poles,
     error_variables,
     surface_for_sliding_poles,
 )
 from osmc.metrics import final_value
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.published import Entry, judge_interval, judge_printed
 from osmc.rollout import Rollout, RolloutError
 from osmc.simulate import simulate
 from osmc.systems.tora import (
@@ -114,11 +114,14 @@ def text_bounds(
     d2 = 2.2 (printed), beta1 = |df1/dx1| = 1, beta2 = 0, beta3 = 12 eps. ``corrected``
     adds the bound |de4/dx2| = |df1/dx1| = 1 on the term the text's M omits."""
     form = _form(params)
+    J1, J2, _, _ = form.jacobians((0.0, 0.0, 0.0, 0.0))  # constant in x1, x2 (x3 only)
+    # e4 = J1 x2 + J2 f1 + J3 x4 (l. 5700-5720). The Jacobians depend on x3 alone and
+    # J2 = df1/dx2 = 0, so de4/dx2 = J1 + J2 df1/dx2 = J1 + J2^2, a constant.
     return DisturbanceBounds(
         d2=float(D2_BOUND),
-        beta1=abs(form.jacobians((0.0, 0.0, 0.0, 0.0))[0][0][0]),
+        beta1=abs(J1[0][0]),
         beta_u=DF1DX3_BOUND_FACTOR * form.eps,
-        beta_e4_2=1.0 if corrected else 0.0,
+        beta_e4_2=abs(J1[0][0] + J2[0][0] * J2[0][0]) if corrected else 0.0,
     )
 
 
@@ -196,25 +199,85 @@ def _cplx(values) -> list[list[float]]:
     return [[float(z.real), float(z.imag)] for z in ordered]
 
 
-def _fig(key, reading, ours, tol, what, source, *, fail_status="mismatch", why="") -> Entry:
-    ok = judge_figure(reading, ours, abs_tol=tol)
+def _roots_text(values) -> str:
+    """'-3, -2.5 +- 1j': real roots, then each conjugate pair once."""
+    parts = []
+    for re, im in _cplx(values):
+        if abs(im) <= 1e-12 * max(1.0, abs(re)):
+            parts.append(f"{re:.4g}")
+        elif im > 0.0:
+            parts.append(f"{re:.4g} +- {im:.4g}j")
+    return ", ".join(parts)
+
+
+def _poly_text(roots) -> str:
+    """The monic polynomial with these roots, 's^3 + 8 s^2 - 1.125 s + 6.625'."""
+    coeffs = np.real(np.poly(np.asarray(roots, dtype=complex)))
+    n = len(coeffs) - 1
+    text = f"s^{n}"
+    for k, a in enumerate(coeffs[1:], start=1):
+        power = n - k
+        mono = "" if power == 0 else (" s" if power == 1 else f" s^{power}")
+        text += f" {'-' if a < 0 else '+'} {abs(a):.4g}{mono}"
+    return text
+
+
+def _fig(key, reading, ours, tol, what, source, *, evidence: str = "") -> Entry:
+    """A figure reading ``reading +- tol`` judged by :func:`judge_interval`: figure-only
+    inside; outside, mismatch, or thesis-error when ``evidence`` (a computed reason why the
+    figure is wrong) is given."""
+    lo, hi = reading - tol, reading + tol
+    status = judge_interval(ours, lo, hi, fail_status="thesis-error" if evidence else "mismatch")
+    inside = status == "figure-only"
     return Entry(
         key=key,
         printed=float(reading),
         ours=float(ours),
-        status="figure-only" if ok else fail_status,
+        status=status,
         reason=(
-            f"{what}; reading {reading:g} +- {tol:g} (read from the plot's axis ticks, the only "
-            f"content of the figure in the reference text); "
-            + ("ours lies within it" if ok else f"ours lies outside it. {why}")
+            f"{what}; reading {reading:g} +- {tol:g}, i.e. [{lo:g}, {hi:g}] (read from the "
+            "plot's axis ticks, the only content of the figure in the reference text); "
+            + ("ours lies within it" if inside else "ours lies outside it")
+            + (f". {evidence}" if evidence and not inside else "")
         ),
         source=source,
     )
 
 
+@cache
+def _published_sliding() -> dict[str, float]:
+    """How far the published loop (M = 5) is from a sliding mode: |s(0)|, max |s| over the
+    second half of Fig. 5.3's time axis, and the number of zero crossings of s."""
+    r = rollout("published", FIGURE_DURATION)
+    s = r.signal("s")
+    t = r.t_control  # s is a diagnostic, one sample per control period
+    late = t >= 0.5 * r.t[-1]
+    return {
+        "s0": float(abs(s[0])),
+        "s_late": float(np.max(np.abs(s[late]))),
+        "t_late": float(t[late][0]),
+        "crossings": int(np.sum(np.diff(np.sign(s)) != 0)),
+    }
+
+
+# The rounding level of the plant's 2 x 2 solve for x4' (|x4'| ~ 1): a residual of the
+# input map below it is zero.
+_INPUT_MAP_TOL = 1e-9
+
+
+def _local_d2_ratio(form: ToraCascadeForm) -> float:
+    """sup of |d2| / ||E1|| as x -> 0 with x2 = x4 = 0: E1 = (x1, 0, f1) ~ L (x1, x3),
+    d2 = g'(x1, x3), so the sup is ||L^-T g||."""
+    J1, _, J3, _ = form.jacobians((0.0, 0.0, 0.0, 0.0))
+    L = np.array([[1.0, 0.0], [J1[0][0], J3[0][0]]])
+    g = np.array([0.0, form.known_disturbance((0.0, 0.0, 1.0, 0.0))[1][0]])  # d2 linear in x3
+    return float(np.linalg.norm(np.linalg.solve(L.T, g)))
+
+
 def _design_entries() -> list[Entry]:
     pub = design("published")
-    eps = ToraParameters().epsilon
+    params = ToraParameters()
+    eps = params.epsilon
     out = [
         Entry(
             key="table5.1.epsilon",
@@ -222,130 +285,180 @@ def _design_entries() -> list[Entry]:
             ours=eps,
             status="match" if judge_printed(TABLE_5_1_EPSILON, eps) else "mismatch",
             reason="eps = m e / sqrt((I + m e^2)(M_p + m)) from the SPEC's masses "
-            "(1 kg, 1 N/m, 1 kg m^2, 0.1 kg m)",
+            f"(M_p + m = {params.total_mass:g} kg, k = {params.spring:g} N/m, I + m e^2 = "
+            f"{params.rotor_inertia:g} kg m^2, m e = {params.eccentric_moment:g} kg m)",
             source="Table 5.1, l. 6178",
         )
     ]
-    c = companion_from_poles((-3.0, complex(-2.5, 1.0), complex(-2.5, -1.0)))
-    ok = judge_printed(["21.75", "22.25", "8"], c)
     out.append(
         Entry(
             key="table5.2.c",
             printed=list(TABLE_5_2["c"]),
-            ours=list(c),
+            ours=None,
             status="not-reproducible",
-            reason="the text states no poles or criterion fixing c (only A_n1 Hurwitz and "
-            "gamma < lambda_left); the printed c place the poles of A_n1 exactly at -3, "
-            "-2.5 +- 1j, and c recomputed from those inferred poles "
-            + ("equals the printed values" if ok else "differs"),
+            reason="the text gives no poles and no criterion that fixes c (only A_n1 Hurwitz "
+            "and gamma < lambda_left(-A_n1), l. 5897-5898), so there is nothing to recompute "
+            f"c from; the printed c give A_n1 the eigenvalues {_roots_text(pub.eigenvalues)} "
+            "(sec5.2.3.A_n1.eigenvalues)",
             source="Table 5.2, l. 6196-6200",
         )
     )
+    hurwitz = bool(np.all(pub.eigenvalues.real < 0))
+    max_re = float(np.max(pub.eigenvalues.real))
     out.append(
         Entry(
             key="sec5.2.3.A_n1.eigenvalues",
             printed=None,
             ours=_cplx(pub.eigenvalues),
-            status="match" if np.all(pub.eigenvalues.real < 0) else "thesis-error",
-            reason="the text requires A_n1 Hurwitz (l. 5900); with the printed c its "
-            "eigenvalues [re, im] are as listed: Hurwitz",
+            status="match" if hurwitz else "thesis-error",
+            reason="the text requires A_n1 Hurwitz (l. 5897); with the printed c its "
+            f"eigenvalues [re, im] are {_roots_text(pub.eigenvalues)}: max Re = {max_re:.4g} "
+            + ("< 0, Hurwitz" if hurwitz else ">= 0, not Hurwitz"),
             source="l. 5895-5905, Table 5.2",
         )
     )
+    ll_ok = pub.text_condition
     out.append(
         Entry(
             key="sec5.2.3.lambda_left",
             printed=float(D2_BOUND),
             ours=pub.lambda_left,
-            status="match" if pub.text_condition else "mismatch",
-            reason=f"the text's condition gamma = {pub.gamma:g} < lambda_left(-A_n1) "
-            f"({'holds' if pub.text_condition else 'fails'}: lambda_left = "
-            f"{pub.lambda_left:.6g}); printed is gamma",
-            source="l. 5905, l. 6190",
+            status="match" if ll_ok else "mismatch",
+            reason=f"claim: gamma = max(d1, d2, beta1 d1 + beta2 d2) < lambda_left(-A_n1) "
+            f"(l. 5897); printed is gamma = {pub.gamma:g}, ours lambda_left = "
+            f"{pub.lambda_left:.6g}, and {pub.gamma:g} "
+            + ("<" if ll_ok else ">=")
+            + f" {pub.lambda_left:.6g}: the claim "
+            + ("holds" if ll_ok else "fails"),
+            source="l. 5897, l. 6174",
         )
     )
+    margin_ok = math.isclose(pub.lyapunov_margin, pub.lambda_left, rel_tol=1e-9)
     out.append(
         Entry(
             key="sec5.2.3.lyapunov_margin",
-            printed=pub.lambda_left,
+            printed=None,
             ours=pub.lyapunov_margin,
-            status="thesis-error",
-            reason="the text claims lambda_min(Q)/(2 lambda_max(P)) = lambda_left(-A_n1) for "
-            "Q = I (l. 5993); true only for a normal A_n1: for the companion matrix it is "
-            f"{pub.lyapunov_margin:.4g} (P from the Lyapunov equation), below gamma = "
-            f"{pub.gamma:g}, so the proof's condition 5.11 fails",
-            source="eq. 5.11, l. 5985-5995",
+            status="match" if margin_ok else "thesis-error",
+            reason="printed: none; the text claims lambda_min(Q)/(2 lambda_max(P)) = "
+            "lambda_left(-A_n1) for Q = I (l. 6001) without a number (lambda_left = "
+            f"{pub.lambda_left:.6g} for the printed c). Ours, 1/(2 lambda_max(P)) with "
+            f"P A_n1 + A_n1'P = -I, is {pub.lyapunov_margin:.4g}: "
+            + (
+                "equal to lambda_left (relative 1e-9)"
+                if margin_ok
+                else "not lambda_left (the equality holds only for a normal A_n1, not for "
+                "the companion matrix)"
+            )
+            + f", and {'above' if pub.lyapunov_condition else 'below'} gamma = "
+            f"{pub.gamma:g}, so the proof's condition 5.11 "
+            + ("holds" if pub.lyapunov_condition else "fails"),
+            source="eq. 5.11, l. 5985-6001",
         )
     )
     act = pub.actual_sliding_eigenvalues
+    act_max = float(np.max(act.real))
     out.append(
         Entry(
             key="sec5.2.3.actual_sliding.eigenvalues",
             printed=None,
             ours=_cplx(act),
             status="thesis-error" if not pub.actual_sliding_hurwitz else "match",
-            reason="d2 = 11 eps x3 is a known function of the state, so the true dynamics on "
-            "s = 0 are the zero dynamics of 5.18, not E1' = A_n1 E1; linearised at 0 their "
-            "eigenvalues [re, im] are the roots of s^3 + 8 s^2 - 1.125 s + 6.625: unstable "
-            "(max Re = " + f"{float(np.max(act.real)):.4g}); the text claims stability",
+            reason=f"d2 = {FICTITIOUS_GAIN:g} eps x3 is a known function of the state, so the "
+            "true dynamics on s = 0 are the zero dynamics of 5.18, not E1' = A_n1 E1; "
+            f"linearised at 0 their eigenvalues [re, im] are the roots of {_poly_text(act)}: "
+            + (
+                f"unstable (max Re = {act_max:.4g} >= 0); the text claims stability"
+                if not pub.actual_sliding_hurwitz
+                else f"stable (max Re = {act_max:.4g} < 0), as the text claims"
+            ),
             source="l. 5970-6000, l. 6160-6195",
         )
     )
-    # |d2| <= 2.2 ||E1|| (l. 6190): the supremum of |d2| / ||E1|| over a grid of states.
+    # |d2| <= 2.2 ||E1|| (l. 6174): the supremum of |d2| / ||E1|| over a grid of states.
     form = _form()
+    x1_lim, x3_lim = 3.0, 2.0 * math.pi
     worst = 0.0
-    for x1 in np.linspace(-3.0, 3.0, 25):
-        for x3 in np.linspace(-2.0 * math.pi, 2.0 * math.pi, 201):
+    for x1 in np.linspace(-x1_lim, x1_lim, 25):
+        for x3 in np.linspace(-x3_lim, x3_lim, 201):
             x = (float(x1), 0.0, float(x3), 0.0)
             e1, e2, e3, _ = error_variables(form, x)
             nE = math.sqrt(e1[0] ** 2 + e2[0] ** 2 + e3[0] ** 2)
             if nE > 1e-9:
                 worst = max(worst, abs(form.known_disturbance(x)[1][0]) / nE)
+    d2_ok = worst <= float(D2_BOUND)
     out.append(
         Entry(
             key="sec5.2.3.d2_bound",
             printed=float(D2_BOUND),
             ours=worst,
-            status="match" if worst <= float(D2_BOUND) else "thesis-error",
-            reason="printed: the bound |d2| <= 2.2 ||e||; ours: max of |d2| / ||E1|| over "
-            "x1 in [-3, 3], x3 in [-2 pi, 2 pi] (x2 = 0 maximises it); the bound holds "
-            "(the sharp local value is 1.1 sqrt(2) = 1.556)",
-            source="l. 6186-6192",
+            status="match" if d2_ok else "thesis-error",
+            reason=f"claim: |d2| <= {D2_BOUND} ||E1||; ours: max of |d2| / ||E1|| over x1 in "
+            f"[{-x1_lim:g}, {x1_lim:g}], x3 in [{-x3_lim:.4g}, {x3_lim:.4g}] (x2 = 0 maximises "
+            f"it, x4 does not enter) is {worst:.4g} "
+            + ("<=" if d2_ok else ">")
+            + f" {D2_BOUND}, so the claim "
+            + ("holds" if d2_ok else "fails")
+            + f" (the sharp value, approached as x -> 0, is {_local_d2_ratio(form):.4g})",
+            source="l. 6166-6174",
         )
     )
-    j3max = max(
-        abs(form.jacobians((0.0, 0.0, float(x3), 0.0))[2][0][0])
-        for x3 in np.linspace(0.0, 2.0 * math.pi, 721)
-    )
+    x3_grid = np.linspace(0.0, 2.0 * math.pi, 721)
+    j3 = [abs(form.jacobians((0.0, 0.0, float(x3), 0.0))[2][0][0]) for x3 in x3_grid]
+    k3 = int(np.argmax(j3))
+    j3max = float(j3[k3])
+    j3_bound = DF1DX3_BOUND_FACTOR * eps
+    j3_ok = j3max <= j3_bound + 1e-12  # 1e-12: rounding of eps (cos x3 - kappa)
     out.append(
         Entry(
             key="eq5.19.df1dx3_bound",
-            printed=DF1DX3_BOUND_FACTOR * eps,
+            printed=j3_bound,
             ours=j3max,
-            status="match" if j3max <= DF1DX3_BOUND_FACTOR * eps + 1e-12 else "thesis-error",
-            reason="|df1/dx3| = eps |cos x3 - 11| <= 12 eps; the maximum is attained at "
-            "x3 = pi, so the text's strict '<' is a '<='",
-            source="eq. 5.19, l. 6184-6188",
+            status="match" if j3_ok else "thesis-error",
+            reason=f"claim: |df1/dx3| = eps |cos x3 - {FICTITIOUS_GAIN:g}| < "
+            f"{DF1DX3_BOUND_FACTOR:g} eps = {j3_bound:g}; ours: the max over x3 in "
+            f"[0, {x3_grid[-1]:.4g}] ({len(x3_grid)} points) is {j3max:.6g}, at x3 = "
+            f"{x3_grid[k3]:.4g}; judged as the non-strict '<=' (to 1e-12, rounding), which "
+            + ("holds" if j3_ok else "fails")
+            + (
+                "; the text's strict '<' fails at that x3"
+                if j3_ok and j3max >= j3_bound - 1e-12
+                else ""
+            ),
+            source="eq. 5.19, l. 6151-6166",
         )
     )
     tg = design("text_gain")
     x0 = to_cascade(TABLE_5_1_X0, eps)
     e1, e2, e3, _ = error_variables(form, x0)
     M_x0 = tg.M_const + tg.M_E * math.sqrt(e1[0] ** 2 + e2[0] ** 2 + e3[0] ** 2)
+    M_printed = TABLE_5_2["M"]
+    sl = _published_sliding()
+    no_sliding = sl["s_late"] > sl["s0"]
+    if M_printed >= M_x0:
+        m_status = "match"
+    else:
+        m_status = "thesis-error" if no_sliding else "mismatch"
     out.append(
         Entry(
             key="table5.2.M",
-            printed=TABLE_5_2["M"],
+            printed=M_printed,
             ours=M_x0,
-            status="thesis-error",
+            status=m_status,
             reason="the text's own M = (c1 d1 + c2 d2 + c3 beta1 d1 + c3 beta2 d2) ||E1|| + "
-            "beta3 d3 + rho (5.6) at Table 5.1's state; the printed constant M = 5 is far "
-            "below it, and with it s never reaches 0 from that state (see fig5.3 entries)",
+            f"beta3 d3 + rho (5.6) at Table 5.1's state is {M_x0:.4g}; the printed constant "
+            f"M = {M_printed:g} is "
+            + ("not below it" if M_printed >= M_x0 else "below it")
+            + f", and with it max |s| over t >= {sl['t_late']:g} s is {sl['s_late']:.3g} "
+            + (">" if no_sliding else "<=")
+            + f" |s(0)| = {sl['s0']:.3g} (s crosses 0 {sl['crossings']} times): "
+            + ("no sliding mode is reached" if no_sliding else "s is attracted")
+            + " (criterion: thesis-error when M is below the text's gain and |s| grows)",
             source="Table 5.2, eq. 5.6, l. 5925",
         )
     )
     # Printed input map: theta1'' - u when v is computed by the printed formula.
-    plant = ToraPlant(ToraParameters())
+    plant = ToraPlant(params)
     u = 1.0
     v_printed = printed_input_map(x0, u, eps)
     v_ours = input_map(x0, u, eps)
@@ -353,17 +466,30 @@ def _design_entries() -> list[Entry]:
     def acc(v: float) -> float:
         return float(plant.f(0.0, np.array(TABLE_5_1_X0), np.array([v]), np.zeros(2))[3])
 
+    res_printed, res_ours = acc(v_printed) - u, acc(v_ours) - u
+    inverse_err = printed_input_map(x0, u, eps) - acc(u)  # the printed map is x4'(v)
+    if abs(res_printed) <= _INPUT_MAP_TOL:
+        map_status = "match"
+    else:
+        map_status = "thesis-error" if abs(res_ours) <= _INPUT_MAP_TOL else "mismatch"
     out.append(
         Entry(
             key="eq5.18.input_map",
             printed=0.0,
-            ours=acc(v_printed) - u,
-            status="thesis-error",
-            reason="x4' - u (should be 0) at Table 5.1's state with u = 1 when v is computed "
-            "by the map printed below 5.18; it is the inverse map (u from v). With the "
-            f"derived map v = (1 - eps^2 cos^2 x3) u - eps cos x3 (x1 - (1 + x4^2) eps sin "
-            f"x3) the residual is {acc(v_ours) - u:.1e}",
-            source="l. 6127-6130",
+            ours=res_printed,
+            status=map_status,
+            reason=f"x4' - u (should be 0) at Table 5.1's state with u = {u:g} when v is "
+            f"computed by the map printed with 5.18 (l. 6120-6124): {res_printed:.4g}; with "
+            "the derived map v = (1 - eps^2 cos^2 x3) u - eps cos x3 (x1 - (1 + x4^2) eps "
+            "sin x3) it is "
+            f"{res_ours:.1e} (criterion: zero to {_INPUT_MAP_TOL:g}, rounding). The printed "
+            + (
+                f"map is the inverse map (x4' from v: it differs from the plant's x4' at v = "
+                f"{u:g} by {inverse_err:.1e})"
+                if abs(inverse_err) <= _INPUT_MAP_TOL
+                else "map is not the inverse map either"
+            ),
+            source="l. 6120-6124",
         )
     )
     return out
@@ -371,45 +497,65 @@ def _design_entries() -> list[Entry]:
 
 def _figure_entries() -> list[Entry]:
     out: list[Entry] = []
-    why_diverge = (
-        "The printed design cannot converge: its true sliding dynamics are unstable "
-        "(sec5.2.3.actual_sliding.eigenvalues) and M = 5 does not even reach s = 0."
+    pub, tg = design("published"), design("text_gain")
+    eps = ToraParameters().epsilon
+    sl = _published_sliding()
+    unstable = (
+        f"its true sliding dynamics are unstable (max Re = "
+        f"{float(np.max(pub.actual_sliding_eigenvalues.real)):.4g} > 0, "
+        "sec5.2.3.actual_sliding.eigenvalues)"
     )
+    diverge = ""
+    if not pub.actual_sliding_hurwitz:
+        diverge = "The printed design cannot converge: " + unstable
+        if sl["s_late"] > sl["s0"]:
+            diverge += f", and M = {TABLE_5_2['M']:g} reaches no sliding mode (table5.2.M)"
+    # x1'' + x1 = eps sin x3 from x1(0) = X0[0], x2(0) = 0 gives x1(pi) <= -x1(0) + 2 eps,
+    # so z1(pi) = x1 - eps sin x3 <= -x1(0) + 3 eps whatever v is.
+    x1_0 = to_cascade(TABLE_5_1_X0, eps)[0]
+    z1_bound = -x1_0 + 3.0 * eps
+    k_pi = round(math.pi / CONTROL_DT)
     for variant, stem in (("published", "fig5.3"), ("corrected", "fig5.3.corrected")):
         r = rollout(variant, FIGURE_DURATION)
         label = "Table 5.2 as printed" if variant == "published" else "corrected design"
-        fail = "thesis-error" if variant == "published" else "mismatch"
         z1, th = r.signal("z1"), r.signal("theta1")
+        z1_read, z1_tol = -0.25, 0.25  # the lowest z1 tick is -0.5
+        z1_pi = float(z1[k_pi])
+        impossible = ""
+        if z1_bound < z1_read - z1_tol and z1_pi <= z1_bound:
+            impossible = (
+                f"From Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
+                f"{z1_bound:g} < {z1_read - z1_tol:g} (x1'' + x1 = eps sin x3; ours "
+                f"z1(pi) = {z1_pi:.4g}), so no response can stay above the lowest tick"
+            )
         out += [
             _fig(
                 f"{stem}.z1_final",
                 0.0,
                 final_value(r, "z1"),
                 0.5,
-                f"z1(10 s), {label}; the text: 'successfully stabilizes'; tolerance = one "
-                "z1 tick (0.5 m). No controller can do better than |x1| amplitude >= "
-                "1 - eps t (x1'' + x1 = eps sin x3)",
+                f"z1({FIGURE_DURATION:g} s), {label}; the text: 'successfully stabilizes'; "
+                "tolerance = one z1 tick. No controller can do better than |x1| amplitude "
+                ">= 1 - eps t (x1'' + x1 = eps sin x3)",
                 "Fig. 5.3, l. 6205-6220",
-                fail_status=fail,
-                why=why_diverge if variant == "published" else "",
+                evidence=diverge if variant == "published" else "",
             ),
             _fig(
                 f"{stem}.z1_min",
-                -0.25,
+                z1_read,
                 float(np.min(z1)),
-                0.25,
-                f"min z1 on [0, 10] s, {label}; the lowest z1 tick is -0.5. From Table 5.1's "
-                "state any v gives z1(pi) <= -1 + 3 eps = -0.7 (x1'' + x1 = eps sin x3), so a "
-                "correct response must go below that tick",
+                z1_tol,
+                f"min z1 on [0, {FIGURE_DURATION:g}] s, {label}; the lowest z1 tick is "
+                f"{z1_read - z1_tol:g}",
                 "Fig. 5.3",
-                fail_status=fail,
+                evidence=impossible,
             ),
             _fig(
                 f"{stem}.theta1_max",
                 3.0,
                 float(np.max(th)),
                 1.0,
-                f"max theta1, {label}; axis (2, 4] rad",
+                f"max theta1, {label}; between the top two theta1 ticks",
                 "Fig. 5.3",
             ),
             _fig(
@@ -417,7 +563,7 @@ def _figure_entries() -> list[Entry]:
                 -3.0,
                 float(np.min(th)),
                 1.0,
-                f"min theta1, {label}; axis [-4, -2) rad",
+                f"min theta1, {label}; between the bottom two theta1 ticks",
                 "Fig. 5.3",
             ),
         ]
@@ -429,7 +575,7 @@ def _figure_entries() -> list[Entry]:
                 35.0,
                 float(np.max(v)),
                 5.0,
-                f"max v, {label}; top tick 40, so the peak is in (30, 40]",
+                f"max v, {label}; between the top two v ticks",
                 "Fig. 5.4, l. 6222-6240",
             ),
             _fig(
@@ -437,7 +583,7 @@ def _figure_entries() -> list[Entry]:
                 -45.0,
                 float(np.min(v)),
                 5.0,
-                f"min v, {label}; bottom tick -50, so the trough is in [-50, -40)",
+                f"min v, {label}; between the bottom two v ticks",
                 "Fig. 5.4",
             ),
         ]
@@ -450,13 +596,18 @@ def _figure_entries() -> list[Entry]:
             0.0,
             final_value(r, "z1"),
             0.5,
-            "z1(10 s) with the printed c and the text's own M(x) of 5.6 instead of M = 5: the "
-            f"sliding mode is reached at t = {r.t[k]:.3g} s and |s| <= "
-            f"{float(np.max(s[k:])):.2g} after, yet the state does not converge",
+            f"z1({FIGURE_DURATION:g} s) with the printed c and the text's own M(x) of 5.6 "
+            f"instead of M = {TABLE_5_2['M']:g}: the sliding mode is reached at t = "
+            f"{r.t[k]:.3g} s and |s| <= {float(np.max(s[k:])):.2g} after, yet the state does "
+            "not converge",
             "Fig. 5.3, eq. 5.6",
-            fail_status="thesis-error",
-            why="The true sliding dynamics of the printed c are unstable "
-            "(sec5.2.3.actual_sliding.eigenvalues).",
+            evidence=(
+                "The true sliding dynamics of the printed c are unstable "
+                f"(max Re = {float(np.max(tg.actual_sliding_eigenvalues.real)):.4g} > 0, "
+                "sec5.2.3.actual_sliding.eigenvalues)."
+                if not tg.actual_sliding_hurwitz
+                else ""
+            ),
         )
     )
     return out

@@ -11,8 +11,8 @@ import pytest
 from osmc.controllers.nonlinear_surface import SontagSurfaceRate
 from osmc.design.clf import (
     clf_design,
+    continuous_lyapunov_residual,
     lyapunov_family,
-    lyapunov_residual,
     osmc_clf,
     sontag_formula,
 )
@@ -37,7 +37,7 @@ def design():
 
 def test_lyapunov_solution_prints_as_eq_3_97_and_solves_the_equation(design):
     P = design.P
-    assert np.abs(lyapunov_residual(design.A, design.H, P)).max() < 1e-12
+    assert np.abs(continuous_lyapunov_residual(design.A, design.H, P)).max() < 1e-12
     printed = ["1.93", "0.01", "1.93", "0.0884", "0.01", "10"]
     ours = [P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2]]
     assert judge_printed(printed, ours)
@@ -56,7 +56,7 @@ def test_lyapunov_solution_prints_as_eq_3_97_and_solves_the_equation(design):
 def test_p33_is_free(design):
     P0, E = lyapunov_family(design.A, design.H)
     for p in (0.0, 3.0, 100.0):
-        assert np.abs(lyapunov_residual(design.A, design.H, P0 + p * E)).max() < 1e-12
+        assert np.abs(continuous_lyapunov_residual(design.A, design.H, P0 + p * E)).max() < 1e-12
     assert E[2, 2] == 1.0 and np.count_nonzero(E) == 1
 
 

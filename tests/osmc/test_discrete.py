@@ -10,13 +10,17 @@ import numpy as np
 import pytest
 
 from osmc.controllers.discrete_sliding_mode import ReachingLawDiscreteSMC, SwitchedGainDiscreteSMC
+from osmc.design.odsmc import vertex_spectral_radius
 from osmc.disturbances import FunctionDisturbance, ZeroDisturbance
-from osmc.published import STATUSES
+from osmc.published import STATUSES, judge_printed
 from osmc.published.ch4_discrete import (
+    controller_2_invariance,
     entries,
     fig_4_1_to_4_9_rollout,
     fig_4_10_to_4_12_rollout,
+    fig_4_10_x2_min_variants,
     first_entry_step,
+    printed_p_residuals,
     state_dependent_design,
     table_4_1_design,
 )
@@ -326,10 +330,38 @@ def test_published_entries_have_unique_keys_and_expected_verdicts():
         assert got[f"table4.1.controller{i}.K"].status == "match"
     for key in ("eq4.36.F", "eq4.36.G", "eq4.37.F", "eq4.37.G", "eq4.87.C_star", "eq4.88.Psi"):
         assert got[key].status == "match", key
+    # eq. 4.89: the printed P fails the stated equation far beyond what rounding it to 4
+    # decimals can cause, and solves the transposed one within that rounding bound.
+    res = printed_p_residuals()
+    assert res["stated"] > 1000.0 > 1e5 * res["stated_rounding"]
+    assert res["transposed"] <= res["transposed_rounding"] < 2e-3
     assert got["eq4.89.P"].status == "thesis-error"
     assert got["eq4.89.P_transposed"].status == "match"
+    # eq. 4.90: the formula with the stated P is 0.8241, with the transposed P 0.1242; at
+    # |q_i| = 0.8241 a vertex q destabilises Psi + G q'.
+    d = state_dependent_design()
+    assert got["eq4.90.bound"].ours == pytest.approx(1.0 / math.sqrt(d.P[1, 1]), rel=1e-14)
+    assert not judge_printed("0.1242", got["eq4.90.bound"].ours)
+    assert judge_printed("0.1242", got["eq4.90.bound_transposed"].ours)
+    assert vertex_spectral_radius(d.Psi, d.G, d.q_bound) > 1.03
     assert got["eq4.90.bound"].status == "thesis-error"
     assert got["eq4.90.bound_transposed"].status == "match"
+    cert = got["eq4.90.bound_certified"]
+    assert cert.status == "not-reproducible"
+    assert cert.ours == pytest.approx(d.q_certified) and cert.ours > 0.1
+    # Controller 2's figures: thesis-error because the two rollouts coincide (scale 0.1).
+    inv = controller_2_invariance()
+    assert inv["scaled"] and inv["scale"] == pytest.approx(0.1)
+    assert max(inv["x"], inv["u"], inv["s"]) < 1e-12
     assert got["fig4.6.u_min"].status == "thesis-error"
+    # Figure readings that ours falls outside, with no evidence against the figure: mismatch.
+    for key in ("fig4.2.s_min", "fig4.7.x2_min", "fig4.8.s_min", "fig4.10.x2_min"):
+        assert got[key].status == "mismatch", key
+    assert got["fig4.7.x2_min"].ours < -0.6  # below the lowest tick of Fig. 4.7
+    # No variant of the layer or the disturbance keeps Fig. 4.10's x2 above -3.5.
+    variants = fig_4_10_x2_min_variants()
+    assert len(variants) == 6
+    assert max(variants.values()) == pytest.approx(got["fig4.10.x2_min"].ours)
+    assert max(variants.values()) < -3.5
     band = got["fig4.2.s_band"]
     assert band.ours <= table_4_1_design(1).band

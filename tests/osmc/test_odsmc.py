@@ -13,11 +13,13 @@ from osmc.design.odsmc import (
     controllable_canonical_transform,
     dare_residual,
     dare_residual_eq_4_32,
-    lyapunov_residual,
+    discrete_lyapunov_residual,
+    discrete_lyapunov_solution,
     odsmc_rate_bounded,
     odsmc_state_dependent,
     sampled_pair,
     theorem_4_8_bound,
+    vertex_spectral_radius,
 )
 from osmc.published import judge_printed
 from osmc.published.ch4_discrete import (
@@ -236,7 +238,31 @@ def test_psi_eigenvalues_are_zero_and_minus_k():
 
 def test_lyapunov_solution_residual_vanishes():
     d = state_dependent_design()
-    assert np.max(np.abs(lyapunov_residual(d.Psi, d.P))) < 1e-12 * np.max(np.abs(d.P))
+    assert np.max(np.abs(discrete_lyapunov_residual(d.Psi, d.P))) < 1e-12 * np.max(np.abs(d.P))
+
+
+def test_discrete_lyapunov_solution_solves_either_equation():
+    d = state_dependent_design()
+    for transposed in (False, True):
+        P = discrete_lyapunov_solution(d.Psi, transposed=transposed)
+        np.testing.assert_array_equal(P, P.T)
+        res = discrete_lyapunov_residual(d.Psi, P, transposed=transposed)
+        assert np.max(np.abs(res)) < 1e-12 * np.max(np.abs(P))
+    np.testing.assert_array_equal(discrete_lyapunov_solution(d.Psi), d.P)
+    # the transposed solution is MATLAB's dlyap(Psi, I)
+    P_t = scipy.linalg.solve_discrete_lyapunov(d.Psi, np.eye(2))
+    np.testing.assert_allclose(discrete_lyapunov_solution(d.Psi, transposed=True), P_t, rtol=1e-13)
+
+
+def test_vertex_spectral_radius_is_the_worst_box_vertex():
+    d = state_dependent_design()
+    for q in (0.0, 0.1, d.q_bound):
+        radii = [
+            np.max(np.abs(np.linalg.eigvals(d.Psi + d.G @ (q * np.array([v])))))
+            for v in itertools.product((-1.0, 1.0), repeat=2)
+        ]
+        assert vertex_spectral_radius(d.Psi, d.G, q) == max(radii)
+    assert vertex_spectral_radius(d.Psi, d.G, 0.0) < 1.0
 
 
 def test_printed_p_solves_the_transposed_lyapunov_equation():
@@ -245,8 +271,8 @@ def test_printed_p_solves_the_transposed_lyapunov_equation():
     d = state_dependent_design()
     P_printed = np.array([[5.6973, -17.3119], [-17.3119, 64.8024]])
     # Rounding P to 4 decimals moves the residual by at most |Psi|^2 * 5e-5 * 4 ~ 4e-3.
-    assert np.max(np.abs(lyapunov_residual(d.Psi, P_printed, transposed=True))) < 4e-3
-    assert np.max(np.abs(lyapunov_residual(d.Psi, P_printed))) > 1000.0
+    assert np.max(np.abs(discrete_lyapunov_residual(d.Psi, P_printed, transposed=True))) < 4e-3
+    assert np.max(np.abs(discrete_lyapunov_residual(d.Psi, P_printed))) > 1000.0
     P_t = scipy.linalg.solve_discrete_lyapunov(d.Psi, np.eye(2))
     assert judge_printed(["5.6973", "-17.3119", "-17.3119", "64.8024"], P_t.ravel())
     assert judge_printed("0.1242", theorem_4_8_bound(P_t, d.G))  # eq. 4.90

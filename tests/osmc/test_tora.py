@@ -10,7 +10,7 @@ import pytest
 import scipy.linalg
 
 from osmc.controllers.cascade_sliding_mode import CascadeSlidingModeControl
-from osmc.design.cascade import cascade_smc_design, surface_for_sliding_poles
+from osmc.design.cascade import cascade_smc_design, error_variables, surface_for_sliding_poles
 from osmc.published import ch5_tora
 from osmc.simulate import simulate
 from osmc.systems.tora import (
@@ -39,8 +39,7 @@ def _amplitude(r) -> np.ndarray:
 # ------------------------------------------------------------------ parameters, plant
 def test_spec_masses_make_the_normalisation_the_identity():
     p = ToraParameters()
-    assert p.epsilon == pytest.approx(0.1, abs=0.05)  # Table 5.1 prints 0.1
-    assert p.epsilon == 0.1
+    assert p.epsilon == 0.1  # Table 5.1 prints 0.1
     assert (p.length_scale, p.time_scale, p.torque_scale) == (1.0, 1.0, 1.0)
 
 
@@ -284,18 +283,59 @@ def test_published_entries_judge_the_claims():
     entries = {e.key: e for e in ch5_tora.entries()}
     assert len(entries) == len(ch5_tora.entries())
     assert entries["table5.1.epsilon"].status == "match"
-    assert entries["table5.2.c"].ours == pytest.approx([21.75, 22.25, 8.0], abs=1e-12)
-    for key in (
-        "sec5.2.3.lyapunov_margin",
-        "sec5.2.3.actual_sliding.eigenvalues",
-        "table5.2.M",
-        "eq5.18.input_map",
-        "fig5.3.z1_final",
-        "fig5.3.text_gain.z1_final",
-    ):
+    pub = ch5_tora.design("published")
+    # Table 5.2's c: the text gives nothing to recompute them from.
+    c = entries["table5.2.c"]
+    assert c.ours is None and c.status == "not-reproducible"
+    # The Lyapunov margin: the text claims it equals lambda_left = 2.5 (no number printed).
+    lm = entries["sec5.2.3.lyapunov_margin"]
+    assert lm.printed is None
+    assert pub.lambda_left == pytest.approx(2.5, abs=1e-9)
+    assert lm.ours == pub.lyapunov_margin < 0.12 < pub.gamma < pub.lambda_left
+    assert lm.status == "thesis-error"
+    # The true sliding dynamics: an unstable pair.
+    assert max(z.real for z in pub.actual_sliding_eigenvalues) > 0.1
+    assert entries["sec5.2.3.actual_sliding.eigenvalues"].status == "thesis-error"
+    # M = 5 is below the text's own M(x0), and with it |s| grows: no sliding mode.
+    M = entries["table5.2.M"]
+    assert M.ours == pytest.approx(1.0 + 22.25 * 2.2 * math.sqrt(1 + (1 + 1.1 * math.pi) ** 2))
+    assert M.printed == 5.0 < M.ours
+    s = np.abs(ch5_tora.rollout("published", 10.0).signal("s"))
+    assert np.max(s[5000:]) > 20.0 > s[0]
+    assert M.status == "thesis-error"
+    # The printed input map misses x4' = u by 0.18; the derived one meets it to rounding.
+    im = entries["eq5.18.input_map"]
+    assert abs(im.ours) > 0.1
+    x0 = to_cascade(ch5_tora.TABLE_5_1_X0, EPS)
+    acc = ToraPlant().f(
+        0.0, np.array(ch5_tora.TABLE_5_1_X0), np.array([input_map(x0, 1.0, EPS)]), np.zeros(2)
+    )[3]
+    assert abs(acc - 1.0) < 1e-12
+    assert im.status == "thesis-error"
+    for key in ("fig5.3.z1_final", "fig5.3.text_gain.z1_final"):
         assert entries[key].status == "thesis-error", key
-    assert entries["table5.2.M"].ours == pytest.approx(
-        1.0 + 22.25 * 2.2 * math.sqrt(1 + (1 + 1.1 * math.pi) ** 2)
-    )
-    assert entries["sec5.2.3.d2_bound"].ours <= 2.2
+    # z1(pi) <= -1 + 3 eps = -0.7 < -0.5 (test_no_controller_beats_the_platform_bound), so
+    # Fig. 5.3's z1 >= -0.5 is impossible for any design: both variants' z1_min agree.
+    assert -1.0 + 3.0 * EPS < -0.5
+    assert entries["fig5.3.z1_min"].status == "thesis-error"
+    assert entries["fig5.3.corrected.z1_min"].status == "thesis-error"
+    # Bounds judged as inequalities.
+    d2 = entries["sec5.2.3.d2_bound"]
+    assert d2.ours <= 2.2 and d2.status == "match"
+    # The sharp value is 11 eps sqrt(2) / (10 eps) (from |e1| + |e3| <= sqrt(2) ||E1||); the
+    # entry's 25 x 201 grid does not hit its maximiser x1 = -x3/2 -> 0 but comes within 0.01.
+    assert 1.1 * math.sqrt(2.0) - 0.01 < d2.ours <= 1.1 * math.sqrt(2.0)
+    assert entries["eq5.19.df1dx3_bound"].ours <= 12 * EPS + 1e-12
     assert entries["fig5.3.corrected.z1_final"].status == "figure-only"
+
+
+def test_text_bounds_beta_e4_2_is_de4_dx2():
+    # e4 = -x2 + eps (cos x3 - 11) x4 (ToraCascadeForm.e4_drift): de4/dx2 = -1 everywhere.
+    form = ch5_tora._form()
+    h = 1e-6
+    for z in RNG_STATES[:5]:
+        x = np.array(to_cascade(z, EPS))
+        e = np.array([0.0, h, 0.0, 0.0])
+        de4 = (error_variables(form, x + e)[3][0] - error_variables(form, x - e)[3][0]) / (2 * h)
+        assert abs(de4) == pytest.approx(ch5_tora.text_bounds(corrected=True).beta_e4_2, rel=1e-8)
+    assert ch5_tora.text_bounds().beta_e4_2 == 0.0
