@@ -75,18 +75,36 @@ Stepper = Callable[[float, list[float], Sequence[float], Sequence[float]], list[
 
 
 def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
+    # Classical RK4 in plain floats: f gets lists and may return a list or an array (an
+    # array is converted once per stage); for the small plants here this is several times
+    # cheaper than numpy vector arithmetic on 2- to 12-element arrays.
     f = plant.f
+    hh, h6 = 0.5 * h, h / 6.0
+    n = plant.n_states
+
+    def rates(t: float, x: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        k = f(t, x, u, d)
+        k = k.tolist() if isinstance(k, np.ndarray) else list(k)
+        if len(k) != n:  # e.g. sequence arithmetic on lists (u + d concatenates)
+            raise ValueError(
+                f"{type(plant).__name__}.f returned {len(k)} rates for {n} states; f must "
+                "index x, u, d elementwise (the RK4 method passes lists)"
+            )
+        return k
 
     def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
-        x, ua, da = np.array(xl), np.array(u, dtype=float), np.array(d, dtype=float)
+        x = xl
         for i in range(substeps):
             ti = t + i * h
-            k1 = f(ti, x, ua, da)
-            k2 = f(ti + 0.5 * h, x + (0.5 * h) * k1, ua, da)
-            k3 = f(ti + 0.5 * h, x + (0.5 * h) * k2, ua, da)
-            k4 = f(ti + h, x + h * k3, ua, da)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return x.tolist()
+            k1 = rates(ti, x, u, d)
+            k2 = rates(ti + hh, [a + hh * b for a, b in zip(x, k1, strict=True)], u, d)
+            k3 = rates(ti + hh, [a + hh * b for a, b in zip(x, k2, strict=True)], u, d)
+            k4 = rates(ti + h, [a + h * b for a, b in zip(x, k3, strict=True)], u, d)
+            x = [
+                a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
+            ]
+        return x
 
     return advance
 

@@ -49,6 +49,7 @@ import numpy as np
 import scipy.linalg
 
 from osmc.design.checks import check_positive_semidefinite
+from osmc.design.lqr import riccati_residual
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 
 __all__ = [
@@ -169,10 +170,10 @@ def sdre_rate(
 
 
 def sdre_residual(A, B, Q, N, Pi) -> np.ndarray:
-    """Left side of (3.104) with R = 1: zero at a solution."""
-    A, B, Q, N, Pi = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (A, B, Q, N, Pi))
-    Ac = A - B @ N.T
-    return Pi @ Ac + Ac.T @ Pi + Q - Pi @ B @ B.T @ Pi - N @ N.T
+    """Left side of (3.104) with R = 1: zero at a solution. (3.104) is the cross-weighted
+    Riccati equation A'Pi + Pi A - (Pi B + N)(B'Pi + N') + Q = 0 regrouped, so this is
+    :func:`osmc.design.lqr.riccati_residual` with R = 1."""
+    return riccati_residual(A, B, Q, 1.0, Pi, N)
 
 
 def chain2_riccati(

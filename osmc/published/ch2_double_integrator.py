@@ -59,6 +59,7 @@ from osmc.design.lqr import LqrDesign, lqr
 from osmc.design.osmc_lqr import (
     OsmcLqrDesign,
     ParameterSearchResult,
+    closed_loop_matrix,
     expected_state_cost,
     on_surface_rate_gains,
     optimal_parameter_search,
@@ -68,7 +69,7 @@ from osmc.design.osmc_lqr import (
 )
 from osmc.disturbances import BandLimitedNoise
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
@@ -344,18 +345,47 @@ def _table_2_1() -> list[Entry]:
             source=src,
         )
     )
+    # Evidence for M: E[I] of (2.51) at the optimal gains designed with each M of a grid
+    # spanning the search interval (flat in M: the OSMC loop is then the LQR loop).
+    flat_M = (SEARCH_M_BOUNDS[0] + 0.5, OSMC_M, 100.0, SEARCH_M_BOUNDS[1])
+    flat_cost = [
+        expected_state_cost(
+            A,
+            B,
+            OSMC_C,
+            M=m,
+            epsilon=EPSILON,
+            k=osmc_lqr(A, B, OSMC_C, M=m, epsilon=EPSILON, Q=Q_2_53).k,
+            Q=Q_2_53,
+        )
+        for m in flat_M
+    ]
+    flat_spread = (max(flat_cost) - min(flat_cost)) / min(flat_cost)
+    flat = flat_spread < 1e-6
+    if judge_printed("18.6", search.M):
+        status_M = "match"
+    elif search.at_bound and flat:
+        status_M = "thesis-error"  # the stated procedure cannot single out any finite M
+    else:
+        status_M = "mismatch"
     out.append(
         Entry(
             key="table2.1.M",
             printed=18.6,
             ours=search.M,
-            status="thesis-error",
+            status=status_M,
             reason=(
                 "Steps 1-4 of §2.5.2 from M0 = 18.6 with criterion (2.51) (Qhat = Q, long-T "
-                f"rate): {search.message}. With the Step-2 gains held, (2.51) decreases "
-                "strictly in M, so Step 3 always returns the upper end of the search interval "
-                f"(here {SEARCH_M_BOUNDS[1]:g}); at the optimal gains E[I] = "
-                f"{search.history[0][1]:.6g} W for every M (the OSMC loop is the LQR loop), "
+                f"rate): {search.message}. With the Step-2 gains held, (2.51) falls from "
+                f"{search.history[0][1]:.6g} at M = {search.history[0][0]:g} to "
+                f"{search.history[1][1]:.3g} at M = {search.history[1][0]:g}, so Step 3 returns "
+                + ("the upper end" if search.at_bound else "an interior point")
+                + f" of the search interval ({SEARCH_M_BOUNDS[0]:g}, {SEARCH_M_BOUNDS[1]:g}); "
+                "at the optimal gains E[I] of (2.51) is "
+                + ", ".join(f"{c:.6g}" for c in flat_cost)
+                + " W for M = "
+                + ", ".join(f"{m:g}" for m in flat_M)
+                + f" (relative spread {flat_spread:.1e}: the OSMC loop is the LQR loop), "
                 "so no stated criterion singles out 18.6 (independent of the noise intensity, "
                 "which only scales E[I]). Adding R u^2 to the criterion makes every M a fixed "
                 f"point ({search_u.message}). 18.6 is kept as the design input of k1..k3"
@@ -365,18 +395,26 @@ def _table_2_1() -> list[Entry]:
     )
     printed_k = ("-10", "175.0455", "-186")
     k = osmc.k
+    # The printed triple read in eq. 2.26's own convention: its control row and loop.
+    k_text = [float(p) for p in printed_k]
+    row_text = (osmc.system.C_hat[0] + np.asarray(k_text)) / osmc.CB  # u = -row . [x; phi]
+    terms = ("x1", "x2", "phi")
+    A_text, _ = closed_loop_matrix(A, B, OSMC_C, M=OSMC_M, epsilon=EPSILON, k=k_text)
+    lam_text = float(np.max(np.linalg.eigvals(A_text).real))
     for i, p in enumerate(printed_k):
         ok_value = judge_printed(p, k[i])
         ok_magnitude = judge_printed(p.lstrip("-"), abs(k[i]))
         if ok_value:
             status, why = "match", "agrees to the printed digits"
         elif ok_magnitude:
-            status = "thesis-error"
+            # Evidence: in eq. 2.26's convention the printed triple destabilises the loop.
+            status = "thesis-error" if lam_text > 0.0 else "mismatch"
             why = (
                 "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
                 "are those of phĩ = -phi (see table2.1.k.negated_phi); read in eq. 2.26's own "
-                "convention the printed triple gives u = 10 x1 - 361.05 x2, an unstable loop "
-                "(eigenvalue +0.0277)"
+                f"convention the printed triple gives u = {_linear_form(-row_text, terms)}, "
+                + ("an unstable" if lam_text > 0.0 else "a stable")
+                + f" loop (largest eigenvalue real part {lam_text:+.4g})"
             )
         else:
             status, why = "mismatch", "differs beyond the printed digits"
@@ -413,6 +451,17 @@ def _table_2_1() -> list[Entry]:
     return out
 
 
+def _linear_form(coefficients, names) -> str:
+    """'a x1 - b x2' from coefficients (7 significant digits; zero terms left out)."""
+    parts = [(float(c), n) for c, n in zip(coefficients, names, strict=True) if c != 0.0]
+    if not parts:
+        return "0"
+    text = f"{parts[0][0]:.7g} {parts[0][1]}"
+    for c, n in parts[1:]:
+        text += f" {'-' if c < 0 else '+'} {abs(c):.7g} {n}"
+    return text
+
+
 def _noise_reason() -> str:
     return (
         f"our noise: held Gaussian, sample time {NOISE_SAMPLE_TIME:g} s, intensity "
@@ -428,9 +477,7 @@ def _tables() -> list[Entry]:
     bound = d.finite_horizon_cost  # min noise-free I1 over [0, 20] s of any control
     free_i1 = {name: i1(study.noise_free[name]) for name in CONTROLLERS}
     free_i2 = {name: i2(study.noise_free[name]) for name in CONTROLLERS}
-    same = max(
-        abs(a - b) for a, b in zip(study.I1["osmc"], study.I1["optimal"], strict=True)
-    ) / max(study.I1["optimal"])
+    same = _relative_gap(study.I1["osmc"], study.I1["optimal"])
     for name in _PUBLISHED:
         col = _COLUMN[name]
         for table, printed, printed_mean, fn in (
@@ -491,40 +538,67 @@ def _judge_mean(
     bound: float,
     free_i1: dict[str, float],
 ) -> tuple[str, str]:
+    """Status and reason of a Table 2.2/2.3 mean; ``bound`` is the minimum noise-free I1
+    over [0, 20] s of any control, ``free_i1`` our noise-free I1 per controller."""
     p = float(printed)
-    if fn == "I1":
-        gap = bound - max(float(v) for v in _TABLE_2_2[name])
-        if name in ("optimal", "osmc"):
-            return "thesis-error", (
-                f"the printed value is below {bound:.2f}, the minimum of the noise-free I1 over "
-                "[0, 20] s of any control (finite-time LQR, §2.6); for a linear law "
-                "I1 = I1(noise-free) + (zero-mean linear term) + (nonnegative quadratic "
-                f"term), so E[I1] >= {bound:.2f} under any zero-mean noise; every printed "
-                f"realisation of this column lies {gap:.1f}"
-                " or more below it"
-                + (
-                    " (our OSMC is that linear law inside the boundary layer)"
-                    if name == "osmc"
-                    else ""
-                )
-            )
-        return "mismatch", (
-            f"our noise-free I1 is already {free_i1[name]:.2f} > printed {p:g}; the noise "
-            "adds to it (the law cancels xi, paying ~(1/2)∫xi^2)"
-        )
-    if name == "osmc":
-        opt = float(np.mean(cost_study().I2["optimal"]))
-        return "thesis-error", (
-            f"ours is {mean / opt:.4f} of the optimal control's I2 (printed 5.97%), for any "
-            "noise with |xi| < M = 18.6: s(0) = 0 and Theorem 2.1 keep |s| < eps, where "
-            "the OSMC control is u = -K_lqr x exactly"
-        )
-    status = "not-reproducible"
     z = abs(mean - p) / sem
-    return status, (
+    noise_model = (
         f"{z:.1f} standard errors from the printed mean under our noise model; the value "
         "scales with the noise intensity and (for the SMC) its spectrum near 150 rad/s"
     )
+    if fn == "I1" and name in ("optimal", "osmc"):
+        gap = bound - max(float(v) for v in _TABLE_2_2[name])
+        # Evidence: the printed mean lies below a bound that E[I1] cannot undercut.
+        below = p < bound
+        return ("thesis-error" if below else "not-reproducible"), (
+            f"the printed value {p:g} is "
+            + ("below" if below else "not below")
+            + f" {bound:.2f}, the minimum of the noise-free I1 over "
+            "[0, 20] s of any control (finite-time LQR, §2.6); for a linear law "
+            "I1 = I1(noise-free) + (zero-mean linear term) + (nonnegative quadratic "
+            f"term), so E[I1] >= {bound:.2f} under any zero-mean noise; every printed "
+            f"realisation of this column lies {gap:.1f}"
+            " or more below it"
+            + (" (our OSMC is that linear law inside the boundary layer)" if name == "osmc" else "")
+            + ("" if below else "; " + noise_model)
+        )
+    if fn == "I1":
+        above = free_i1[name] > p
+        return ("mismatch" if above else "not-reproducible"), (
+            f"our noise-free I1 is {free_i1[name]:.2f}, "
+            + (
+                f"already > printed {p:g}; the noise adds to it (the law cancels xi, paying "
+                "~(1/2)∫xi^2)"
+                if above
+                else f"not above printed {p:g}; " + noise_model
+            )
+        )
+    if name == "osmc":
+        study = cost_study()
+        opt = float(np.mean(study.I2["optimal"]))
+        p_opt = _TABLE_2_3_MEAN["optimal"]
+        same_i2 = _relative_gap(study.I2["osmc"], study.I2["optimal"])
+        # Evidence: with |xi| < M our OSMC and optimal rollouts coincide (any realisation),
+        # so the printed OSMC and optimal means would have to be equal; they differ beyond
+        # their printed digits.
+        same_loop = same_i2 < 1e-6 and max(study.noise_max) < OSMC_M
+        printed_differ = abs(p - float(p_opt)) > printed_tolerance(printed) + printed_tolerance(
+            p_opt
+        )
+        wrong = same_loop and printed_differ
+        return ("thesis-error" if wrong else "not-reproducible"), (
+            f"ours is {mean / opt:.4f} of the optimal control's I2 (our ten I2 of the two "
+            f"controls differ by {same_i2:.1e} relative; printed {p:g} vs {p_opt}, i.e. "
+            f"{p / float(p_opt):.2%}), as for any noise with |xi| < M = {OSMC_M:g} (ours: "
+            f"max |xi| {max(study.noise_max):.3g}): s(0) = 0 and Theorem 2.1 keep |s| < eps, "
+            "where the OSMC control is u = -K_lqr x exactly" + ("" if wrong else "; " + noise_model)
+        )
+    return "not-reproducible", noise_model
+
+
+def _relative_gap(a, b) -> float:
+    """max |a_i - b_i| / max |b_i|: how far two columns of a table are from equal."""
+    return max(abs(x - y) for x, y in zip(a, b, strict=True)) / max(abs(y) for y in b)
 
 
 def _claims() -> list[Entry]:
@@ -560,34 +634,63 @@ def _claims() -> list[Entry]:
             source=src1,
         ),
     ]
+    # Evidence for both ratios: our OSMC and optimal rollouts coincide realisation by
+    # realisation (the same loop inside the layer, which |xi| < M never leaves), so the
+    # ratio is 1 for any noise with |xi| < M, whatever its model.
+    same_i1 = _relative_gap(study.I1["osmc"], study.I1["optimal"])
+    same_i2 = _relative_gap(study.I2["osmc"], study.I2["optimal"])
+    inside = max(study.noise_max) < OSMC_M
+    p_osmc, p_opt = _TABLE_2_2_MEAN["osmc"], _TABLE_2_2_MEAN["optimal"]
     ratio_i1 = m1["osmc"] / m1["optimal"]
-    printed_r1 = float(_TABLE_2_2_MEAN["osmc"]) / float(_TABLE_2_2_MEAN["optimal"])
+    printed_r1 = float(p_osmc) / float(p_opt)
+    # The printed ratio's uncertainty from the printed digits of the two means.
+    tol_r1 = printed_r1 * (
+        printed_tolerance(p_osmc) / float(p_osmc) + printed_tolerance(p_opt) / float(p_opt)
+    )
+    if abs(ratio_i1 - printed_r1) <= tol_r1:
+        status_r1 = "match"
+    elif same_i1 < 1e-9 and inside and abs(printed_r1 - 1.0) > tol_r1:
+        status_r1 = "thesis-error"
+    else:
+        status_r1 = "not-reproducible"
     out.append(
         Entry(
             key="sec2.5.3.I1_osmc_over_optimal",
             printed=round(printed_r1, 4),
             ours=ratio_i1,
-            status="thesis-error",
+            status=status_r1,
             reason=(
                 "'the performance of the optimal SMC is quite close to that of the optimal "
-                f"control' (printed ratio 485.4/480.1): ours {ratio_i1:.6f}; the claim holds, "
-                "but the printed difference cannot: the OSMC of (2.20)/(2.26) with the Table 2.1 "
+                f"control' (printed ratio {p_osmc}/{p_opt} = {printed_r1:.4f} +- "
+                f"{tol_r1:.1e} from the printed digits): ours {ratio_i1:.6f} (our ten I1 of "
+                f"the two controls differ by {same_i1:.1e} relative, max |xi| "
+                f"{max(study.noise_max):.3g} < M = {OSMC_M:g}); the claim holds, but the "
+                "printed difference cannot: the OSMC of (2.20)/(2.26) with the Table 2.1 "
                 "gains is the optimal control's loop inside the boundary layer"
             ),
             source=src1,
         )
     )
     ratio_i2 = m2["osmc"] / m2["optimal"]
+    printed_r2 = "0.0597"  # "only 5.97%" (l. 2153)
+    if judge_printed(printed_r2, ratio_i2):
+        status_r2 = "match"
+    elif same_i2 < 1e-6 and inside:
+        status_r2 = "thesis-error"
+    else:
+        status_r2 = "not-reproducible"
     out.append(
         Entry(
             key="sec2.5.3.I2_osmc_over_optimal",
-            printed=0.0597,
+            printed=float(printed_r2),
             ours=ratio_i2,
-            status="thesis-error",
+            status=status_r2,
             reason=(
                 "'the average I2 of the optimal SMC is only 5.97% of that of the optimal "
-                f"control': ours {ratio_i2:.4f}; the OSMC of (2.20)/(2.26) with these gains is "
-                "u = -K_lqr x for |s| <= eps, and |xi| < 15 < M keeps |s| < eps (Theorem 2.1)"
+                f"control': ours {ratio_i2:.4f} (our ten I2 of the two controls differ by "
+                f"{same_i2:.1e} relative); the OSMC of (2.20)/(2.26) with these gains is "
+                f"u = -K_lqr x for |s| <= eps, and |xi| < {NOISE_BOUND:g} < M = {OSMC_M:g} "
+                f"keeps |s| < eps (Theorem 2.1; ours: max |xi| {max(study.noise_max):.3g})"
             ),
             source=src2,
         )
@@ -614,50 +717,80 @@ def _claims() -> list[Entry]:
     return out
 
 
+# Figure readings (Figs 2.3-2.6): only the axis tick labels survive in the reference text.
+# As in ch3_inverted_pendulum, a figure's automatic axis limits are the nearest ticks that
+# enclose its data, so an extreme lies in the outermost tick interval of its axis. Where the
+# axis has one tick per half-axis (x2 of Figs 2.3-2.5: -5, 0, 5; u of Fig. 2.4: -20, 0, 20)
+# that interval is the whole half-axis, the finest reading the figure allows; these are
+# transient, noise-insensitive extremes (a peak beyond the tick would be a mismatch).
+_X1_TICK = 2.0  # Figs 2.3-2.5 x1 axis -2..4 (labels -2, 0, 2, 4)
+_X2_TICK = 5.0  # Figs 2.3-2.5 x2 axis -5..5 (labels -5, 0, 5)
+_U_AXIS = {  # (min, max, tick) of the u axis of Figs 2.3-2.5
+    "optimal": (-40.0, 20.0, 20.0),  # Fig. 2.3: labels 20, 0, -20, -40
+    "smc": (-20.0, 20.0, 20.0),  # Fig. 2.4: labels 20, -20 (the 0 lost in extraction)
+    "osmc": (-40.0, 20.0, 20.0),  # Fig. 2.5: labels 20, -20, -40
+}
+_FIG_2_6_TICK = 0.5  # Fig. 2.6 x1 axis -0.5..3 (labels 3, 2.5, 1.5, 0.5, -0.5)
+# "x1 around the origin" (l. 2022) as |x1| <= 0.1: our band (a fifth of Fig. 2.6's tick);
+# the text gives none, so each settling reason states the bands giving the same verdict.
+SETTLING_BAND = 0.1
+_FAR_UNTIL = 2.0  # s, "Before 2 seconds, when x1 is far from the origin" (l. 2016)
+_NEAR_FROM = 6.0  # s, "After 6 seconds, when x1 is around the origin" (l. 2022)
+# "much larger" (l. 2024): the optimal's x1 spread at least twice the other's. Our reading
+# (the text gives no criterion); each reason states the thresholds giving the same verdict.
+_MUCH_LARGER = 0.5
+
+
 def _figures() -> list[Entry]:
     study = cost_study()
     fig = study.figure
     out = []
-    axis = "reading from the figure's axis range (the extracted text holds the axis labels only)"
+    axis = "the extracted text holds the axis tick labels only"
     names = {"optimal": "fig2.3", "smc": "fig2.4", "osmc": "fig2.5"}
     for name, key in names.items():
         r = fig[name]
         t, x1 = r.t, r.signal("x1")
         src = f"Fig. {key[3:]}, l. {dict(optimal=2014, smc=2061, osmc=2087)[name]}"
-        x1_final = float(x1[-1])
+        q = 0.25 * _X1_TICK
         out.append(
             _fig(
                 f"{key}.x1_final",
-                0.0,
-                x1_final,
-                0.5,
-                "x1 at 20 s, ±0.5 (x1 axis -2..4, ticks 2); " + axis,
+                -q,
+                q,
+                float(x1[-1]),
+                f"x1 at 20 s: the curve ends at the origin, read to a quarter of the x1 axis's "
+                f"tick {_X1_TICK:g} (as ch3_inverted_pendulum reads final values); " + axis,
                 src,
             )
         )
-        x2_peak, _ = peak_abs(r, "x2")
+        x2_peak, t2 = peak_abs(r, "x2")
         out.append(
             _fig(
                 f"{key}.x2_peak",
-                2.5,
+                0.0,
+                _X2_TICK,
                 x2_peak,
-                2.5,
-                "max |x2|: the x2 axis is -5..5, so 0..5; " + axis,
+                f"max |x2| (at {t2:.3g} s): x2 axis -5..5 with ticks {_X2_TICK:g}, so min x2 "
+                "lies in the outermost tick interval [-5, 0), the whole half-axis (one tick "
+                "per half-axis: no finer reading exists); " + axis,
                 src,
             )
         )
         u_peak, t_peak = peak_abs(r, "u")
-        if name == "smc":
-            reading, tol, why = 10.0, 10.0, "u axis -20..20 (ticks 20): 0..20"
-        else:
-            reading, tol, why = 30.0, 10.0, "u axis -40..20 with the minimum below -20: 20..40"
+        u_lo, u_hi, u_tick = _U_AXIS[name]
+        # max |u| = -min u here (min u lies in [u_lo, u_lo + tick), max u in (0, u_hi]).
+        lo_u = max(0.0, -(u_lo + u_tick))
         out.append(
             _fig(
                 f"{key}.u_peak",
-                reading,
+                lo_u,
+                -u_lo,
                 u_peak,
-                tol,
-                f"max |u| (at {t_peak:.3g} s): " + why + "; " + axis,
+                f"max |u| (at {t_peak:.3g} s): u axis {u_lo:g}..{u_hi:g} with ticks {u_tick:g}, "
+                f"so min u lies in the outermost tick interval [{u_lo:g}, {u_lo + u_tick:g})"
+                + (" (the whole half-axis: no finer reading exists)" if lo_u == 0.0 else "")
+                + f" and max u <= {u_hi:g}; "
+                + axis,
                 src,
             )
         )
@@ -677,11 +810,11 @@ def _figures() -> list[Entry]:
                     status="match" if ok else "mismatch",
                     reason=(
                         f"max |s| from t = {start:.3g} s to 20 s against Theorem 2.1's "
-                        "|s| < eps = 0.1 "
+                        f"|s| < eps = {EPSILON:g} "
                         + (
-                            "(the SMC's reaching time: s(0) = 6)"
+                            f"(the SMC's reaching time: s(0) = {float(s[0]):.3g})"
                             if name == "smc"
-                            else "(s(0) = 0: no reaching phase)"
+                            else f"(s(0) = {float(s[0]):.3g}: no reaching phase)"
                         )
                     ),
                     source="Theorem 2.1, l. 1387-1392; " + src,
@@ -691,50 +824,79 @@ def _figures() -> list[Entry]:
     src = "Fig. 2.6, l. 2104; observations l. 2016-2028"
     for name in _PUBLISHED:
         r = fig[name]
-        ts = settling_time(r.t, r.signal("x1"), band=0.1)
+        x1 = r.signal("x1")
+        ts = settling_time(r.t, x1, band=SETTLING_BAND)
+        # Observation 2 bounds the settling time above; observation 1 (about the optimal
+        # control and the OSMC, whose curves it compares) bounds it below.
+        lo = _FAR_UNTIL if name in ("optimal", "osmc") else 0.0
+        band_lo = float(np.max(np.abs(x1[r_mask(r, _NEAR_FROM, DURATION)])))
+        band_hi = float(np.max(np.abs(x1[r_mask(r, lo, DURATION)])))
         out.append(
             _fig(
                 f"fig2.6.{name}.x1_settling",
-                3.0,
+                lo,
+                _NEAR_FROM,
                 ts,
-                3.0,
-                "first time after which "
-                "|x1| <= 0.1 to the end: 'after 6 seconds ... x1 is around the origin', "
-                "so 0..6 s",
+                f"first time after which |x1| <= {SETTLING_BAND:g} to the end: 'After "
+                f"{_NEAR_FROM:g} seconds, when x1 is around the origin' bounds it above"
+                + (
+                    f", 'Before {_FAR_UNTIL:g} seconds, when x1 is far from the origin' below"
+                    if lo > 0.0
+                    else " (observation 1 compares the other two curves: no lower bound)"
+                )
+                + f"; band {SETTLING_BAND:g} is ours (the text gives none): the verdict is the "
+                f"same for any band in [{band_lo:.3g}, "
+                + (f"{band_hi:.3g})" if lo > 0.0 else "inf)"),
                 src,
             )
         )
-    early = r_mask(fig["optimal"], 0.0, 2.0)
+    early = r_mask(fig["optimal"], 0.0, _FAR_UNTIL)
     diff = float(
         np.max(np.abs(fig["osmc"].signal("x1")[early] - fig["optimal"].signal("x1")[early]))
     )
+    q = 0.25 * _FIG_2_6_TICK
     out.append(
         _fig(
             "fig2.6.osmc_minus_optimal_x1_before_2s",
             0.0,
+            q,
             diff,
-            0.05,
-            "max |x1_osmc - x1_opt| on [0, 2] s: 'very close' (Fig. 2.6 axis ticks 0.5: ±0.05)",
+            f"max |x1_osmc - x1_opt| on [0, {_FAR_UNTIL:g}] s: 'very close', read as within a "
+            f"quarter of Fig. 2.6's tick {_FIG_2_6_TICK:g} (the resolution of the x1_final "
+            "readings; the text gives no criterion)",
             src,
+            reading=0.0,
         )
     )
-    late = r_mask(fig["optimal"], 6.0, DURATION)
+    late = r_mask(fig["optimal"], _NEAR_FROM, DURATION)
     spread = {n: float(np.std(fig[n].signal("x1")[late])) for n in _PUBLISHED}
+    ratios = {n: spread[n] / spread["optimal"] for n in ("smc", "osmc")}
+    same_x1 = _relative_gap(fig["osmc"].signal("x1"), fig["optimal"].signal("x1"))
     for name in ("smc", "osmc"):
-        ratio = spread[name] / spread["optimal"]
-        ok = ratio < 0.5
+        ratio = ratios[name]
+        ok = ratio < _MUCH_LARGER
+        # Evidence for a thesis-error: the OSMC's x1 is the optimal control's (same loop).
+        fail = "thesis-error" if name == "osmc" and same_x1 < 1e-9 else "mismatch"
         out.append(
             Entry(
                 key=f"fig2.6.{name}_over_optimal_x1_spread_after_6s",
                 printed=True,
                 ours=bool(ok),
-                status="match" if ok else "thesis-error",
+                status="match" if ok else fail,
                 reason=(
                     "'after 6 seconds the variation of the response of the optimal control is "
-                    f"much larger than those of the other two': std of x1 on [6, 20] s, {name} "
-                    f"{spread[name]:.3g} vs optimal {spread['optimal']:.3g} (ratio {ratio:.3g}; "
-                    "'much larger' read as ratio < 0.5)"
-                    + ("; the OSMC loop is the LQR loop inside the layer" if not ok else "")
+                    f"much larger than those of the other two': std of x1 on [{_NEAR_FROM:g}, "
+                    f"{DURATION:g}] s, {name} {spread[name]:.3g} vs optimal "
+                    f"{spread['optimal']:.3g} (ratio {ratio:.3g}); 'much larger' read as ratio "
+                    f"< {_MUCH_LARGER:g} (ours; the text gives no criterion): the verdicts of "
+                    f"both curves are the same for any threshold in ({ratios['smc']:.3g}, "
+                    f"{ratios['osmc']:.3g}]"
+                    + (
+                        f"; the OSMC loop is the LQR loop inside the layer (x1 curves equal to "
+                        f"{same_x1:.1e} relative)"
+                        if not ok and fail == "thesis-error"
+                        else ""
+                    )
                 ),
                 source=src,
             )
@@ -747,8 +909,8 @@ def _figures() -> list[Entry]:
             printed=NOISE_BOUND,
             ours=nmax,
             status="match" if nmax < NOISE_BOUND else "mismatch",
-            reason="max |xi| over the ten realisations against 'less than 15' (l. 1965); "
-            + _noise_reason(),
+            reason=f"max |xi| over the ten realisations against 'less than {NOISE_BOUND:g}' "
+            "(l. 1965); " + _noise_reason(),
             source="Fig. 2.2, l. 1963-1967",
         )
     )
@@ -760,14 +922,19 @@ def r_mask(r: Rollout, t_start: float, t_end: float) -> np.ndarray:
     return (r.t >= t_start - 1e-12) & (r.t <= t_end + 1e-12)
 
 
-def _fig(key: str, reading: float, ours: float, tol: float, why: str, src: str) -> Entry:
-    ok = judge_figure(reading, ours, abs_tol=tol)
+def _fig(
+    key: str, lo: float, hi: float, ours: float, why: str, src: str, reading: float | None = None
+) -> Entry:
+    """A figure reading [lo, hi] judged by :func:`judge_interval`; ``printed`` is
+    ``reading`` (default: the interval's midpoint)."""
+    status = judge_interval(ours, lo, hi)
     return Entry(
         key=key,
-        printed=reading,
+        printed=0.5 * (lo + hi) if reading is None else reading,
         ours=float(ours),
-        status="figure-only" if ok else "mismatch",
-        reason=f"{why}; tolerance ±{tol:g}" + ("" if ok else ": outside the reading"),
+        status=status,
+        reason=f"{why}; reading [{lo:g}, {hi:g}], ours "
+        + ("inside" if status == "figure-only" else "outside"),
         source=src,
     )
 

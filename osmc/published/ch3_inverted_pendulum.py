@@ -23,7 +23,8 @@ limit pair [lo, hi] with tick spacing d says the extreme lies within one tick of
 tolerance d/2 about the interval's midpoint: status ``figure-only`` when ours lies inside,
 ``mismatch`` when a noise-insensitive transient observable lies outside, and
 ``not-reproducible`` when an observable dominated by the noise (whose model the text does
-not give) lies outside.
+not give) lies outside. The tops of the u axes of Figs 3.6, 3.10 and 3.14 (5, with ticks
+5) would only place the noise-driven max u in (0, 5], the first tick: not judged.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_prob
 from osmc.design.sdre import SdreDesign, osmc_sdre, sdre_matrices, sdre_rate
 from osmc.disturbances import BandLimitedNoise
 from osmc.metrics import settling_time
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.inverted_pendulum import InvertedPendulum, torque_noise
@@ -81,6 +82,9 @@ CONTROL_DT = 1e-3  # s
 NOISE_SAMPLE_TIME = 0.01  # s
 NOISE_STD = 0.0125  # N m (= D_BOUND / 4)
 SEED = 0
+# Figure conventions (the reference text holds only the figures' tick labels).
+_X1_TICK = 0.2  # rad: x1 axis -0.2..1.6 of Figs 3.3, 3.7, 3.11 and 3.15
+_SIGNIFICANTLY_SMALLER = 0.5  # our reading of §3.6.4's "significantly smaller" (a ratio)
 
 APPROACHES = ("hjb", "clf", "sdre")
 _FIGS = {  # approach -> figure numbers of x1, x2, s, u
@@ -293,14 +297,26 @@ def _design_entries() -> list[Entry]:
         ((1, 3, 0), "-0.0407"),
         ((0, 4, 0), "-0.0008"),
     )
+    j4_ok = {exps: judge_printed(printed, _coef(J4, exps)) for exps, printed in j4_printed}
     for exps, printed in j4_printed:
         name = _mono_name(exps)
         ours = _coef(J4, exps)
+        # Evidence for a slip: every other J4 coefficient agrees to its printed digits and
+        # the printed value is ours truncated (not rounded) to the printed decimals.
+        others_ok = all(ok for e, ok in j4_ok.items() if e != exps)
+        truncated = math.trunc(ours / printed_tolerance(printed) / 2.0)
+        truncated *= 2.0 * printed_tolerance(printed)
+        slip = others_ok and judge_printed(printed, truncated)
         evidence = (
             f"the order-4 equation is a nonsingular linear system (operator eigenvalues = sums "
             f"of 4 eigenvalues of A_hat) with the unique solution {ours:.7f}, which rounds to "
-            f"{ours:.4f}; the other four J4 coefficients and P agree to every printed digit, so "
-            f"the printed {printed} is a last-digit slip (truncation, not rounding)"
+            f"{ours:.4f}; "
+            + (
+                f"the other four J4 coefficients agree to every printed digit, so the printed "
+                f"{printed} is a last-digit slip (truncation to {truncated:.4f}, not rounding)"
+                if slip
+                else "differs beyond the printed digits"
+            )
         )
         out.append(
             _scalar(
@@ -309,7 +325,7 @@ def _design_entries() -> list[Entry]:
                 ours,
                 "eq. 3.91, l. 3813",
                 f"J4 coefficient of {name} from the order-4 equation (3.15)",
-                off_status="thesis-error",
+                off_status="thesis-error" if slip else "mismatch",
                 evidence=evidence,
             )
         )
@@ -340,20 +356,32 @@ def _design_entries() -> list[Entry]:
     )
     fb = hjb.feedback()
     v_printed = (
-        ((1, 0, 0), "20.0499", ""),
-        ((0, 1, 0), "2.2515", ""),
-        ((3, 0, 0), "-3.3251", ""),
-        ((2, 1, 0), "-0.7642", ""),
-        ((1, 2, 0), "-0.0611", "1.5 x 0.0407 = 0.06105"),
-        ((0, 3, 0), "-0.0016", "2 x 0.0008 = 0.0016"),
+        ((1, 0, 0), "20.0499"),
+        ((0, 1, 0), "2.2515"),
+        ((3, 0, 0), "-3.3251"),
+        ((2, 1, 0), "-0.7642"),
+        ((1, 2, 0), "-0.0611"),
+        ((0, 3, 0), "-0.0016"),
     )
-    for exps, printed, rounded in v_printed:
+    j4_text = dict(j4_printed)
+    for exps, printed in v_printed:
         name = _mono_name(exps)
         ours = _coef(fb, exps)
-        evidence = (
-            f"the printed value is the derivative of the 4-decimal J4 of 3.91 ({rounded}), "
-            f"not of J4 itself ({ours:.6f})"
-        )
+        # A cubic term of (1/2) dJ/dx2 is (b + 1)/2 times the J4 coefficient of
+        # x1^a x2^(b+1): the same derivative of the printed (4-decimal) J4 of 3.91.
+        a, b, _ = exps
+        src_j4 = (a, b + 1, 0)
+        evidence, off = "", "mismatch"
+        if src_j4 in j4_text:
+            factor = 0.5 * (b + 1)
+            from_text = factor * float(j4_text[src_j4])
+            if judge_printed(printed, from_text):
+                off = "thesis-error"
+                evidence = (
+                    f"the printed value is the derivative of the 4-decimal J4 of 3.91 "
+                    f"({factor:g} x {j4_text[src_j4]} = {from_text:.6g}), not of J4 itself "
+                    f"({ours:.6f})"
+                )
         out.append(
             _scalar(
                 f"eq3.94.{name}",
@@ -361,34 +389,46 @@ def _design_entries() -> list[Entry]:
                 ours,
                 "eq. 3.94, l. 3838",
                 f"coefficient of {name} in -(1/2) B' dJ5/dz = (1/2) dJ5/dx2",
-                off_status="thesis-error" if rounded else "mismatch",
-                evidence=evidence if rounded else "",
+                off_status=off,
+                evidence=evidence,
             )
         )
 
     # CLF (3.95-3.98).
     P = clf.P
+    printed_P = ["1.93", "0.01", "1.93", "0.0884", "0.01", "10"]  # upper triangle, l. 3959
     out.append(
         _printed(
             "eq3.97.P",
-            ["1.93", "0.01", "1.93", "0.0884", "0.01", "10"],
+            printed_P,
             _upper(P),
             "eq. 3.97 and l. 3947-3959 (the six equations), l. 3972",
             "solution of P A + A'P = -H'H, H = [1 3 1], with the free p33 = 10; upper triangle",
         )
     )
-    lo_at_printed = float(np.min(np.linalg.eigvalsh(P + (1.931 - clf.p_free) * _corner(P))))
+    # Evidence for (3.96): P at a p33 between the printed bound and ours, and the bound the
+    # text's own rounded entries (l. 3959) give by the same Schur complement.
+    p33_printed = "1.9302"
+    p33_test = 0.5 * (float(p33_printed) + clf.p_free_min)
+    lo_at_test = float(np.min(np.linalg.eigvalsh(P + (p33_test - clf.p_free) * _corner(P))))
+    p11, p12, p13, p22, p23 = (float(v) for v in printed_P[:5])
+    r_text = np.array([p13, p23])
+    p33_min_text = float(r_text @ np.linalg.solve(np.array([[p11, p12], [p12, p22]]), r_text))
+    wrong = float(p33_printed) < p33_test < clf.p_free_min and lo_at_test < 0.0
     out.append(
         _scalar(
             "eq3.96.p33_min",
-            "1.9302",
+            p33_printed,
             clf.p_free_min,
             "eq. 3.96, l. 3965",
             f"P > 0 exactly when p33 > {clf.p_free_min:.6f} (Schur complement; rows 1 and 3 of "
             "P coincide at p33 = p11 since p13 = p11, p23 = p12)",
-            off_status="thesis-error",
-            evidence=f"at p33 = 1.931 > 1.9302 P has the eigenvalue {lo_at_printed:.2e} < 0; "
-            "the rounded 3.97 entries give 1.9300, not 1.9302",
+            off_status="thesis-error" if wrong else "mismatch",
+            evidence=f"at p33 = {p33_test:.6f} > {p33_printed} P has the eigenvalue "
+            f"{lo_at_test:.2e}"
+            + (" < 0" if lo_at_test < 0.0 else "")
+            + f"; the rounded entries of l. 3959 give {p33_min_text:.4f}, not "
+            f"{p33_printed}",
         )
     )
     out.append(
@@ -400,14 +440,17 @@ def _design_entries() -> list[Entry]:
             "V = x'(P + C'C/2)x with C = [1 1 1], upper triangle",
         )
     )
+    independent = bool(clf.independence[-1] > 1e-9 * clf.independence[0])
     out.append(
         Entry(
             key="thm3.4.independent",
             printed=True,
-            ours=bool(clf.independence[-1] > 1e-9 * clf.independence[0]),
-            status="match",
+            ours=independent,
+            status="match" if independent else "mismatch",
             reason="C, H and B'P linearly independent (Theorem 3.4, l. 3975): singular values "
-            + ", ".join(f"{v:.4g}" for v in clf.independence),
+            + ", ".join(f"{v:.4g}" for v in clf.independence)
+            + " of [B'P; H; C], judged independent when the smallest exceeds 1e-9 of the "
+            "largest",
             source="l. 3975",
         )
     )
@@ -518,9 +561,11 @@ def _figure(
     noisy: bool,
     note: str = "",
 ) -> Entry:
+    """A reading [lo, hi] judged by :func:`judge_interval`: a failure is ``mismatch`` for a
+    transient observable, ``not-reproducible`` for one dominated by the noise (``noisy``)."""
     mid, tol = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    ok = judge_figure(mid, ours, abs_tol=tol)
-    status = "figure-only" if ok else ("not-reproducible" if noisy else "mismatch")
+    status = judge_interval(ours, lo, hi, fail_status="not-reproducible" if noisy else "mismatch")
+    ok = status == "figure-only"
     reason = (
         f"{what}: the axis limits imply [{lo:g}, {hi:g}] (reading {mid:g} +- {tol:g}); ours "
         + ("inside" if ok else "outside")
@@ -566,28 +611,32 @@ def _figure_entries() -> list[Entry]:
                 noisy=True,
             )
         )
-        ts = settling_time(t, x1, band=0.05)
+        q = 0.25 * _X1_TICK
+        ts = settling_time(t, x1, band=q)
         out.append(
             Entry(
                 key=f"fig3.{f1}.x1_settling",
                 printed=None,
                 ours=ts,
-                status="figure-only",
-                reason="time (s) after which |x1| <= 0.05 rad: the figure's curve is not in "
-                "the reference text (only its axis ticks), so there is no reading; ours is "
+                status=judge_interval(ts, 0.0, DURATION),
+                reason=f"time (s) after which |x1| <= {q:g} rad (a quarter tick): the figure's "
+                "curve is not in the reference text (only its axis ticks), so the only "
+                f"reading is that x1 settles inside the plotted [0, {DURATION:g}] s; ours is "
                 "reported to compare the three approaches",
                 source=f"Fig. 3.{f1} ({sec})",
                 unit="s",
             )
         )
+        x1_end = float(x1[-1])
         out.append(
             Entry(
                 key=f"fig3.{f1}.x1_final",
                 printed=0.0,
-                ours=float(x1[-1]),
-                status="figure-only" if abs(x1[-1]) < 0.05 else "mismatch",
+                ours=x1_end,
+                status=judge_interval(x1_end, -q, q),
                 reason="x1(20 s) (rad): the figure ends at the upright equilibrium up to the "
-                "noise-driven variation; judged |x1(20)| < 0.05 rad (a quarter tick)",
+                f"noise-driven variation; judged |x1(20)| <= {q:g} rad (a quarter of the x1 "
+                f"axis's tick {_X1_TICK:g})",
                 source=f"Fig. 3.{f1} ({sec})",
                 unit="rad",
             )
@@ -666,33 +715,31 @@ def _figure_entries() -> list[Entry]:
                 note=note,
             )
         )
-        out.append(
-            _figure(
-                f"fig3.{f4}.u_max",
-                0.0,
-                5.0,
-                float(np.max(u)),
-                source=f"Fig. 3.{f4} ({sec})",
-                what="max u (rad/s^2): axis top 5, ticks 5",
-                noisy=True,
-            )
-        )
-    # §3.6.4 / Fig. 3.15: the comparison claims.
+    # §3.6.4 / Fig. 3.15: the comparison claims. The text states no criterion for any of
+    # them; the two closeness claims are judged against Fig. 3.15's tick spacing (a quarter
+    # tick, the resolution of the x1_final readings, for 'almost identical'; one tick for
+    # 'quite close'), the variation claim by a ratio we choose. Each reason states the
+    # thresholds that give the same verdict.
     x1 = {k: runs[k].signal("x1") for k in APPROACHES}
     d_hs = float(np.max(np.abs(x1["hjb"] - x1["sdre"])))
-    spread = float(
-        np.max(np.max(np.vstack(list(x1.values())), 0) - np.min(np.vstack(list(x1.values())), 0))
-    )
+    d_clf = {k: float(np.max(np.abs(x1[k] - x1["clf"]))) for k in ("hjb", "sdre")}
+    stack = np.vstack(list(x1.values()))
+    spread = float(np.max(np.max(stack, 0) - np.min(stack, 0)))
     half = runs["hjb"].t >= 10.0
     rms = {k: float(np.sqrt(np.mean(x1[k][half] ** 2))) for k in APPROACHES}
+    identical_tol = 0.25 * _X1_TICK
+    close_tol = _X1_TICK
     out.append(
         Entry(
             key="fig3.15.hjb_sdre_identical",
             printed=True,
-            ours=d_hs < 0.02,
-            status="match" if d_hs < 0.02 else "mismatch",
+            ours=d_hs < identical_tol,
+            status="match" if d_hs < identical_tol else "mismatch",
             reason=f"'the response using HJB and SDRE are almost identical': max |x1_HJB - "
-            f"x1_SDRE| = {d_hs:.4f} rad, judged < 0.02 rad (a tenth of a tick of Fig. 3.15)",
+            f"x1_SDRE| = {d_hs:.4f} rad, judged < {identical_tol:g} rad, a quarter of Fig. "
+            f"3.15's tick {_X1_TICK:g} (the text gives no criterion; the verdict is the same "
+            f"for any threshold above {d_hs:.4f}; for contrast, max |x1 - x1_CLF| = "
+            f"{d_clf['hjb']:.4f} (HJB) and {d_clf['sdre']:.4f} (SDRE) rad)",
             source="§3.6.4, l. 4262-4266",
         )
     )
@@ -700,10 +747,12 @@ def _figure_entries() -> list[Entry]:
         Entry(
             key="fig3.15.all_close",
             printed=True,
-            ours=spread < 0.2,
-            status="match" if spread < 0.2 else "mismatch",
+            ours=spread < close_tol,
+            status="match" if spread < close_tol else "mismatch",
             reason=f"'All of them are quite close': max over t of the spread of the three x1 "
-            f"= {spread:.4f} rad, judged < 0.2 rad (one tick of Fig. 3.15)",
+            f"= {spread:.4f} rad, judged < {close_tol:g} rad, one tick of Fig. 3.15 (the text "
+            f"gives no criterion; the verdict is the same for any threshold above "
+            f"{spread:.4f})",
             source="§3.6.4, l. 4262",
         )
     )
@@ -712,11 +761,14 @@ def _figure_entries() -> list[Entry]:
         Entry(
             key="fig3.15.clf_smaller_variation",
             printed=True,
-            ours=ratio < 0.5,
-            status="match" if ratio < 0.5 else "mismatch",
+            ours=ratio < _SIGNIFICANTLY_SMALLER,
+            status="match" if ratio < _SIGNIFICANTLY_SMALLER else "mismatch",
             reason="'the variation in the response using CLF approach is significantly "
             f"smaller': RMS x1 over 10-20 s = {rms['hjb']:.5f} (HJB), {rms['sdre']:.5f} "
-            f"(SDRE), {rms['clf']:.5f} (CLF) rad; ratio {ratio:.3f}, judged < 0.5",
+            f"(SDRE), {rms['clf']:.5f} (CLF) rad; ratio {ratio:.3f}, judged < "
+            f"{_SIGNIFICANTLY_SMALLER:g} (our reading of 'significantly': at most half; the "
+            f"text gives no criterion, and the verdict is the same for any threshold above "
+            f"{ratio:.3f})",
             source="§3.6.4, l. 4268-4272",
         )
     )

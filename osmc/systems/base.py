@@ -6,9 +6,11 @@ give ``step(x, u, d)`` with their sample time. Linear plants also give their mat
 the analytic backend can use the exact zero-order-hold discretisation.
 
 Conventions (all plants):
-- ``x``, ``u``, ``d`` are 1-D float arrays of lengths ``n_states``, ``n_inputs`` and
-  ``n_disturbances``; ``u`` is in the reduced model's own units (the unit the dissertation's
-  control law is written in, e.g. the pendulum's u is an angular acceleration, rad/s^2).
+- ``x``, ``u``, ``d`` are 1-D sequences of floats of lengths ``n_states``, ``n_inputs``
+  and ``n_disturbances`` (the analytic backend's RK4 passes lists, the scipy method
+  arrays: ``f`` indexes them elementwise and returns a 1-D list, tuple or array); ``u`` is
+  in the reduced model's own units (the unit the dissertation's control law is written in,
+  e.g. the pendulum's u is an angular acceleration, rad/s^2).
 - ``domain_violation(x)`` returns a message when x (a sequence of floats: the backends
   pass a list) leaves the set on which the model is valid (e.g. the quadrotor's Euler-angle
   singularity), ``None`` otherwise.

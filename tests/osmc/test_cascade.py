@@ -152,7 +152,7 @@ class CascadePlant(ContinuousPlant):
 
     def f(self, t, x, u, d):
         n, form = self.form.n, self.form
-        xl = x.tolist()
+        xl = list(x)
         b = np.array(form.b(xl))
         dd = form.known_disturbance(xl)
         d1, d2, d3 = (np.zeros(n),) * 3 if dd is None else (np.array(v) for v in dd)

@@ -254,7 +254,7 @@ def test_quadratic_cost_closed_form():
         state_names, input_names, disturbance_names = ("x",), ("u",), ("d",)
 
         def f(self, t, x, u, d):
-            return u + d
+            return [u[0] + d[0]]
 
     r = simulate(Integrator(), LinearStateFeedback([[1.0]]), [1.0], duration=20.0, control_dt=1e-3)
     # Sampled hold at h = 1 ms: the trajectory is (1 - h)^k, cost error O(h) ~ 1e-3.

@@ -12,6 +12,7 @@ import scipy.integrate
 import scipy.linalg
 
 from osmc.design.lqr import lqr
+from osmc.design.osmc_lqr import expected_state_cost, osmc_lqr
 from osmc.published import ch2_double_integrator as di
 from osmc.published import judge_printed
 from osmc.simulate import simulate, zoh_matrices
@@ -58,10 +59,28 @@ def test_table_2_1_entries_follow_the_stated_sign_convention(table):
 
 def test_table_2_1_M_does_not_follow_from_the_search(table):
     d = di.designs()
+    # Evidence 1: Step 3 runs to the end of the search interval (no interior minimiser).
     assert d.search.at_bound and d.search.M == pytest.approx(di.SEARCH_M_BOUNDS[1])
     assert d.search_with_control.M == pytest.approx(di.OSMC_M, rel=1e-6)
+    # Evidence 2: at the optimal gains of any M, (2.51) is the LQR loop's stationary cost
+    # rate (1/2 W tr(Q Sigma) with W = 1), the same for every M: nothing singles out 18.6.
+    lqr_rate = di.white_noise_i2("optimal", 1.0) / (di.DURATION - di.I2_START)
+    for M in (15.5, di.OSMC_M, 100.0, di.SEARCH_M_BOUNDS[1]):
+        k = osmc_lqr(A, B, di.OSMC_C, M=M, epsilon=di.EPSILON, Q=di.Q_2_53).k
+        cost = expected_state_cost(A, B, di.OSMC_C, M=M, epsilon=di.EPSILON, k=k, Q=di.Q_2_53)
+        assert cost == pytest.approx(lqr_rate, rel=1e-8)
     assert table["table2.1.M"].status == "thesis-error"
     assert table["table2.1.M"].ours == pytest.approx(di.SEARCH_M_BOUNDS[1])
+
+
+def test_printed_k_in_eq_2_26_convention_is_unstable_as_the_reason_says(table):
+    # u = -(Chat + k)/CB . [x; phi] with Chat = [0, 186, 186]: u = 10 x1 - 361.0455 x2,
+    # characteristic polynomial l^2 + 361.0455 l - 10 (and the layer mode -186).
+    root = (-361.0455 + math.sqrt(361.0455**2 + 40.0)) / 2.0
+    for key in ("table2.1.k1", "table2.1.k2"):
+        reason = table[key].reason
+        assert "u = 10 x1 - 361.0455 x2" in reason and f"{root:+.4g})" in reason
+        assert table[key].status == "thesis-error"
 
 
 # ------------------------------------------------------------- the tables
@@ -138,7 +157,7 @@ def test_tables_agree_with_the_exact_held_noise_expectation(study, name):
         assert abs(values.mean() - expected) <= 3.0 * sem, (fn, values.mean(), expected, sem)
 
 
-def test_printed_I2_magnitudes_fit_the_10_to_20_s_window_with_intensity_near_0_1(study):
+def test_printed_I2_magnitudes_fit_the_10_to_20_s_window_with_intensity_near_0_1(study, table):
     # White-noise limit, x1'' + a x1' + b x1 = xi: var x1 = W/(2ab), var x2 = W/(2a);
     # I2 = 10 s x (1/2)(100 var x1 + 100 var x2).
     def white(a, b):
@@ -150,8 +169,10 @@ def test_printed_I2_magnitudes_fit_the_10_to_20_s_window_with_intensity_near_0_1
     assert di.white_noise_i2("osmc", 1.0) == pytest.approx(lqr_unit, rel=1e-9)
     # The printed means imply W = 0.1027 (optimal) and 0.0977 (SMC): both near 0.1, our W.
     assert di.noise(0).intensity == pytest.approx(0.1, rel=1e-12)
-    assert 2.577 / lqr_unit == pytest.approx(0.10265, abs=5e-5)
-    assert 0.1612 / smc_unit == pytest.approx(0.09769, abs=5e-5)
+    for name, implied in (("optimal", 0.10265), ("smc", 0.09768)):
+        W = float(di._TABLE_2_3_MEAN[name]) / di.white_noise_i2(name, 1.0)
+        assert W == pytest.approx(implied, abs=5e-5)
+        assert f"the printed mean implies W = {W:.4g}" in table[f"table2.3.{name}.mean"].reason
     # The window [10, 20] s holds noise only; over [0, 20] s without the 1/2 the
     # deterministic part alone would be x0'P x0 = 944.6 for the optimal control.
     for name in ("optimal", "smc"):
@@ -174,7 +195,10 @@ def test_printed_I1_of_optimal_and_osmc_is_below_the_finite_horizon_minimum(stud
     assert d.finite_horizon_cost == pytest.approx(0.5 * float(x0 @ P @ x0), rel=1e-9)
     for name in ("optimal", "osmc"):
         printed = [float(v) for v in di._TABLE_2_2[name]]
+        # The evidence: the printed mean and every realisation lie below the bound.
+        assert float(di._TABLE_2_2_MEAN[name]) < d.finite_horizon_cost - 6.0
         assert max(printed) < d.finite_horizon_cost - 6.0
+        assert f"is below {d.finite_horizon_cost:.2f}" in table[f"table2.2.{name}.mean"].reason
         assert table[f"table2.2.{name}.mean"].status == "thesis-error"
     # Our sampled noise-free optimal control pays slightly more than the minimum.
     free = di.i1(study.noise_free["optimal"])
@@ -212,21 +236,48 @@ def test_smc_noise_free_I1_exceeds_the_printed_mean(study, table):
     j_2h = di.i1(r2)
     assert (j_2h - continuous) / (j_h - continuous) == pytest.approx(2.0, rel=0.1)
     assert 2.0 * j_h - j_2h == pytest.approx(continuous, abs=0.1 * abs(j_h - continuous))
-    assert continuous > 1.03 * 559.6  # printed mean (Table 2.2), and noise only adds
+    printed = float(di._TABLE_2_2_MEAN["smc"])
+    assert continuous > 1.03 * printed  # noise only adds
+    assert di.i1(study.noise_free["smc"]) > printed  # the evidence the status rests on
     assert table["table2.2.smc.mean"].status == "mismatch"
 
 
 def test_claims_and_their_statuses(study, table):
     m2 = {n: np.mean(study.I2[n]) for n in di.CONTROLLERS}
+    # The evidence for the OSMC findings: realisation by realisation our OSMC's I1 and I2
+    # are the optimal control's (the same loop inside the layer, never left: |xi| < M) ...
+    for fn in ("I1", "I2"):
+        for a, b in zip(getattr(study, fn)["osmc"], getattr(study, fn)["optimal"], strict=True):
+            assert a == pytest.approx(b, rel=1e-8)
+    assert max(study.noise_max) < di.OSMC_M
+    # ... while the printed means differ far beyond their printed digits.
+    p2 = {n: float(di._TABLE_2_3_MEAN[n]) for n in ("osmc", "optimal")}
+    p1 = {n: float(di._TABLE_2_2_MEAN[n]) for n in ("osmc", "optimal")}
+    assert p2["osmc"] / p2["optimal"] == pytest.approx(0.0597, abs=5e-5)
+    assert p1["osmc"] / p1["optimal"] - 1.0 > 50 * (0.05 / 480.1 + 0.05 / 485.4)
     assert table["sec2.5.3.I2_osmc_over_optimal"].ours == pytest.approx(1.0, rel=1e-8)
-    assert table["sec2.5.3.I2_osmc_over_optimal"].status == "thesis-error"
-    assert table["table2.3.osmc.mean"].status == "thesis-error"
+    assert table["sec2.5.3.I1_osmc_over_optimal"].ours == pytest.approx(1.0, rel=1e-12)
+    for key in (
+        "sec2.5.3.I2_osmc_over_optimal",
+        "sec2.5.3.I1_osmc_over_optimal",
+        "table2.3.osmc.mean",
+    ):
+        assert table[key].status == "thesis-error", key
     # The corrected variant achieves the robustness claim (I2 a few % of the optimal's).
     assert m2["osmc_on_surface"] / m2["optimal"] < 0.0597
     assert table["sec2.5.3.I1_optimal_best"].ours is True
     assert table["sec2.5.3.I1_smc_worst"].ours is True
+    # Fig. 2.6's 'much larger': the x1 std on [6, 20] s; the OSMC's equals the optimal's
+    # (ratio 1, false under any reading of 'larger'), the SMC's is a twentieth of it (true
+    # for any threshold above 0.05; the module's 1/2 is a reading, not a fitted value).
+    late = di.r_mask(study.figure["optimal"], 6.0, di.DURATION)
+    std = {n: np.std(study.figure[n].signal("x1")[late]) for n in di._PUBLISHED}
+    assert std["osmc"] / std["optimal"] == pytest.approx(1.0, rel=1e-9)
+    assert std["smc"] / std["optimal"] < 0.06
     assert table["fig2.6.osmc_over_optimal_x1_spread_after_6s"].ours is False
+    assert table["fig2.6.osmc_over_optimal_x1_spread_after_6s"].status == "thesis-error"
     assert table["fig2.6.smc_over_optimal_x1_spread_after_6s"].ours is True
+    assert table["fig2.6.smc_over_optimal_x1_spread_after_6s"].status == "match"
 
 
 # ------------------------------------------------------------------ figures
@@ -249,8 +300,40 @@ def test_figure_observables_against_closed_forms(study, table):
     assert got == pytest.approx(x2_peak, rel=di.CONTROL_DT * abs(l2))
     for key in ("fig2.4.s_bound", "fig2.5.s_bound", "fig2.2.noise_max"):
         assert table[key].status == "match"
-    assert all(
-        table[k].status == "figure-only"
-        for k in table
-        if k.startswith("fig2.") and k.split(".")[-1] in ("x1_final", "x2_peak", "u_peak")
-    )
+
+
+def test_figure_readings_are_the_outermost_tick_intervals(table):
+    # Axis convention (module comment, as ch3): an extreme lies in the outermost tick
+    # interval of its axis. x2 of Figs 2.3-2.5 is -5..5 with ticks 5 (labels -5, 0, 5), so
+    # the reading of max |x2| is [0, 5], the whole half-axis: one tick per half-axis is all
+    # the figure resolves. u of Figs 2.3/2.5 is -40..20 (ticks 20): max |u| in [20, 40]; u of
+    # Fig. 2.4 is -20..20 (ticks 20): [0, 20]. These are transient extremes with closed
+    # forms, which the entries carry: u(0) = -K x0 = -30 (optimal, OSMC) and -15 (SMC);
+    # the SMC's reaching phase x2 = -7.5 (1 - e^-2t) until t_r = 5.9/15 s.
+    intervals = {"x2_peak": (0.0, 5.0), "x1_final": (-0.5, 0.5)}  # x1: a quarter of tick 2
+    u_peak = {
+        "fig2.3": (20.0, 40.0, 30.0),
+        "fig2.4": (0.0, 20.0, 15.0),
+        "fig2.5": (20.0, 40.0, 30.0),
+    }
+    t_r = (6.0 - di.EPSILON) / di.SMC_M
+    x2_smc = 7.5 * (1.0 - math.exp(-2.0 * t_r))
+    assert table["fig2.4.x2_peak"].ours == pytest.approx(x2_smc, rel=0.01)
+    for fig, (lo, hi, closed) in u_peak.items():
+        e = table[f"{fig}.u_peak"]
+        assert e.ours == pytest.approx(closed, rel=1e-12)
+        assert f"reading [{lo:g}, {hi:g}], ours inside" in e.reason
+        assert e.status == "figure-only"
+        for what, (lo, hi) in intervals.items():
+            e = table[f"{fig}.{what}"]
+            assert lo <= e.ours <= hi and f"reading [{lo:g}, {hi:g}], ours inside" in e.reason
+            assert e.status == "figure-only"
+    # Fig. 2.6: observation 2 ('After 6 seconds ... x1 is around the origin') bounds the
+    # settling time above; observation 1 ('Before 2 seconds, when x1 is far from the origin',
+    # about the optimal control and the OSMC) bounds theirs below. The band 0.1 is ours.
+    for name, lo in (("optimal", 2.0), ("osmc", 2.0), ("smc", 0.0)):
+        e = table[f"fig2.6.{name}.x1_settling"]
+        assert lo <= e.ours <= 6.0 and f"reading [{lo:g}, 6], ours inside" in e.reason
+        assert e.status == "figure-only"
+    # A reading outside its interval fails (the statuses are computed, not typed).
+    assert di._fig("k", 0.0, 5.0, 5.5, "why", "src").status == "mismatch"

@@ -190,6 +190,20 @@ def test_published_figure_claims(published):
         "thm3.1.sdre.s_bound",
     ):
         assert published[key].status == "match", published[key].reason
+    # The text gives no criterion for §3.6.4: 'almost identical' is judged at a quarter of
+    # Fig. 3.15's 0.2 rad tick, 'quite close' at one tick, 'significantly smaller' as a
+    # ratio below 1/2 (our reading). The evidence, with margins (the HJB-SDRE gap is a tenth
+    # of their gap to the CLF response, so the claims are told apart at any resolution):
+    runs = {k: ch3.rollout(k) for k in ch3.APPROACHES}
+    x1 = {k: r.signal("x1") for k, r in runs.items()}
+    d_hs = np.max(np.abs(x1["hjb"] - x1["sdre"]))
+    assert d_hs < 0.25 * 0.2 and d_hs < 0.15 * np.max(np.abs(x1["hjb"] - x1["clf"]))
+    stack = np.vstack(list(x1.values()))
+    assert np.max(stack.max(0) - stack.min(0)) < 0.2
+    late = runs["hjb"].t >= 10.0
+    rms = {k: np.sqrt(np.mean(v[late] ** 2)) for k, v in x1.items()}
+    assert rms["clf"] / max(rms["hjb"], rms["sdre"]) < 0.3
+    assert not any(k.endswith(".u_max") for k in published)  # (0, 5]: one tick, dropped
     # Transient readings consistent with the figures' axes ...
     for key in (
         "fig3.4.x2_min",
@@ -203,12 +217,29 @@ def test_published_figure_claims(published):
     assert published["fig3.8.x2_min"].status == "mismatch"
     for approach_fig in (3, 7, 11):
         e = published[f"fig3.{approach_fig}.x1_final"]
-        assert e.status == "figure-only" and abs(e.ours) < 0.05
+        assert e.status == "figure-only" and abs(e.ours) < 0.05  # a quarter of tick 0.2
+        e = published[f"fig3.{approach_fig}.x1_settling"]
+        assert e.status == "figure-only" and 0.0 <= e.ours <= ch3.DURATION
 
 
 def test_published_design_numbers(published):
     for key in ("eq3.88.P_bar", "eq3.97.P", "eq3.98.P_cal", "eq3.94.x1", "eq3.91.x1^3x2"):
         assert published[key].status == "match", published[key].reason
+    # Theorem 3.4: [B'P; H; C] has full rank (three clearly nonzero singular values).
+    _, clf, _ = ch3.designs()
+    assert np.linalg.matrix_rank(np.vstack([clf.B.T @ clf.P, clf.H, clf.C])) == 3
+    assert clf.independence[-1] > 0.01 * clf.independence[0]
+    assert published["thm3.4.independent"].status == "match"
+    # (3.96): P > 0 iff p33 > p11 (rows 1 and 3 coincide at p33 = p11): ours 1.93157; the
+    # printed entries (p13 = p11 = 1.93) give 1.93 exactly; at a p33 between 1.9302 and
+    # ours P is indefinite, so the printed bound is wrong.
+    assert clf.p_free_min == pytest.approx(clf.P[0, 0], rel=1e-12)
+    p33 = 0.5 * (1.9302 + clf.p_free_min)
+    P = clf.P.copy()
+    P[2, 2] = p33
+    assert 1.9302 < p33 < clf.p_free_min and np.min(np.linalg.eigvalsh(P)) < 0.0
+    reason = published["eq3.96.p33_min"].reason
+    assert f"at p33 = {p33:.6f} > 1.9302" in reason and "give 1.9300, not 1.9302" in reason
     for key in (
         "eq3.88.P",
         "eq3.89.x1x2",
