@@ -142,6 +142,7 @@ def simulate(
 
     step_forces = adapter.has_step_forces
     step, get_state = mujoco.mj_step, mujoco.mj_getState
+    rows = list(buf)  # row views made once, not per step
     i = 0
     for k in range(n_ctrl):
         tk = t0 + k * control_dt
@@ -162,7 +163,7 @@ def simulate(
                 adapter.before_step(data)
             step(model, data)
             i += 1
-            get_state(model, data, buf[i], spec)
+            get_state(model, data, rows[i], spec)
         # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
         # ctrl) and counts a warning: the counters are the complete divergence test.
         if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
