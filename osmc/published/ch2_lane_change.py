@@ -17,9 +17,15 @@ what we chose:
   sampled boundary layer has (M/epsilon) dt = 0.15.
 - C_r, the slip-angle unit, the tire-load reading and g: see osmc/systems/lane_change.py.
 
-Figure readings: the extracted text has the figures' axes but not their curves. Where an
-entry relies on the axis limits, its reason says so and assumes MATLAB's automatic limits
-(the smallest tick-multiple interval that contains the data).
+Figure readings: the extracted text has the figures' axes but not their curves, and every
+reading is judged with judge_interval on the interval its reason states. Where an entry
+relies on the axis limits, it assumes MATLAB's automatic limits (the smallest tick-multiple
+interval that contains the data: the data's minimum lies in [lo, lo + tick), its maximum in
+(hi - tick, hi]). A curve's end point read as the constraint it should meet is read to a
+tenth of the finest tick showing it (choice). A plotted value with no reading (the curve
+itself) is not-reproducible, with 'no reading' in its reason, where ours depends on our
+choices; the nominal steering peak, neither printed nor plotted nor choice-dependent, is no
+entry (sec2.7.nonlinear.delta_peak quotes it).
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ from osmc.design.osmc_min_energy import (
     min_energy_osmc_fundamental,
     sampled_data_terminal_error,
 )
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.published import Entry, judge_figure, judge_interval, judge_printed, printed_tolerance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.lane_change import (
@@ -62,6 +68,15 @@ GAIN_M = 15.0  # choice: eq. 2.55's gain, l. 1948
 EPSILON = 0.1  # choice: §2.5.3, l. 1932
 CONTROL_DT = 1e-3  # s, choice
 M_OVER_EPS_COMPUTABLE = 2.0  # where the printed fundamental-matrix form still computes
+FUNDAMENTAL_RTOL = 1e-8  # relative residual eq. 2.77 must be solved to (the design's default)
+F_BREAKPOINTS = (4.0, 8.0)  # deg, f of eq. 2.87, l. 2558-2561
+F_W_BREAKPOINT = 4000.0  # N, f_w of eq. 2.88, l. 2563-2565
+# Figure axes as the extracted text prints them: (bottom, top, tick).
+FIG_2_9_AXIS = (-3.0, 5.0, 1.0)  # y_E (m) and eta (m/s), l. 2649-2659
+FIG_2_10_AXIS = (29.2, 30.1, 0.1)  # U (m/s), l. 2665-2684
+FIG_2_11_X_AXIS = (0.0, 90.0, 10.0)  # x_E (m), l. 2705
+FIG_2_11_Y_AXIS = (0.0, 5.0, 0.5)  # y_E (m), l. 2691-2704
+READ_FRACTION = 0.1  # choice: a curve's end point is read to a tenth of a tick
 
 
 @dataclass(frozen=True)
@@ -71,11 +86,13 @@ class LaneChangeRuns:
     vehicle: LaneChangeVehicle
     nominal: NominalLateralModel
     fit: TireScaleFit
+    fit_rad: TireScaleFit
     fit_axle_load: TireScaleFit
     design: MinEnergyOsmcDesign
     terminal_error_per_dt: np.ndarray
     nominal_run: Rollout
     nonlinear_run: Rollout
+    nominal_delta_peak: float  # deg, peak |delta| on the nominal model
     U_min_slip_in_rad: float
     U_min_no_drive_torque: float
 
@@ -106,11 +123,13 @@ def lane_change_runs() -> LaneChangeRuns:
         vehicle=vehicle,
         nominal=nominal,
         fit=fit,
+        fit_rad=fit_rad,
         fit_axle_load=fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, tires_per_axle=1),
         design=design,
         terminal_error_per_dt=sampled_data_terminal_error(design),
         nominal_run=nominal_run,
         nonlinear_run=nonlinear_run,
+        nominal_delta_peak=math.degrees(float(np.max(np.abs(nominal_run.u[:, 0])))),
         U_min_slip_in_rad=float(np.min(_bicycle_run(in_rad, design).signal("U"))),
         U_min_no_drive_torque=float(
             np.min(_bicycle_run(replace(vehicle, T_f=0.0), design).signal("U"))
@@ -157,6 +176,11 @@ def _bicycle_run(vehicle: LaneChangeVehicle, design: MinEnergyOsmcDesign) -> Rol
 
 
 def _coefficients(runs: LaneChangeRuns) -> list[Entry]:
+    p = runs.vehicle.params
+    reading = (
+        f"C_r = {p.C_r:g} /{p.slip_unit}, slip angles in {p.slip_unit}, f_w on the load of one "
+        f"of {p.tires_per_axle} tires per axle, g = {p.g:g}"
+    )
     out = []
     for key, printed, ours, what in (
         ("sec2.7.a_y", PRINTED_A_Y, runs.nominal.a_y, "d eta'/d y_E (eta' does not contain y_E)"),
@@ -170,52 +194,97 @@ def _coefficients(runs: LaneChangeRuns) -> list[Entry]:
                 printed=float(printed),
                 ours=float(ours),
                 status="match" if ok else "mismatch",
-                reason=f"linearisation of the bicycle model at U = 30 m/s: {what}, with "
-                "C_r = 0.4 /deg, slip angles in degrees, f_w on the per-tire load, g = 9.81; "
+                reason=f"linearisation of the bicycle model at U = {runs.vehicle.U_nominal:g} "
+                f"m/s: {what}, with {reading}; "
                 + ("agrees to the printed digits" if ok else "differs beyond the printed digits"),
                 source="§2.7.2, l. 2638",
                 unit={"sec2.7.a_y": "1/s^2", "sec2.7.a_eta": "1/s"}.get(key, "m/s^2/rad"),
             )
         )
-    fit, lit = runs.fit, runs.fit_axle_load
-    lo, hi = fit.joint_interval if fit.joint_interval is not None else (math.nan, math.nan)
-    out.append(
-        Entry(
-            key="table2.4.Cr",
-            printed=None,
-            ours=fit.least_squares,
-            status="not-reproducible",
-            reason=f"Table 2.4 omits C_r; root-find on the linearisation: a_eta gives "
-            f"{fit.from_a_eta:.7f}, b_v gives {fit.from_b_v:.7f} /deg, both printed values "
-            f"round correctly for C_r in [{lo:.7f}, {hi:.7f}] (ours: their weighted least "
-            "squares; the model uses the round 0.4); slip angle in degrees (f's breakpoints "
-            "4 and 8 are degrees; in radians C_r = 22.918 fits equally, the linearisation "
-            "cannot tell the units apart), f_w on the per-tire load, g = 9.81 m/s^2",
-            source="Table 2.4, l. 2622-2632; eqs 2.87-2.92, l. 2548-2575",
-            unit="1/deg",
-        )
-    )
-    out.append(
-        Entry(
-            key="table2.4.Cr.axle_load",
-            printed=None,
-            ours=[lit.from_a_eta, lit.from_b_v],
-            status="thesis-error",
-            reason="with f_w evaluated at the axle loads of eqs 2.90/2.92 as printed "
-            f"(7164 N, 5591 N: f_w's second branch) no single C_r reproduces both: "
-            f"C_r = {lit.from_a_eta:.4f} /deg (from a_eta) gives b_v off by "
-            f"{lit.b_v_residual:+.3f}, C_r = {lit.from_b_v:.4f} (from b_v) gives a_eta off "
-            f"by {lit.a_eta_residual:+.4f}; the printed law and the printed coefficients "
-            "disagree (the per-tire reading reconciles them)",
-            source="eqs 2.88-2.92, l. 2564-2572; l. 2638",
-            unit="1/deg",
-        )
-    )
+    out += [_tire_scale(runs), _tire_scale_axle_load(runs)]
     return out
+
+
+def _tire_scale(runs: LaneChangeRuns) -> Entry:
+    fit, rad, p = runs.fit, runs.fit_rad, runs.vehicle.params
+    head = (
+        f"Table 2.4 omits C_r; root-find on the linearisation: a_eta gives {fit.from_a_eta:.7f}, "
+        f"b_v gives {fit.from_b_v:.7f} /{fit.slip_unit}, "
+    )
+    if fit.joint_interval is not None:
+        lo, hi = fit.joint_interval
+        body = (
+            f"both printed values round correctly for C_r in [{lo:.7f}, {hi:.7f}] (ours: their "
+            f"weighted least squares; the model uses the round {p.C_r:g})"
+        )
+    else:
+        body = (
+            f"no single C_r rounds to both printed values (a_eta's interval "
+            f"[{fit.a_eta_interval[0]:.7f}, {fit.a_eta_interval[1]:.7f}], b_v's "
+            f"[{fit.b_v_interval[0]:.7f}, {fit.b_v_interval[1]:.7f}]): our reading fails"
+        )
+    if rad.joint_interval is not None:
+        units = (
+            f"in radians C_r = {rad.least_squares:.3f} fits equally ({rad.least_squares:.3f} / "
+            f"{fit.least_squares:.7f} = {rad.least_squares / fit.least_squares:.6f} = 180/pi), "
+            "the linearisation cannot tell the units apart"
+        )
+    else:
+        units = f"in radians no C_r fits (least squares {rad.least_squares:.3f})"
+    return Entry(
+        key="table2.4.Cr",
+        printed=None,
+        ours=fit.least_squares,
+        status="not-reproducible" if fit.joint_interval is not None else "mismatch",
+        reason=head
+        + body
+        + f"; slip angle in {fit.slip_unit} (f's breakpoints {F_BREAKPOINTS[0]:g} and "
+        f"{F_BREAKPOINTS[1]:g} are degrees; {units}), f_w on the load of one of "
+        f"{fit.tires_per_axle} tires per axle, g = {p.g:g} m/s^2",
+        source="Table 2.4, l. 2622-2632; eqs 2.87-2.92, l. 2548-2575",
+        unit="1/deg",
+    )
+
+
+def _tire_scale_axle_load(runs: LaneChangeRuns) -> Entry:
+    lit, p = runs.fit_axle_load, runs.vehicle.params
+    loads = [w / lit.tires_per_axle for w in (p.front_load, p.rear_load)]
+    branches = "/".join("first" if w <= F_W_BREAKPOINT else "second" for w in loads)
+    a_half, b_half = printed_tolerance(PRINTED_A_ETA), printed_tolerance(PRINTED_B_V)
+    (a_lo, a_hi), (b_lo, b_hi) = lit.a_eta_interval, lit.b_v_interval
+    evidence = (
+        f"C_r = {lit.from_a_eta:.4f} /deg (from a_eta) gives b_v off by {lit.b_v_residual:+.3f} "
+        f"({abs(lit.b_v_residual) / b_half:.0f} half-units of the printed digit), C_r = "
+        f"{lit.from_b_v:.4f} (from b_v) gives a_eta off by {lit.a_eta_residual:+.4f} "
+        f"({abs(lit.a_eta_residual) / a_half:.0f} half-units); the C_r intervals that round to "
+        f"each, [{a_lo:.5f}, {a_hi:.5f}] and [{b_lo:.5f}, {b_hi:.5f}],"
+    )
+    if lit.joint_interval is None:
+        status = "thesis-error"
+        verdict = (
+            f"no single C_r reproduces both: {evidence} are disjoint; the printed law and the "
+            "printed coefficients disagree"
+            + (" (the per-tire reading reconciles them)" if runs.fit.joint_interval else "")
+        )
+    else:
+        status = "not-reproducible"
+        verdict = f"a single C_r reproduces both: {evidence} intersect"
+    return Entry(
+        key="table2.4.Cr.axle_load",
+        printed=None,
+        ours=[lit.from_a_eta, lit.from_b_v],
+        status=status,
+        reason="with f_w evaluated at the axle loads of eqs 2.90/2.92 as printed "
+        f"({loads[0]:.0f} N, {loads[1]:.0f} N: f_w's {branches} branch, breakpoint "
+        f"{F_W_BREAKPOINT:g} N) " + verdict,
+        source="eqs 2.88-2.92, l. 2564-2572; l. 2638",
+        unit="1/deg",
+    )
 
 
 def _fundamental_matrix(runs: LaneChangeRuns) -> list[Entry]:
     A, B, _ = runs.nominal.matrices()
+    n = A.shape[0]
     sol = min_energy_osmc_fundamental(
         A,
         B,
@@ -225,30 +294,44 @@ def _fundamental_matrix(runs: LaneChangeRuns) -> list[Entry]:
         x0=X0,
         x_f=X_FINAL,
         t_f=T_FINAL,
+        rtol=FUNDAMENTAL_RTOL,
     )
     sv = sol.psi12_singular_values
-    rank = int(np.sum(sv > 1e-12 * sv[0]))
+    # numpy.linalg.matrix_rank's default: sigma_1 max(shape) eps (the rounding of Psi12).
+    rank_tol = float(sv[0]) * sv.shape[0] * np.finfo(float).eps
+    rank = int(np.sum(sv > rank_tol))
+    w = np.append(SURFACE_C, 1.0)
+    w_b = float(abs(w @ sol.augmented.B_bar[:, 0]))
+    g_t = GAIN_M / EPSILON * T_FINAL
     try:
         min_energy_osmc_fundamental(
-            A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL
+            A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, rtol=FUNDAMENTAL_RTOL
         )
-        at_example = "it also computes at the example's M/epsilon = 150"
+        at_example = f"it also computes at the example's M/epsilon = {GAIN_M / EPSILON:g}"
     except ValueError:
         at_example = (
-            "at the example's M/epsilon = 150 (exp(450) in Psi) the printed form cannot "
-            "solve eq. 2.77 to 1e-8 relative; the Gramian form is used"
+            f"at the example's M/epsilon = {GAIN_M / EPSILON:g} (exp({g_t:g}) in Psi) the "
+            f"printed form cannot solve eq. 2.77 to {FUNDAMENTAL_RTOL:g} relative; the Gramian "
+            "form is used"
         )
+    singular = rank < n + 1
     return [
         Entry(
             key="eq2.77.psi12_rank",
             printed=None,
             ours=rank,
-            status="thesis-error",
-            reason=f"Theorem 2.8 and eq. 2.78 need Psi12(t_f, t0) (3x3) invertible; it has "
-            f"rank {rank} (singular values {sv[0]:.3g}, {sv[1]:.3g}, {sv[2]:.2g} at the lane "
-            "change with M/epsilon = 2) for every C, M, epsilon: s = Cx + phi obeys "
-            "s' = -(M/epsilon) s whatever v is, so (Abar, Bbar) is uncontrollable. The "
-            "extremal v is still unique (rank-n pseudo-inverse, equal to the Gramian form); "
+            status="thesis-error" if singular else "match",
+            reason=f"Theorem 2.8 and eq. 2.78 need Psi12(t_f, t0) ({n + 1}x{n + 1}) invertible; "
+            f"it has rank {rank} (singular values {sv[0]:.3g}, {sv[1]:.3g}, {sv[2]:.2g} at the "
+            f"lane change with M/epsilon = {M_OVER_EPS_COMPUTABLE:g}; rank at numpy's default "
+            f"tolerance sigma_1 {sv.shape[0]} eps = {rank_tol:.2g})"
+            + (
+                ", for every C, M, epsilon: s = Cx + phi obeys s' = -(M/epsilon) s whatever v "
+                f"is ([C, 1] Bbar = {w_b:.1g}), so (Abar, Bbar) is uncontrollable. The "
+                "extremal v is still unique (rank-n pseudo-inverse, equal to the Gramian form); "
+                if singular
+                else ": Theorem 2.8's hypothesis holds here; "
+            )
             + at_example,
             source="eqs 2.77-2.81, Theorem 2.8, l. 2405-2447",
         )
@@ -261,7 +344,7 @@ def _nominal_run(runs: LaneChangeRuns) -> list[Entry]:
     g = GAIN_M / EPSILON
     predicted = runs.terminal_error_per_dt * dt
     out = []
-    for i, (name, target, unit) in enumerate((("yE", 5.0, "m"), ("eta", 0.0, "m/s"))):
+    for i, (name, target, unit) in enumerate((("yE", X_FINAL[0], "m"), ("eta", X_FINAL[1], "m/s"))):
         ours = float(r.x[-1, i])
         tol = abs(predicted[i]) * (1.0 + g * dt)
         ok = judge_figure(target, ours, abs_tol=tol)
@@ -279,21 +362,50 @@ def _nominal_run(runs: LaneChangeRuns) -> list[Entry]:
                 unit=unit,
             )
         )
-    u0, uf = (math.degrees(runs.design.control(t)) for t in (0.0, T_FINAL))
-    out.append(
-        Entry(
-            key="sec2.7.nominal.delta_peak",
-            printed=None,
-            ours=math.degrees(float(np.max(np.abs(r.u[:, 0])))),
-            status="figure-only",
-            reason=f"peak |delta| on the nominal model (the minimum-energy u* runs from "
-            f"{u0:.4f} deg at t0 to {uf:+.4f} deg at t_f); no figure shows the steering: "
-            "recorded, not judged",
-            source="§2.7.2",
-            unit="deg",
-        )
-    )
     return out
+
+
+def _figure(
+    key: str,
+    read: float,
+    ours: float,
+    interval: tuple[float, float],
+    how: str,
+    source: str,
+    unit: str,
+    *,
+    open_lo: bool = False,
+    open_hi: bool = False,
+) -> Entry:
+    """A figure reading judged by :func:`judge_interval` on ``interval`` (an open end is
+    moved in by one ulp)."""
+    lo, hi = interval
+    status = judge_interval(
+        ours,
+        math.nextafter(lo, math.inf) if open_lo else lo,
+        math.nextafter(hi, -math.inf) if open_hi else hi,
+    )
+    text = f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
+    outside = max(lo - ours, ours - hi, 0.0)
+    return Entry(
+        key=key,
+        printed=read,
+        ours=float(ours),
+        status=status,
+        reason=f"{how}; interval {text} {unit}"
+        + ("" if status == "figure-only" else f"; ours is {outside:.3g} {unit} outside"),
+        source=source,
+        unit=unit,
+    )
+
+
+def _tire_branch(alpha_deg: float) -> str:
+    lo, hi = F_BREAKPOINTS
+    if alpha_deg >= hi:
+        return f"saturates (f constant from {hi:g} deg)"
+    if alpha_deg > lo:
+        return f"enters f's second branch (past {lo:g} deg)"
+    return f"stays in f's linear branch (below {lo:g} deg)"
 
 
 def _nonlinear_run(runs: LaneChangeRuns) -> list[Entry]:
@@ -302,101 +414,121 @@ def _nonlinear_run(runs: LaneChangeRuns) -> list[Entry]:
     lateral = np.array([veh.lateral_state(x) for x in r.x])
     y, eta = lateral[:, 0], lateral[:, 1]
     U = r.signal("U")
-    out = []
-
-    def figure(key, read, ours, tol, how, source, unit):
-        ok = judge_figure(read, ours, abs_tol=tol)
-        out.append(
-            Entry(
-                key=key,
-                printed=read,
-                ours=float(ours),
-                status="figure-only" if ok else "mismatch",
-                reason=f"{how}; tolerance {tol:g} {unit}"
-                + ("" if ok else f"; ours is {abs(ours - read) - tol:.3g} {unit} outside"),
-                source=source,
-                unit=unit,
-            )
-        )
-
-    figure(
-        "fig2.9.yE_final",
-        5.0,
-        y[-1],
-        0.05,
-        "y_E(3) of the bicycle model, read as 5 (the constraint; Figs 2.9/2.11 axes top out "
-        f"at 5, ours peaks at {y.max():.4f})",
-        "Fig. 2.9, Fig. 2.11",
-        "m",
+    x_E = r.signal("x_E")
+    rd = round  # interval ends from the printed axes, without binary noise
+    b9, t9, k9 = FIG_2_9_AXIS
+    b10, t10, k10 = FIG_2_10_AXIS
+    _, tx, kx = FIG_2_11_X_AXIS
+    _, ty, ky = FIG_2_11_Y_AXIS
+    y_read, eta_read = X_FINAL
+    i_min = int(np.argmin(U))
+    alpha_f = max(
+        abs(veh.slip_angles(x, float(d))[0]) for x, d in zip(r.x[:-1], r.u[:, 0], strict=True)
     )
-    figure(
-        "fig2.9.eta_final",
-        0.0,
-        eta[-1],
-        0.1,
-        "eta(3) of the bicycle model, read as 0 (1 m/s ticks, read to a tenth)",
-        "Fig. 2.9",
-        "m/s",
-    )
-    out.append(
+    alpha_f = math.degrees(alpha_f)
+    delta_peak = math.degrees(float(np.max(np.abs(r.u[:, 0]))))
+    no_choice = "ours depends on C, M, epsilon, which §2.7 does not give"
+    return [
+        _figure(
+            "fig2.9.yE_final",
+            y_read,
+            y[-1],
+            (y_read - READ_FRACTION * ky, y_read + READ_FRACTION * ky),
+            f"y_E(3) of the bicycle model, read as the constraint {y_read:g} (the curve is not "
+            f"in the extracted text) to a tenth of Fig. 2.11's {ky:g} m tick (the finer of the "
+            "two figures showing y_E); the axis top is judged in fig2.11.yE_max",
+            "Fig. 2.9, Fig. 2.11",
+            "m",
+        ),
+        _figure(
+            "fig2.11.yE_max",
+            rd(ty - ky / 2, 9),
+            y.max(),
+            (rd(ty - ky, 9), ty),
+            f"highest y_E of the bicycle model: Fig. 2.11's y axis runs {FIG_2_11_Y_AXIS[0]:g}.."
+            f"{ty:g} in {ky:g} m ticks (Fig. 2.9's tops out at {t9:g} too), so under automatic "
+            f"limits max y_E is in ({rd(ty - ky, 9):g}, {ty:g}]; ours "
+            f"{'overshoots' if y.max() > y_read else 'stays within'} the lane: peak "
+            f"{y.max():.4f} at t = {r.t[int(np.argmax(y))]:.3f} s, y_E(3) = {y[-1]:.4f}",
+            "Fig. 2.11, l. 2691-2704",
+            "m",
+            open_lo=True,
+        ),
+        _figure(
+            "fig2.9.eta_final",
+            eta_read,
+            eta[-1],
+            (eta_read - READ_FRACTION * k9, eta_read + READ_FRACTION * k9),
+            f"eta(3) of the bicycle model, read as the constraint {eta_read:g} to a tenth of "
+            f"Fig. 2.9's {k9:g} m/s tick",
+            "Fig. 2.9",
+            "m/s",
+        ),
         Entry(
             key="fig2.9.eta_peak",
             printed=None,
             ours=float(eta.max()),
-            status="figure-only",
-            reason="peak eta of the bicycle model; the curve is not in the extracted text, "
-            "so there is no reading: recorded, not judged",
+            status="not-reproducible",
+            reason=f"peak eta of the bicycle model (at t = {r.t[int(np.argmax(eta))]:.3f} s); "
+            "no reading: the curve is not in the extracted text and the axes bound it only by "
+            f"[{b9:g}, {t9:g}]; {no_choice}",
             source="Fig. 2.9",
             unit="m/s",
-        )
-    )
-    figure(
-        "fig2.9.axis_min",
-        -2.5,
-        min(y.min(), eta.min()),
-        0.5,
-        "lowest value plotted in Fig. 2.9 (y_E or eta): the axis runs from -3 to 5 in 1 m "
-        "ticks, so under automatic limits some curve dips into [-3, -2); ours "
-        "(y_E and eta stay >= about 0) does not",
-        "Fig. 2.9",
-        "m, m/s",
-    )
-    figure(
-        "fig2.10.U_min",
-        29.25,
-        U.min(),
-        0.05,
-        "lowest U of the bicycle model: the axis runs 29.2..30.1 in 0.1 m/s ticks, so under "
-        "automatic limits min U is in [29.2, 29.3) (and max U above 30.0; ours starts at "
-        f"30 and only falls, to {U[-1]:.3f}). Variants tried: slip angle in rad (C_r "
-        f"refitted, the tires never saturate): {runs.U_min_slip_in_rad:.3f}; T_f = 0 during "
-        f"the manoeuvre: {runs.U_min_no_drive_torque:.3f}",
-        "Fig. 2.10",
-        "m/s",
-    )
-    figure(
-        "fig2.11.xE_final",
-        85.0,
-        r.signal("x_E")[-1],
-        5.0,
-        "down range x_E(3): the axis ends at 90 m in 10 m ticks, so x_E(3) is in (80, 90]",
-        "Fig. 2.11",
-        "m",
-    )
-    out.append(
+        ),
+        _figure(
+            "fig2.9.axis_min",
+            rd(b9 + k9 / 2, 9),
+            min(y.min(), eta.min()),
+            (b9, rd(b9 + k9, 9)),
+            f"lowest value plotted in Fig. 2.9 (y_E or eta): the axis runs from {b9:g} to "
+            f"{t9:g} in {k9:g} m ticks, so under automatic limits some curve dips into "
+            f"[{b9:g}, {rd(b9 + k9, 9):g}); ours does not (min y_E {y.min():.4f}, min eta "
+            f"{eta.min():.4f})",
+            "Fig. 2.9, l. 2649-2659",
+            "m, m/s",
+            open_hi=True,
+        ),
+        _figure(
+            "fig2.10.U_min",
+            rd(b10 + k10 / 2, 9),
+            U.min(),
+            (b10, rd(b10 + k10, 9)),
+            f"lowest U of the bicycle model: the axis runs {b10:g}..{t10:g} in {k10:g} m/s "
+            f"ticks, so under automatic limits min U is in [{b10:g}, {rd(b10 + k10, 9):g}) and "
+            f"max U in ({rd(t10 - k10, 9):g}, {t10:g}]; ours "
+            f"{'never exceeds' if U.max() <= U[0] else 'exceeds'} its start {U[0]:.3f} (max "
+            f"{U.max():.3f}) and falls to {U.min():.3f} at t = {r.t[i_min]:.3f} s. Variants "
+            f"tried: slip angle in rad (C_r refitted, f's breakpoints then at "
+            f"{F_BREAKPOINTS[0]:g} and {F_BREAKPOINTS[1]:g} rad): {runs.U_min_slip_in_rad:.3f}; "
+            f"T_f = 0 during the manoeuvre: {runs.U_min_no_drive_torque:.3f}",
+            "Fig. 2.10, l. 2665-2684",
+            "m/s",
+            open_hi=True,
+        ),
+        _figure(
+            "fig2.11.xE_final",
+            rd(tx - kx / 2, 9),
+            x_E[-1],
+            (rd(tx - kx, 9), tx),
+            f"down range x_E(3): the axis ends at {tx:g} m in {kx:g} m ticks, so under automatic "
+            f"limits x_E(3) is in ({rd(tx - kx, 9):g}, {tx:g}]",
+            "Fig. 2.11, l. 2705",
+            "m",
+            open_lo=True,
+        ),
         Entry(
             key="sec2.7.nonlinear.delta_peak",
             printed=None,
-            ours=math.degrees(float(np.max(np.abs(r.u[:, 0])))),
-            status="figure-only",
-            reason="peak |delta| on the bicycle model (depends on C, M, epsilon, which §2.7 "
-            "does not give; the tires saturate and the law steers harder than the nominal "
-            "6.87 deg); no figure shows the steering: recorded, not judged",
+            ours=delta_peak,
+            status="not-reproducible",
+            reason="peak |delta| on the bicycle model; no reading: no figure or table shows the "
+            f"steering; {no_choice}: the front tire {_tire_branch(alpha_f)}, peak |alpha_f| "
+            f"{alpha_f:.2f} deg, and the law steers {delta_peak / runs.nominal_delta_peak:.2f} "
+            f"times the nominal model's peak {runs.nominal_delta_peak:.3f} deg",
             source="§2.7.2",
             unit="deg",
-        )
-    )
-    return out
+        ),
+    ]
 
 
 def entries() -> list[Entry]:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from osmc.controllers.min_energy_surface import ObservedStateController, min_energy_sliding_mode
-from osmc.published import judge_printed
+from osmc.design.osmc_min_energy import min_energy_osmc_fundamental
+from osmc.published import judge_printed, printed_tolerance
 from osmc.published.ch2_lane_change import entries, lane_change_runs
 from osmc.simulate import simulate
 from osmc.systems.lane_change import (
@@ -217,20 +218,75 @@ def test_bicycle_run_reaches_the_lane_and_pins_the_figure_mismatches():
     assert min(y.min(), eta.min()) > -0.1
     # The tires saturate: the lumped xi exceeds M and |s| leaves the boundary layer.
     assert np.max(np.abs(r.signal("s"))) > runs.design.epsilon
-    # The law steers beyond the nominal minimum-energy peak (6.87 deg).
-    assert np.degrees(np.max(np.abs(r.u))) > 2 * 6.87
+    # The law steers beyond twice the nominal minimum-energy peak (about 6.87 deg).
+    assert runs.nominal_delta_peak == pytest.approx(
+        np.degrees(np.max(np.abs(runs.nominal_run.u))), rel=1e-15
+    )
+    assert np.degrees(np.max(np.abs(r.u))) > 2 * runs.nominal_delta_peak
 
 
 def test_published_entries_have_the_expected_verdicts():
+    # The evidence of these: test_a_y_a_eta_b_v_reproduce_the_printed_digits and
+    # test_nominal_run_meets_the_terminal_constraint_within_its_sampling_error.
     got = {e.key: e for e in entries()}
     for key in ("sec2.7.a_y", "sec2.7.a_eta", "sec2.7.b_v"):
         assert got[key].status == "match"
     for key in ("sec2.7.nominal.yE_final", "sec2.7.nominal.eta_final"):
         assert got[key].status == "match"
-    for key in ("table2.4.Cr.axle_load", "eq2.77.psi12_rank"):
-        assert got[key].status == "thesis-error"
-    assert got["eq2.77.psi12_rank"].ours == 2
-    assert got["table2.4.Cr"].status == "not-reproducible"
-    assert got["fig2.10.U_min"].status == "mismatch"
-    assert got["fig2.11.xE_final"].status == "figure-only"
     assert all(e.reason for e in got.values())
+
+
+def test_axle_load_verdict_rests_on_disjoint_intervals():
+    # thesis-error because no C_r rounds to both printed coefficients under the literal
+    # axle-load reading, while the per-tire reading has one (Table 2.4's C_r: not given).
+    got = {e.key: e for e in entries()}
+    runs = lane_change_runs()
+    lit, fit = runs.fit_axle_load, runs.fit
+    assert lit.joint_interval is None and lit.a_eta_interval[1] < lit.b_v_interval[0]
+    assert abs(lit.b_v_residual) > 9000 * printed_tolerance("-63.389")
+    assert abs(lit.a_eta_residual) > 5000 * printed_tolerance("-3.7471")
+    assert got["table2.4.Cr.axle_load"].status == "thesis-error"
+    p = runs.vehicle.params
+    assert f"({p.front_load:.0f} N, {p.rear_load:.0f} N" in got["table2.4.Cr.axle_load"].reason
+    assert fit.joint_interval is not None
+    assert got["table2.4.Cr"].status == "not-reproducible"
+    assert f"C_r = {runs.fit_rad.least_squares:.3f} fits" in got["table2.4.Cr"].reason
+
+
+def test_psi12_verdict_rests_on_its_rank():
+    # Rank at numpy's default tolerance (sigma_1 max(shape) eps): 2 < n + 1 = 3.
+    got = {e.key: e for e in entries()}
+    A, B, _ = lane_change_runs().nominal.matrices()
+    sol = min_energy_osmc_fundamental(A, B, [2.0, 1.0], 0.2, 0.1, x0=[0, 0], x_f=[5, 0], t_f=3.0)
+    P12 = sol.psi_f[:3, 3:]
+    sv = np.linalg.svd(P12, compute_uv=False)
+    tol = sv[0] * 3 * np.finfo(float).eps
+    assert sv[2] <= tol < sv[1]
+    assert np.linalg.matrix_rank(P12) == got["eq2.77.psi12_rank"].ours == 2
+    assert got["eq2.77.psi12_rank"].status == "thesis-error"
+
+
+def test_figure_verdicts_rest_on_their_intervals():
+    # The intervals of the reasons: end points read to a tenth of a tick, axis limits under
+    # MATLAB's automatic limits (module docstring).
+    got = {e.key: e for e in entries()}
+    runs = lane_change_runs()
+    r = runs.nonlinear_run
+    y, eta = np.array([runs.vehicle.lateral_state(x) for x in r.x]).T
+    U, x_E = r.signal("U"), r.signal("x_E")
+    expected = {
+        "fig2.9.yE_final": (4.95 <= y[-1] <= 5.05, "figure-only"),
+        "fig2.11.yE_max": (4.5 < y.max() <= 5.0, "mismatch"),  # ours 5.014
+        "fig2.9.eta_final": (-0.1 <= eta[-1] <= 0.1, "figure-only"),
+        "fig2.9.axis_min": (-3.0 <= min(y.min(), eta.min()) < -2.0, "mismatch"),
+        "fig2.10.U_min": (29.2 <= U.min() < 29.3, "mismatch"),  # ours 29.64
+        "fig2.11.xE_final": (80.0 < x_E[-1] <= 90.0, "figure-only"),
+    }
+    for key, (inside, status) in expected.items():
+        assert got[key].status == ("figure-only" if inside else "mismatch") == status, key
+    # No reading: not-reproducible, said so; the nominal steering peak is no entry.
+    for key in ("fig2.9.eta_peak", "sec2.7.nonlinear.delta_peak"):
+        assert got[key].status == "not-reproducible" and got[key].printed is None
+        assert "no reading" in got[key].reason
+    assert "sec2.7.nominal.delta_peak" not in got
+    assert f"{runs.nominal_delta_peak:.3f} deg" in got["sec2.7.nonlinear.delta_peak"].reason
