@@ -58,8 +58,11 @@ __all__ = [
     "DURATION",
     "PARAMETERS",
     "TABLE_5_5",
+    "VARIANTS",
     "X0",
+    "controller",
     "corrected_design",
+    "design",
     "entries",
     "example_rollout",
     "published_design",
@@ -96,10 +99,42 @@ def published_design(control_dt: float | None = None) -> ChainedFormSmcDesign:
     return chained_form_smc_design(**TABLE_5_5, dead_zone=DEAD_ZONE, control_dt=control_dt)
 
 
-def corrected_design(control_dt: float = CONTROL_DT) -> ChainedFormSmcDesign:
-    """The single-interval variant: Table 5.5, Delta = T, floors for ``control_dt``."""
-    z0 = DubinsCarChainedTransform(PARAMETERS).to_chained(X0)
+def corrected_design(
+    control_dt: float = CONTROL_DT, parameters: DubinsCarParameters = PARAMETERS
+) -> ChainedFormSmcDesign:
+    """The single-interval variant: Table 5.5, Delta = T, floors for ``control_dt``
+    (the convergence check from X0 uses the car ``parameters``)."""
+    z0 = DubinsCarChainedTransform(parameters).to_chained(X0)
     return single_interval_design(published_design(control_dt), z0)
+
+
+# The two runs of §5.3.3: the law as printed with Table 5.5, and the corrected variant.
+VARIANTS = ("published", "single_interval")
+
+
+def design(
+    variant: str,
+    parameters: DubinsCarParameters = PARAMETERS,
+    control_dt: float = CONTROL_DT,
+) -> ChainedFormSmcDesign:
+    """The design of ``variant`` (one of VARIANTS): ``"published"`` is Table 5.5 as printed
+    (no floors), ``"single_interval"`` is :func:`corrected_design` for ``control_dt``."""
+    if variant == "published":
+        return published_design()
+    if variant == "single_interval":
+        return corrected_design(control_dt, parameters)
+    raise ValueError(f"unknown variant {variant!r}; valid variants: {', '.join(VARIANTS)}")
+
+
+def controller(
+    variant: str,
+    parameters: DubinsCarParameters = PARAMETERS,
+    control_dt: float = CONTROL_DT,
+) -> InChainedCoordinates:
+    """A fresh §5.3.3 controller of ``variant`` for the car with ``parameters`` (the
+    wheelbase enters the chained-form transformation and input change)."""
+    law = ChainedFormSlidingModeControl(design(variant, parameters, control_dt))
+    return InChainedCoordinates(law, DubinsCarChainedTransform(parameters))
 
 
 def example_rollout(

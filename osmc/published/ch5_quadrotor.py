@@ -38,7 +38,16 @@ from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import Quadrotor, QuadrotorParameters, inputs_to_rotor_forces
 
-__all__ = ["CONTROL_DT", "DURATION", "X0", "closed_loop", "entries", "observables"]
+__all__ = [
+    "CONTROL_DT",
+    "DURATION",
+    "X0",
+    "closed_loop",
+    "controller",
+    "design",
+    "entries",
+    "observables",
+]
 
 # Table 5.3 (l. 6503-6510): x(0) = 2 m, y(0) = 1 m, z(0) = 0, theta = psi = phi = 0;
 # velocities are not listed and are taken zero.
@@ -50,6 +59,17 @@ CONTROL_DT = 1e-3  # s, this project's choice
 _FIG_LINES = {"5.6": 6576, "5.7": 6622, "5.8": 6662, "5.9": 6682}
 # Settling bands: 2 % of the initial offset from the target.
 _BAND = {"x": 0.04, "y": 0.02, "z": 0.06, "phi": math.radians(1.2)}
+
+
+def design(params: QuadrotorParameters | None = None) -> QuadrotorCascadeDesign:
+    """The published design (Table 5.4, Table 5.3 initial state) for the plant ``params``
+    (default: Table 5.3 with C = 1 m), e.g. the one read from the MJCF twin."""
+    return quadrotor_cascade_design(params or QuadrotorParameters(), TABLE_5_4, X0)
+
+
+def controller(params: QuadrotorParameters | None = None) -> QuadrotorCascadeControl:
+    """A fresh published controller (thrust PID, yaw SMC, cascaded SMC) for ``params``."""
+    return QuadrotorCascadeControl(design(params))
 
 
 @functools.lru_cache(maxsize=1)

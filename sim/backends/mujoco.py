@@ -49,12 +49,13 @@ def simulate(
     control_dt: float,
     disturbance: Disturbance | None = None,
     t0: float = 0.0,
-    state_names: Sequence[str],
-    input_names: Sequence[str],
-    disturbance_names: Sequence[str],
+    plant: Any,
     metadata: Mapping[str, Any] | None = None,
 ) -> Rollout:
     """Run ``controller`` on the twin; the rollout has one interval per physics step.
+
+    ``plant`` is the reduced model the adapter reports the state of (its names, and its
+    ``domain_violation``, checked every control period as the analytic backend does).
 
     ``u``, ``d`` and ``diagnostics`` are the values held over each physics step (repeated
     across the substeps of a control period); ``channels`` holds ``qpos``, ``qvel`` (N+1
@@ -62,6 +63,9 @@ def simulate(
     (the control period each physics step belongs to).
     """
     check_period(controller, control_dt)
+    state_names, input_names = plant.state_names, plant.input_names
+    disturbance_names = plant.disturbance_names
+    domain_violation = plant.domain_violation
     timestep = float(model.opt.timestep)
     n_sub = whole_multiple("control_dt", control_dt, timestep, "timestep")
     n_ctrl = whole_multiple("duration", duration, control_dt, "control_dt")
@@ -147,6 +151,10 @@ def simulate(
     for k in range(n_ctrl):
         tk = t0 + k * control_dt
         x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
+        why = domain_violation(x)
+        if why is not None:
+            why = f"the state left the reduced model's domain at t={tk:.6g} s ({why}): x={x}"
+            raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
         try:
             u, diag = controller(tk, x)
             d = disturbance(tk, x)
@@ -180,7 +188,6 @@ def run(prepared, *, duration: float, seed: int) -> Rollout:
     """The scenario on its (possibly perturbed) MJCF twin."""
     case, scenario = prepared.case, prepared.scenario
     adapter = scenario.adapter(prepared.model, nominal=prepared.nominal)
-    plant = case.plant
     return simulate(
         prepared.model,
         adapter,
@@ -189,8 +196,6 @@ def run(prepared, *, duration: float, seed: int) -> Rollout:
         duration=duration,
         control_dt=case.control_dt,
         disturbance=None if case.make_disturbance is None else case.make_disturbance(seed),
-        state_names=plant.state_names,
-        input_names=plant.input_names,
-        disturbance_names=plant.disturbance_names,
+        plant=case.plant,
         metadata={"scenario": scenario.name, "seed": seed, **prepared.model_metadata},
     )

@@ -13,7 +13,7 @@ from sim.scenario import Scenario
 __all__ = ["MODULES", "all_scenarios", "load", "names"]
 
 # One module per plant stem, each exposing SCENARIOS: tuple[Scenario, ...].
-MODULES = ("double_integrator", "inverted_pendulum", "lane_change", "tora")
+MODULES = ("car", "double_integrator", "inverted_pendulum", "lane_change", "quadrotor", "tora")
 
 _REGISTRY: dict[str, Scenario] | None = None
 

@@ -34,9 +34,7 @@ def test_environment_reproduces_the_mujoco_backend():
         p.case.x0,
         duration=0.5,
         control_dt=p.case.control_dt,
-        state_names=plant.state_names,
-        input_names=plant.input_names,
-        disturbance_names=plant.disturbance_names,
+        plant=plant,
     )
     assert np.array_equal(np.array(states), ref.x)  # same model, steps and controls
     assert ts.reward == pytest.approx(-(x[0] ** 2 + x[1] ** 2 + u[0] ** 2), rel=1e-12)

@@ -158,9 +158,7 @@ def test_a_nan_control_stops_the_mujoco_run_and_keeps_the_record():
             [0.1, 0.0],
             duration=1.0,
             control_dt=0.01,
-            state_names=plant.state_names,
-            input_names=plant.input_names,
-            disturbance_names=plant.disturbance_names,
+            plant=plant,
         )
     r = info.value.rollout
     assert r.status is Status.DIVERGED

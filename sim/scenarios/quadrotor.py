@@ -1,0 +1,114 @@
+"""Quadrotor scenarios of §5.2.4: the published flight controller (thrust PID 5.24-5.25, yaw
+SMC 5.28, cascaded SMC Case 1 after 5.31, Table 5.4) from the Table 5.3 initial state, for
+the 50 s of Figs 5.6-5.9, on the reduced model and on the rigid-body twin.
+
+- ``quadrotor/published``: as printed; rotor forces of either sign (the reduced model's, and
+  the MJCF's wide ctrlrange).
+- ``quadrotor/nonnegative-thrust``: the same controller behind fixed-pitch rotors that can
+  only push, 0 <= F_i <= F_max (F_max the rotors' ctrlrange, 100 N): its u is replaced by the
+  inputs of the clipped forces (``limit_rotor_forces``) before either backend sees it, so
+  both backends fly the same limited rotors (MuJoCo's ctrlrange never clamps on top) and
+  their difference is again the rigid body's alone.
+
+Neither is an exact twin: the reduced model drops the gyroscopic coupling, the Euler-angle
+kinematics and the body-rate placement of the rotational drag (models/quadrotor/README.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from osmc.controllers.base import Controller
+from osmc.published import ch5_quadrotor as ch5
+from osmc.systems.quadrotor import QuadrotorParameters, inputs_to_rotor_forces
+from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
+from sim.adapters.quadrotor import QuadrotorAdapter
+from sim.models import load_model
+from sim.scenario import Case, Scenario
+
+__all__ = ["SCENARIOS", "RotorLimitedControl"]
+
+_TAGS = ("quadrotor", "chapter5", "fig5.6", "fig5.7", "fig5.8", "fig5.9", "rigid-body")
+
+
+class RotorLimitedControl(Controller):
+    """``inner`` behind rotors whose forces are clipped to [lower, upper] N.
+
+    Returns the inputs (5.21) of the clipped forces; the diagnostics are the inner law's
+    (its F1..F4 are the commanded forces) followed by the applied forces F1_applied..F4_applied.
+    The inner law is not told (no anti-windup): this is the printed law on real rotors.
+    """
+
+    def __init__(
+        self,
+        inner: Controller,
+        params: QuadrotorParameters,
+        *,
+        lower: float = 0.0,
+        upper: float = float("inf"),
+    ) -> None:
+        if not lower < upper:
+            raise ValueError(f"lower={lower!r} N must be below upper={upper!r} N")
+        self.inner = inner
+        self.params = params
+        self.lower, self.upper = float(lower), float(upper)
+        self.input_names = inner.input_names
+        self.diagnostic_names = (*inner.diagnostic_names, *(f"F{i}_applied" for i in range(1, 5)))
+        self.control_dt = inner.control_dt
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        self.inner.reset(x0, t0)
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        u, diag = self.inner(t, x)
+        limited = limit_rotor_forces(u, self.params, self.lower, self.upper)
+        forces = tuple(float(v) for v in inputs_to_rotor_forces(limited, self.params))
+        return limited, (*diag, *forces)
+
+
+def _published(plant) -> Case:
+    return Case(
+        plant=plant,
+        make_controller=lambda: ch5.controller(plant.params),
+        x0=ch5.X0,
+        duration=ch5.DURATION,
+        control_dt=ch5.CONTROL_DT,
+        analytic_method="rk4",
+    )
+
+
+def _nonnegative_thrust(plant) -> Case:
+    _, upper = QuadrotorAdapter.rotor_force_range(load_model("quadrotor"))
+    return Case(
+        plant=plant,
+        make_controller=lambda: RotorLimitedControl(
+            ch5.controller(plant.params), plant.params, lower=0.0, upper=upper
+        ),
+        x0=ch5.X0,
+        duration=ch5.DURATION,
+        control_dt=ch5.CONTROL_DT,
+        analytic_method="rk4",
+    )
+
+
+SCENARIOS = (
+    Scenario(
+        name="quadrotor/published",
+        description="§5.2.4: thrust PID, yaw SMC and cascaded SMC (Table 5.4) from the "
+        "Table 5.3 initial state, rotor forces of either sign",
+        tags=_TAGS,
+        model="quadrotor",
+        adapter=QuadrotorAdapter,
+        build=_published,
+        short_duration=5.0,
+    ),
+    Scenario(
+        name="quadrotor/nonnegative-thrust",
+        description="§5.2.4 controller on fixed-pitch rotors (F_i >= 0, clipped)",
+        tags=(*_TAGS, "actuator-limits"),
+        model="quadrotor",
+        adapter=QuadrotorAdapter,
+        build=_nonnegative_thrust,
+        short_duration=5.0,  # before the loss of the vehicle at about 6.5 s
+    ),
+)
