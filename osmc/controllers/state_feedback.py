@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import mul
 
 import numpy as np
 
@@ -30,5 +31,6 @@ class LinearStateFeedback(Controller):
             raise ValueError(f"x0 must have length {len(self._rows[0])}, got {len(x0)}")
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        u = tuple(-sum(k * xi for k, xi in zip(row, x, strict=True)) for row in self._rows)
-        return u, ()
+        if len(self._rows) == 1:  # the common single-input case, without a generator
+            return (-sum(map(mul, self._rows[0], x)),), ()
+        return tuple(-sum(map(mul, row, x)) for row in self._rows), ()

@@ -25,7 +25,7 @@ from osmc.controllers.base import Controller, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
 from osmc.rollout import Rollout, RolloutError, Status
 from osmc.simulate import whole_multiple
-from osmc.systems.base import check_vector
+from osmc.systems.base import ContinuousPlant, check_vector
 from sim.adapters.base import Adapter
 
 __all__ = ["FATAL_WARNINGS", "simulate"]
@@ -65,7 +65,12 @@ def simulate(
     check_period(controller, control_dt)
     state_names, input_names = plant.state_names, plant.input_names
     disturbance_names = plant.disturbance_names
-    domain_violation = plant.domain_violation
+    # Only plants with a validity domain pay for the check.
+    domain_violation = (
+        plant.domain_violation
+        if type(plant).domain_violation is not ContinuousPlant.domain_violation
+        else None
+    )
     timestep = float(model.opt.timestep)
     n_sub = whole_multiple("control_dt", control_dt, timestep, "timestep")
     n_ctrl = whole_multiple("duration", duration, control_dt, "control_dt")
@@ -151,10 +156,11 @@ def simulate(
     for k in range(n_ctrl):
         tk = t0 + k * control_dt
         x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
-        why = domain_violation(x)
-        if why is not None:
-            why = f"the state left the reduced model's domain at t={tk:.6g} s ({why}): x={x}"
-            raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
+        if domain_violation is not None:
+            why = domain_violation(x)
+            if why is not None:
+                why = f"the state left the reduced model's domain at t={tk:.6g} s ({why}): x={x}"
+                raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
         try:
             u, diag = controller(tk, x)
             d = disturbance(tk, x)
@@ -166,12 +172,17 @@ def simulate(
         g_rec.append(diag)
         adapter.apply(data, u, d)
         c_rec.append(ctrl_view.tolist())
-        for _ in range(n_sub):
-            if step_forces:
-                adapter.before_step(data)
+        if n_sub == 1 and not step_forces:
             step(model, data)
             i += 1
             get_state(model, data, rows[i], spec)
+        else:
+            for _ in range(n_sub):
+                if step_forces:
+                    adapter.before_step(data)
+                step(model, data)
+                i += 1
+                get_state(model, data, rows[i], spec)
         # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
         # ctrl) and counts a warning: the counters are the complete divergence test.
         if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
