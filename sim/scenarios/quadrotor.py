@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from osmc.controllers.base import Controller
+from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
 from osmc.published import ch5_quadrotor as ch5
 from osmc.systems.quadrotor import QuadrotorParameters, inputs_to_rotor_forces
 from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
@@ -67,9 +68,10 @@ class RotorLimitedControl(Controller):
 
 
 def _published(plant) -> Case:
+    designed = ch5.design(plant.params)  # once per scenario: a run only builds the law
     return Case(
         plant=plant,
-        make_controller=lambda: ch5.controller(plant.params),
+        make_controller=lambda: QuadrotorCascadeControl(designed),
         x0=ch5.X0,
         duration=ch5.DURATION,
         control_dt=ch5.CONTROL_DT,
@@ -79,10 +81,11 @@ def _published(plant) -> Case:
 
 def _nonnegative_thrust(plant) -> Case:
     _, upper = QuadrotorAdapter.rotor_force_range(load_model("quadrotor"))
+    designed = ch5.design(plant.params)
     return Case(
         plant=plant,
         make_controller=lambda: RotorLimitedControl(
-            ch5.controller(plant.params), plant.params, lower=0.0, upper=upper
+            QuadrotorCascadeControl(designed), plant.params, lower=0.0, upper=upper
         ),
         x0=ch5.X0,
         duration=ch5.DURATION,
