@@ -47,7 +47,7 @@ from osmc.design.chained_form import (
     ideal_first_stage,
     single_interval_design,
 )
-from osmc.published import Entry, judge_figure, judge_printed
+from osmc.published import Entry, judge_interval, judge_printed
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
@@ -155,21 +155,64 @@ def _stage_switch_time(r: Rollout) -> float:
     return float(r.t_control[int(np.argmax(stage == 2.0))])
 
 
+def _judge_all(values, lo: float, hi: float, *, fail_status: str = "mismatch") -> str:
+    """:func:`judge_interval` on each value: ``figure-only`` when all lie in [lo, hi]."""
+    statuses = {judge_interval(v, lo, hi, fail_status=fail_status) for v in values}
+    return "figure-only" if statuses == {"figure-only"} else fail_status
+
+
+def _above(lo: float) -> float:
+    """The open lower end of a reading '(lo, ...]' as a closed one for judge_interval."""
+    return math.nextafter(lo, math.inf)
+
+
+def _stabilised_band(design: ChainedFormSmcDesign, r: Rollout) -> tuple[float, float]:
+    """(x1(T), band): the band a stabilised sampled run ends in at DURATION, M control_dt
+    (stage 1's sampled surfaces) plus |x1(T)| exp(-k (DURATION - T)) (stage 2's u1 = -k x1),
+    the bound the corrected variant meets (see the tests)."""
+    x1_t = float(r.x[round(design.first_stage_duration / CONTROL_DT), 0])
+    band = design.switching_gain * CONTROL_DT + abs(x1_t) * math.exp(
+        -design.second_stage_gain * (DURATION - design.first_stage_duration)
+    )
+    return x1_t, band
+
+
 def entries() -> list[Entry]:
     design = published_design()
+    delta, t_stage = design.switching_interval, design.first_stage_duration
     transform = DubinsCarChainedTransform(PARAMETERS)
     z0 = transform.to_chained(X0)
     t_c = first_stage_convergence_time(design, z0)
     ideal = ideal_first_stage(design, z0)
     z_t = ideal[-1].z_end
+    sigma0 = ideal[0].sigma  # u1 of the first interval
     r = example_rollout(design)
     final = r.x[-1]
+    norm = float(np.linalg.norm(final))
+    x1_t, band = _stabilised_band(design, r)
+    # A coarser period, to show the failure is not the sampling's (cheap: 800 steps).
+    coarse_dt = 10.0 * CONTROL_DT
+    norm_coarse = float(np.linalg.norm(example_rollout(design, control_dt=coarse_dt).x[-1]))
+    # The design's premise fails (stage 1 cannot converge within Delta): evidence that a
+    # figure showing the converged run is not the printed design's.
+    premise_fails = t_c > delta
+    claim_fail = "thesis-error" if premise_fails else "mismatch"
     evidence = (
-        f"the ideal sliding motion with u1 = -1 needs {t_c:.4g} s > Delta = 2 s to zero "
-        f"x2..x4, and ends stage 1 at z(T) = ({z_t[0]:.4g}, {z_t[1]:.4g}, {z_t[2]:.4g}, "
-        f"{z_t[3]:.4g}), which the sampled law approaches as the period shrinks; stage 2 has "
-        "only x1(T) = 3 of travel (u1 = -k x1); 10 ms and 1 ms runs end alike"
+        f"the ideal sliding motion with u1 = {sigma0:g} needs {t_c:.4g} s "
+        + (">" if premise_fails else "<=")
+        + f" Delta = {delta:g} s to zero x2..x4, and ends stage 1 at z(T) = ({z_t[0]:.4g}, "
+        f"{z_t[1]:.4g}, {z_t[2]:.4g}, {z_t[3]:.4g}), which the sampled law approaches as the "
+        f"period shrinks; stage 2 has only x1(T) = {x1_t:.4g} of travel (u1 = -k x1); a "
+        f"{coarse_dt * 1e3:g} ms run ends at |x(8 s)| = {norm_coarse:.3g} "
+        f"({CONTROL_DT * 1e3:g} ms: {norm:.3g})"
     )
+
+    def tolerance(unit: str) -> str:
+        return (
+            f"tolerance M control_dt + |x1(T)| exp(-k ({DURATION:g} - T)) = {band:.3g}"
+            f"{' ' + unit if unit else ''}, the band a stabilised sampled run ends in"
+        )
+
     src_fig11 = "Fig. 5.11, l. 6970-6986; claim l. 6949-6966"
     out: list[Entry] = []
 
@@ -180,7 +223,8 @@ def entries() -> list[Entry]:
             printed=4.0,
             ours=t_switch,
             status="match" if judge_printed("4", t_switch) else "mismatch",
-            reason="first control instant of stage 2 in the 1 ms rollout (T of Table 5.5)",
+            reason=f"first control instant of stage 2 in the {CONTROL_DT * 1e3:g} ms rollout (T "
+            "of Table 5.5)",
             source="Table 5.5, l. 6926",
             unit="s",
         )
@@ -190,43 +234,45 @@ def entries() -> list[Entry]:
             key="sec5.3.2.first_interval_convergence_time",
             printed=2.0,
             ours=t_c,
-            status="thesis-error" if t_c > design.switching_interval else "match",
+            status="thesis-error" if premise_fails else "match",
             reason=(
                 "the two-stage design needs x2..x4 to converge within Delta (l. 6905-6909); "
-                "with Table 5.5 the ideal motion (s2 ramp at M = 3, then the finite-time "
+                f"with Table 5.5 the ideal motion (s2 ramp at M = {design.switching_gain:g}, "
+                "then the finite-time "
                 "formulas below 5.40) takes "
-                + ("longer than" if t_c > design.switching_interval else "no longer than")
-                + " Delta = 2 s from x(0)"
+                + ("longer than" if premise_fails else "no longer than")
+                + f" Delta = {delta:g} s from x(0)"
             ),
             source="remark after eq. 5.46, l. 6905-6909; Table 5.5",
             unit="s",
         )
     )
-    names = (("x", "m", 0.05), ("y", "m", 0.05), ("theta", "rad", 0.05), ("phi", "rad", 0.05))
-    for i, (name, unit, tol) in enumerate(names):
-        ok = judge_figure(0.0, final[i], abs_tol=tol)
+    names = (("x", "m"), ("y", "m"), ("theta", "rad"), ("phi", "rad"))
+    for i, (name, unit) in enumerate(names):
+        status = judge_interval(final[i], -band, band, fail_status=claim_fail)
         out.append(
             Entry(
                 key=f"fig5.11.{name}_final",
                 printed=0.0,
                 ours=float(final[i]),
-                status="figure-only" if ok else "thesis-error",
+                status=status,
                 reason=(
-                    f"{name}(8 s); reading: stabilised to 0 (the text's claim), tolerance "
-                    f"{tol} {unit}; " + ("agrees" if ok else "does not converge: " + evidence)
+                    f"{name}(8 s); reading: stabilised to 0 (the text's claim), "
+                    f"{tolerance(unit)}; "
+                    + ("agrees" if status == "figure-only" else "does not converge: " + evidence)
                 ),
                 source=src_fig11,
                 unit=unit,
             )
         )
-    norm = float(np.linalg.norm(final))
     out.append(
         Entry(
             key="fig5.11.final_norm",
             printed=0.0,
             ours=norm,
-            status="figure-only" if norm <= 0.05 else "thesis-error",
-            reason="|(x, y, theta, phi)(8 s)|; reading 0 (the claim), tolerance 0.05; " + evidence,
+            status=judge_interval(norm, 0.0, band, fail_status=claim_fail),
+            reason=f"|(x, y, theta, phi)(8 s)|; reading 0 (the claim), {tolerance('')}; "
+            + evidence,
             source=src_fig11,
         )
     )
@@ -236,66 +282,89 @@ def entries() -> list[Entry]:
             key="fig5.13.end_xy",
             printed=[0.0, 0.0],
             ours=end_xy,
-            status="figure-only" if math.hypot(*end_xy) <= 0.05 else "thesis-error",
-            reason="end of the x-y path at 8 s; reading: the origin, tolerance 0.05 m; " + evidence,
+            status=judge_interval(math.hypot(*end_xy), 0.0, band, fail_status=claim_fail),
+            reason=f"end of the x-y path at 8 s; reading: the origin, {tolerance('m')}; "
+            + evidence,
             source="Fig. 5.13, l. 7010-7026",
             unit="m",
         )
     )
 
+    i_t = round(t_stage / CONTROL_DT)
     v1_min = float(np.min(r.signal("v1")))
-    theta_t = float(r.x[round(4.0 / CONTROL_DT), 2])
+    theta_t = float(r.x[i_t, 2])
+    k = design.second_stage_gain
+    # Axis bottom -6, ticks 2 apart: with auto-limits the minimum lies in [-6, -4]; the claim
+    # (theta(T) = 0, x1(T) = x1(0)) puts it at v1(T) = -k x1(0), the bottom.
+    v1_claim = -k * X0[0]
+    v1_tick = 2.0
+    v1_status = judge_interval(v1_min, v1_claim, v1_claim + v1_tick, fail_status=claim_fail)
     out.append(
         Entry(
             key="fig5.12.v1_min",
-            printed=-6.0,
+            printed=v1_claim,
             ours=v1_min,
-            status="figure-only",
+            status=v1_status,
             reason=(
-                "reading: the v1 axis bottoms at -6 (tick labels 2, -2, -4, -6), which is "
-                "v1(T) = -k x1(T)/cos theta(T) "
-                "= -6 when theta(T) = 0 (stage 1 converged), tolerance 0.1; ours: "
-                f"theta(T) = {theta_t:.4g} rad, min v1 = {v1_min:.4g} m/s: "
-                + ("agrees" if judge_figure(-6.0, v1_min, abs_tol=0.1) else "disagrees")
+                f"reading: the v1 axis bottoms at {v1_claim:g} (tick labels 2, -2, -4, -6), so "
+                f"the minimum lies in [{v1_claim:g}, {v1_claim + v1_tick:g}]; the claim puts it "
+                f"at v1(T) = -k x1(T)/cos theta(T) = -k x1(0) = {v1_claim:g} when theta(T) = 0 "
+                f"(stage 1 converged); ours: theta(T) = {theta_t:.4g} rad, x1(T) = {x1_t:.4g}, "
+                f"min v1 = {v1_min:.4g} m/s: "
+                + ("agrees" if v1_status == "figure-only" else "disagrees, as " + evidence)
             ),
             source="Fig. 5.12, l. 6988-7007",
             unit="m/s",
         )
     )
+    v2_reading = (5.0, 10.0)
     v2_peak = float(np.max(np.abs(r.signal("v2"))))
+    v2_status = judge_interval(v2_peak, _above(v2_reading[0]), v2_reading[1])
     out.append(
         Entry(
             key="fig5.12.v2_peak",
             printed=10.0,
             ours=v2_peak,
-            status="figure-only",
+            status=v2_status,
             reason=(
                 "reading: the v2 axis spans +-10 (tick labels 10, -5, -10 survive in the "
-                "text), so the peak |v2| lies in (5, 10] if the axis was auto-scaled; ours "
-                + ("agrees" if 5.0 < v2_peak <= 10.0 else "lies outside that range")
+                f"text), so the peak |v2| lies in ({v2_reading[0]:g}, {v2_reading[1]:g}] if the "
+                "axis was auto-scaled; ours "
+                + ("agrees" if v2_status == "figure-only" else "lies outside that range")
             ),
             source="Fig. 5.12, l. 6988-7007",
             unit="rad/s",
         )
     )
+    s_axis = (-0.2, 1.2)
     s_all = np.concatenate([r.signal("s1"), r.signal("s2")])
     s_range = [float(np.min(s_all)), float(np.max(s_all))]
-    inside = s_range[0] >= -0.2 and s_range[1] <= 1.2
+    s0 = (float(r.signal("s1")[0]), float(r.signal("s2")[0]))
+    # s(0) is fixed by the printed law and the printed x(0) alone (no simulation choice).
+    s0_outside = _judge_all(s0, *s_axis) != "figure-only"
+    s_status = _judge_all(
+        s_range, *s_axis, fail_status="thesis-error" if s0_outside else "mismatch"
+    )
     out.append(
         Entry(
             key="fig5.14.s_range",
-            printed=[-0.2, 1.2],
+            printed=list(s_axis),
             ours=s_range,
-            status="figure-only",
+            status=s_status,
             reason=(
-                "reading: the axis extent of Fig. 5.14 (both s1 and s2); by eqs 5.38-5.43 "
-                "with u1(0) = -1, s1(0) = x3 - c1 x4^(3/5) = -1 and s2(0) = -1, and the "
-                "surfaces jump at the u1 switches; ours "
+                f"reading: the axis extent [{s_axis[0]:g}, {s_axis[1]:g}] of Fig. 5.14 (both s1 "
+                f"and s2); by eqs 5.38-5.43 with u1(0) = {sigma0:g}, s1(0) = x3 - c1 x4^(3/5) = "
+                f"{s0[0]:g} and s2(0) = {s0[1]:g}, and the surfaces jump at the u1 switches; ours "
                 + (
                     "lies inside"
-                    if inside
-                    else "leaves the axis: the figure cannot show "
-                    "the printed law from the printed x(0)"
+                    if s_status == "figure-only"
+                    else "leaves the axis"
+                    + (
+                        ": s(0) alone does, so the figure cannot show the printed law from the "
+                        "printed x(0)"
+                        if s0_outside
+                        else ""
+                    )
                 )
             ),
             source="Fig. 5.14, l. 7028-7045",
@@ -306,35 +375,35 @@ def entries() -> list[Entry]:
     fixed = corrected_design()
     rc = example_rollout(fixed)
     fixed_norm = float(np.linalg.norm(rc.x[-1]))
-    x1_t = float(rc.x[round(fixed.first_stage_duration / CONTROL_DT), 0])
-    band = fixed.switching_gain * CONTROL_DT + abs(x1_t) * math.exp(
-        -fixed.second_stage_gain * (DURATION - fixed.first_stage_duration)
-    )
+    _, fixed_band = _stabilised_band(fixed, rc)
+    fixed_status = judge_interval(fixed_norm, 0.0, fixed_band)
     out.append(
         Entry(
             key="fig5.11.single_interval.final_norm",
             printed=0.0,
             ours=fixed_norm,
-            status="figure-only",
+            status=fixed_status,
             reason=(
-                "corrected variant (Table 5.5 gains, Delta = T = 4 s, negative powers floored "
-                "for 1 ms): |x(8 s)|, reading 0 (the claim), tolerance M control_dt + "
-                f"|x1(T)| exp(-k (8 - T)) = {band:.3g}; "
-                + ("agrees" if fixed_norm <= band else "disagrees")
+                f"corrected variant (Table 5.5 gains, Delta = T = {fixed.switching_interval:g} "
+                f"s, negative powers floored for {CONTROL_DT * 1e3:g} ms): |x(8 s)|, reading 0 "
+                f"(the claim), tolerance M control_dt + |x1(T)| exp(-k ({DURATION:g} - T)) = "
+                f"{fixed_band:.3g}; " + ("agrees" if fixed_status == "figure-only" else "disagrees")
             ),
             source=src_fig11,
         )
     )
     v2_fixed = float(np.max(np.abs(rc.signal("v2"))))
+    v2_fixed_status = judge_interval(v2_fixed, _above(v2_reading[0]), v2_reading[1])
     out.append(
         Entry(
             key="fig5.12.single_interval.v2_peak",
             printed=10.0,
             ours=v2_fixed,
-            status="figure-only",
+            status=v2_fixed_status,
             reason=(
                 "corrected variant: peak |v2| against the +-10 axis of Fig. 5.12 (reading: in "
-                "(5, 10]); ours " + ("agrees" if 5.0 < v2_fixed <= 10.0 else "disagrees")
+                f"({v2_reading[0]:g}, {v2_reading[1]:g}]); ours "
+                + ("agrees" if v2_fixed_status == "figure-only" else "disagrees")
             ),
             source="Fig. 5.12, l. 6988-7007",
             unit="rad/s",

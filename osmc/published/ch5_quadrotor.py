@@ -33,10 +33,15 @@ from osmc.design.quadrotor_cascade import (
     quadrotor_cascade_design,
 )
 from osmc.metrics import settling_time
-from osmc.published import Entry
+from osmc.published import Entry, judge_interval
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
-from osmc.systems.quadrotor import Quadrotor, QuadrotorParameters, inputs_to_rotor_forces
+from osmc.systems.quadrotor import (
+    Quadrotor,
+    QuadrotorParameters,
+    inputs_to_rotor_forces,
+    to_cascade,
+)
 
 __all__ = [
     "CONTROL_DT",
@@ -59,6 +64,10 @@ CONTROL_DT = 1e-3  # s, this project's choice
 _FIG_LINES = {"5.6": 6576, "5.7": 6622, "5.8": 6662, "5.9": 6682}
 # Settling bands: 2 % of the initial offset from the target.
 _BAND = {"x": 0.04, "y": 0.02, "z": 0.06, "phi": math.radians(1.2)}
+# The time after which the text takes phi (so T^(phi) of 5.31) as time invariant (l. 6592).
+_INVARIANT_AFTER = 5.0  # s
+# Tick spacing of Fig. 5.9's u1 axis (m/s^2); readings resolve a quarter of it.
+_FIG_5_9_TICK = 1.0
 
 
 def design(params: QuadrotorParameters | None = None) -> QuadrotorCascadeDesign:
@@ -119,7 +128,7 @@ def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, f
         obs[f"{name}_settling"] = settling_time(
             t, X[:, index[name]], band=band, final=targets[name]
         )
-    after5 = t >= 5.0
+    after5 = t >= _INVARIANT_AFTER
     obs["phi_dot_max_after_5s"] = float(np.max(np.abs(X[after5, 11])))
     obs["phi_error_max_after_5s_deg"] = float(deg(np.max(np.abs(X[after5, 5] - design.data.phi_d))))
     F = np.column_stack([rollout.signal(f"F{i}") for i in range(1, 5)])
@@ -128,6 +137,7 @@ def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, f
         obs[f"F{i + 1}_min"] = float(np.min(F[:, i]))
         obs[f"F{i + 1}_0"] = float(F[0, i])
         obs[f"F{i + 1}_final_mean"] = float(np.mean(F[tc >= DURATION - 1.0, i]))
+    obs["F_final_ptp"] = float(np.max(np.ptp(F[tc >= DURATION - 1.0], axis=0)))
     obs["F_min"] = float(np.min(F))
     obs["F_min_time"] = float(tc[np.unravel_index(np.argmin(F), F.shape)[0]])
     u1, u1d = rollout.signal("u1"), rollout.signal("u1_d")
@@ -139,8 +149,8 @@ def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, f
     obs["u1_rate_max"] = float(np.max(np.abs(np.diff(u1)) / np.diff(tc)))
     tilt = np.cos(X[:-1, 3]) * np.cos(X[:-1, 4])
     g = design.params.gravity
-    outside = np.nonzero(np.abs(u1 - g / tilt) > design.data.eta)[0]
-    obs["eta_time"] = float(tc[outside[-1] + 1]) if outside.size else float(tc[0])
+    # First time from which 5.29 holds to the end of the run (nan if it fails at the end).
+    obs["eta_time"] = settling_time(tc, u1 - g / tilt, band=design.data.eta)
     obs["thrust_vertical_min"] = float(np.min(u1 * tilt))
     s = np.column_stack([rollout.signal("s1"), rollout.signal("s2")])
     obs["s_max_after_1s"] = float(np.max(np.abs(s[tc >= 1.0])))
@@ -159,11 +169,11 @@ def _interval_entry(
     unit: str = "",
 ) -> Entry:
     """A figure reading as an interval: (lo, hi, kind) with kind '[]', '(]' or '[)' saying
-    which ends belong to it. ``printed`` is the midpoint; ours outside is a mismatch."""
+    which ends belong to it. ``printed`` is the midpoint; judged by :func:`judge_interval`
+    (ours outside is a mismatch)."""
     lo, hi, kind = interval
-    above = ours > lo if kind[0] == "(" else ours >= lo
-    below = ours < hi if kind[1] == ")" else ours <= hi
-    inside = above and below
+    status = _judge_reading(ours, interval)
+    inside = status == "figure-only"
     reading = f"{kind[0]}{lo:g}, {hi:g}{kind[1]}"
     reason = f"{what}: read as {reading}; ours is " + ("inside" if inside else "outside")
     if not inside and why_outside:
@@ -172,30 +182,68 @@ def _interval_entry(
         key=key,
         printed=0.5 * (lo + hi),
         ours=float(ours),
-        status="figure-only" if inside else "mismatch",
+        status=status,
         reason=reason,
         source=f"Fig. {fig}, l. {_FIG_LINES[fig]}",
         unit=unit,
     )
 
 
-def _design_entries(design: QuadrotorCascadeDesign) -> list[Entry]:
-    cd, b = design.cascade, design.bounds
+def _judge_reading(ours: float, interval: tuple[float, float, str]) -> str:
+    """:func:`judge_interval` on a reading (lo, hi, kind): an open end ('(' or ')') is moved
+    to the next float inside, so that ours on it lies outside."""
+    lo, hi, kind = interval
+    lo_in = math.nextafter(lo, math.inf) if kind[0] == "(" else lo
+    hi_in = math.nextafter(hi, -math.inf) if kind[1] == ")" else hi
+    return judge_interval(ours, lo_in, hi_in)
+
+
+def _judge_all(values: list[float], intervals: list[tuple[float, float]]) -> str:
+    """``figure-only`` when every value lies in its closed interval, else ``mismatch``."""
+    statuses = {judge_interval(v, lo, hi) for v, (lo, hi) in zip(values, intervals, strict=True)}
+    return "figure-only" if statuses == {"figure-only"} else "mismatch"
+
+
+def _initial_cascade_norms(u1_0: float) -> tuple[float, float]:
+    """(||E1||, ||x4||) of 5.6 at X0 with thrust u1(0): E1 = (x1, x2, f1(x3)) of 5.31."""
+    x = to_cascade(list(X0), u1_0)
+    f1 = (math.sin(x[4]) * math.cos(x[5]), math.sin(x[5]))
+    return math.sqrt(sum(v * v for v in (*x[0:4], *f1))), math.hypot(x[6], x[7])
+
+
+def _design_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    cd, b, data = design.cascade, design.bounds, design.data
     M_needed = design.initial_required_gain
-    e1_limit = (design.data.M - design.data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
+    e1_limit = (data.M - data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
+    e1_0, x4_0 = _initial_cascade_norms(obs["u1_0"])
+    gain_ok = data.M >= M_needed
+    # Convergence: x and y end inside their 2 % settling bands (nan: they do not).
+    settle_xy = (obs["x_settling"], obs["y_settling"])
+    converges = all(math.isfinite(v) for v in settle_xy)
+    outcome = (
+        f"the loop converges anyway (x, y inside their 2 % bands from {settle_xy[0]:.2f} s, "
+        f"{settle_xy[1]:.2f} s), so M = {data.M:g} is not shown wrong"
+        if converges
+        else "and x, y do not settle within the run"
+    )
     out = [
         Entry(
             key="table5.4.M",
-            printed=design.data.M,
+            printed=data.M,
             ours=M_needed,
-            status="thesis-error",
+            status="match" if gain_ok else "mismatch",
             reason=(
                 "the switching gain 5.6 the text defines, (c1 d1 + c2 d2) ||E1|| + beta3 d4 "
                 f"||x4|| + rho with d1 = k/(g - eta) = {b.d1:.4f}, d2 = {b.d2:.4f} (5.32-5.33), "
-                f"at the initial state of Table 5.3 (||E1|| = ||x1(0)|| = sqrt(5)/12.8): the "
-                f"printed constant M = 5 meets it only for ||E1|| <= {e1_limit:.4f}, so the "
-                "sufficient condition of Theorem 5.1 fails at t = 0 (the loop converges "
-                "anyway; the state-dependent variant is tested)"
+                f"at the initial state of Table 5.3 (||E1|| = {e1_0:.4f} with u1(0) = "
+                f"{obs['u1_0']:g} m/s^2, ||x4|| = {x4_0:g}): the printed constant M = "
+                f"{data.M:g} meets it only for ||E1|| <= {e1_limit:.4f}, "
+                + (
+                    "which holds at t = 0"
+                    if gain_ok
+                    else "so the sufficient condition of Theorem 5.1 fails at t = 0; " + outcome
+                )
+                + " (the state-dependent variant is tested)"
             ),
             source="Table 5.4, l. 6519; eq. 5.6, l. 5925",
         ),
@@ -215,12 +263,18 @@ def _design_entries(design: QuadrotorCascadeDesign) -> list[Entry]:
             key="sec5.2.4.lyapunov_ratio",
             printed=cd.lambda_left,
             ours=cd.lyapunov_margin,
-            status="thesis-error",
+            status=(
+                "match"
+                if math.isclose(cd.lyapunov_margin, cd.lambda_left, rel_tol=1e-9)
+                else "thesis-error"
+            ),
             reason=(
                 "lambda_min(Q)/(2 lambda_max(P)) with Q = I, P A_n1 + A_n1' P = -I: the text "
-                "says it equals lambda_left(-A_n1) (l. 5993), true only for a normal matrix; "
-                f"for this companion A_n1 it is {cd.lyapunov_margin:.4f} < gamma = "
-                f"{cd.gamma:.4f}, so the proof's condition (5.11) "
+                f"says it equals lambda_left(-A_n1) = {cd.lambda_left:g} (l. 5993; judged to a "
+                "relative 1e-9), true only for a normal matrix; "
+                f"for this companion A_n1 it is {cd.lyapunov_margin:.4f} "
+                + ("<" if cd.lyapunov_margin < cd.gamma else ">=")
+                + f" gamma = {cd.gamma:.4f}, so the proof's condition (5.11) "
                 + ("holds" if cd.lyapunov_condition else "does not hold")
                 + " for the quadrotor"
             ),
@@ -246,6 +300,18 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
     yaw_pole = -design.yaw.c
     slowest_cascade = float(np.max(design.cascade.eigenvalues.real))
     phi_first = obs["phi_settling"] < min(obs["x_settling"], obs["y_settling"], obs["z_settling"])
+    earlier = [n for n in ("x", "y", "z") if obs[f"{n}_settling"] <= obs["phi_settling"]]
+    later = [n for n in ("x", "y", "z") if n not in earlier]
+    # 5.29 "after some time": from t_eta on to the end, t_eta within the 5 s after which the
+    # text takes T^(phi) of 5.31 time invariant (l. 6592), the same design step.
+    eta_ok = obs["eta_time"] <= _INVARIANT_AFTER  # False for nan (violated at the end)
+    # phi "time invariant after 5 s": inside its 2 % settling band for every t >= 5 s.
+    phi_band_deg = math.degrees(_BAND["phi"])
+    phi_ok = obs["phi_error_max_after_5s_deg"] <= phi_band_deg
+    # "u1 tracks u1d": the curves coincide at Fig. 5.9's resolution (a quarter tick).
+    track_tol = _FIG_5_9_TICK / 4.0
+    track_ok = obs["u1_tracking_max"] <= track_tol
+    rate_free = obs["u1_rate_max"] < data.k
     return [
         Entry(
             key="eq5.27.u1_rate_max",
@@ -272,9 +338,11 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
             key="eq5.29.eta_time",
             printed=None,
             ours=obs["eta_time"],
-            status="match",
-            reason=f"|u1 - g/(cos theta cos psi)| <= eta = {data.eta:g} ('after some time', "
-            "5.29) holds from this time on",
+            status="match" if eta_ok else "mismatch",
+            reason=f"first time from which |u1 - g/(cos theta cos psi)| <= eta = {data.eta:g} "
+            "holds to the end of the run; the text assumes it 'after some time' (5.29), "
+            f"criterion: from at most {_INVARIANT_AFTER:g} s on, when the text takes T^(phi) "
+            "of 5.31 time invariant (l. 6592): " + ("holds" if eta_ok else "fails"),
             source="eq. 5.29, l. 6394",
             unit="s",
         ),
@@ -289,10 +357,16 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
                 + (
                     "it does"
                     if phi_first
-                    else "x and y settle first: on its surface the yaw error decays as "
-                    f"exp({yaw_pole:g} t) (c_phi), on theirs the cascade errors as "
-                    f"exp({slowest_cascade:g} t) or faster (c of Table 5.4); only z (PID) is "
-                    "slower"
+                    else f"{' and '.join(earlier) or 'none'} settle first: on its surface the "
+                    f"yaw error decays as exp({yaw_pole:g} t) (c_phi), on theirs the cascade "
+                    "errors as "
+                    f"exp({slowest_cascade:g} t) or faster (c of Table 5.4); "
+                    + (
+                        f"only {', '.join(n + ' (PID)' if n == 'z' else n for n in later)} "
+                        "settles later"
+                        if later
+                        else "none settles later"
+                    )
                 )
             ),
             source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6590",
@@ -302,18 +376,28 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
             key="fig5.7.phi_constant_after_5s",
             printed=None,
             ours=[obs["phi_dot_max_after_5s"], obs["phi_error_max_after_5s_deg"]],
-            status="match",
-            reason="[max |phi'| (rad/s), max |phi - phi_d| (deg)] for t >= 5 s: the text takes "
-            "phi time invariant after 5 s (l. 6592)",
+            status="match" if phi_ok else "mismatch",
+            reason=f"[max |phi'| (rad/s), max |phi - phi_d| (deg)] for t >= {_INVARIANT_AFTER:g} "
+            f"s: the text takes phi time invariant after {_INVARIANT_AFTER:g} s (l. 6592); "
+            f"criterion: phi stays inside its 2 % settling band ({phi_band_deg:.3g} deg): "
+            + ("holds" if phi_ok else "fails"),
             source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6592",
         ),
         Entry(
             key="fig5.9.u1_tracking",
             printed=None,
             ours=obs["u1_tracking_max"],
-            status="match",
+            status="match" if track_ok else "mismatch",
             reason="max |u1 - u1d|: 'u1 successfully tracks u1d with a small time delay' "
-            "(l. 6596); the rate bound k is never reached (eq5.27.u1_rate_max)",
+            f"(l. 6596); criterion: at most a quarter of Fig. 5.9's {_FIG_5_9_TICK:g} m/s^2 "
+            f"tick ({track_tol:g}), where the two curves coincide: "
+            + ("holds" if track_ok else "fails")
+            + (
+                f"; the rate bound k = {data.k:g} is never reached (max |u1'| = "
+                f"{obs['u1_rate_max']:.4g}, eq5.27.u1_rate_max)"
+                if rate_free
+                else f"; u1' reaches the rate bound k = {data.k:g} (eq5.27.u1_rate_max)"
+            ),
             source=f"Fig. 5.9, l. {_FIG_LINES['5.9']}; l. 6596",
             unit="m/s^2",
         ),
@@ -493,10 +577,11 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
 
 def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
     p = design.params
+    yaw_force = p.inertia_yaw * design.yaw.M / (4 * p.moment_factor)
     chatter = (
-        "the sign laws 5.6 and 5.28 sampled at 1 ms chatter (u2, u3 by +-M, u4 by +-M_phi: "
-        f"+-{p.inertia_yaw * design.yaw.M / (4 * p.moment_factor):.3g} N per rotor from yaw "
-        "alone), so peaks depend on the control period; the reaching transient adds the rest"
+        f"the sign laws 5.6 and 5.28 sampled at {CONTROL_DT * 1e3:g} ms chatter (u2, u3 by "
+        f"+-M, u4 by +-M_phi: +-{yaw_force:.3g} N per rotor from yaw alone), so peaks depend "
+        "on the control period; the reaching transient adds the rest"
     )
     # (axis, tick) per rotor: F1, F2 [0, 20] ticks 10; F3 [0, 10] ticks 5; F4 [-10, 10].
     axes = {1: (0.0, 20.0, 10.0), 2: (0.0, 20.0, 10.0), 3: (0.0, 10.0, 5.0), 4: (-10.0, 10.0, 10.0)}
@@ -533,14 +618,14 @@ def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
     b = inputs_to_rotor_forces([0.0, 0.0, 0.0, u0[3]], unit_c).tolist()
     c_lo, c_hi = _moment_factor_interval(a, b, [ax[:2] for ax in axes.values()])
     ours0 = [obs[f"F{i}_0"] for i in range(1, 5)]
-    inside0 = all(lo <= f <= hi for f, (lo, hi, _) in zip(ours0, axes.values(), strict=True))
+    status0 = _judge_all(ours0, [ax[:2] for ax in axes.values()])
     span = f"C in [{c_lo:.3g}, {c_hi:.3g}] m" if c_lo <= c_hi else "no C > 0"
-    f4_axis = -10.0
+    f4_axis = axes[4][0]
     if a[3] + b[3] / p.moment_factor < f4_axis:
         c_f4 = abs(b[3]) / (a[3] - f4_axis) if a[3] > f4_axis else math.inf
         f4_note = (
-            f"; F4(0) = {a[3]:.3f} - {abs(b[3]):.3f}/C N is below the -10 N end of its axis "
-            f"for every C < {c_f4:.3g} m"
+            f"; F4(0) = {a[3]:.3f} - {abs(b[3]):.3f}/C N is below the {f4_axis:g} N end of its "
+            f"axis for every C < {c_f4:.3g} m"
         )
     else:
         f4_note = ""
@@ -549,7 +634,7 @@ def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
             key="fig5.8.F_t0",
             printed=None,
             ours=ours0,
-            status="figure-only" if inside0 else "mismatch",
+            status=status0,
             reason=(
                 "[F1..F4](0) from 5.21 inverted at u(0) = ("
                 + ", ".join(f"{v:.6g}" for v in u0)
@@ -561,16 +646,22 @@ def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
             unit="N",
         )
     )
+    # F4's axis [-10, 10] N with ticks 10: its minimum lies in the lower tick interval.
+    f_min_lo, f_min_hi = axes[4][0], axes[4][0] + axes[4][2]
+    f_min_status = judge_interval(obs["F_min"], f_min_lo, f_min_hi)
     out.append(
         Entry(
             key="fig5.8.F_min",
-            printed=-5.0,
+            printed=0.5 * (f_min_lo + f_min_hi),
             ours=obs["F_min"],
-            status="figure-only" if obs["F_min"] >= -10.0 else "mismatch",
+            status=f_min_status,
             reason=(
                 f"min over rotors and time of F_i (at t = {obs['F_min_time']:.3f} s); Fig. 5.8 "
-                "shows F4 < 0 (axis [-10, 10] N: reading -5 +- 5); the reduced model allows "
-                "negative thrust, which a fixed-pitch rotor cannot give; " + chatter
+                f"shows F4 < 0 (axis [{axes[4][0]:g}, {axes[4][1]:g}] N: read as "
+                f"[{f_min_lo:g}, {f_min_hi:g}]); ours is "
+                + ("inside" if f_min_status == "figure-only" else "outside")
+                + "; the reduced model allows negative thrust, which a fixed-pitch rotor "
+                "cannot give; " + chatter
             ),
             source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
             unit="N",
@@ -578,15 +669,22 @@ def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
     )
     hover = p.mass * p.gravity / 4.0
     finals = [obs[f"F{i}_final_mean"] for i in range(1, 5)]
-    ok = all(abs(f - hover) <= 0.25 for f in finals)
+    # "Ends on the target" to a quarter of each rotor's tick spacing (module docstring).
+    quarter = [ax[2] / 4.0 for ax in axes.values()]
+    final_status = _judge_all(finals, [(hover - q, hover + q) for q in quarter])
     out.append(
         Entry(
             key="fig5.8.F_final_mean",
             printed=hover,
             ours=finals,
-            status="figure-only" if ok else "mismatch",
-            reason="mean of F1..F4 over the last second against the hover thrust m g / 4 "
-            "(tolerance 0.25 N); the yaw chatter averages out",
+            status=final_status,
+            reason=f"mean of F1..F4 over the last second, read as ending on the hover thrust m g "
+            f"/ 4 = {hover:g} N to a quarter of each axis's tick (+-"
+            + ", ".join(f"{q:g}" for q in quarter)
+            + " N); ours "
+            + ("is inside" if final_status == "figure-only" else "is outside")
+            + f"; the sign-law chatter (peak-to-peak up to {obs['F_final_ptp']:.3g} N in that "
+            "second) averages out",
             source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
             unit="N",
         )
@@ -618,10 +716,11 @@ def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
     z = linear_altitude_step(design, t)
     z_dot = np.gradient(z, t)
     u1d_lin = g + np.gradient(z_dot, t) + p.drag_z / p.mass * z_dot  # = PID + g (5.24)
+    u1_min_reading = (7.0, 8.0, "[)")
     dip = (
         f"with u1 = u1d the PID loop's u1d = g + z'' + (K3/m) z' has its minimum "
-        f"{float(np.min(u1d_lin)):.3f} m/s^2; going below 8 needs a harder braking of z "
-        "than 5.24 with Table 5.4 gives"
+        f"{float(np.min(u1d_lin)):.3f} m/s^2; going below {u1_min_reading[1]:g} needs a harder "
+        "braking of z than 5.24 with Table 5.4 gives"
     )
     rows = [
         (
@@ -631,11 +730,11 @@ def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
             "u1(0) = u1d(0) = kz1 z_d + g (l. 6364), axis [7, 13] with ticks 1",
             "",
         ),
-        ("fig5.9.u1_min", obs["u1_min"], (7.0, 8.0, "[)"), "min u1, axis [7, 13]", dip),
+        ("fig5.9.u1_min", obs["u1_min"], u1_min_reading, "min u1, axis [7, 13]", dip),
         (
             "fig5.9.u1_final",
             obs["u1_final"],
-            (g - 0.25, g + 0.25, "[]"),
+            (g - _FIG_5_9_TICK / 4.0, g + _FIG_5_9_TICK / 4.0, "[]"),
             "u1(50 s), ends on the hover value g (ticks 1)",
             "",
         ),
@@ -650,7 +749,7 @@ def entries() -> list[Entry]:
     design, rollout = closed_loop()
     obs = observables(design, rollout)
     return (
-        _design_entries(design)
+        _design_entries(design, obs)
         + _claim_entries(design, obs)
         + _fig_5_6_and_5_7(design, obs)
         + _fig_5_8(design, obs)

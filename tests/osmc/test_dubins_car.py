@@ -424,10 +424,42 @@ def test_corrected_variant_needs_the_floors(dt):
     assert np.max(np.abs(ch5.example_rollout(one, control_dt=dt).signal("v2"))) > 100.0
 
 
-def test_entries_report_the_claim_as_failed():
+def test_entries_report_the_claim_as_failed(published_run):
     table = {e.key: e for e in ch5.entries()}
     assert table["table5.5.T.stage_switch"].status == "match"
+    # The evidence behind every thesis-error: stage 1 cannot converge within Delta.
+    d = ch5.published_design()
+    t_c = table["sec5.3.2.first_interval_convergence_time"].ours
+    assert t_c == pytest.approx(3.4874, abs=5e-5) and t_c > d.switching_interval
+    # "Stabilised" means ending in the sampling band M dt + |x1(T)| exp(-k (8 - T)), which
+    # the corrected variant meets (test above): 0.004 here, x1(T) = 3.
+    x1_t = published_run.x[round(d.first_stage_duration / ch5.CONTROL_DT), 0]
+    band = d.switching_gain * ch5.CONTROL_DT + abs(x1_t) * math.exp(-2.0 * 4.0)
+    assert f"= {band:.3g}" in table["fig5.11.x_final"].reason
+    assert abs(table["fig5.11.x_final"].ours) <= band
+    assert table["fig5.11.x_final"].status == "figure-only"
     for key in ("fig5.11.y_final", "fig5.11.theta_final", "fig5.11.phi_final"):
-        assert table[key].status == "thesis-error" and abs(table[key].ours) > 0.05
-    assert table["sec5.3.2.first_interval_convergence_time"].ours == pytest.approx(3.4874, abs=5e-5)
-    assert "agrees" in table["fig5.11.single_interval.final_norm"].reason
+        assert table[key].status == "thesis-error" and abs(table[key].ours) > band
+    assert table["fig5.11.final_norm"].status == "thesis-error"
+    assert table["fig5.13.end_xy"].status == "thesis-error"
+    # The reason's 10 ms run is computed, and fails like the 1 ms one.
+    coarse = ch5.example_rollout(d, control_dt=10 * ch5.CONTROL_DT)
+    assert f"10 ms run ends at |x(8 s)| = {np.linalg.norm(coarse.x[-1]):.3g}" in (
+        table["fig5.11.final_norm"].reason
+    )
+    # v1: the axis bottoms at -6 = -k x1(0), so min v1 in [-6, -4]; ours goes below it
+    # because theta(T) != 0 (stage 1 unconverged).
+    v1 = table["fig5.12.v1_min"]
+    assert v1.ours < -6.0 and abs(published_run.x[round(4.0 / ch5.CONTROL_DT), 2]) > 0.2
+    assert v1.status == "thesis-error"
+    # v2: the auto-scaled axis +-10 puts the peak in (5, 10]; ours is below, no evidence.
+    v2 = table["fig5.12.v2_peak"]
+    assert v2.ours <= 5.0 and v2.status == "mismatch"
+    # s: the axis [-0.2, 1.2] excludes s1(0) = s2(0) = -1, fixed by the printed law and x(0).
+    sr = table["fig5.14.s_range"]
+    assert (published_run.signal("s1")[0], published_run.signal("s2")[0]) == (-1.0, -1.0)
+    assert sr.ours[0] < -0.2 and sr.status == "thesis-error"
+    fixed = table["fig5.11.single_interval.final_norm"]
+    assert "agrees" in fixed.reason and fixed.status == "figure-only"
+    assert 5.0 < table["fig5.12.single_interval.v2_peak"].ours <= 10.0
+    assert table["fig5.12.single_interval.v2_peak"].status == "figure-only"

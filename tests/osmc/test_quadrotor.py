@@ -496,9 +496,17 @@ def test_state_dependent_gain_variant_starts_at_the_required_gain():
 
 
 def test_published_entries(published_run):
+    design, r = published_run
     es = {e.key: e for e in ch5_quadrotor.entries()}
     assert len(es) == len(ch5_quadrotor.entries())
-    assert es["table5.4.M"].status == "thesis-error"
+    # table5.4.M: the gain 5.6 needs at t = 0 exceeds the printed M (a sufficient condition
+    # fails), but the loop converges, so M = 5 is not shown wrong: a mismatch.
+    m = es["table5.4.M"]
+    assert m.printed == TABLE_5_4.M and m.ours == pytest.approx(design.initial_required_gain)
+    assert m.ours > m.printed
+    assert np.max(np.abs(r.x[-1, :2])) < 1e-4
+    assert m.status == "mismatch"
+    assert f"||E1|| = {math.sqrt(5.0) / 12.8:.4f}" in m.reason  # ||x1(0)|| = sqrt(5)/12.8
     assert es["fig5.6.z_max"].status == "mismatch"
     assert es["fig5.6.z_final"].status == "figure-only"
     assert es["eq5.27.u1_rate_max"].status == "match"
@@ -506,6 +514,58 @@ def test_published_entries(published_run):
         (2 * 12.8 + 6.25 * (-5.3125) - 6.25 * 5.15625 - 2.5 * (5 + 0.1 * math.pi / 3)) / 4,
         abs=1e-12,
     )
+
+
+def test_claim_statuses_follow_their_criteria(published_run):
+    """eq5.29.eta_time, fig5.7.phi_constant_after_5s and fig5.9.u1_tracking: each status
+    is its stated criterion on the run, and changes when the evidence does."""
+    design, r = published_run
+    obs = ch5_quadrotor.observables(design, r)
+    es = {e.key: e for e in ch5_quadrotor._claim_entries(design, obs)}
+    # 5.29 holds from eta_time to the end (and not just before), within the text's 5 s.
+    tc, u1 = r.t_control, r.signal("u1")
+    gap = np.abs(u1 - P.gravity / (np.cos(r.x[:-1, 3]) * np.cos(r.x[:-1, 4])))
+    i = int(np.searchsorted(tc, obs["eta_time"]))
+    assert np.all(gap[i:] <= TABLE_5_4.eta) and gap[i - 1] > TABLE_5_4.eta
+    assert obs["eta_time"] <= 5.0 and es["eq5.29.eta_time"].status == "match"
+    # phi inside its 2 % band (1.2 deg of the 60 deg step) for t >= 5 s.
+    assert obs["phi_error_max_after_5s_deg"] <= 1.2
+    assert es["fig5.7.phi_constant_after_5s"].status == "match"
+    # u1 within a quarter of Fig. 5.9's 1 m/s^2 tick of u1d.
+    assert obs["u1_tracking_max"] <= 0.25 and es["fig5.9.u1_tracking"].status == "match"
+    worse = {
+        **obs,
+        "eta_time": math.nan,  # violated at the last sample: never holds "from then on"
+        "phi_error_max_after_5s_deg": 1.3,
+        "u1_tracking_max": 0.3,
+    }
+    flipped = {e.key: e.status for e in ch5_quadrotor._claim_entries(design, worse)}
+    for key in ("eq5.29.eta_time", "fig5.7.phi_constant_after_5s", "fig5.9.u1_tracking"):
+        assert flipped[key] == "mismatch"
+
+
+def test_figure_readings_are_judged_on_their_intervals(published_run):
+    # Open ends: ours on the end lies outside (x_max = x(0) = 2 against "(2, 4]").
+    assert ch5_quadrotor._judge_reading(2.0, (2.0, 4.0, "(]")) == "mismatch"
+    assert ch5_quadrotor._judge_reading(4.0, (2.0, 4.0, "(]")) == "figure-only"
+    assert ch5_quadrotor._judge_reading(0.0, (-2.0, 0.0, "[)")) == "mismatch"
+    design, r = published_run
+    obs = ch5_quadrotor.observables(design, r)
+
+    def f_min(value):
+        es = ch5_quadrotor._fig_5_8(design, {**obs, "F_min": value})
+        return next(e for e in es if e.key == "fig5.8.F_min").status
+
+    # F4's axis [-10, 10] N, ticks 10: its minimum read as [-10, 0]; ours is below it.
+    assert obs["F_min"] < -10.0 and f_min(obs["F_min"]) == "mismatch"
+    assert f_min(-5.0) == "figure-only" and f_min(1.0) == "mismatch"
+    # Final rotor means on m g / 4 to a quarter tick (2.5 N; 1.25 N for F3's 5 N ticks).
+    es = {e.key: e for e in ch5_quadrotor._fig_5_8(design, obs)}
+    hover = P.mass * P.gravity / 4.0
+    assert np.max(np.abs(np.array(es["fig5.8.F_final_mean"].ours) - hover)) <= 1.25
+    assert es["fig5.8.F_final_mean"].status == "figure-only"
+    off = ch5_quadrotor._fig_5_8(design, {**obs, "F3_final_mean": hover + 1.3})
+    assert next(e for e in off if e.key == "fig5.8.F_final_mean").status == "mismatch"
 
 
 def test_leaving_the_euler_chart_stops_with_time_state_and_partial_rollout():
