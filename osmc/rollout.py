@@ -36,6 +36,7 @@ class Status(StrEnum):
     DIVERGED = "diverged"  # NaN/inf or a state beyond the divergence bound
     DOMAIN = "left-domain"  # the reduced model's validity domain was left
     FAILED = "failed"  # the controller or the plant raised
+    INTERRUPTED = "interrupted"  # KeyboardInterrupt (Ctrl-C, SIGINT) during the run
 
 
 def _names(value: Any) -> tuple[str, ...]:

@@ -282,45 +282,51 @@ def simulate(
 
     controller.reset(list(xl), t0)
     bound = divergence_bound
-    for k in range(n_steps):
-        tk = t_rec[k]
-        try:
-            u, diag = controller(tk, xl)
-            d = disturbance(tk, xl)
-        except Exception as exc:
-            why = f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}"
-            raise stop(k, Status.FAILED, why) from exc
-        if len(diag) != n_diag or len(u) != n_u:
-            raise stop(
-                k,
-                Status.FAILED,
-                f"{type(controller).__name__} returned {len(u)} "
-                f"inputs and {len(diag)} diagnostics, expected {n_u} and {n_diag}",
-            )
-        u_rec.append(u)
-        d_rec.append(d)
-        g_rec.append(diag)
-        try:
-            x_next = advance(tk, xl, u, d)
-        except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError) as exc:
-            raise stop(
-                k,
-                Status.FAILED,
-                f"the plant failed on [{tk:.6g}, {tk + control_dt:.6g}] s from x={xl}: {exc}",
-            ) from exc
-        x_rec.append(x_next)
-        xl = x_next
-        for v in xl:
-            if not abs(v) <= bound:  # also catches NaN
+    try:
+        for k in range(n_steps):
+            tk = t_rec[k]
+            try:
+                u, diag = controller(tk, xl)
+                d = disturbance(tk, xl)
+            except Exception as exc:
+                why = f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}"
+                raise stop(k, Status.FAILED, why) from exc
+            if len(diag) != n_diag or len(u) != n_u:
                 raise stop(
-                    k + 1, Status.DIVERGED, f"the state diverged at t={t_rec[k + 1]:.6g} s: x={xl}"
+                    k,
+                    Status.FAILED,
+                    f"{type(controller).__name__} returned {len(u)} "
+                    f"inputs and {len(diag)} diagnostics, expected {n_u} and {n_diag}",
                 )
-        why = plant.domain_violation(xl)
-        if why is not None:
-            raise stop(
-                k + 1,
-                Status.DOMAIN,
-                f"the state left the model's domain at t={t_rec[k + 1]:.6g} s ({why}): x={xl}",
-            )
+            u_rec.append(u)
+            d_rec.append(d)
+            g_rec.append(diag)
+            try:
+                x_next = advance(tk, xl, u, d)
+            except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError) as exc:
+                raise stop(
+                    k,
+                    Status.FAILED,
+                    f"the plant failed on [{tk:.6g}, {tk + control_dt:.6g}] s from x={xl}: {exc}",
+                ) from exc
+            x_rec.append(x_next)
+            xl = x_next
+            for v in xl:
+                if not abs(v) <= bound:  # also catches NaN
+                    raise stop(
+                        k + 1,
+                        Status.DIVERGED,
+                        f"the state diverged at t={t_rec[k + 1]:.6g} s: x={xl}",
+                    )
+            why = plant.domain_violation(xl)
+            if why is not None:
+                raise stop(
+                    k + 1,
+                    Status.DOMAIN,
+                    f"the state left the model's domain at t={t_rec[k + 1]:.6g} s ({why}): x={xl}",
+                )
+    except KeyboardInterrupt:
+        k = len(x_rec) - 1  # intervals completed
+        raise stop(k, Status.INTERRUPTED, f"interrupted at t={t_rec[k]:.6g} s") from None
 
     return build(n_steps)

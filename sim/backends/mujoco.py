@@ -153,45 +153,55 @@ def simulate(
     step, get_state = mujoco.mj_step, mujoco.mj_getState
     rows = list(buf)  # row views made once, not per step
     i = 0
-    for k in range(n_ctrl):
-        tk = t0 + k * control_dt
-        x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
-        if domain_violation is not None:
-            why = domain_violation(x)
-            if why is not None:
-                why = f"the state left the reduced model's domain at t={tk:.6g} s ({why}): x={x}"
-                raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
-        try:
-            u, diag = controller(tk, x)
-            d = disturbance(tk, x)
-        except Exception as exc:
-            why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
-            raise RolloutError(why, finish(i, Status.FAILED, why), tk, np.array(x)) from exc
-        u_rec.append(u)
-        d_rec.append(d)
-        g_rec.append(diag)
-        adapter.apply(data, u, d)
-        c_rec.append(ctrl_view.tolist())
-        if n_sub == 1 and not step_forces:
-            step(model, data)
-            i += 1
-            get_state(model, data, rows[i], spec)
-        else:
-            for _ in range(n_sub):
-                if step_forces:
-                    adapter.before_step(data)
+    try:
+        for k in range(n_ctrl):
+            tk = t0 + k * control_dt
+            x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
+            if domain_violation is not None:
+                why = domain_violation(x)
+                if why is not None:
+                    why = (
+                        f"the state left the reduced model's domain at t={tk:.6g} s ({why}): x={x}"
+                    )
+                    raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
+            try:
+                u, diag = controller(tk, x)
+                d = disturbance(tk, x)
+            except Exception as exc:
+                why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
+                raise RolloutError(why, finish(i, Status.FAILED, why), tk, np.array(x)) from exc
+            u_rec.append(u)
+            d_rec.append(d)
+            g_rec.append(diag)
+            adapter.apply(data, u, d)
+            c_rec.append(ctrl_view.tolist())
+            if n_sub == 1 and not step_forces:
                 step(model, data)
                 i += 1
                 get_state(model, data, rows[i], spec)
-        # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
-        # ctrl) and counts a warning: the counters are the complete divergence test.
-        if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
-            why = (
-                f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period from "
-                f"t={tk:.6g} s (u={list(u)}); last good state x={x}"
-            )
-            # Keep only the control periods before the failing one.
-            raise RolloutError(why, finish(k * n_sub, Status.DIVERGED, why), tk, np.array(x))
+            else:
+                for _ in range(n_sub):
+                    if step_forces:
+                        adapter.before_step(data)
+                    step(model, data)
+                    i += 1
+                    get_state(model, data, rows[i], spec)
+            # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
+            # ctrl) and counts a warning: the counters are the complete divergence test.
+            if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
+                why = (
+                    f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period from "
+                    f"t={tk:.6g} s (u={list(u)}); last good state x={x}"
+                )
+                # Keep only the control periods before the failing one.
+                raise RolloutError(why, finish(k * n_sub, Status.DIVERGED, why), tk, np.array(x))
+    except KeyboardInterrupt:
+        done = (i // n_sub) * n_sub  # whole control periods only
+        why = f"interrupted at t={t0 + done * timestep:.6g} s"
+        x_last = adapter.states_from(buf[done : done + 1, :nq], buf[done : done + 1, nq : nq + nv])
+        raise RolloutError(
+            why, finish(done, Status.INTERRUPTED, why), t0 + done * timestep, x_last[0]
+        ) from None
     return finish(n_phys, Status.COMPLETED, "")
 
 

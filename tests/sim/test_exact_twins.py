@@ -168,3 +168,29 @@ def test_a_nan_control_stops_the_mujoco_run_and_keeps_the_record():
 def test_control_period_must_be_a_whole_multiple_of_the_timestep():
     with pytest.raises(ValueError, match="not a whole multiple of timestep"):
         run(prepare("inverted-pendulum/clf", timestep=0.0003), "mujoco", duration=0.3)
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+def test_an_interrupt_keeps_whole_periods_and_says_so(backend):
+    """Ctrl-C (KeyboardInterrupt) inside the law: the run stops with status 'interrupted'
+    and the rollout of every control period completed before it."""
+    from osmc.controllers.base import Controller
+
+    class Interrupts(Controller):
+        def reset(self, x0, t0=0.0):
+            pass
+
+        def __call__(self, t, x):
+            if t >= 0.25:
+                raise KeyboardInterrupt
+            return (0.0,), ()
+
+    p = prepare("inverted-pendulum/hjb")
+    from dataclasses import replace
+
+    p = replace(p, case=replace(p.case, make_controller=Interrupts, make_disturbance=None))
+    with pytest.raises(RolloutError, match=r"interrupted at t=0\.25") as info:
+        run(p, backend, duration=1.0)
+    r = info.value.rollout
+    assert r.status is Status.INTERRUPTED
+    assert r.t[-1] == pytest.approx(0.25) and np.all(np.isfinite(r.x))
