@@ -64,6 +64,81 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _summary(name: str, rollouts: dict, comparison) -> dict:
+    out = {"scenario": name, "backends": {}}
+    for backend, r in rollouts.items():
+        out["backends"][backend] = {
+            "status": r.status.value,
+            "message": r.message,
+            "t_end": float(r.t[-1]),
+            "final_state": dict(zip(r.state_names, r.x[-1].tolist(), strict=True)),
+        }
+    if comparison is not None:
+        out["comparison"] = comparison.as_dict()
+    return out
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import json
+    from dataclasses import replace
+
+    from osmc.rollout import RolloutError
+    from sim.comparison import compare
+    from sim.perturb import parse_perturbation
+    from sim.runner import prepare, run
+
+    try:
+        prepared = prepare(
+            args.scenario,
+            perturb=parse_perturbation(args.perturb),
+            timestep=args.timestep,
+            integrator=args.integrator,
+        )
+        if args.control_period is not None:
+            prepared = replace(
+                prepared, case=replace(prepared.case, control_dt=args.control_period)
+            )
+        backends = ("mujoco", "analytic") if args.backend == "both" else (args.backend,)
+        rollouts, failed = {}, False
+        for backend in backends:
+            try:
+                rollouts[backend] = run(prepared, backend, seed=args.seed, duration=args.duration)
+            except RolloutError as err:
+                rollouts[backend], failed = err.rollout, True
+    except (KeyError, ValueError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"osmc-sim run: {message}", file=sys.stderr)
+        return 2
+    comparison = None
+    if len(rollouts) == 2:
+        comparison = compare(
+            rollouts["mujoco"],
+            rollouts["analytic"],
+            thresholds=args.threshold,
+            observables=prepared.scenario.figures,
+        )
+    summary = _summary(prepared.scenario.name, rollouts, comparison)
+    if args.json:
+        print(json.dumps(summary, indent=1, default=float))
+    else:
+        for backend, info in summary["backends"].items():
+            final = ", ".join(f"{k}={v:.6g}" for k, v in info["final_state"].items())
+            print(f"{backend:9s} {info['status']:12s} t_end={info['t_end']:g} s  {final}")
+            if info["message"]:
+                print(f"          {info['message']}")
+        if comparison is not None:
+            print(
+                f"time to divergence (threshold {args.threshold:g}): "
+                f"{comparison.time_to_divergence:g} s"
+            )
+            for name, sig in comparison.signals.items():
+                print(
+                    f"  {name:14s} max {sig.max_abs:10.3g}  rms {sig.rms:10.3g}  "
+                    f"final {sig.final:10.3g}"
+                )
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="osmc-sim",
@@ -84,6 +159,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="+", metavar="MODULE", help="only these osmc.published modules")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_published)
+
+    p = sub.add_parser(
+        "run",
+        help="run a scenario on one or both backends and compare them",
+        epilog="examples:\n  python -m sim run inverted-pendulum/hjb --backend both\n"
+        "  python -m sim run tora/published --duration 2 --json\n"
+        "  python -m sim run double-integrator/smc --perturb mass=1.3",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", help="a name from `python -m sim list`")
+    p.add_argument("--backend", choices=("mujoco", "analytic", "both"), default="both")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--seed", type=int, help="disturbance realisation (default: the scenario's)")
+    p.add_argument("--control-period", type=float, help="s; a sampled-data law refuses others")
+    p.add_argument("--timestep", type=float, help="MuJoCo timestep, s")
+    p.add_argument("--integrator", help="MuJoCo integrator: Euler, implicitfast, implicit, RK4")
+    p.add_argument(
+        "--perturb",
+        nargs="*",
+        metavar="KEY=FACTOR",
+        help="model mismatch, e.g. mass=1.3 joint.hinge.damping=0.5",
+    )
+    p.add_argument(
+        "--threshold", type=float, default=1e-6, help="divergence threshold of the comparison"
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser(
         "list",

@@ -28,3 +28,25 @@ def test_published_writes_json_and_markdown(tmp_path):
 def test_bad_usage_exits_2():
     assert _run("published", "--only", "nope").returncode == 2
     assert _run("no-such-command").returncode == 2
+
+
+def test_run_both_backends_json_and_exit_codes():
+    proc = _run("run", "tora/published", "--duration", "0.5", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    m, a = out["backends"]["mujoco"], out["backends"]["analytic"]
+    assert m["status"] == a["status"] == "completed" and m["t_end"] == 0.5
+    # The exact twin: the comparison's largest state difference is rounding.
+    assert max(out["comparison"]["signals"][s]["max_abs"] for s in m["final_state"]) < 1e-9
+    bad = _run("run", "tora/publishd")
+    assert bad.returncode == 2 and "valid scenarios" in bad.stderr
+    assert _run("run", "tora/published", "--perturb", "mass=-1").returncode == 2
+
+
+def test_run_that_leaves_the_domain_exits_1():
+    proc = _run(
+        "run", "quadrotor/nonnegative-thrust", "--duration", "7", "--backend", "analytic", "--json"
+    )
+    assert proc.returncode == 1
+    info = json.loads(proc.stdout)["backends"]["analytic"]
+    assert info["status"] == "left-domain" and 6.0 < info["t_end"] < 7.0
