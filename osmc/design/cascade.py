@@ -69,7 +69,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from osmc.design.checks import check_positive
 
@@ -685,6 +684,8 @@ def surface_for_sliding_poles(form: CascadeForm, poles: Sequence[complex]) -> tu
     A, B = linearised_cascade(form)
     base = surface_rows(form, np.zeros(3), 1)  # the c-independent part (e4)
     rows = [surface_rows(form, np.eye(3)[i], 1) - base for i in range(3)]
+
+    import scipy.signal  # lazily: importing it costs about 1 s
 
     def numerator(S: np.ndarray) -> np.ndarray:
         num, _ = scipy.signal.ss2tf(A, B, S, np.zeros((1, 1)))

@@ -24,7 +24,6 @@ import functools
 import math
 
 import numpy as np
-import scipy.signal
 
 from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
 from osmc.design.quadrotor_cascade import (
@@ -103,6 +102,8 @@ def linear_altitude_step(design: QuadrotorCascadeDesign, t: np.ndarray) -> np.nd
     th, p = design.thrust, design.params
     num = [th.kp * th.reference, th.ki * th.reference]
     den = [1.0, th.kd + p.drag_z / p.mass, th.kp, th.ki]
+    import scipy.signal  # lazily: importing it costs about 1 s
+
     _, z = scipy.signal.step(scipy.signal.lti(num, den), T=t)
     return z
 
