@@ -78,6 +78,125 @@ def _summary(name: str, rollouts: dict, comparison) -> dict:
     return out
 
 
+def _write_outputs(args, prepared, rollouts, comparison, failed) -> str | None:
+    """The log and the video a run asked for; a one-line problem, or None."""
+    if args.log:
+        from sim.log import LogError, write_log
+
+        worst = next((r for r in rollouts.values() if not r.ok), None)
+        try:
+            write_log(
+                args.log,
+                rollouts=rollouts,
+                prepared=prepared,
+                comparison=comparison,
+                status=worst.status.value if worst is not None else "completed",
+                message=worst.message if worst is not None else "",
+                seed=prepared.scenario.default_seed if args.seed is None else args.seed,
+            )
+        except (LogError, OSError) as exc:
+            return str(exc)
+    if args.video:
+        from sim.video import VideoError, render_rollout
+
+        main = rollouts.get("mujoco") or rollouts["analytic"]
+        ghost = rollouts.get("analytic") if "mujoco" in rollouts else None
+        try:
+            render_rollout(
+                args.video,
+                prepared,
+                main,
+                ghost=ghost,
+                camera=args.camera,
+                fps=args.fps,
+                speedup=args.speedup,
+                width=args.width,
+                height=args.height,
+            )
+        except (VideoError, OSError, KeyError) as exc:
+            return str(exc.args[0] if isinstance(exc, KeyError) else exc)
+    return None
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    import json
+
+    from sim.log import LogError
+    from sim.replay import open_log, plot, replay_check, summary
+
+    try:
+        log = open_log(args.log)
+        for warning in log.warnings:
+            print(f"osmc-sim replay: warning: {warning}", file=sys.stderr)
+        out: dict = {}
+        if args.summary or not (args.plot or args.video or args.check):
+            out["summary"] = summary(log)
+        if args.check:
+            out["check"] = replay_check(log)
+        if args.plot:
+            channel, *fields = args.plot
+            png = Path(args.out or f"{Path(args.log).stem}.png")
+            plot(log, channel, fields, png)
+            out["plot"] = str(png)
+        if args.video:
+            out["video"] = _replay_video(log, args)
+    except (LogError, KeyError, ValueError, OSError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"osmc-sim replay: {message}", file=sys.stderr)
+        return 2
+    print(json.dumps(out, indent=1, default=str) if args.json else _plain(out))
+    return 0
+
+
+def _plain(out: dict) -> str:
+    import json
+
+    return "\n".join(f"{k}: {json.dumps(v, indent=1, default=str)}" for k, v in out.items())
+
+
+def _replay_video(log, args) -> str:
+    """Re-render the logged MuJoCo qpos (no re-simulation) on the model from the log."""
+    import numpy as np
+
+    from sim.replay import model_from_log
+    from sim.video import render_video
+
+    model = model_from_log(log)
+    channel = log["/mujoco/qpos_qvel"]
+    qpos = np.column_stack([channel.field(f"qpos[{i}]") for i in range(model.nq)])
+    info = render_video(
+        args.video,
+        model=model,
+        qpos=qpos,
+        times=channel.t,
+        camera=args.camera,
+        fps=args.fps,
+        speedup=args.speedup,
+        width=args.width,
+        height=args.height,
+    )
+    return f"{info.path} ({info.frames} frames)"
+
+
+def _cmd_doctor(args: argparse.Namespace) -> int:
+    import json
+
+    from sim.doctor import doctor, format_report
+
+    report = doctor()
+    print(json.dumps(report, indent=1, default=str) if args.json else format_report(report))
+    problems = [k for k, v in report.items() if not v.get("ok") and not v.get("optional")]
+    return 1 if problems else 0
+
+
+def _add_video_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--camera", help="a named camera of the scene (default: the free camera)")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated s per video s")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     import json
     from dataclasses import replace
@@ -118,6 +237,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
             observables=prepared.scenario.figures,
         )
     summary = _summary(prepared.scenario.name, rollouts, comparison)
+    problem = _write_outputs(args, prepared, rollouts, comparison, failed)
+    if problem:
+        print(f"osmc-sim run: {problem}", file=sys.stderr)
+        return 1
     if args.json:
         print(json.dumps(summary, indent=1, default=float))
     else:
@@ -185,7 +308,32 @@ def build_parser() -> argparse.ArgumentParser:
         "--threshold", type=float, default=1e-6, help="divergence threshold of the comparison"
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--log", metavar="PATH", help="write an MCAP log of the run(s)")
+    p.add_argument("--video", metavar="PATH", help="render an MP4 (the analytic run as a ghost)")
+    _add_video_options(p)
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser(
+        "replay",
+        help="summary, plots, video and an exact replay check from an MCAP log alone",
+        epilog="examples:\n  python -m sim replay run.mcap --summary\n"
+        "  python -m sim replay run.mcap --plot /mujoco/state x1 x2 --out x.png\n"
+        "  python -m sim replay run.mcap --video replay.mp4 --check",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("log", help="an .mcap written by `run --log`")
+    p.add_argument("--summary", action="store_true", help="scenario, how it ended, figures")
+    p.add_argument("--plot", nargs="+", metavar=("CHANNEL", "FIELD"), help="plot fields to PNG")
+    p.add_argument("--out", help="PNG path of --plot")
+    p.add_argument("--video", metavar="PATH", help="re-render the logged qpos")
+    p.add_argument("--check", action="store_true", help="replay through mj_forward, bit-exact")
+    p.add_argument("--json", action="store_true")
+    _add_video_options(p)
+    p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser("doctor", help="OpenGL backend, ffmpeg, versions, write permissions")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_doctor)
 
     p = sub.add_parser(
         "list",
@@ -212,6 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from sim.video import select_gl_backend
+
+    select_gl_backend()  # MUJOCO_GL is read at the first `import mujoco`
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -50,3 +50,65 @@ def test_run_that_leaves_the_domain_exits_1():
     assert proc.returncode == 1
     info = json.loads(proc.stdout)["backends"]["analytic"]
     assert info["status"] == "left-domain" and 6.0 < info["t_end"] < 7.0
+
+
+def test_run_log_video_then_replay_from_the_log_alone(tmp_path):
+    log, video = tmp_path / "run.mcap", tmp_path / "run.mp4"
+    proc = _run(
+        "run",
+        "inverted-pendulum/hjb",
+        "--duration",
+        "1",
+        "--log",
+        str(log),
+        "--video",
+        str(video),
+        "--camera",
+        "side",
+        "--fps",
+        "20",
+        "--json",
+    )
+    assert proc.returncode == 0, proc.stderr
+    final = json.loads(proc.stdout)["backends"]["mujoco"]["final_state"]
+    alone = tmp_path / "elsewhere"
+    alone.mkdir()
+    (alone / "run.mcap").write_bytes(log.read_bytes())
+    rep = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sim",
+            "replay",
+            "run.mcap",
+            "--summary",
+            "--check",
+            "--video",
+            "replay.mp4",
+            "--camera",
+            "side",
+            "--fps",
+            "20",
+            "--json",
+        ],
+        cwd=alone,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert rep.returncode == 0, rep.stderr
+    out = json.loads(rep.stdout)
+    assert out["summary"]["backends"]["mujoco"]["final_state"] == final  # exact
+    assert out["video"].endswith("(20 frames)")  # duration 1 s x 20 fps
+    assert (alone / "replay.mp4").stat().st_size > 0 and video.stat().st_size > 0
+    bad = alone / "junk.mcap"
+    bad.write_bytes(b"not an mcap file at all")
+    refused = subprocess.run(
+        [sys.executable, "-m", "sim", "replay", str(bad)],
+        cwd=alone,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert refused.returncode == 2 and "junk.mcap" in refused.stderr
+    assert "Traceback" not in refused.stderr
