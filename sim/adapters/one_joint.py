@@ -1,0 +1,57 @@
+"""Adapters of the one-joint twins: reduced state (q, q') of one named joint.
+
+The reduced control u and the disturbance are accelerations of that joint; the adapter turns
+them into the actuator's ctrl and a generalised force with the *nominal* inertia about the
+joint (the controller's belief: a perturbed model keeps the nominal conversion, so a heavier
+body really does accelerate less).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from sim.adapters.base import Adapter
+
+__all__ = ["OneJointAdapter"]
+
+
+class OneJointAdapter(Adapter):
+    """x = (qpos, qvel) of ``joint``; u -> ``actuator`` ctrl = I u / gear; d -> qfrc = I d.
+
+    Subclasses name ``joint`` and ``actuator`` and give ``inertia(model)``: the generalised
+    inertia (kg or kg m^2) converting the reduced accelerations to forces or torques.
+    """
+
+    joint: str = ""
+    actuator: str = ""
+
+    @classmethod
+    def inertia(cls, model: mujoco.MjModel) -> float:
+        raise NotImplementedError
+
+    def __init__(self, model: mujoco.MjModel, nominal: mujoco.MjModel | None = None) -> None:
+        super().__init__(model)
+        joint = model.joint(self.joint)
+        self._qpos = int(joint.qposadr[0])
+        self._dof = int(joint.dofadr[0])
+        self._act = int(model.actuator(self.actuator).id)
+        inertia = self.inertia(nominal if nominal is not None else model)
+        self._ctrl_per_u = inertia / float(model.actuator_gear[self._act, 0])
+        self._force_per_d = inertia
+
+    def state_from(self, qpos, qvel) -> list[float]:
+        return [float(qpos[self._qpos]), float(qvel[self._dof])]
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        return np.column_stack([qpos[:, self._qpos], qvel[:, self._dof]])
+
+    def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
+        data.qpos[self._qpos] = x[0]
+        data.qvel[self._dof] = x[1]
+
+    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
+        data.ctrl[self._act] = self._ctrl_per_u * u[0]
+        data.qfrc_applied[self._dof] = self._force_per_d * d[0]
