@@ -7,8 +7,17 @@ both backends, where a numpy call on a scalar costs more than the whole law.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
-__all__ = ["boundary_layer", "odd_power", "real_power", "sat", "sign"]
+__all__ = [
+    "boundary_layer",
+    "odd_power",
+    "odd_power_function",
+    "real_power",
+    "real_power_function",
+    "sat",
+    "sign",
+]
 
 
 def sign(s: float) -> float:
@@ -68,3 +77,30 @@ def real_power(x: float, num: int, den: int, floor: float = 0.0) -> float:
     else:
         v = max(abs(x), floor) ** (num / den)
     return -v if (num % 2 == 1 and x < 0.0) else v
+
+
+def odd_power_function(p: int, q: int) -> Callable[[float], float]:
+    """:func:`odd_power` with ``p`` and ``q`` checked once: ``x -> odd_power(x, p, q)``, the
+    same value bit for bit, for a law that evaluates it every sample."""
+    odd_power(1.0, p, q)  # the checks
+    r, copysign = p / q, math.copysign
+    return lambda x: copysign(abs(x) ** r, x)
+
+
+def real_power_function(num: int, den: int, floor: float = 0.0) -> Callable[[float], float]:
+    """:func:`real_power` with its arguments bound: ``x -> real_power(x, num, den, floor)``,
+    the same value bit for bit."""
+    r, odd = num / den, num % 2 == 1
+    if num > 0:
+        if odd:
+            return lambda x: -(abs(x) ** r) if x < 0.0 else abs(x) ** r
+        return lambda x: abs(x) ** r
+
+    def negative(x: float) -> float:
+        if x == 0.0:
+            return 0.0
+        a = abs(x)
+        v = (a if a > floor else floor) ** r
+        return -v if (odd and x < 0.0) else v
+
+    return negative

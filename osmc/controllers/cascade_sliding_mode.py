@@ -103,6 +103,90 @@ class CascadeSlidingModeLaw:
         self.M_xi = float(design.M_xi)
         self.lam = float(design.lam)
         self.epsilon = float(design.epsilon)
+        # One or two controls: the same law unrolled, several times cheaper than the n x n
+        # list code and equal to it bit for bit (the same products summed in the same order).
+        self.fn = {1: self._scalar, 2: self._pair}.get(self.n, self.__call__)
+
+    def _scalar(self, x: Sequence[float]):
+        form = self.form
+        x1, x2, x4 = x[0], x[1], x[3]
+        f1 = form.f1(x)[0]
+        (J1,), (J2,), (J3,), (J4,) = form.jacobians(x)
+        e4 = J1[0] * x2 + J2[0] * f1 + J3[0] * x4
+        if self.case == 1:
+            c1, c2, c3 = self.c
+            s = c1 * x1 + c2 * x2 + c3 * f1 + e4
+            drift = c1 * x2 + c2 * f1 + c3 * e4 + form.e4_drift(x)[0]
+            J = J3[0]
+            e_sq = x1**2 + x2**2 + f1**2
+        else:
+            c1, c2 = self.c
+            s = c1 * x1 + c2 * x2 + f1
+            drift = c1 * x2 + c2 * f1 + e4 + J4[0] * form.f2(x)[0]
+            J = J4[0]
+            e_sq = x1**2 + x2**2
+        Jb = J * form.b(x)[0][0]
+        if Jb == 0.0:
+            raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
+        M = self.M_const
+        if self.M_E != 0.0:
+            M += self.M_E * math.sqrt(e_sq)
+        if self.M_xi != 0.0:
+            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
+        eps = self.epsilon
+        sw = boundary_layer(s, eps) if eps > 0.0 else sign(s)
+        u_eq = -drift / Jb
+        u_sw = -(M * sw + self.lam * s) / Jb
+        return (u_eq + u_sw,), (s,), (u_eq,), (u_sw,), M
+
+    def _pair(self, x: Sequence[float]):
+        form = self.form
+        x1a, x1b, x2a, x2b, x4a, x4b = x[0], x[1], x[2], x[3], x[6], x[7]
+        fa, fb = form.f1(x)
+        J1, J2, J3, J4 = form.jacobians(x)
+        e4a = (J1[0][0] * x2a + J2[0][0] * fa + J3[0][0] * x4a) + (
+            J1[0][1] * x2b + J2[0][1] * fb + J3[0][1] * x4b
+        )
+        e4b = (J1[1][0] * x2a + J2[1][0] * fa + J3[1][0] * x4a) + (
+            J1[1][1] * x2b + J2[1][1] * fb + J3[1][1] * x4b
+        )
+        if self.case == 1:
+            c1, c2, c3 = self.c
+            sa = c1 * x1a + c2 * x2a + c3 * fa + e4a
+            sb = c1 * x1b + c2 * x2b + c3 * fb + e4b
+            da, db = form.e4_drift(x)
+            drift_a = c1 * x2a + c2 * fa + c3 * e4a + da
+            drift_b = c1 * x2b + c2 * fb + c3 * e4b + db
+            J = J3
+            e_sq = (x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)
+        else:
+            c1, c2 = self.c
+            sa = c1 * x1a + c2 * x2a + fa
+            sb = c1 * x1b + c2 * x2b + fb
+            f2a, f2b = form.f2(x)
+            drift_a = c1 * x2a + c2 * fa + e4a + (J4[0][0] * f2a + J4[0][1] * f2b)
+            drift_b = c1 * x2b + c2 * fb + e4b + (J4[1][0] * f2a + J4[1][1] * f2b)
+            J = J4
+            e_sq = (x1a**2 + x2a**2) + (x1b**2 + x2b**2)
+        (b00, b01), (b10, b11) = form.b(x)
+        (j00, j01), (j10, j11) = J
+        jb = (
+            (j00 * b00 + j01 * b10, j00 * b01 + j01 * b11),
+            (j10 * b00 + j11 * b10, j10 * b01 + j11 * b11),
+        )
+        M = self.M_const
+        if self.M_E != 0.0:
+            M += self.M_E * math.sqrt(e_sq)
+        if self.M_xi != 0.0:
+            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
+        eps, lam = self.epsilon, self.lam
+        if eps > 0.0:
+            swa, swb = boundary_layer(sa, eps), boundary_layer(sb, eps)
+        else:
+            swa, swb = sign(sa), sign(sb)
+        u_eq = solve_small(jb, (-drift_a, -drift_b))
+        u_sw = solve_small(jb, (-(M * swa + lam * sa), -(M * swb + lam * sb)))
+        return (u_eq[0] + u_sw[0], u_eq[1] + u_sw[1]), (sa, sb), u_eq, u_sw, M
 
     def __call__(
         self, x: Sequence[float]
@@ -190,6 +274,6 @@ class CascadeSlidingModeControl(Controller):
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         del t
         xc = self.transformation.to_cascade(x)
-        u, s, u_eq, u_sw, M = self.law(xc)
+        u, s, u_eq, u_sw, M = self.law.fn(xc)
         plant_u = self.transformation.to_plant_input(x, xc, u)
         return tuple(plant_u), (*s, *u_eq, *u_sw, M, *u)

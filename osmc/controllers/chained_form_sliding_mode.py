@@ -25,7 +25,7 @@ from typing import Protocol
 
 from osmc.controllers.base import Controller
 from osmc.design.chained_form import ChainedFormSmcDesign
-from osmc.signals import odd_power, real_power, sign
+from osmc.signals import odd_power_function, real_power_function, sign
 
 __all__ = ["ChainedFormSlidingModeControl", "ChainedTransform", "InChainedCoordinates"]
 
@@ -57,6 +57,13 @@ class ChainedFormSlidingModeControl(Controller):
         self._eps = float(design.dead_zone)
         self._x4_floor = float(design.x4_floor)
         self._s1_floor = float(design.s1_floor)
+        # The four fractional powers of the law, checked and bound once (osmc.signals).
+        p1, q1, p2, q2 = self._p1, self._q1, self._p2, self._q2
+        self._x4_r1 = odd_power_function(p1, q1)  # x4^r1
+        self._s1_r2 = odd_power_function(p2, q2)  # s1^r2
+        self._x4_r1m1 = real_power_function(p1 - q1, q1, self._x4_floor)  # x4^(r1 - 1)
+        self._x4_r1m2 = real_power_function(p1 - 2 * q1, q1, self._x4_floor)  # x4^(r1 - 2)
+        self._s1_r2m1 = real_power_function(p2 - q2, q2, self._s1_floor)  # s1^(r2 - 1)
         self.reset((1.0, 0.0, 0.0, 0.0), 0.0)
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
@@ -90,14 +97,13 @@ class ChainedFormSlidingModeControl(Controller):
         sigma = -1.0 if u1 < 0.0 else 1.0
 
         c1, c2, r1, r2 = self._c1, self._c2, self._r1, self._r2
-        p1, q1, p2, q2 = self._p1, self._q1, self._p2, self._q2
-        x4_r1m1 = real_power(x4, p1 - q1, q1, self._x4_floor)  # x4^(r1 - 1)
-        s1 = x3 + sigma * c1 * odd_power(x4, p1, q1)
+        x4_r1m1 = self._x4_r1m1(x4)  # x4^(r1 - 1)
+        s1 = x3 + sigma * c1 * self._x4_r1(x4)
         ds1 = sigma * x2 + c1 * r1 * x4_r1m1 * x3
-        s2 = ds1 + c2 * odd_power(s1, p2, q2)
+        s2 = ds1 + c2 * self._s1_r2(s1)
         if active:
-            x4_r1m2 = real_power(x4, p1 - 2 * q1, q1, self._x4_floor)  # x4^(r1 - 2)
-            s1_r2m1 = real_power(s1, p2 - q2, q2, self._s1_floor)  # s1^(r2 - 1)
+            x4_r1m2 = self._x4_r1m2(x4)  # x4^(r1 - 2)
+            s1_r2m1 = self._s1_r2m1(s1)  # s1^(r2 - 1)
             u2_eq = (
                 -c1 * r1 * ((r1 - 1.0) * x4_r1m2 * x3 * x3 + x4_r1m1 * x2)
                 - sigma * c2 * r2 * s1_r2m1 * ds1

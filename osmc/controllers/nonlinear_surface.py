@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from osmc.compiled import function
 from osmc.controllers.sliding_mode import SlidingModeControl
 from osmc.design.clf import ClfDesign, sontag_formula
 from osmc.design.hjb_series import HjbSeriesDesign
@@ -38,20 +39,13 @@ __all__ = [
 ]
 
 
-class _Fbar:
-    """fbar(z) = f(x) + C_hat z with Python floats."""
-
-    def __init__(self, problem: NonlinearOsmcProblem) -> None:
-        self.drift = problem.plant.drift
-        self.n = problem.n
-        self.c_hat = tuple(float(v) for v in problem.C_hat[0])
-
-    def __call__(self, x: Sequence[float], phi: float) -> float:
-        n = self.n
-        acc = self.c_hat[n] * phi
-        for i in range(n):
-            acc += self.c_hat[i] * x[i]
-        return self.drift(x) + acc
+def _fbar(problem: NonlinearOsmcProblem):
+    """(x, phi) -> fbar(z) = f(x) + C_hat z, one compiled expression (osmc.compiled) with the
+    terms in the order c_hat[n] phi + c_hat[0] x1 + ... + c_hat[n-1] xn, then f(x) +."""
+    n = problem.n
+    c_hat = [float(v) for v in problem.C_hat[0]]
+    acc = " + ".join([f"{c_hat[n]!r} * phi", *(f"{c_hat[i]!r} * x[{i}]" for i in range(n))])
+    return function("x, phi", f"f(x) + ({acc})", "<fbar>", f=problem.plant.drift)
 
 
 class ChainSurfaceDrift:
@@ -60,12 +54,11 @@ class ChainSurfaceDrift:
     def __init__(self, problem: NonlinearOsmcProblem) -> None:
         self.drift = problem.plant.drift
         self.c = tuple(float(v) for v in problem.c[:-1])
+        terms = "".join(f" + {ci!r} * x[{i + 1}]" for i, ci in enumerate(self.c))
+        self.fn = function("x", f"f(x){terms}", "<chain drift>", f=self.drift)
 
     def __call__(self, x: Sequence[float]) -> float:
-        acc = self.drift(x)
-        for i, ci in enumerate(self.c):
-            acc += ci * x[i + 1]
-        return acc
+        return self.fn(x)
 
 
 class HjbSeriesSurfaceRate:
@@ -74,13 +67,14 @@ class HjbSeriesSurfaceRate:
     def __init__(self, design: HjbSeriesDesign) -> None:
         if design.problem is None:
             raise ValueError("the HJB design must come from osmc_hjb_series (it needs fbar)")
-        self.fbar = _Fbar(design.problem)
+        self.fbar = _fbar(design.problem)
         self.half_b_grad = design.B_grad.scale(0.5).compile()
         self.order = design.order
+        fbar, grad = self.fbar, self.half_b_grad.fn
+        self.fn = lambda t, x, phi: -fbar(x, phi) - grad((*x, phi))
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        z = (*x, phi)
-        return -self.fbar(x, phi) - self.half_b_grad(z)
+        return self.fn(t, x, phi)
 
 
 class SontagSurfaceRate:
@@ -90,7 +84,7 @@ class SontagSurfaceRate:
         if design.problem is None:
             raise ValueError("the CLF design must come from osmc_clf (it needs fbar and Q)")
         problem = design.problem
-        self.fbar = _Fbar(problem)
+        self.fbar = _fbar(problem)
         self.n = problem.n
         # a = 2 z'Pcal A z = z' S z with S = Pcal A + A' Pcal; b = 2 z' Pcal B = g . z.
         S = design.P_cal @ design.A + design.A.T @ design.P_cal
@@ -98,18 +92,26 @@ class SontagSurfaceRate:
         self.S = tuple(tuple(float(v) for v in row) for row in S)
         self.g = tuple(float(v) for v in g)
         self.Q = tuple(tuple(float(v) for v in row) for row in problem.Q)
+        # z = (*x, phi); a = sum_i z_i (S_i . z), b = g . z, L = sum_i x_i (Q_i . x), summed
+        # in that order (one compiled expression each, osmc.compiled).
+        z = [f"x[{i}]" for i in range(self.n)] + ["phi"]
+
+        def quadratic(rows, names) -> str:
+            inner = (
+                " + ".join(f"{v!r} * {nj}" for v, nj in zip(row, names, strict=True))
+                for row in rows
+            )
+            return " + ".join(f"{ni} * ({e})" for ni, e in zip(names, inner, strict=True))
+
+        b = " + ".join(f"{gi!r} * {zi}" for gi, zi in zip(self.g, z, strict=True))
+        source = (
+            f"sontag({quadratic(self.S, z)}, {b}, "
+            f"({quadratic(self.Q, z[:-1])}) + (f_ := fb(x, phi)) * f_)"
+        )
+        self.fn = function("t, x, phi", source, "<sontag>", sontag=sontag_formula, fb=self.fbar)
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        z = (*x, phi)
-        a = 0.0
-        for Si, zi in zip(self.S, z, strict=True):
-            a += zi * sum(s * zj for s, zj in zip(Si, z, strict=True))
-        b = sum(gi * zi for gi, zi in zip(self.g, z, strict=True))
-        L = 0.0
-        for Qi, xi in zip(self.Q, x, strict=True):
-            L += xi * sum(q * xj for q, xj in zip(Qi, x, strict=True))
-        fb = self.fbar(x, phi)
-        return sontag_formula(a, b, L + fb * fb)
+        return self.fn(t, x, phi)
 
 
 class SdreSurfaceRate:
@@ -130,7 +132,7 @@ class SdreSurfaceRate:
             raise ValueError(f"the closed form needs n = 2 states, got n = {design.n}")
         self.design = design
         self.solver = solver
-        self.fbar = _Fbar(design.problem)
+        self.fbar = _fbar(design.problem)
         self.factor = design.problem.plant.drift_factor
         Q = design.Q
         self.q = (float(Q[0, 0]), float(Q[0, 1]), float(Q[1, 1])) if design.n == 2 else None

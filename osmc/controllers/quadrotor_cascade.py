@@ -111,10 +111,15 @@ class QuadrotorCascadeControl(Controller):
         (u1,), thrust_diag = self.thrust(t, x)
         (u4,), yaw_diag = self.yaw(t, self._yaw_state(x))
         xc = to_cascade(x, u1)
-        (u2, u3), s, u_eq, u_sw, M = self.cascade(xc)
+        (u2, u3), s, u_eq, u_sw, M = self.cascade.fn(xc)
         u = (u1, u2, u3, u4)
-        W = self._unmix
-        forces = tuple(W[i][0] * u1 + W[i][1] * u2 + W[i][2] * u3 + W[i][3] * u4 for i in range(4))
+        w1, w2, w3, w4 = self._unmix
+        forces = (
+            w1[0] * u1 + w1[1] * u2 + w1[2] * u3 + w1[3] * u4,
+            w2[0] * u1 + w2[1] * u2 + w2[2] * u3 + w2[3] * u4,
+            w3[0] * u1 + w3[1] * u2 + w3[2] * u3 + w3[3] * u4,
+            w4[0] * u1 + w4[1] * u2 + w4[2] * u3 + w4[3] * u4,
+        )
         # SlidingModeControl diagnostics: (s, phi, phi_dot, u_eq, u_sw); u_sw holds -k s too.
         yaw_out = (yaw_diag[0], yaw_diag[3], yaw_diag[4])
         return u, (*thrust_diag, *yaw_out, *xc[:4], *s, *u_eq, *u_sw, M, *forces)

@@ -25,22 +25,23 @@ continuous phi is O(control_dt).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from operator import mul
 
+from osmc.compiled import dot_source, fast, function, linear_function
 from osmc.controllers.base import Controller
-from osmc.signals import boundary_layer, sign
 
 __all__ = ["LinearForm", "LinearSurfaceRate", "SlidingModeControl"]
 
 
 class LinearForm:
-    """x -> c . x with the coefficients held as Python floats (C A x of a linear plant)."""
+    """x -> c . x with the coefficients held as Python floats (C A x of a linear plant);
+    ``fn`` is the same map as one compiled expression (see :mod:`osmc.compiled`)."""
 
     def __init__(self, c: Sequence[float]) -> None:
         self.c = tuple(float(v) for v in c)
+        self.fn = linear_function(self.c)
 
     def __call__(self, x: Sequence[float]) -> float:
-        return sum(map(mul, self.c, x))
+        return self.fn(x)
 
 
 class LinearSurfaceRate:
@@ -49,9 +50,10 @@ class LinearSurfaceRate:
     def __init__(self, k: Sequence[float]) -> None:
         k = tuple(float(v) for v in k)
         self.kx, self.kphi = k[:-1], k[-1]
+        self.fn = function("t, x, phi", f"{dot_source(self.kx)} + {self.kphi!r} * phi")
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        return sum(map(mul, self.kx, x)) + self.kphi * phi
+        return self.fn(t, x, phi)
 
 
 class SlidingModeControl(Controller):
@@ -98,6 +100,10 @@ class SlidingModeControl(Controller):
         self.M = float(M)
         self.epsilon = float(epsilon)
         self.surface_rate = surface_rate
+        # Hot path: plain functions (osmc.compiled), bound once.
+        self._cx = linear_function(self.C)
+        self._drift = fast(drift)
+        self._rate = fast(surface_rate) if surface_rate is not None else None
         self.input_names = (input_name,)
         self.phi = 0.0
         self._t_prev = 0.0
@@ -106,21 +112,29 @@ class SlidingModeControl(Controller):
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != len(self.C):
             raise ValueError(f"x0 must have length {len(self.C)}, got {len(x0)}")
-        cx = sum(map(mul, self.C, x0))
+        cx = self._cx(x0)
         self.phi = -cx if self.surface_rate is not None else 0.0
         self._t_prev = float(t0)
         self._v_prev = 0.0
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        if self.surface_rate is not None:
-            self.phi += (t - self._t_prev) * self._v_prev
-            v = self.surface_rate(t, x, self.phi)
+        rate = self._rate
+        if rate is not None:
+            phi = self.phi = self.phi + (t - self._t_prev) * self._v_prev
+            v = rate(t, x, phi)
         else:
+            phi = self.phi
             v = 0.0
         self._t_prev = t
         self._v_prev = v
-        s = sum(map(mul, self.C, x)) + self.phi
-        sw = boundary_layer(s, self.epsilon) if self.epsilon > 0.0 else sign(s)
-        u_eq = -self.inv_CB * (self.drift(x) + v)
-        u_sw = -self.inv_CB * (self.M * sw + self.linear_gain * s)
-        return (u_eq + u_sw,), (s, self.phi, v, u_eq, u_sw)
+        s = self._cx(x) + phi
+        eps = self.epsilon
+        if eps > 0.0:  # sigma_eps(s) = sat(s / eps), inlined (boundary_layer)
+            sw = s / eps
+            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
+        else:
+            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)  # sign(s), inlined
+        inv_cb = self.inv_CB
+        u_eq = -inv_cb * (self._drift(x) + v)
+        u_sw = -inv_cb * (self.M * sw + self.linear_gain * s)
+        return (u_eq + u_sw,), (s, phi, v, u_eq, u_sw)

@@ -239,7 +239,7 @@ class CompiledPolynomial:
                 factors.extend([f"x[{i}]"] * int(k))
             parts.append("*".join(factors))
         self.source = " + ".join(parts) if parts else "0.0"
-        self._fn = eval(compile(f"lambda x: {self.source}", "<polynomial>", "eval"), {}, {})
+        self.fn = eval(compile(f"lambda x: {self.source}", "<polynomial>", "eval"), {}, {})
 
     def __call__(self, x: Sequence[float]) -> float:
-        return self._fn(x)
+        return self.fn(x)

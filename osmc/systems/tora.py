@@ -127,7 +127,7 @@ class ToraPlant(ContinuousPlant):
 # ---------------------------------------------------------------------- 5.18 and inverse
 def to_cascade(z: Sequence[float], eps: float) -> tuple[float, float, float, float]:
     """(z1, z2, theta1, theta2) -> (x1, x2, x3, x4) of eq. 5.18."""
-    z1, z2, th, om = (float(v) for v in z)
+    z1, z2, th, om = z
     return (z1 + eps * math.sin(th), z2 + eps * om * math.cos(th), th, om)
 
 

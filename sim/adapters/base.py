@@ -10,6 +10,9 @@ maps:
   ``state(set_state(x)) == x``, tested per adapter);
 - ``apply(data, u, d)``: once per control period, the reduced control -> ``ctrl`` and the
   disturbance (reduced-model units) -> ``qfrc_applied`` (a generalised force);
+  ``writer(data)`` returns the same map as a one-argument-pair function bound to ``data``
+  (the backend's hot loop calls it; adapters override it with the views of ``data`` cached,
+  since every ``data.ctrl`` attribute lookup builds a new numpy view, ~0.2 us);
 - ``before_step(data)``: only where ``has_step_forces`` is true, called before every
   physics step for forces that depend on the state within a control period (tire forces,
   aerodynamic drag not expressible as MuJoCo damping);
@@ -25,7 +28,8 @@ the world frame).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import mujoco
@@ -63,6 +67,10 @@ class Adapter:
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
         raise NotImplementedError
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        """``apply`` bound to ``data``: ``write(u, d)`` (the same effect, cheaper per call)."""
+        return functools.partial(self.apply, data)
 
     def before_step(self, data: mujoco.MjData) -> None:
         """State-dependent forces within a control period (only if ``has_step_forces``)."""

@@ -8,7 +8,7 @@ body really does accelerate less).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -53,5 +53,19 @@ class OneJointAdapter(Adapter):
         data.qvel[self._dof] = x[1]
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        data.ctrl[self._act] = self._ctrl_per_u * u[0]
-        data.qfrc_applied[self._dof] = self._force_per_d * d[0]
+        self.writer(data)(u, d)
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        ctrl, qfrc = data.ctrl, data.qfrc_applied
+        act, dof, ctrl_per_u, force_per_d = (
+            self._act,
+            self._dof,
+            self._ctrl_per_u,
+            self._force_per_d,
+        )
+
+        def write(u: Sequence[float], d: Sequence[float]) -> None:
+            ctrl[act] = ctrl_per_u * u[0]
+            qfrc[dof] = force_per_d * d[0]
+
+        return write

@@ -33,7 +33,7 @@ Conventions (MuJoCo's free joint; see also :mod:`osmc.systems.quadrotor_rigid_bo
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import mujoco
 
@@ -221,11 +221,9 @@ class QuadrotorAdapter(Adapter):
     def state_from(self, qpos, qvel) -> list[float]:
         q, v = self._q, self._v
         theta, psi, phi = euler_from_quaternion(
-            (float(qpos[q + 3]), float(qpos[q + 4]), float(qpos[q + 5]), float(qpos[q + 6]))
+            (qpos[q + 3], qpos[q + 4], qpos[q + 5], qpos[q + 6])
         )
-        rates = body_rates_to_euler_rates(
-            theta, psi, float(qvel[v + 3]), float(qvel[v + 4]), float(qvel[v + 5])
-        )
+        rates = body_rates_to_euler_rates(theta, psi, qvel[v + 3], qvel[v + 4], qvel[v + 5])
         return [
             float(qpos[q]),
             float(qpos[q + 1]),
@@ -261,9 +259,29 @@ class QuadrotorAdapter(Adapter):
         return tuple(W[i][0] * u1 + W[i][1] * u2 + W[i][2] * u3 + W[i][3] * u4 for i in range(4))
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        forces = self.rotor_forces(u)
-        for a, per_n, F in zip(self._act, self._ctrl_per_newton, forces, strict=True):
-            data.ctrl[a] = per_n * F
-        v, qfrc = self._v, data.qfrc_applied
-        for i, (gain, j) in enumerate(zip(self._dist_gain, self._dist_index, strict=True)):
-            qfrc[v + i] = gain * d[j]
+        self.writer(data)(u, d)
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        ctrl, qfrc = data.ctrl, data.qfrc_applied
+        (a1, a2, a3, a4), (k1, k2, k3, k4) = self._act, self._ctrl_per_newton
+        unmix = self._unmix
+        v = self._v
+        dofs = tuple(
+            (v + i, gain, j)
+            for i, (gain, j) in enumerate(zip(self._dist_gain, self._dist_index, strict=True))
+        )
+
+        def write(u: Sequence[float], d: Sequence[float]) -> None:
+            u1, u2, u3, u4 = u
+            w1, w2, w3, w4 = unmix
+            ctrl[a1] = k1 * (w1[0] * u1 + w1[1] * u2 + w1[2] * u3 + w1[3] * u4)
+            ctrl[a2] = k2 * (w2[0] * u1 + w2[1] * u2 + w2[2] * u3 + w2[3] * u4)
+            ctrl[a3] = k3 * (w3[0] * u1 + w3[1] * u2 + w3[2] * u3 + w3[3] * u4)
+            ctrl[a4] = k4 * (w4[0] * u1 + w4[1] * u2 + w4[2] * u3 + w4[3] * u4)
+            if any(d):
+                for dof, gain, j in dofs:
+                    qfrc[dof] = gain * d[j]
+            else:  # no disturbance (the common case): one slice write
+                qfrc[v : v + 6] = 0.0
+
+        return write

@@ -4,7 +4,7 @@ At each control instant t_k the adapter reads the reduced state from MjData, the
 returns u_k, the disturbance d_k is sampled, the adapter writes ``ctrl`` and
 ``qfrc_applied``, and MuJoCo takes ``control_dt / timestep`` physics steps with both held
 (a control period that is not a whole multiple of the timestep is an error, not a
-rounding). Every physics step's qpos, qvel and ctrl go into preallocated arrays; the
+rounding). Every physics step's qpos and qvel, and every period's ctrl, are recorded; the
 reduced states, the applied (ctrlrange-clamped) controls and the rollout are assembled from
 them after the loop.
 
@@ -34,9 +34,6 @@ FATAL_WARNINGS = tuple(
     int(mujoco.mjtWarning.__members__[name])
     for name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS", "mjWARN_BADCTRL")
 )
-
-
-_QPOS_QVEL = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
 
 
 def simulate(
@@ -86,10 +83,11 @@ def simulate(
     n_phys = n_ctrl * n_sub
     n_u, n_d, n_g = len(input_names), len(disturbance_names), len(controller.diagnostic_names)
     nq, nv = model.nq, model.nv
-    # One mj_getState row (qpos, qvel) per physics step; the rest once per control period,
-    # into lists (cheaper per step than numpy row writes).
-    spec = _QPOS_QVEL
-    buf = np.empty((n_phys + 1, mujoco.mj_stateSize(model, spec)))
+    # Recording into Python lists (a ``tolist`` of MjData's qpos/qvel views and an append
+    # cost ~0.3 us a step, against ~1.1 us for an mj_getState row); arrays are made once, in
+    # ``finish``. qpos/qvel: one row per physics step (N+1); the rest once per control period.
+    q_rec: list[list[float]] = []
+    v_rec: list[list[float]] = []
     u_rec: list[Sequence[float]] = []
     d_rec: list[Sequence[float]] = []
     g_rec: list[Sequence[float]] = []
@@ -107,26 +105,31 @@ def simulate(
     data.time = t0
     adapter.set_state(data, x0.tolist())
     mujoco.mj_forward(model, data)
-    mujoco.mj_getState(model, data, buf[0], spec)
     w_qacc, w_qvel, w_qpos, w_ctrl = (data.warning[i] for i in FATAL_WARNINGS)
     warned0 = w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number
-    # Adapters that only define state_from read cached views (no MjData attribute lookups).
-    fast_state = type(adapter).state is Adapter.state
     qpos_view, qvel_view, ctrl_view = data.qpos, data.qvel, data.ctrl
+    q_last, v_last = qpos_view.tolist(), qvel_view.tolist()
+    q_rec.append(q_last)
+    v_rec.append(v_last)
     state_from = adapter.state_from
-    controller.reset(adapter.state(data), t0)
+    write = adapter.writer(data)
+    controller.reset(state_from(q_last, v_last), t0)
 
     def finish(n_done_phys: int, status: Status, message: str) -> Rollout:
         k_done = -(-n_done_phys // n_sub)  # control periods touched
         idx = np.arange(n_done_phys) // n_sub
-        qp, qv = buf[: n_done_phys + 1, :nq], buf[: n_done_phys + 1, nq : nq + nv]
+        qp = np.array(q_rec[: n_done_phys + 1], dtype=float).reshape(n_done_phys + 1, nq)
+        qv = np.array(v_rec[: n_done_phys + 1], dtype=float).reshape(n_done_phys + 1, nv)
         lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
         limited = model.actuator_ctrllimited.astype(bool)
-        applied = np.array(c_rec[:k_done], dtype=float).reshape(k_done, model.nu)[idx]
+        applied = np.array(c_rec[:k_done], dtype=float).reshape(k_done, model.nu)
+        if n_sub > 1:
+            applied = applied[idx]
         applied[:, limited] = np.clip(applied[:, limited], lo[limited], hi[limited])
 
         def per_period(rows: list, width: int) -> np.ndarray:
-            return np.array(rows[:k_done], dtype=float).reshape(k_done, width)[idx]
+            out = np.array(rows[:k_done], dtype=float).reshape(k_done, width)
+            return out[idx] if n_sub > 1 else out
 
         return Rollout(
             t=t0 + timestep * np.arange(n_done_phys + 1),
@@ -142,21 +145,26 @@ def simulate(
             message=message,
             metadata=meta,
             channels={
-                "qpos": qp.copy(),
-                "qvel": qv.copy(),
+                "qpos": qp,
+                "qvel": qv,
                 "ctrl_applied": applied,
                 "control_index": idx.astype(float),
             },
         )
 
     step_forces = adapter.has_step_forces
-    step, get_state = mujoco.mj_step, mujoco.mj_getState
-    rows = list(buf)  # row views made once, not per step
+    before_step = adapter.before_step
+    step = mujoco.mj_step
+    q_append, v_append = q_rec.append, v_rec.append
+    u_append, d_append, g_append, c_append = u_rec.append, d_rec.append, g_rec.append, c_rec.append
+    q_tolist, v_tolist, c_tolist = qpos_view.tolist, qvel_view.tolist, ctrl_view.tolist
+    substeps = range(n_sub)
+    simple = n_sub == 1 and not step_forces
     i = 0
     try:
         for k in range(n_ctrl):
             tk = t0 + k * control_dt
-            x = state_from(qpos_view, qvel_view) if fast_state else adapter.state(data)
+            x = state_from(q_last, v_last)
             if domain_violation is not None:
                 why = domain_violation(x)
                 if why is not None:
@@ -170,22 +178,26 @@ def simulate(
             except Exception as exc:
                 why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
                 raise RolloutError(why, finish(i, Status.FAILED, why), tk, np.array(x)) from exc
-            u_rec.append(u)
-            d_rec.append(d)
-            g_rec.append(diag)
-            adapter.apply(data, u, d)
-            c_rec.append(ctrl_view.tolist())
-            if n_sub == 1 and not step_forces:
+            u_append(u)
+            d_append(d)
+            g_append(diag)
+            write(u, d)
+            c_append(c_tolist())
+            if simple:
                 step(model, data)
+                q_last, v_last = q_tolist(), v_tolist()
+                q_append(q_last)
+                v_append(v_last)
                 i += 1
-                get_state(model, data, rows[i], spec)
             else:
-                for _ in range(n_sub):
+                for _ in substeps:
                     if step_forces:
-                        adapter.before_step(data)
+                        before_step(data)
                     step(model, data)
+                    q_last, v_last = q_tolist(), v_tolist()
+                    q_append(q_last)
+                    v_append(v_last)
                     i += 1
-                    get_state(model, data, rows[i], spec)
             # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
             # ctrl) and counts a warning: the counters are the complete divergence test.
             if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
@@ -196,11 +208,11 @@ def simulate(
                 # Keep only the control periods before the failing one.
                 raise RolloutError(why, finish(k * n_sub, Status.DIVERGED, why), tk, np.array(x))
     except KeyboardInterrupt:
-        done = (i // n_sub) * n_sub  # whole control periods only
+        done = (min(i, len(q_rec) - 1) // n_sub) * n_sub  # whole control periods only
         why = f"interrupted at t={t0 + done * timestep:.6g} s"
-        x_last = adapter.states_from(buf[done : done + 1, :nq], buf[done : done + 1, nq : nq + nv])
+        x_last = state_from(q_rec[done], v_rec[done])
         raise RolloutError(
-            why, finish(done, Status.INTERRUPTED, why), t0 + done * timestep, x_last[0]
+            why, finish(done, Status.INTERRUPTED, why), t0 + done * timestep, np.array(x_last)
         ) from None
     return finish(n_phys, Status.COMPLETED, "")
 

@@ -1,0 +1,44 @@
+"""Plain-float functions generated once from design results, for the per-step hot path.
+
+A control law runs once per control period on both backends; in CPython a call through an
+object's ``__call__`` costs several times a plain function call, and ``sum(map(mul, c, x))``
+on two floats costs about three times the unrolled ``c0 * x[0] + c1 * x[1]``. The helpers
+here turn coefficient tuples into one compiled expression each (coefficients written with
+``repr``, so every float is exact and the terms are summed in order: the result is bit for
+bit the loop it replaces).
+
+Hot-path protocol: an object used inside a law (a surface rate, a drift) may expose ``fn``,
+a plain function with the same signature as its ``__call__``; laws call ``fast(obj)``, which
+returns ``obj.fn`` when there is one and ``obj`` otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = ["dot_source", "fast", "function", "linear_function"]
+
+
+def fast(obj: Callable[..., Any]) -> Callable[..., Any]:
+    """``obj.fn`` when ``obj`` offers a plain-function twin of its call, else ``obj``."""
+    return getattr(obj, "fn", obj)
+
+
+def function(args: str, expression: str, name: str = "<compiled>", **bound: Any):
+    """``lambda <args>: <expression>`` compiled once; ``bound`` names are its globals (other
+    functions it calls, e.g. ``sin=math.sin``)."""
+    code = compile(f"lambda {args}: {expression}", name, "eval")
+    return eval(code, dict(bound), {})
+
+
+def dot_source(c: Sequence[float], var: str = "x", offset: int = 0) -> str:
+    """Source of c . var[offset:], unrolled, left to right (``0.0`` for no terms)."""
+    terms = [f"{float(v)!r} * {var}[{offset + i}]" for i, v in enumerate(c)]
+    return " + ".join(terms) if terms else "0.0"
+
+
+def linear_function(c: Sequence[float]) -> Callable[[Sequence[float]], float]:
+    """x -> c . x as one compiled expression (every coefficient kept, zeros included, so the
+    value equals ``sum(map(mul, c, x))`` bit for bit)."""
+    return function("x", dot_source(c), "<linear>")
