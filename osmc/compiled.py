@@ -14,7 +14,9 @@ returns ``obj.fn`` when there is one and ``obj`` otherwise.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
+from types import CodeType
 from typing import Any
 
 __all__ = ["dot_source", "fast", "function", "linear_function"]
@@ -25,11 +27,16 @@ def fast(obj: Callable[..., Any]) -> Callable[..., Any]:
     return getattr(obj, "fn", obj)
 
 
+@functools.lru_cache(maxsize=1024)
+def _code(source: str, name: str) -> CodeType:
+    # Controllers are rebuilt for every run from the same design: compile each source once.
+    return compile(source, name, "eval")
+
+
 def function(args: str, expression: str, name: str = "<compiled>", **bound: Any):
     """``lambda <args>: <expression>`` compiled once; ``bound`` names are its globals (other
     functions it calls, e.g. ``sin=math.sin``)."""
-    code = compile(f"lambda {args}: {expression}", name, "eval")
-    return eval(code, dict(bound), {})
+    return eval(_code(f"lambda {args}: {expression}", name), dict(bound), {})
 
 
 def dot_source(c: Sequence[float], var: str = "x", offset: int = 0) -> str:

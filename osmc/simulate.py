@@ -30,7 +30,7 @@ import scipy.linalg
 
 from osmc.controllers.base import Controller, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
-from osmc.rollout import Rollout, RolloutError, Status
+from osmc.rollout import Rollout, RolloutError, Status, stack_rows
 from osmc.systems.base import ContinuousPlant, DiscretePlant, LinearPlant, check_vector
 
 __all__ = ["METHODS", "simulate", "whole_multiple", "zoh_matrices"]
@@ -78,11 +78,13 @@ def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
     # Classical RK4 in plain floats: f gets lists and may return a list or an array (an
     # array is converted once per stage); for the small plants here this is several times
     # cheaper than numpy vector arithmetic on 2- to 12-element arrays.
+    # A plant with ``rates`` (plain floats, checked for its length on the first call) is
+    # called directly; one with only ``f`` through a wrapper that converts its array.
     f = plant.f
     hh, h6 = 0.5 * h, h / 6.0
     n = plant.n_states
 
-    def rates(t: float, x: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+    def checked(t: float, x: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
         k = f(t, x, u, d)
         k = k.tolist() if isinstance(k, np.ndarray) else list(k)
         if len(k) != n:  # e.g. sequence arithmetic on lists (u + d concatenates)
@@ -92,17 +94,25 @@ def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
             )
         return k
 
+    direct = type(plant).rates is not ContinuousPlant.rates
+    rates = plant.rates if direct else checked
+    first = [direct]
+
     def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
         x = xl
+        if first[0]:
+            first[0] = False
+            if len(plant.rates(t, x, u, d)) != n:
+                raise ValueError(f"{type(plant).__name__}.rates must return {n} rates")
         for i in range(substeps):
             ti = t + i * h
             k1 = rates(ti, x, u, d)
-            k2 = rates(ti + hh, [a + hh * b for a, b in zip(x, k1, strict=True)], u, d)
-            k3 = rates(ti + hh, [a + hh * b for a, b in zip(x, k2, strict=True)], u, d)
-            k4 = rates(ti + h, [a + h * b for a, b in zip(x, k3, strict=True)], u, d)
+            k2 = rates(ti + hh, [a + hh * b for a, b in zip(x, k1)], u, d)
+            k3 = rates(ti + hh, [a + hh * b for a, b in zip(x, k2)], u, d)
+            k4 = rates(ti + h, [a + h * b for a, b in zip(x, k3)], u, d)
             x = [
                 a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
+                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)
             ]
         return x
 
@@ -242,7 +252,7 @@ def simulate(
             used_method, used_dt = "scipy", control_dt
             advance = _scipy_stepper(plant, control_dt, rtol, atol)
 
-    n_diag, n_u = len(controller.diagnostic_names), plant.n_inputs
+    n_diag, n_u, n_x = len(controller.diagnostic_names), plant.n_inputs, plant.n_states
     t_rec = (t0 + control_dt * np.arange(n_steps + 1)).tolist()
     meta = {
         "backend": "analytic",
@@ -264,10 +274,10 @@ def simulate(
         # Samples 0..k of x; intervals 0..k-1 of u, d and the diagnostics.
         return Rollout(
             t=t_rec[: k + 1],
-            x=x_rec[: k + 1],
-            u=np.array(u_rec[:k], dtype=float).reshape(k, n_u),
-            d=np.array(d_rec[:k], dtype=float).reshape(k, plant.n_disturbances),
-            diagnostics=np.array(g_rec[:k], dtype=float).reshape(k, n_diag),
+            x=stack_rows(x_rec[: k + 1], n_x),
+            u=stack_rows(u_rec[:k], n_u),
+            d=stack_rows(d_rec[:k], plant.n_disturbances),
+            diagnostics=stack_rows(g_rec[:k], n_diag),
             state_names=plant.state_names,
             input_names=plant.input_names,
             disturbance_names=plant.disturbance_names,

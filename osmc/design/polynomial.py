@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from osmc.compiled import function
+
 __all__ = ["CompiledPolynomial", "Polynomial", "monomials"]
 
 Exponent = tuple[int, ...]
@@ -239,7 +241,7 @@ class CompiledPolynomial:
                 factors.extend([f"x[{i}]"] * int(k))
             parts.append("*".join(factors))
         self.source = " + ".join(parts) if parts else "0.0"
-        self.fn = eval(compile(f"lambda x: {self.source}", "<polynomial>", "eval"), {}, {})
+        self.fn = function("x", self.source, "<polynomial>")
 
     def __call__(self, x: Sequence[float]) -> float:
         return self.fn(x)

@@ -129,9 +129,7 @@ def judge_figure(read_off: float, ours: float, *, abs_tol: float) -> bool:
     return abs(float(ours) - float(read_off)) <= abs_tol
 
 
-def judge_interval(
-    ours: float, lo: float, hi: float, *, fail_status: str = "mismatch"
-) -> str:
+def judge_interval(ours: float, lo: float, hi: float, *, fail_status: str = "mismatch") -> str:
     """The status of a figure reading: ``figure-only`` when ``lo <= ours <= hi`` (the
     interval the figure implies, which the entry's reason must state), else
     ``fail_status`` (``mismatch``, or ``thesis-error`` where the reason gives evidence)."""

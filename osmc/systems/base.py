@@ -65,10 +65,21 @@ class _PlantNames:
 
 
 class ContinuousPlant(_PlantNames):
-    """x' = f(t, x, u, d)."""
+    """x' = f(t, x, u, d).
+
+    A plant implements either ``rates`` (x' as a tuple of Python floats from sequences of
+    floats: the model written once for the hot path, which the RK4 integrator calls
+    directly) or ``f`` (numpy in, numpy out). Where ``rates`` is implemented, ``f`` is
+    ``np.array(rates(...))``.
+    """
+
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
+        raise NotImplementedError
 
     def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+        if type(self).rates is ContinuousPlant.rates:
+            raise NotImplementedError(f"{type(self).__name__} implements neither f nor rates")
+        return np.array(self.rates(t, x, u, d), dtype=float)
 
 
 class DiscretePlant(_PlantNames):

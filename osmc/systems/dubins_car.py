@@ -82,17 +82,15 @@ class DubinsCar(ContinuousPlant):
     input_names = ("v1", "v2")
     disturbance_names = ("d_v1", "d_v2")
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         theta, phi = x[2], x[3]
         v1 = u[0] + d[0]
         v2 = u[1] + d[1]
-        return np.array(
-            [
-                v1 * math.cos(theta),
-                v1 * math.sin(theta),
-                v1 * math.tan(phi) / self.parameters.wheelbase,
-                v2,
-            ]
+        return (
+            v1 * math.cos(theta),
+            v1 * math.sin(theta),
+            v1 * math.tan(phi) / self.parameters.wheelbase,
+            v2,
         )
 
     def domain_violation(self, x: np.ndarray) -> str | None:

@@ -117,9 +117,9 @@ class InvertedPendulum(ContinuousPlant):
         """B = [0, 1] (u and xi enter the second equation only)."""
         return np.array([0.0, 1.0])
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         x2 = float(x[1])
-        return np.array([x2, self._a * math.sin(x[0]) - self._b * x2 + float(u[0] + d[0])])
+        return (x2, self._a * math.sin(x[0]) - self._b * x2 + float(u[0] + d[0]))
 
     def linearization(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of the linearisation at the upright equilibrium x = 0."""

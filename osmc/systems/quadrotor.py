@@ -265,27 +265,25 @@ class Quadrotor(ContinuousPlant):
     input_names = ("u1", "u2", "u3", "u4")
     disturbance_names = ("d_x", "d_y", "d_z", "d_theta", "d_psi", "d_phi")
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         p = self.params
-        _, _, _, theta, psi, phi, vx, vy, vz, wt, wp, wf = (float(v) for v in x)
-        u1, u2, u3, u4 = (float(v) for v in u)
+        _, _, _, theta, psi, phi, vx, vy, vz, wt, wp, wf = x
+        u1, u2, u3, u4 = u
         ax, ay, az = thrust_direction(phi, theta, psi)
         m = p.mass
-        return np.array(
-            [
-                vx,
-                vy,
-                vz,
-                wt,
-                wp,
-                wf,
-                u1 * ax - p.drag_x * vx / m + d[0],
-                u1 * ay - p.drag_y * vy / m + d[1],
-                u1 * az - p.gravity - p.drag_z * vz / m + d[2],
-                u2 - p.arm_length * p.drag_pitch * wt / p.inertia_pitch + d[3],
-                u3 - p.arm_length * p.drag_roll * wp / p.inertia_roll + d[4],
-                u4 - p.drag_yaw * wf / p.inertia_yaw + d[5],
-            ]
+        return (
+            vx,
+            vy,
+            vz,
+            wt,
+            wp,
+            wf,
+            u1 * ax - p.drag_x * vx / m + d[0],
+            u1 * ay - p.drag_y * vy / m + d[1],
+            u1 * az - p.gravity - p.drag_z * vz / m + d[2],
+            u2 - p.arm_length * p.drag_pitch * wt / p.inertia_pitch + d[3],
+            u3 - p.arm_length * p.drag_roll * wp / p.inertia_roll + d[4],
+            u4 - p.drag_yaw * wf / p.inertia_yaw + d[5],
         )
 
     def domain_violation(self, x: np.ndarray) -> str | None:

@@ -35,8 +35,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from osmc.design.cascade import CascadeForm, CascadeTransformation
 from osmc.systems.base import ContinuousPlant
 
@@ -112,7 +110,7 @@ class ToraPlant(ContinuousPlant):
     input_names = ("v",)
     disturbance_names = ("w_z", "w_theta")
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         eps = self.params.epsilon
         z1, z2, th, om = x[0], x[1], x[2], x[3]
         v = u[0] + d[1]
@@ -121,7 +119,7 @@ class ToraPlant(ContinuousPlant):
         den = 1.0 - eps * eps * c * c
         z2dot = (-z1 + eps * om * om * s - eps * c * v + wz) / den
         omdot = (eps * c * (z1 - eps * om * om * s - wz) + v) / den
-        return np.array([z2, z2dot, om, omdot])
+        return (z2, z2dot, om, omdot)
 
 
 # ---------------------------------------------------------------------- 5.18 and inverse

@@ -15,6 +15,7 @@ state, holding everything recorded up to the step before.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -23,7 +24,7 @@ import numpy as np
 
 from osmc.controllers.base import Controller, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
-from osmc.rollout import Rollout, RolloutError, Status
+from osmc.rollout import Rollout, RolloutError, Status, stack_rows
 from osmc.simulate import whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
 from sim.adapters.base import Adapter
@@ -34,6 +35,27 @@ FATAL_WARNINGS = tuple(
     int(mujoco.mjtWarning.__members__[name])
     for name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS", "mjWARN_BADCTRL")
 )
+
+
+_DATA = threading.local()
+
+
+def _fresh_data(model: mujoco.MjModel) -> mujoco.MjData:
+    """An MjData for ``model`` in its reset state. Building one costs ~0.65 ms (as much as 60
+    physics steps), so each thread keeps the last one per model and resets it with
+    ``mj_resetData`` (which restores every field a new MjData has: state, warnings, time)."""
+    cache = getattr(_DATA, "by_model", None)
+    if cache is None:
+        cache = _DATA.by_model = {}
+    entry = cache.get(id(model))
+    if entry is not None and entry[0] is model:
+        mujoco.mj_resetData(model, entry[1])
+        return entry[1]
+    if len(cache) >= 8:
+        cache.clear()
+    data = mujoco.MjData(model)
+    cache[id(model)] = (model, data)
+    return data
 
 
 def simulate(
@@ -101,12 +123,15 @@ def simulate(
         **(metadata or {}),
     }
 
-    data = mujoco.MjData(model)
+    data = _fresh_data(model)
     data.time = t0
     adapter.set_state(data, x0.tolist())
     mujoco.mj_forward(model, data)
-    w_qacc, w_qvel, w_qpos, w_ctrl = (data.warning[i] for i in FATAL_WARNINGS)
-    warned0 = w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number
+    # The warning counters as one live numpy view: its tolist (0.2 us) against the four
+    # struct properties (0.8 us); a change in a non-fatal counter only moves the baseline.
+    warning_counts = data.warning.number
+    warn_tolist = warning_counts.tolist
+    warned = warn_tolist()
     qpos_view, qvel_view, ctrl_view = data.qpos, data.qvel, data.ctrl
     q_last, v_last = qpos_view.tolist(), qvel_view.tolist()
     q_rec.append(q_last)
@@ -118,17 +143,17 @@ def simulate(
     def finish(n_done_phys: int, status: Status, message: str) -> Rollout:
         k_done = -(-n_done_phys // n_sub)  # control periods touched
         idx = np.arange(n_done_phys) // n_sub
-        qp = np.array(q_rec[: n_done_phys + 1], dtype=float).reshape(n_done_phys + 1, nq)
-        qv = np.array(v_rec[: n_done_phys + 1], dtype=float).reshape(n_done_phys + 1, nv)
+        qp = stack_rows(q_rec[: n_done_phys + 1], nq)
+        qv = stack_rows(v_rec[: n_done_phys + 1], nv)
         lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
         limited = model.actuator_ctrllimited.astype(bool)
-        applied = np.array(c_rec[:k_done], dtype=float).reshape(k_done, model.nu)
+        applied = stack_rows(c_rec[:k_done], model.nu)
         if n_sub > 1:
             applied = applied[idx]
         applied[:, limited] = np.clip(applied[:, limited], lo[limited], hi[limited])
 
         def per_period(rows: list, width: int) -> np.ndarray:
-            out = np.array(rows[:k_done], dtype=float).reshape(k_done, width)
+            out = stack_rows(rows[:k_done], width)
             return out[idx] if n_sub > 1 else out
 
         return Rollout(
@@ -200,7 +225,11 @@ def simulate(
                     i += 1
             # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
             # ctrl) and counts a warning: the counters are the complete divergence test.
-            if w_qacc.number + w_qvel.number + w_qpos.number + w_ctrl.number != warned0:
+            if warn_tolist() != warned:
+                now = warn_tolist()
+                if all(now[w] == warned[w] for w in FATAL_WARNINGS):
+                    warned = now
+                    continue
                 why = (
                     f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period from "
                     f"t={tk:.6g} s (u={list(u)}); last good state x={x}"
