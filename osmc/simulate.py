@@ -107,12 +107,12 @@ def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
         for i in range(substeps):
             ti = t + i * h
             k1 = rates(ti, x, u, d)
-            k2 = rates(ti + hh, [a + hh * b for a, b in zip(x, k1)], u, d)
-            k3 = rates(ti + hh, [a + hh * b for a, b in zip(x, k2)], u, d)
-            k4 = rates(ti + h, [a + h * b for a, b in zip(x, k3)], u, d)
+            k2 = rates(ti + hh, [a + hh * b for a, b in zip(x, k1, strict=False)], u, d)
+            k3 = rates(ti + hh, [a + hh * b for a, b in zip(x, k2, strict=False)], u, d)
+            k4 = rates(ti + h, [a + h * b for a, b in zip(x, k3, strict=False)], u, d)
             x = [
                 a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)
+                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=False)
             ]
         return x
 
