@@ -6,6 +6,12 @@ factor, and the ratio to a bare ``mj_step`` loop on the same model in the same p
 Rounds are interleaved (bare, closed, bare, closed, ...) and the median of each is taken,
 so that a busy neighbour on a shared machine slows both sides alike.
 
+The bare loop does the same physics as the closed loop: from the same initial state it
+replays the closed loop's recorded ctrl, one ``data.ctrl[:] = row; mj_step`` per step. The
+cost of a step depends on the state where there is contact (the car's four wheels rolling
+and steering cost about eight times what a parked car costs), so a bare loop from the
+keyframe with ctrl = 0 would measure a different workload.
+
 Also: the CPU time of one 20 s pendulum validation case (MuJoCo rollout, analytic
 reference and comparison), by ``time.process_time``.
 
@@ -25,21 +31,26 @@ from sim.runner import prepare, run
 from sim.scenarios import names
 
 
-def bare_rate(model: mujoco.MjModel, n_steps: int) -> float:
+def bare_rate(prepared, rollout) -> float:
+    """Steps per second of a bare mj_step loop replaying ``rollout``'s ctrl."""
+    model = prepared.model
     data = mujoco.MjData(model)
-    if model.nkey:
-        mujoco.mj_resetDataKeyframe(model, data, 0)
-    step = mujoco.mj_step
+    adapter = prepared.scenario.adapter(model, nominal=prepared.nominal)
+    adapter.set_state(data, prepared.case.x0)
+    mujoco.mj_forward(model, data)
+    rows = list(rollout.channels["ctrl_applied"])
+    ctrl, step = data.ctrl, mujoco.mj_step
     t = time.perf_counter()
-    for _ in range(n_steps):
+    for row in rows:
+        ctrl[:] = row
         step(model, data)
-    return n_steps / (time.perf_counter() - t)
+    return len(rows) / (time.perf_counter() - t)
 
 
-def closed_rate(prepared, duration: float) -> float:
+def closed_rate(prepared, duration: float):
     t = time.perf_counter()
     r = run(prepared, "mujoco", duration=duration)
-    return r.n_intervals / (time.perf_counter() - t)
+    return r.n_intervals / (time.perf_counter() - t), r
 
 
 def main() -> None:
@@ -51,11 +62,11 @@ def main() -> None:
     print(f"{'scenario':40s} {'steps/s':>10s} {'bare/s':>10s} {'ratio':>6s} {'RTF':>7s}")
     for name in args.only or names():
         p = prepare(name)
-        n_steps = round(args.duration / p.model.opt.timestep)
         bare, closed = [], []
         for _ in range(args.rounds):
-            bare.append(bare_rate(p.model, n_steps))
-            closed.append(closed_rate(p, args.duration))
+            rate, rollout = closed_rate(p, args.duration)
+            closed.append(rate)
+            bare.append(bare_rate(p, rollout))
         b, c = statistics.median(bare), statistics.median(closed)
         rtf = c * p.model.opt.timestep
         print(f"{name:40s} {c:10.0f} {b:10.0f} {c / b:6.2f} {rtf:7.1f}")

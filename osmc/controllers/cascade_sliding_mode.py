@@ -142,8 +142,7 @@ class CascadeSlidingModeLaw:
     def _pair(self, x: Sequence[float]):
         form = self.form
         x1a, x1b, x2a, x2b, x4a, x4b = x[0], x[1], x[2], x[3], x[6], x[7]
-        fa, fb = form.f1(x)
-        J1, J2, J3, J4 = form.jacobians(x)
+        (fa, fb), (J1, J2, J3, J4), b, extra = form.evaluate(x, self.case)
         e4a = (J1[0][0] * x2a + J2[0][0] * fa + J3[0][0] * x4a) + (
             J1[0][1] * x2b + J2[0][1] * fb + J3[0][1] * x4b
         )
@@ -154,7 +153,7 @@ class CascadeSlidingModeLaw:
             c1, c2, c3 = self.c
             sa = c1 * x1a + c2 * x2a + c3 * fa + e4a
             sb = c1 * x1b + c2 * x2b + c3 * fb + e4b
-            da, db = form.e4_drift(x)
+            da, db = extra  # e4_drift
             drift_a = c1 * x2a + c2 * fa + c3 * e4a + da
             drift_b = c1 * x2b + c2 * fb + c3 * e4b + db
             J = J3
@@ -163,12 +162,12 @@ class CascadeSlidingModeLaw:
             c1, c2 = self.c
             sa = c1 * x1a + c2 * x2a + fa
             sb = c1 * x1b + c2 * x2b + fb
-            f2a, f2b = form.f2(x)
+            f2a, f2b = extra  # f2
             drift_a = c1 * x2a + c2 * fa + e4a + (J4[0][0] * f2a + J4[0][1] * f2b)
             drift_b = c1 * x2b + c2 * fb + e4b + (J4[1][0] * f2a + J4[1][1] * f2b)
             J = J4
             e_sq = (x1a**2 + x2a**2) + (x1b**2 + x2b**2)
-        (b00, b01), (b10, b11) = form.b(x)
+        (b00, b01), (b10, b11) = b
         (j00, j01), (j10, j11) = J
         jb = (
             (j00 * b00 + j01 * b10, j00 * b01 + j01 * b11),

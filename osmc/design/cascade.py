@@ -146,6 +146,17 @@ class CascadeForm(ABC):
         del x
         return None
 
+    def evaluate(self, x: Sequence[float], case: int):
+        """(f1, (J1, J2, J3, J4), b, e4_drift (Case 1) or f2 (Case 2)) at ``x``: what the law
+        needs, in one call. Forms may override it to share work between the terms (the
+        same sines and cosines); it must equal the individual methods (tested per form)."""
+        return (
+            self.f1(x),
+            self.jacobians(x),
+            self.b(x),
+            self.e4_drift(x) if case == 1 else self.f2(x),
+        )
+
     def xi(self, x: Sequence[float]) -> Vector:
         raise NotImplementedError(
             f"{type(self).__name__} must implement xi(x) for a switching gain with d4 > 0"

@@ -481,6 +481,22 @@ class QuadrotorCascadeForm(CascadeForm):
         row1 = -sp * wp * wp
         return (row0, row1)
 
+    def evaluate(self, x: Sequence[float], case: int):
+        """f1, the Jacobians, b and e4_drift (Case 1) from one set of sines and cosines."""
+        if case != 1:
+            return super().evaluate(x, case)
+        ct, st = math.cos(x[4]), math.sin(x[4])
+        cp, sp = math.cos(x[5]), math.sin(x[5])
+        wt, wp = x[6], x[7]
+        zero = ((0.0, 0.0), (0.0, 0.0))
+        row0 = (-st * cp * wt - ct * sp * wp) * wt + (-ct * sp * wt - st * cp * wp) * wp
+        return (
+            (st * cp, sp),
+            (zero, zero, ((ct * cp, -st * sp), (0.0, cp)), zero),
+            ((1.0, 0.0), (0.0, 1.0)),
+            (row0, -sp * wp * wp),
+        )
+
     def known_disturbance(self, x: Sequence[float]):
         D = self._drag_xy
         x2 = (x[2], x[3])

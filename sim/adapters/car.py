@@ -216,6 +216,12 @@ class CarAdapter(Adapter):
         theta = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         return [float(qpos[a]), float(qpos[a + 1]), theta, float(qpos[self._q_steer])]
 
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        a = self._q
+        w, qx, qy, qz = (qpos[:, a + i] for i in range(3, 7))
+        theta = np.arctan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return np.column_stack([qpos[:, a], qpos[:, a + 1], theta, qpos[:, self._q_steer]])
+
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         a = self._q
         x_pos, y_pos, theta, phi = (float(v) for v in x)

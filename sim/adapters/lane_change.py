@@ -54,6 +54,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 import mujoco
+import numpy as np
 
 from osmc.systems.lane_change import LaneChangeVehicle, VehicleParameters, tire_force
 from sim.adapters.base import Adapter
@@ -154,6 +155,21 @@ class LaneChangeAdapter(Adapter):
             -s * xd + c * yd,
             float(qvel[self._vyaw]),
         ]
+
+    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        theta = qpos[:, self._qyaw]
+        c, s = np.cos(theta), np.sin(theta)
+        xd, yd = qvel[:, self._vx], qvel[:, self._vy]
+        return np.column_stack(
+            [
+                qpos[:, self._qx],
+                qpos[:, self._qy],
+                theta,
+                c * xd + s * yd,
+                -s * xd + c * yd,
+                qvel[:, self._vyaw],
+            ]
+        )
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         theta, U, V = x[2], x[3], x[4]

@@ -591,3 +591,19 @@ def test_leaving_the_euler_chart_stops_with_time_state_and_partial_rollout():
     assert abs(err.x[3]) >= math.pi / 2 > np.max(np.abs(err.rollout.x[:-1, 3]))
     # Pitch drag -l K4 theta'/I1 only slows the rotation: the stop comes at or after 1.77 s.
     assert math.sqrt(math.pi) - 0.01 <= err.t < 5.0
+
+
+def test_cascade_form_fused_evaluation_equals_its_terms():
+    # evaluate(x, case) shares the sines and cosines; it must equal f1, the Jacobians, b
+    # and e4_drift (Case 1) / f2 (Case 2) bit for bit.
+    from osmc.published.ch5_tora import _form as tora_form
+    from osmc.systems.tora import ToraParameters
+
+    rng = np.random.default_rng(7)
+    for form in (QuadrotorCascadeForm(), tora_form(ToraParameters())):
+        for _ in range(50):
+            x = rng.uniform(-1.2, 1.2, size=4 * form.n).tolist()
+            for case in (1, 2):
+                extra = form.e4_drift(x) if case == 1 else form.f2(x)
+                expected = (form.f1(x), form.jacobians(x), form.b(x), extra)
+                assert form.evaluate(x, case) == expected

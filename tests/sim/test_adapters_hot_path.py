@@ -1,0 +1,55 @@
+"""The adapters' hot-path twins against their plain definitions: ``states_from`` (vectorised,
+used to assemble a rollout) against ``state_from`` row by row, and ``writer(data)`` (views
+cached) against ``apply``; and the backend's MjData reuse against a fresh MjData."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim.runner import prepare, run
+from sim.scenarios import all_scenarios
+
+SCENARIOS = [sc.name for sc in all_scenarios()]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_vectorised_states_equal_row_by_row_states(name):
+    p = prepare(name)
+    r = run(p, "mujoco", duration=min(0.3, p.scenario.short_duration))
+    adapter = p.scenario.adapter(p.model, nominal=p.nominal)
+    qpos, qvel = r.channels["qpos"], r.channels["qvel"]
+    rows = np.array([adapter.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
+    # The same formulas evaluated by numpy's ufuncs and by math: equal to rounding (a few
+    # ulp at most where numpy's SIMD kernels differ from libm; bit for bit on this machine).
+    np.testing.assert_allclose(adapter.states_from(qpos, qvel), rows, rtol=4e-16, atol=4e-16)
+    np.testing.assert_array_equal(r.x, adapter.states_from(qpos, qvel))
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_writer_has_the_effect_of_apply(name):
+    p = prepare(name)
+    adapter = p.scenario.adapter(p.model, nominal=p.nominal)
+    rng = np.random.default_rng(3)
+    n_u, n_d = len(p.case.plant.input_names), len(p.case.plant.disturbance_names)
+    a, b = mujoco.MjData(p.model), mujoco.MjData(p.model)
+    write = adapter.writer(b)
+    for _ in range(5):
+        u = tuple(rng.uniform(-1.0, 1.0, n_u).tolist())
+        for d in ((0.0,) * n_d, tuple(rng.uniform(-0.5, 0.5, n_d).tolist())):
+            adapter.apply(a, u, d)
+            write(u, d)
+            np.testing.assert_array_equal(a.ctrl, b.ctrl)
+            np.testing.assert_array_equal(a.qfrc_applied, b.qfrc_applied)
+
+
+def test_reused_mjdata_gives_the_rollout_of_a_fresh_one():
+    # The backend keeps one MjData per model and thread and resets it (mj_resetData): a run
+    # after another run (another seed, another length) equals the first run bit for bit.
+    p = prepare("inverted-pendulum/hjb")
+    first = run(p, "mujoco", duration=0.5)
+    run(p, "mujoco", duration=0.2, seed=5)
+    again = run(p, "mujoco", duration=0.5)
+    np.testing.assert_array_equal(first.x, again.x)
+    np.testing.assert_array_equal(first.channels["qvel"], again.channels["qvel"])
