@@ -110,22 +110,21 @@ class CascadeSlidingModeLaw:
     def _scalar(self, x: Sequence[float]):
         form = self.form
         x1, x2, x4 = x[0], x[1], x[3]
-        f1 = form.f1(x)[0]
-        (J1,), (J2,), (J3,), (J4,) = form.jacobians(x)
+        (f1,), ((J1,), (J2,), (J3,), (J4,)), b, (extra,) = form.evaluate(x, self.case)
         e4 = J1[0] * x2 + J2[0] * f1 + J3[0] * x4
         if self.case == 1:
             c1, c2, c3 = self.c
             s = c1 * x1 + c2 * x2 + c3 * f1 + e4
-            drift = c1 * x2 + c2 * f1 + c3 * e4 + form.e4_drift(x)[0]
+            drift = c1 * x2 + c2 * f1 + c3 * e4 + extra  # e4_drift
             J = J3[0]
-            e_sq = x1**2 + x2**2 + f1**2
+            e_sq = (x1**2 + x2**2 + f1**2) if self.M_E != 0.0 else 0.0
         else:
             c1, c2 = self.c
             s = c1 * x1 + c2 * x2 + f1
-            drift = c1 * x2 + c2 * f1 + e4 + J4[0] * form.f2(x)[0]
+            drift = c1 * x2 + c2 * f1 + e4 + J4[0] * extra  # f2
             J = J4[0]
-            e_sq = x1**2 + x2**2
-        Jb = J * form.b(x)[0][0]
+            e_sq = (x1**2 + x2**2) if self.M_E != 0.0 else 0.0
+        Jb = J * b[0][0]
         if Jb == 0.0:
             raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
         M = self.M_const
@@ -134,7 +133,11 @@ class CascadeSlidingModeLaw:
         if self.M_xi != 0.0:
             M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
         eps = self.epsilon
-        sw = boundary_layer(s, eps) if eps > 0.0 else sign(s)
+        if eps > 0.0:  # boundary_layer(s, eps), inlined
+            sw = s / eps
+            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
+        else:  # sign(s), inlined
+            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
         u_eq = -drift / Jb
         u_sw = -(M * sw + self.lam * s) / Jb
         return (u_eq + u_sw,), (s,), (u_eq,), (u_sw,), M
@@ -157,7 +160,9 @@ class CascadeSlidingModeLaw:
             drift_a = c1 * x2a + c2 * fa + c3 * e4a + da
             drift_b = c1 * x2b + c2 * fb + c3 * e4b + db
             J = J3
-            e_sq = (x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)
+            e_sq = (
+                ((x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)) if self.M_E != 0.0 else 0.0
+            )
         else:
             c1, c2 = self.c
             sa = c1 * x1a + c2 * x2a + fa
@@ -166,13 +171,11 @@ class CascadeSlidingModeLaw:
             drift_a = c1 * x2a + c2 * fa + e4a + (J4[0][0] * f2a + J4[0][1] * f2b)
             drift_b = c1 * x2b + c2 * fb + e4b + (J4[1][0] * f2a + J4[1][1] * f2b)
             J = J4
-            e_sq = (x1a**2 + x2a**2) + (x1b**2 + x2b**2)
+            e_sq = ((x1a**2 + x2a**2) + (x1b**2 + x2b**2)) if self.M_E != 0.0 else 0.0
         (b00, b01), (b10, b11) = b
         (j00, j01), (j10, j11) = J
-        jb = (
-            (j00 * b00 + j01 * b10, j00 * b01 + j01 * b11),
-            (j10 * b00 + j11 * b10, j10 * b01 + j11 * b11),
-        )
+        a, bb = j00 * b00 + j01 * b10, j00 * b01 + j01 * b11  # Jb = [[a, bb], [c, dd]]
+        c, dd = j10 * b00 + j11 * b10, j10 * b01 + j11 * b11
         M = self.M_const
         if self.M_E != 0.0:
             M += self.M_E * math.sqrt(e_sq)
@@ -183,9 +186,15 @@ class CascadeSlidingModeLaw:
             swa, swb = boundary_layer(sa, eps), boundary_layer(sb, eps)
         else:
             swa, swb = sign(sa), sign(sb)
-        u_eq = solve_small(jb, (-drift_a, -drift_b))
-        u_sw = solve_small(jb, (-(M * swa + lam * sa), -(M * swb + lam * sb)))
-        return (u_eq[0] + u_sw[0], u_eq[1] + u_sw[1]), (sa, sb), u_eq, u_sw, M
+        # solve_small's 2 x 2 closed form, inlined for both right-hand sides.
+        det = a * dd - bb * c
+        if det == 0.0:
+            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
+        ya, yb = -drift_a, -drift_b
+        eq_a, eq_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
+        ya, yb = -(M * swa + lam * sa), -(M * swb + lam * sb)
+        sw_a, sw_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
+        return (eq_a + sw_a, eq_b + sw_b), (sa, sb), (eq_a, eq_b), (sw_a, sw_b), M
 
     def __call__(
         self, x: Sequence[float]
@@ -261,6 +270,10 @@ class CascadeSlidingModeControl(Controller):
         names.append("M")
         names += [f"u_cascade{i}" for i in idx]
         self.diagnostic_names = tuple(names)
+        # Hot path: the bound methods, looked up once.
+        self._law = self.law.fn
+        self._to_cascade = self.transformation.to_cascade
+        self._to_plant_input = self.transformation.to_plant_input
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         del t0
@@ -271,8 +284,6 @@ class CascadeSlidingModeControl(Controller):
             )
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        del t
-        xc = self.transformation.to_cascade(x)
-        u, s, u_eq, u_sw, M = self.law.fn(xc)
-        plant_u = self.transformation.to_plant_input(x, xc, u)
-        return tuple(plant_u), (*s, *u_eq, *u_sw, M, *u)
+        xc = self._to_cascade(x)
+        u, s, u_eq, u_sw, M = self._law(xc)
+        return self._to_plant_input(x, xc, u), (*s, *u_eq, *u_sw, M, *u)

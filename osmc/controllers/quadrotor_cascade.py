@@ -94,6 +94,7 @@ class QuadrotorCascadeControl(Controller):
         )
         self.yaw_reference = float(yaw.reference)
         self.cascade = CascadeSlidingModeLaw(design.cascade, design.form)
+        self._cascade = self.cascade.fn
         unmix = np.linalg.inv(design.params.mixer())
         self._unmix = tuple(tuple(float(v) for v in row) for row in unmix)
 
@@ -109,9 +110,9 @@ class QuadrotorCascadeControl(Controller):
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         (u1,), thrust_diag = self.thrust(t, x)
-        (u4,), yaw_diag = self.yaw(t, self._yaw_state(x))
+        (u4,), yaw_diag = self.yaw(t, (x[_PHI] - self.yaw_reference, x[_PHI_DOT]))  # _yaw_state
         xc = to_cascade(x, u1)
-        (u2, u3), s, u_eq, u_sw, M = self.cascade.fn(xc)
+        (u2, u3), s, u_eq, u_sw, M = self._cascade(xc)
         u = (u1, u2, u3, u4)
         w1, w2, w3, w4 = self._unmix
         forces = (

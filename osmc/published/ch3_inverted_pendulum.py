@@ -118,8 +118,10 @@ def designs(
     return osmc_hjb_series(pr, HJB_ORDER), osmc_clf(pr, H, P33), osmc_sdre(pr)
 
 
-def controller(approach: str, pendulum: InvertedPendulum | None = None) -> SlidingModeControl:
-    """A fresh §3.6 sliding-mode controller for ``approach`` in APPROACHES."""
+@cache
+def surface_rate(approach: str, pendulum: InvertedPendulum | None = None):
+    """The stateless surface rate phi' = v(x, phi) of ``approach``, built once per plant (its
+    compiled expressions are shared by every controller made from it)."""
     hjb, clf, sdre = designs(pendulum)
     rates = {
         "hjb": lambda: HjbSeriesSurfaceRate(hjb),
@@ -128,7 +130,12 @@ def controller(approach: str, pendulum: InvertedPendulum | None = None) -> Slidi
     }
     if approach not in rates:
         raise ValueError(f"approach must be one of {APPROACHES}, got {approach!r}")
-    return nonlinear_sliding_mode(problem(pendulum), rates[approach]())
+    return rates[approach]()
+
+
+def controller(approach: str, pendulum: InvertedPendulum | None = None) -> SlidingModeControl:
+    """A fresh §3.6 sliding-mode controller for ``approach`` in APPROACHES."""
+    return nonlinear_sliding_mode(problem(pendulum), surface_rate(approach, pendulum))
 
 
 def disturbance(seed: int = SEED, pendulum: InvertedPendulum | None = None) -> BandLimitedNoise:

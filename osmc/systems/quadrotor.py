@@ -323,18 +323,20 @@ def to_cascade(state: Sequence[float], u1: float) -> tuple[float, ...]:
     """
     if len(state) != 12:
         raise ValueError(f"state must have 12 components, got {len(state)}")
-    u1 = _check_thrust(u1)
-    c, sn = _reflection(state[5])
+    if not (u1 != 0.0 and math.isfinite(u1)):
+        _check_thrust(u1)  # raises, naming the value
+    yaw = state[5]
+    c, sn = math.cos(yaw), math.sin(yaw)  # _reflection(yaw)
     px, py, vx, vy = state[0], state[1], state[6], state[7]
     return (
         (c * px + sn * py) / u1,
         (sn * px - c * py) / u1,
         (c * vx + sn * vy) / u1,
         (sn * vx - c * vy) / u1,
-        float(state[3]),
-        float(state[4]),
-        float(state[9]),
-        float(state[10]),
+        state[3],
+        state[4],
+        state[9],
+        state[10],
     )
 
 
