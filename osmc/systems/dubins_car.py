@@ -94,7 +94,10 @@ class DubinsCar(ContinuousPlant):
         )
 
     def domain_violation(self, x: np.ndarray) -> str | None:
-        return _singularity(float(x[2]), float(x[3]))
+        theta, phi = x[2], x[3]
+        if -_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI:
+            return None
+        return _singularity(float(theta), float(phi))
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,8 @@ class DubinsCarChainedTransform:
     plant_input_names = ("v1", "v2")
 
     def _check(self, theta: float, phi: float) -> None:
+        if -_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI:
+            return  # inside the chart (the common case, without a call)
         why = _singularity(theta, phi)
         if why is not None:
             raise ValueError(f"state outside the chained-form chart: {why}")
