@@ -1,0 +1,23 @@
+"""Studies over the MuJoCo twins: the timestep and integrator study
+(:mod:`sim.study.timestep`) and the fidelity ladder (:mod:`sim.study.ladder`)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["json_ready"]
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` with NaN and infinities as None, numpy scalars as Python numbers and
+    tuples as lists (strict JSON: ``json.dumps(..., allow_nan=False)`` accepts it)."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if hasattr(value, "item") and callable(value.item) and getattr(value, "ndim", 1) == 0:
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
