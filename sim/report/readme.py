@@ -1,0 +1,268 @@
+"""``results/README.md`` from the summary that :mod:`sim.reproduce` computed.
+
+Every number in the text comes from the summary (itself written to ``summary.json``): this
+module formats, it computes nothing but the per-item verdict, which is the most serious
+status among the item's published entries (mismatch, then thesis-error, not-reproducible,
+figure-only, match).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sim.report.catalogue import CATALOGUE, Item
+
+__all__ = ["SEVERITY", "item_entries", "render", "verdict"]
+
+SEVERITY = ("mismatch", "thesis-error", "not-reproducible", "figure-only", "match")
+
+_STATUS_TEXT = {
+    "match": "our number agrees with the printed one within half a unit of its last digit "
+    "(or the stated tolerance)",
+    "mismatch": "our number disagrees with the printed one and the text's own data explain neither",
+    "thesis-error": "the printed number is shown wrong (by its own equation or a residual)",
+    "not-reproducible": "the number depends on something the text does not give",
+    "figure-only": "read off a figure; the reading tolerance is stated",
+}
+
+
+def verdict(entries: Sequence[Mapping[str, Any]]) -> str | None:
+    """The most serious status among ``entries`` (None when there are none)."""
+    statuses = {e["status"] for e in entries}
+    return next((s for s in SEVERITY if s in statuses), None)
+
+
+def item_entries(item_id: str, entries: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The published entries of a figure or table: keys ``<id>.<...>`` or ``<id>``."""
+    return [e for e in entries if e["key"] == item_id or e["key"].startswith(item_id + ".")]
+
+
+def _loose_chapter(key: str) -> int | None:
+    """The chapter of an entry that is not a figure's or a table's (``eq2.54.k1``,
+    ``sec2.7.a_eta``, ``thm4.2.bound``), else None."""
+    if key.startswith(("fig", "table")):
+        return None
+    head = key.split(".")[0].lstrip("abcdefghijklmnopqrstuvwxyz")
+    return int(head) if head.isdigit() else None
+
+
+def _num(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_num(x) for x in v) + "]"
+    return str(v)
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _entries_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:
+    if not entries:
+        return []
+    lines = ["| key | printed | ours | verdict | reason |", "|---|---|---|---|---|"]
+    for e in entries:
+        unit = f" {e['unit']}" if e.get("unit") else ""
+        lines.append(
+            f"| `{e['key']}` | {_num(e['printed'])}{unit} | {_num(e['ours'])}{unit} | "
+            f"{e['status']} | {_cell(e['reason'])} |"
+        )
+    return lines
+
+
+def _item_section(
+    item: Item, entries: Sequence[Mapping[str, Any]], figures: Mapping[str, Mapping[str, Any]]
+) -> list[str]:
+    mine = item_entries(item.id, entries)
+    ours = [f for fid, f in figures.items() if fid == item.id or fid.startswith(item.id + ".")]
+    lines = [f"### {item.kind} {item.number}: {item.caption}", ""]
+    if not item.data:
+        lines += [
+            f"A drawing (reference text, l. {item.line}): no data to recompute.",
+            "",
+        ]
+        return lines
+    v = verdict(mine)
+    if v is None and not ours:
+        lines += ["Not recomputed: no scenario or published module covers it.", ""]
+        return lines
+    if v is not None:
+        counts = {s: sum(e["status"] == s for e in mine) for s in SEVERITY}
+        spread = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+        lines += [f"**Verdict: {v}** ({spread}; {_STATUS_TEXT[v]}).", ""]
+    for f in ours:
+        lines += [
+            f"![{f['id']}]({f['png']})",
+            "",
+            f"*{f['title']}.* {f['what']}",
+            "",
+        ]
+    lines += _entries_table(mine)
+    if mine:
+        lines.append("")
+    return lines
+
+
+def _twins_section(twins: Mapping[str, Mapping[str, Any]], clips: Mapping[str, Any]) -> list[str]:
+    lines = [
+        "## The MuJoCo twins against the reduced models",
+        "",
+        "Each scenario runs on the reduced model (analytic backend, solid lines) and on its "
+        "MJCF twin (MuJoCo, dashed), with the same controller object, initial state and "
+        "noise realisation. The table gives, per state, the largest and final |difference| "
+        "and the time to divergence (the first time the difference exceeds the threshold "
+        "shown; `-` when it never does). Exact twins (double integrator, pendulum, TORA) "
+        "agree to rounding; the quadrotor, car and lane change differ by the terms their "
+        "model READMEs name.",
+        "",
+    ]
+    for name, t in twins.items():
+        comp = t["comparison"]
+        states = [k for k in comp["signals"] if k in t["state_names"]]
+        backs = comp.get("backends", {})
+        ends = "; ".join(
+            f"{b}: {v['status']}" + ("" if v["status"] == "completed" else f" at {v['t_end']:g} s")
+            for b, v in backs.items()
+        )
+        ttd = comp["time_to_divergence"]
+        ttd = (
+            "none" if ttd is None or (isinstance(ttd, float) and math.isnan(ttd)) else f"{ttd:g} s"
+        )
+        lines += [
+            f"### {name}",
+            "",
+            f"![{name}]({t['overlay']})",
+            "",
+            f"Runs ({t['duration']:g} s): {ends}. Earliest divergence over all signals: "
+            + (
+                "none"
+                if ttd is None or (isinstance(ttd, float) and math.isnan(ttd))
+                else f"{ttd:g} s"
+            )
+            + ".",
+            "",
+            "| state | max abs diff | final abs diff | threshold | diverges at (s) |",
+            "|---|---|---|---|---|",
+        ]
+        for k in states:
+            s = comp["signals"][k]
+            tt = s["time_to_divergence"]
+            tt = "-" if tt is None or (isinstance(tt, float) and math.isnan(tt)) else f"{tt:g}"
+            lines.append(
+                f"| {k} | {s['max_abs']:.3g} | {s['final']:.3g} | {s['threshold']:g} | {tt} |"
+            )
+        if name in clips:
+            c = clips[name]
+            lines += [
+                "",
+                f"Clip from its MCAP log (MuJoCo solid, reduced model as the ghost): "
+                f"[{c['file']}]({c['file']}) ({c['frames']} frames, {c['bytes'] / 1e3:.0f} kB).",
+            ]
+        lines.append("")
+    return lines
+
+
+def _sweeps_section(sweeps: Mapping[str, Any]) -> list[str]:
+    lines = [
+        "## Monte-Carlo sweeps",
+        "",
+        "Each case is a pure function of its specification (scenario, backend, seed, "
+        "perturbation), seeded per case, so the numbers do not depend on how the cases are "
+        "scheduled (serial, a process pool or a Dask cluster give them bit for bit).",
+        "",
+    ]
+    for name, s in sweeps.items():
+        lines += [f"### {s.get('title', name)}", ""]
+        if s.get("description"):
+            lines += [s["description"], ""]
+        table = s.get("table_markdown")
+        if table:
+            lines += [table, ""]
+    return lines
+
+
+def render(summary: Mapping[str, Any]) -> str:
+    """The whole ``results/README.md``."""
+    entries = summary["published"]["entries"]
+    figures = summary["figures"]
+    counts = summary["published"]["counts"]
+    quick = summary["quick"]
+    lines = [
+        "# Results: the dissertation and its physics validation, regenerated",
+        "",
+        "Generated by `python -m sim reproduce" + (" --quick" if quick else "") + "` "
+        f"in {summary['timings']['total']:.0f} s; do not edit by hand. Every number here is in "
+        "`summary.json`.",
+        "",
+        "Sources: R. Xu, *Optimal Sliding Mode Control and Stabilization of Underactuated "
+        "Systems*, Ohio State, 2007 (its reduced models, recomputed by `osmc`), and the "
+        "MuJoCo twins of `models/` (driven by `sim`).",
+        "",
+        f"Published numbers: {len(entries)} entries: "
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in SEVERITY)
+        + ". The verdict of a figure or table is the most serious status among its entries; "
+        "every entry's reason names its evidence. The full table, with the equations and "
+        "sections that belong to no figure, is [published.md](published.md).",
+        "",
+        "Colours: the reduced model (analytic backend) solid, the MuJoCo twin dashed, the "
+        "dissertation's printed axis ranges dotted grey.",
+        "",
+        "Contents: [Chapter 2](#chapter-2) · [Chapter 3](#chapter-3) · [Chapter 4](#chapter-4) "
+        "· [Chapter 5](#chapter-5) · [MuJoCo twins](#the-mujoco-twins-against-the-reduced-models)"
+        " · [Fidelity ladder](#fidelity-ladder) · "
+        "[Timestep and integrator study](#timestep-and-integrator-study) · "
+        "[Monte-Carlo sweeps](#monte-carlo-sweeps) · [Timings](#timings)",
+        "",
+    ]
+    for chapter in (2, 3, 4, 5):
+        lines += [f"## Chapter {chapter}", ""]
+        for item in CATALOGUE:
+            if item.chapter == chapter:
+                lines += _item_section(item, entries, figures)
+        rest = [e for e in entries if _loose_chapter(e["key"]) == chapter]
+        if rest:
+            lines += [
+                f"### Equations and sections of Chapter {chapter}",
+                "",
+                "The published numbers of this chapter that belong to no figure or table.",
+                "",
+                *_entries_table(rest),
+                "",
+            ]
+    lines += _twins_section(summary["twins"], summary.get("clips", {}))
+    lines += [
+        "## Fidelity ladder",
+        "",
+        "Each physical system climbs from the reduced model to the MuJoCo rigid body, then "
+        "adds the actuator limits, contact and friction (the car), and a model mismatch "
+        "(every mass and inertia x1.15, the design nominal). Each rung is the named scenario "
+        "variant `<scenario>@<rung>`; the columns say which rung introduces which part of "
+        "the difference.",
+        "",
+        summary["ladder"]["table_markdown"],
+        "",
+        "## Timestep and integrator study",
+        "",
+        "MuJoCo's Euler, implicitfast and RK4 at four timesteps per twin, against a reference "
+        "(the exact or DOP853 solution of the reduced model for the exact twins, MuJoCo RK4 "
+        "at a finer step otherwise). 'Closed loop' runs the law on the twin; 'replay' feeds "
+        "the reference's control samples open loop, which isolates the integration error.",
+        "",
+    ]
+    for png in summary["timestep"]["plots"]:
+        lines += [f"![timestep study]({png})", ""]
+    lines += [summary["timestep"]["table_markdown"], ""]
+    lines += _sweeps_section(summary["sweeps"])
+    lines += ["## Timings", "", "| step | wall s |", "|---|---|"]
+    for step, t in summary["timings"].items():
+        lines.append(f"| {step} | {t:.1f} |")
+    return "\n".join(lines) + "\n"
