@@ -21,15 +21,16 @@ from sim.comparison import compare
 
 __all__ = ["CLIP_SCENARIOS", "render_clip"]
 
-# One scenario per physical system: the one whose behaviour the README discusses.
-CLIP_SCENARIOS = (
-    "double-integrator/osmc",
-    "inverted-pendulum/hjb",
-    "tora/corrected",
-    "quadrotor/published",
-    "dubins-car/published",
-    "lane-change/min-energy-osmc",
-)
+# One scenario per physical system (the one whose behaviour the README discusses) and the
+# scene camera that frames it.
+CLIP_SCENARIOS = {
+    "double-integrator/osmc": "track",
+    "inverted-pendulum/hjb": "side",
+    "tora/corrected": "oblique",
+    "quadrotor/published": "chase",
+    "dubins-car/published": "oblique",
+    "lane-change/min-energy-osmc": "lane",
+}
 
 
 def _ghost_qpos(scenario, model: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
@@ -51,17 +52,20 @@ def render_clip(
     fps: float = 20.0,
     width: int = 480,
     height: int = 360,
-    camera: str | None = None,
+    camera: str | None = "",
 ) -> dict:
     """Log ``name`` (both backends, ``duration`` s or the scenario's) to a temporary MCAP
     file and render the clip from that log to ``out_path`` (``.mp4`` or ``.gif``); returns
-    the clip's path, frame count, size in bytes and the log's size."""
+    the clip's path, frame count, size in bytes and the log's size. ``camera`` defaults to
+    the scenario's entry in :data:`CLIP_SCENARIOS` (None: MuJoCo's free camera)."""
     from sim.log import write_log
     from sim.replay import model_from_log, open_log
     from sim.runner import prepare, run
     from sim.scenarios import load
     from sim.video import render_video
 
+    if camera == "":
+        camera = CLIP_SCENARIOS.get(name)
     prepared = prepare(name)
     span = prepared.case.duration if duration is None else float(duration)
     if rollouts is None:

@@ -100,12 +100,8 @@ def _item_section(
         spread = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
         lines += [f"**Verdict: {v}** ({spread}; {_STATUS_TEXT[v]}).", ""]
     for f in ours:
-        lines += [
-            f"![{f['id']}]({f['png']})",
-            "",
-            f"*{f['title']}.* {f['what']}",
-            "",
-        ]
+        image = f"![{f['id']}]({f['png']})" if f["png"] else "(not drawn in quick mode)"
+        lines += [image, "", f"*{f['title']}.* {f['what']}", ""]
     lines += _entries_table(mine)
     if mine:
         lines.append("")
@@ -140,7 +136,7 @@ def _twins_section(twins: Mapping[str, Mapping[str, Any]], clips: Mapping[str, A
         lines += [
             f"### {name}",
             "",
-            f"![{name}]({t['overlay']})",
+            f"![{name}]({t['overlay']})" if t["overlay"] else "(not drawn in quick mode)",
             "",
             f"Runs ({t['duration']:g} s): {ends}. Earliest divergence over all signals: "
             + (
@@ -220,7 +216,8 @@ def render(summary: Mapping[str, Any]) -> str:
         "· [Chapter 5](#chapter-5) · [MuJoCo twins](#the-mujoco-twins-against-the-reduced-models)"
         " · [Fidelity ladder](#fidelity-ladder) · "
         "[Timestep and integrator study](#timestep-and-integrator-study) · "
-        "[Monte-Carlo sweeps](#monte-carlo-sweeps) · [Timings](#timings)",
+        "[Monte-Carlo sweeps](#monte-carlo-sweeps) · "
+        "[Robustness](#robustness-to-matched-mismatch-mujoco) · [Timings](#timings)",
         "",
     ]
     for chapter in (2, 3, 4, 5):
@@ -262,6 +259,14 @@ def render(summary: Mapping[str, Any]) -> str:
         lines += [f"![timestep study]({png})", ""]
     lines += [summary["timestep"]["table_markdown"], ""]
     lines += _sweeps_section(summary["sweeps"])
+    if "robustness" in summary:
+        table = summary["robustness"]["table_markdown"].splitlines()
+        lines += [
+            "## Robustness to matched mismatch (MuJoCo)",
+            "",
+            *(("##" + ln) if ln.startswith("#") else ln for ln in table[1:]),
+            "",
+        ]
     lines += ["## Timings", "", "| step | wall s |", "|---|---|"]
     for step, t in summary["timings"].items():
         lines.append(f"| {step} | {t:.1f} |")

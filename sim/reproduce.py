@@ -1,0 +1,273 @@
+"""``python -m sim reproduce``: regenerate ``results/`` (the report, its figures, clips and
+tables, and ``summary.json``) from nothing but the code and the models.
+
+Steps, in order (each timed; the summary keeps the wall times):
+
+1. ``published``: every number of ``osmc.published`` recomputed (``published.json``/``.md``);
+2. ``figures``: our version of every data figure of Chapters 2-5 (``figures/``);
+3. ``twins``: every scenario on both backends, overlaid and compared (``twins/``);
+4. ``clips``: one short clip per physical system, rendered from its MCAP log (``clips/``);
+5. ``ladder``: the fidelity ladder per physical system;
+6. ``timestep``: the timestep and integrator study (``timestep/``);
+7. ``sweeps``: the Monte-Carlo sweeps (Tables 2.2-2.3 over 10 and 200 realisations, the
+   pendulum's costs over 200, the TORA and quadrotor robustness maps);
+8. ``robustness``: the matched-mismatch sweep of LQR, SMC and OSMC in MuJoCo (double
+   integrator and pendulum; ``robustness.json``/``.md``);
+
+then ``summary.json`` (every number the report shows) and ``README.md``.
+
+``quick`` keeps every deterministic number identical to the full run (the published
+numbers, the twin comparisons at the scenarios' full durations) and shrinks what is
+expensive and statistical: fewer realisations (a prefix of the same seeds, so each quick
+realisation equals the full run's), coarser robustness grids, shorter study horizons and
+clips. ``tests/sim/test_reproduce.py`` checks a quick run against the committed summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import shutil
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["RESULTS", "STEPS", "reproduce"]
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+STEPS = ("published", "figures", "twins", "clips", "ladder", "timestep", "sweeps", "robustness")
+ROBUSTNESS_SEEDS = {False: 10, True: 2}  # noise realisations per (controller, factor)
+CLIP_SECONDS = {False: 10.0, True: 2.0}  # simulated seconds per clip, full / quick
+# Divergence thresholds of the twin comparisons. An exact twin agrees to rounding (measured
+# <= 4e-12): anything above 1e-6 is a difference in the physics. A twin that is not exact
+# differs from its first steps by the terms its README names, so there the time to
+# divergence is the first time the difference exceeds 5 % of the signal's largest value on
+# the reduced model (the twin's response visibly leaving the reduced model's).
+EXACT_THRESHOLD = 1e-6
+VISIBLE_FRACTION = 0.05
+
+
+def _json(value: Any) -> Any:
+    """JSON-ready: numpy scalars and arrays to Python, NaN and inf to None, paths to str."""
+    if isinstance(value, dict):
+        return {str(k): _json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json(value.tolist())
+    if isinstance(value, np.generic):
+        return _json(value.item())
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def _relative(path: str | Path, root: Path) -> str:
+    return Path(path).resolve().relative_to(root.resolve()).as_posix()
+
+
+def _published(out: Path) -> dict[str, Any]:
+    from collections import Counter
+
+    from osmc.published import collect
+    from sim.published import write_table
+
+    entries = collect()
+    write_table(entries, out)
+    rows = [e.as_dict() for e in entries]
+    return {"counts": dict(Counter(e["status"] for e in rows)), "entries": rows}
+
+
+def _figures(out: Path, quick: bool, cache: dict) -> dict[str, Any]:
+    # Quick mode draws nothing (a figure save costs ~0.6 s of matplotlib layout); the
+    # figures' runs are the twins' runs, which it still computes.
+    from sim.report.figures import FIGURES, render_all
+
+    paths = {} if quick else render_all(out / "figures", cache=cache)
+    return {
+        fid: {
+            "id": fid,
+            "png": _relative(paths[fid], out) if fid in paths else None,
+            "title": spec.title,
+            "what": spec.what,
+            "scenarios": list(spec.scenarios),
+        }
+        for fid, spec in FIGURES.items()
+    }
+
+
+def _thresholds(scenario: Any, reduced: Any) -> dict[str, float] | float:
+    if scenario.exact_twin:
+        return EXACT_THRESHOLD
+    signals = {
+        **dict(zip(reduced.state_names, reduced.x.T, strict=True)),
+        **dict(zip(reduced.input_names, reduced.u.T, strict=True)),
+        **dict(zip(reduced.diagnostic_names, reduced.diagnostics.T, strict=True)),
+    }
+    return {
+        name: max(EXACT_THRESHOLD, VISIBLE_FRACTION * float(np.max(np.abs(v), initial=0.0)))
+        for name, v in signals.items()
+    }
+
+
+def _twins(out: Path, quick: bool, cache: dict) -> dict[str, Any]:
+    from sim.comparison import compare
+    from sim.report.figures import run_cached
+    from sim.report.overlay import render_overlay
+    from sim.runner import prepare
+    from sim.scenarios import all_scenarios
+
+    twins = {}
+    for sc in all_scenarios():
+        case = prepare(sc).case
+        reduced = run_cached(sc.name, "analytic", case.duration, cache)
+        thresholds = _thresholds(sc, reduced)
+        if quick:  # the same comparison, without the overlay figure
+            twin = run_cached(sc.name, "mujoco", case.duration, cache)
+            comparison = compare(twin, reduced, thresholds=thresholds, observables=sc.figures)
+            path, comparison = None, comparison.as_dict()
+            comparison["backends"] = {
+                n: {"status": r.status.value, "message": r.message, "t_end": float(r.t[-1])}
+                for n, r in (("mujoco", twin), ("analytic", reduced))
+            }
+        else:
+            path, comparison = render_overlay(
+                sc.name, out / "twins", thresholds=thresholds, cache=cache
+            )
+        twins[sc.name] = {
+            "overlay": None if path is None else _relative(path, out),
+            "duration": case.duration,
+            "exact_twin": sc.exact_twin,
+            "state_names": list(case.plant.state_names),
+            "comparison": comparison,
+        }
+    return twins
+
+
+def _clips(out: Path, quick: bool) -> dict[str, Any]:
+    from sim.report.clips import CLIP_SCENARIOS, render_clip
+
+    clips = {}
+    for name in CLIP_SCENARIOS:
+        path = out / "clips" / f"{name.replace('/', '--')}.mp4"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        info = render_clip(name, path, duration=CLIP_SECONDS[quick])
+        clips[name] = {**info, "file": _relative(path, out), "path": _relative(path, out)}
+    return clips
+
+
+def _ladder(quick: bool) -> dict[str, Any]:
+    from sim.study.ladder import ladder, table_markdown
+
+    result = ladder(quick=quick)
+    return {**result, "table_markdown": table_markdown(result)}
+
+
+def _timestep(out: Path, quick: bool) -> dict[str, Any]:
+    from sim.study.timestep import plot_timestep_study, table_markdown, timestep_study
+
+    result = timestep_study(quick=quick)
+    plots = plot_timestep_study(result, out / "timestep")
+    return {
+        **result,
+        "plots": [_relative(p, out) for p in plots],
+        "table_markdown": table_markdown(result),
+    }
+
+
+def _sweeps(quick: bool, executor: Any) -> dict[str, Any]:
+    from sim.monte_carlo import all_sweeps, table_markdown
+
+    sweeps = all_sweeps(quick=quick, executor=executor)
+    return {name: {**s, "table_markdown": table_markdown(s)} for name, s in sweeps.items()}
+
+
+def _robustness(out: Path, quick: bool, executor: Any) -> dict[str, Any]:
+    from sim.robustness import DOUBLE_INTEGRATOR, FACTORS, PENDULUM, summarise, sweep, write_table
+
+    results = sweep(
+        (*DOUBLE_INTEGRATOR, *PENDULUM),
+        FACTORS,
+        range(ROBUSTNESS_SEEDS[quick]),
+        executor=executor,
+    )
+    _, md_path = write_table(results, out)
+    text = md_path.read_text()
+    return {
+        "seeds": ROBUSTNESS_SEEDS[quick],
+        "factors": list(FACTORS),
+        "rows": summarise(results),
+        "table_markdown": text,
+    }
+
+
+def _versions() -> dict[str, str]:
+    import mujoco
+    import scipy
+
+    from sim.log import _git_commit
+
+    return {
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "git_commit": _git_commit() or "",
+    }
+
+
+def reproduce(
+    out: str | Path = RESULTS,
+    *,
+    quick: bool = False,
+    executor: Any = None,
+    steps: Iterable[str] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Regenerate ``out`` (default ``results/``); returns the summary (also written as
+    ``summary.json``). ``steps`` runs a subset of :data:`STEPS` (the README needs all of
+    them; a subset writes the summary only). ``executor`` goes to the sweeps
+    (:func:`sim.sweep.run_sweep`: None for a local process pool, ``"serial"``, or
+    ``"dask://host:port"``)."""
+    out = Path(out)
+    chosen = list(STEPS) if steps is None else list(dict.fromkeys(steps))
+    unknown = [s for s in chosen if s not in STEPS]
+    if unknown:
+        raise ValueError(f"unknown step(s) {unknown}; valid steps: {', '.join(STEPS)}")
+    out.mkdir(parents=True, exist_ok=True)
+    for sub in ("figures", "twins", "clips", "timestep"):
+        if sub in chosen:  # a step's folder holds only what this run writes
+            shutil.rmtree(out / sub, ignore_errors=True)
+    cache: dict = {}
+    summary: dict[str, Any] = {"quick": quick, "versions": _versions(), "timings": {}}
+    t_all = time.perf_counter()
+    runners: dict[str, Callable[[], Any]] = {
+        "published": lambda: _published(out),
+        "figures": lambda: _figures(out, quick, cache),
+        "twins": lambda: _twins(out, quick, cache),
+        "clips": lambda: _clips(out, quick),
+        "ladder": lambda: _ladder(quick),
+        "timestep": lambda: _timestep(out, quick),
+        "sweeps": lambda: _sweeps(quick, executor),
+        "robustness": lambda: _robustness(out, quick, executor),
+    }
+    for step in chosen:
+        if progress is not None:
+            progress(step)
+        t = time.perf_counter()
+        summary[step] = runners[step]()
+        summary["timings"][step] = time.perf_counter() - t
+    summary["timings"]["total"] = time.perf_counter() - t_all
+    summary = _json(summary)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=False) + "\n")
+    if set(STEPS) <= set(chosen):
+        from sim.report.readme import render
+
+        (out / "README.md").write_text(render(summary))
+    return summary
