@@ -26,13 +26,26 @@ __all__ = [
 class Disturbance:
     """Base class. ``sample_time`` (s) is the period on which the value may change, or
     ``None`` when it may change at every control period; the backends require it to be a
-    whole multiple of the control period."""
+    whole multiple of the control period.
+
+    A disturbance whose value does not depend on the state (``state_dependent = False``)
+    gives the values at all the control instants of a run at once, ``schedule(times)``
+    (each equal to ``d(t, x)`` bit for bit): the backends then read a list in the loop
+    instead of making a call per control period.
+    """
 
     sample_time: float | None
     n_channels: int
+    state_dependent: bool = True
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
         raise NotImplementedError
+
+    def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
+        """``[d(t, None) for t in times]`` for a state-independent disturbance."""
+        if self.state_dependent:
+            raise TypeError(f"{type(self).__name__} depends on the state: it has no schedule")
+        return [self(t, ()) for t in times]
 
 
 @dataclass(frozen=True)
@@ -40,8 +53,13 @@ class ZeroDisturbance(Disturbance):
     n_channels: int = 1
     sample_time: float | None = None
 
+    state_dependent = False
+
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
         return (0.0,) * self.n_channels
+
+    def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
+        return [(0.0,) * self.n_channels] * len(times)
 
 
 @dataclass(frozen=True)
@@ -117,6 +135,22 @@ class BandLimitedNoise(Disturbance):
             self._values = np.concatenate([self._values, extra])
             self._rows = [tuple(row) for row in self._values.tolist()]
         return self._values[:n]
+
+    state_dependent = False
+
+    def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
+        """The held samples at ``times``: the index of each time computed as ``index`` does
+        (the same float operations, vectorised), the rows generated once."""
+        t = np.asarray(times, dtype=float)
+        if t.size == 0:
+            return []
+        k = np.floor((t - self.t0) / self.sample_time + 1e-9).astype(np.int64)
+        if k.min() < 0:
+            bad = float(t[int(np.argmin(k))])
+            raise ValueError(f"t={bad!r} s is before the noise's start t0={self.t0!r} s")
+        self.values(int(k.max()) + 1)
+        rows = self._rows
+        return [rows[i] for i in k.tolist()]
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
         k = math.floor((t - self.t0) / self.sample_time + 1e-9)  # self.index(t), inlined

@@ -292,12 +292,14 @@ def simulate(
 
     controller.reset(list(xl), t0)
     bound = divergence_bound
+    # A disturbance that ignores the state is read from its schedule (one list lookup).
+    schedule = None if disturbance.state_dependent else disturbance.schedule(t_rec[:n_steps])
     try:
         for k in range(n_steps):
             tk = t_rec[k]
             try:
                 u, diag = controller(tk, xl)
-                d = disturbance(tk, xl)
+                d = disturbance(tk, xl) if schedule is None else schedule[k]
             except Exception as exc:
                 why = f"the controller raised at t={tk:.6g} s, x={xl}: {type(exc).__name__}: {exc}"
                 raise stop(k, Status.FAILED, why) from exc

@@ -184,6 +184,12 @@ def simulate(
     u_append, d_append, g_append, c_append = u_rec.append, d_rec.append, g_rec.append, c_rec.append
     q_tolist, v_tolist, c_tolist = qpos_view.tolist, qvel_view.tolist, ctrl_view.tolist
     substeps = range(n_sub)
+    # A disturbance that ignores the state is read from its schedule (one list lookup).
+    schedule = (
+        None
+        if disturbance.state_dependent
+        else disturbance.schedule([t0 + k * control_dt for k in range(n_ctrl)])
+    )
     simple = n_sub == 1 and not step_forces
     i = 0
     try:
@@ -199,7 +205,7 @@ def simulate(
                     raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
             try:
                 u, diag = controller(tk, x)
-                d = disturbance(tk, x)
+                d = disturbance(tk, x) if schedule is None else schedule[k]
             except Exception as exc:
                 why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
                 raise RolloutError(why, finish(i, Status.FAILED, why), tk, np.array(x)) from exc
