@@ -35,7 +35,7 @@ the wheelbase, track, radius and the drive's time constant and acceleration limi
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -265,7 +265,17 @@ class CarAdapter(Adapter):
         data.qvel[self._v_steer] = v2
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        data.ctrl[self._drive] = self._ctrl_per_v1 * (u[0] + d[0])
-        rate = u[1] + d[1]
-        data.ctrl[self._steer_angle] = rate
-        data.ctrl[self._steer_rate] = rate
+        self.writer(data)(u, d)
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        ctrl = data.ctrl
+        drive, angle, rate_act = self._drive, self._steer_angle, self._steer_rate
+        per_v1 = self._ctrl_per_v1
+
+        def write(u: Sequence[float], d: Sequence[float]) -> None:
+            ctrl[drive] = per_v1 * (u[0] + d[0])
+            rate = u[1] + d[1]
+            ctrl[angle] = rate
+            ctrl[rate_act] = rate
+
+        return write

@@ -225,6 +225,7 @@ class QuadrotorAdapter(Adapter):
             (qpos[q + 3], qpos[q + 4], qpos[q + 5], qpos[q + 6])
         )
         rates = body_rates_to_euler_rates(theta, psi, qvel[v + 3], qvel[v + 4], qvel[v + 5])
+        # float(): qpos/qvel are lists of floats on the hot path, numpy arrays elsewhere.
         return [
             float(qpos[q]),
             float(qpos[q + 1]),
@@ -289,6 +290,8 @@ class QuadrotorAdapter(Adapter):
             for i, (gain, j) in enumerate(zip(self._dist_gain, self._dist_index, strict=True))
         )
 
+        last_d: list = [None]
+
         def write(u: Sequence[float], d: Sequence[float]) -> None:
             u1, u2, u3, u4 = u
             w1, w2, w3, w4 = unmix
@@ -296,10 +299,11 @@ class QuadrotorAdapter(Adapter):
             ctrl[a2] = k2 * (w2[0] * u1 + w2[1] * u2 + w2[2] * u3 + w2[3] * u4)
             ctrl[a3] = k3 * (w3[0] * u1 + w3[1] * u2 + w3[2] * u3 + w3[3] * u4)
             ctrl[a4] = k4 * (w4[0] * u1 + w4[1] * u2 + w4[2] * u3 + w4[3] * u4)
-            if any(d):
+            # A held disturbance sample is the same tuple object from period to period (the
+            # schedule's): its forces are already in qfrc_applied.
+            if d is not last_d[0]:
+                last_d[0] = d
                 for dof, gain, j in dofs:
                     qfrc[dof] = gain * d[j]
-            else:  # no disturbance (the common case): one slice write
-                qfrc[v : v + 6] = 0.0
 
         return write

@@ -9,7 +9,7 @@ disturbances w_z -> qfrc_applied on the slide (N), w_theta -> on the hinge (N m)
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -54,12 +54,8 @@ class ToraAdapter(Adapter):
         return ToraPlant(params)
 
     def state_from(self, qpos, qvel) -> list[float]:
-        return [
-            float(qpos[self._q[0]]),
-            float(qvel[self._v[0]]),
-            float(qpos[self._q[1]]),
-            float(qvel[self._v[1]]),
-        ]
+        (qs, qh), (vs, vh) = self._q, self._v
+        return [float(qpos[qs]), float(qvel[vs]), float(qpos[qh]), float(qvel[vh])]
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         q, v = self._q, self._v
@@ -70,6 +66,15 @@ class ToraAdapter(Adapter):
         data.qpos[self._q[1]], data.qvel[self._v[1]] = x[2], x[3]
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        data.ctrl[self._act] = self._ctrl_per_v * u[0]
-        data.qfrc_applied[self._v[0]] = d[0]
-        data.qfrc_applied[self._v[1]] = d[1]
+        self.writer(data)(u, d)
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        ctrl, qfrc = data.ctrl, data.qfrc_applied
+        act, per_v, (slide, hinge) = self._act, self._ctrl_per_v, self._v
+
+        def write(u: Sequence[float], d: Sequence[float]) -> None:
+            ctrl[act] = per_v * u[0]
+            qfrc[slide] = d[0]
+            qfrc[hinge] = d[1]
+
+        return write
