@@ -182,10 +182,11 @@ def _timestep(out: Path, quick: bool) -> dict[str, Any]:
 
 
 def _sweeps(quick: bool, executor: Any) -> dict[str, Any]:
-    from sim.monte_carlo import all_sweeps, table_markdown
+    from sim.monte_carlo import all_sweeps
+    from sim.report.sweep_tables import sweep_markdown
 
     sweeps = all_sweeps(quick=quick, executor=executor)
-    return {name: {**s, "table_markdown": table_markdown(s)} for name, s in sweeps.items()}
+    return {name: {**s, "table_markdown": sweep_markdown(s)} for name, s in sweeps.items()}
 
 
 def _robustness(out: Path, quick: bool, executor: Any) -> dict[str, Any]:
