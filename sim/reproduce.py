@@ -204,6 +204,16 @@ def _robustness(out: Path, quick: bool, executor: Any) -> dict[str, Any]:
         "seeds": ROBUSTNESS_SEEDS[quick],
         "factors": list(FACTORS),
         "rows": summarise(results),
+        "cases": [
+            {
+                "scenario": r.case.scenario,
+                "factor": r.case.factor,
+                "seed": r.case.seed,
+                "status": r.status,
+                "costs": r.costs,
+            }
+            for r in results
+        ],
         "table_markdown": text,
     }
 
