@@ -11,6 +11,14 @@ them after the loop.
 NaN and MuJoCo's warnings (bad qacc/qvel/qpos/ctrl, after which MuJoCo would silently
 reset the state and carry on) stop the run at once with a RolloutError naming the time and
 state, holding everything recorded up to the step before.
+
+Hot path (measured on a 2-core machine, against ~10 us for one RK4 ``mj_step`` of a
+one-joint model): qpos and qvel are recorded as ``tolist()`` of MjData's views, 0.3 us a
+step against 1.1 us for an ``mj_getState`` row; the adapter's ``writer`` holds MjData's
+views (each ``data.ctrl`` lookup builds a numpy view, 0.2 us); the warning counters are
+read as one live view (0.2 us against 0.8 us for four struct properties); a disturbance
+that ignores the state is read from its schedule; the MjData is reused per model and
+thread (a new one costs 0.65 ms, reset costs 5 us). The rest of a step is the law.
 """
 
 from __future__ import annotations
