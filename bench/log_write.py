@@ -5,8 +5,9 @@ timestep), then writes its log ``--rounds`` times and prints the wall time of ea
 (median and minimum), the file size, the message count, and the CPU time of one write
 (``time.process_time``, which a busy neighbour on a shared machine does not inflate).
 Then reads the log back once and prints the time of that, and the speed of this machine
-in two numbers the write depends on: ``json.dumps`` of a small dict and ``repr`` of a
-17-digit float (most of the write is the exact decimal text of 420k floats).
+in the numbers the write depends on: ``json.dumps`` of a small dict, ``repr`` of a 17-digit
+float, and the log writer's own exact float-to-text conversion (numpy, vectorised: the
+write turns 420k floats into text) per value on the run's own floats.
 
     python bench/log_write.py [--rounds 5] [--compression zstd] [--out /tmp/bench.mcap]
 """
@@ -21,7 +22,9 @@ import time
 import timeit
 from pathlib import Path
 
-from sim.log import COMPRESSIONS, write_log
+import numpy as np
+
+from sim.log import _PAD, COMPRESSIONS, _float_texts, write_log
 from sim.replay import open_log
 from sim.runner import prepare, validate
 
@@ -68,9 +71,17 @@ def main() -> None:
     dumps = min(timeit.repeat(lambda: json.dumps({"a": 1.5, "b": 2.25, "c": "x"}), number=20000))
     value = 1.2345678901234567
     rep = min(timeit.repeat(lambda: repr(value), number=200000))
+    values = np.concatenate([r.x.ravel() for r in rollouts.values()])
+    vector = min(timeit.repeat(lambda: _float_texts(values), number=1, repeat=3))
+    texts = _float_texts(values)
+    joined = np.hstack([texts, np.full((len(values), 1), ord(","), np.uint8)]).ravel()
+    back = np.array(joined[joined != _PAD].tobytes().decode()[:-1].split(","), dtype=float)
+    assert np.array_equal(back, values)  # exact: the text reads back as the same doubles
     print(
         f"this machine: json.dumps(small dict) {dumps / 20000 * 1e6:.2f} us, "
-        f"repr(17-digit float) {rep / 200000 * 1e6:.3f} us"
+        f"repr(17-digit float) {rep / 200000 * 1e6:.3f} us, "
+        f"the log's float text {vector / len(values) * 1e6:.3f} us per value "
+        f"({len(values)} state values, read back exactly)"
     )
 
 

@@ -9,8 +9,9 @@ modules and mediapy are phases too: a CLI call pays them):
 - ``simulate``: the MuJoCo rollout;
 - ``video setup``: mediapy's import, the scene model, the renderer and ffmpeg's start;
 - ``render``: scene updates, rendering and overlays of all frames;
-- ``encode``: writing the frames to ffmpeg and waiting for it to finish (ffmpeg encodes in
-  its own process while the next frames render, so most of its work overlaps ``render``);
+- ``encode``: the time the renderer waited for ffmpeg: for a free frame buffer, and for the
+  last frames and the end of the file (a writer thread hands each frame to ffmpeg, which
+  encodes in its own process, while the next one renders: its work overlaps ``render``);
 - ``total``: from the start of ``imports`` to the finished file (the issue's target: 5 s).
 
     python bench/video.py [--scenario quadrotor/published] [--camera chase] [--rounds 1]

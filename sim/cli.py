@@ -1,18 +1,128 @@
 """The headless command line: ``python -m sim`` or ``osmc-sim``.
 
 ``main()`` only parses, calls and writes; the work is in library functions.
-Exit codes: 0 ok, 1 the run failed, 2 bad usage.
+Exit codes: 0 ok, 1 the run failed (or a replay check found a difference), 2 bad usage.
+
+Progress: :class:`Progress` draws one line per task on stderr (a bar when the fraction
+done is known, the elapsed time in any case), only when stderr is a terminal and never
+with ``--quiet``. A library loop reports through it by calling ``progress(fraction)``,
+which returns at once unless ``interval`` (0.1 s) of wall time has passed since the last
+redraw: a hot loop calls it once per block (e.g. every 1000 control periods), not per step.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from collections.abc import Callable
+from concurrent.futures import Executor, Future
 from pathlib import Path
+from typing import IO, Any
 
-__all__ = ["main"]
+__all__ = ["Progress", "build_parser", "main"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+class Progress:
+    """A one-line progress display on ``stream`` (default stderr) for a sequence of tasks.
+
+    ``start(label)`` begins a task, ``progress(fraction)`` (``fraction`` in [0, 1]) redraws
+    it at most every ``interval`` seconds, ``done()`` draws its end (100 %, elapsed time)
+    and ends the line. Disabled (every call returns at once) unless ``enabled`` is true,
+    which by default it is exactly when ``stream`` is a terminal."""
+
+    def __init__(
+        self,
+        *,
+        stream: IO[str] | None = None,
+        enabled: bool | None = None,
+        interval: float = 0.1,
+        width: int = 24,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        if enabled is None:
+            isatty = getattr(self.stream, "isatty", None)
+            enabled = bool(isatty and isatty())
+        self.enabled = enabled
+        self.interval, self.width, self.clock = float(interval), int(width), clock
+        self.label, self._t0, self._last, self._fraction = "", 0.0, 0.0, None
+
+    def start(self, label: str) -> Progress:
+        if self.enabled:
+            self.label, self._fraction = label, None
+            self._t0 = self._last = self.clock()
+            self._draw()
+        return self
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        now = self.clock()
+        if now - self._last >= self.interval:
+            self._fraction, self._last = min(max(float(fraction), 0.0), 1.0), now
+            self._draw(now)
+
+    def done(self, note: str = "") -> None:
+        if self.enabled and self.label:
+            self._fraction = 1.0
+            self._draw(suffix=f" {note}" if note else "")
+            self.stream.write("\n")
+            self.stream.flush()
+            self.label = ""
+
+    def _draw(self, now: float | None = None, suffix: str = "") -> None:
+        elapsed = (self.clock() if now is None else now) - self._t0
+        f = self._fraction
+        if f is None:
+            body = ""
+        else:
+            n = round(f * self.width)
+            body = f" [{'#' * n}{'.' * (self.width - n)}] {100 * f:3.0f}%"
+        self.stream.write(f"\r{self.label}{body} {elapsed:6.1f} s{suffix}\x1b[K")
+        self.stream.flush()
+
+    def frames(self, done: int, total: int) -> None:
+        """``progress(done, total)`` of :func:`sim.video.render_video`."""
+        self(done / total if total else 1.0)
+
+
+class _ProgressExecutor(Executor):
+    """An Executor that runs tasks on ``inner`` (inline when ``inner`` is None) and reports
+    ``progress(done / total)`` as each finishes; a task whose last argument is a sequence
+    (a chunk of cases) counts as that many of the ``total`` cases."""
+
+    def __init__(self, inner: Executor | None, progress: Progress, total: int) -> None:
+        self.inner, self.progress, self.total, self.done = inner, progress, max(total, 1), 0
+        self._max_workers = getattr(inner, "_max_workers", 1) if inner is not None else 1
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
+        weight = len(args[-1]) if args and isinstance(args[-1], list | tuple) else 1
+        if self.inner is not None:
+            future = self.inner.submit(fn, *args, **kwargs)
+        else:
+            future = Future()
+            try:
+                future.set_result(fn(*args, **kwargs))
+            except Exception as exc:
+                future.set_exception(exc)
+
+        def tick(_: Future) -> None:
+            self.done += weight
+            self.progress(self.done / self.total)
+
+        future.add_done_callback(tick)
+        return future
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        if self.inner is not None:
+            self.inner.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+
+def _progress(args: argparse.Namespace) -> Progress:
+    return Progress(enabled=False) if getattr(args, "quiet", False) else Progress()
 
 
 def _cmd_published(args: argparse.Namespace) -> int:
@@ -38,6 +148,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
         if args.tag and args.tag not in sc.tags:
             continue
         print(f"{sc.name:40s} {' '.join(sc.tags)}\n    {sc.description}")
+        if args.parameters:
+            for name, p in sc.parameters.items():
+                setting = f"{name}={p.default:.10g}"
+                print(f"      {setting:26s} {p.unit:8s} {p.description}")
     return 0
 
 
@@ -48,15 +162,21 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
 
     scenarios = args.scenarios or (*DOUBLE_INTEGRATOR, *PENDULUM)
     seeds = range(args.seeds)
+    bar = _progress(args)
+    n_cases = len(scenarios) * len(FACTORS) * len(seeds)
+    bar.start(f"robustness, {n_cases} cases")
     if args.workers > 1:
         import multiprocessing
 
         with ProcessPoolExecutor(
             args.workers, mp_context=multiprocessing.get_context("fork")
         ) as ex:
-            results = sweep(scenarios, FACTORS, seeds, executor=ex)
+            results = sweep(scenarios, FACTORS, seeds, executor=_ProgressExecutor(ex, bar, n_cases))
+    elif bar.enabled:
+        results = sweep(scenarios, FACTORS, seeds, executor=_ProgressExecutor(None, bar, n_cases))
     else:
         results = sweep(scenarios, FACTORS, seeds)
+    bar.done()
     json_path, md_path = write_table(results, Path(args.out))
     if not args.quiet:
         print(md_path.read_text())
@@ -78,12 +198,13 @@ def _summary(name: str, rollouts: dict, comparison) -> dict:
     return out
 
 
-def _write_outputs(args, prepared, rollouts, comparison, failed) -> str | None:
+def _write_outputs(args, prepared, rollouts, comparison, bar: Progress) -> str | None:
     """The log and the video a run asked for; a one-line problem, or None."""
     if args.log:
         from sim.log import LogError, write_log
 
         worst = next((r for r in rollouts.values() if not r.ok), None)
+        bar.start(f"log      {args.log}")
         try:
             write_log(
                 args.log,
@@ -93,14 +214,18 @@ def _write_outputs(args, prepared, rollouts, comparison, failed) -> str | None:
                 status=worst.status.value if worst is not None else "completed",
                 message=worst.message if worst is not None else "",
                 seed=prepared.scenario.default_seed if args.seed is None else args.seed,
+                progress=bar,
             )
         except (LogError, OSError) as exc:
             return str(exc)
+        finally:
+            bar.done()
     if args.video:
         from sim.video import VideoError, render_rollout
 
         main = rollouts.get("mujoco") or rollouts["analytic"]
         ghost = rollouts.get("analytic") if "mujoco" in rollouts else None
+        bar.start(f"video    {args.video}")
         try:
             render_rollout(
                 args.video,
@@ -112,9 +237,12 @@ def _write_outputs(args, prepared, rollouts, comparison, failed) -> str | None:
                 speedup=args.speedup,
                 width=args.width,
                 height=args.height,
+                progress=bar.frames,
             )
         except (VideoError, OSError, KeyError) as exc:
             return str(exc.args[0] if isinstance(exc, KeyError) else exc)
+        finally:
+            bar.done()
     return None
 
 
@@ -124,6 +252,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from sim.log import LogError
     from sim.replay import open_log, plot, replay_check, summary
 
+    bar = _progress(args)
     try:
         log = open_log(args.log)
         for warning in log.warnings:
@@ -132,19 +261,30 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         if args.summary or not (args.plot or args.video or args.check):
             out["summary"] = summary(log)
         if args.check:
-            out["check"] = replay_check(log)
+            bar.start(f"check    {args.log}")
+            try:
+                out["check"] = replay_check(log, progress=bar)
+            finally:
+                bar.done()
         if args.plot:
             channel, *fields = args.plot
             png = Path(args.out or f"{Path(args.log).stem}.png")
             plot(log, channel, fields, png)
             out["plot"] = str(png)
         if args.video:
-            out["video"] = _replay_video(log, args)
+            bar.start(f"video    {args.video}")
+            try:
+                out["video"] = _replay_video(log, args, bar)
+            finally:
+                bar.done()
     except (LogError, KeyError, ValueError, OSError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"osmc-sim replay: {message}", file=sys.stderr)
         return 2
     print(json.dumps(out, indent=1, default=str) if args.json else _plain(out))
+    if "check" in out and not out["check"]["ok"]:
+        print(f"osmc-sim replay: {args.log}: the replay check found differences", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -154,7 +294,7 @@ def _plain(out: dict) -> str:
     return "\n".join(f"{k}: {json.dumps(v, indent=1, default=str)}" for k, v in out.items())
 
 
-def _replay_video(log, args) -> str:
+def _replay_video(log, args, bar: Progress) -> str:
     """Re-render the logged MuJoCo qpos (no re-simulation) on the model from the log."""
     import numpy as np
 
@@ -174,6 +314,7 @@ def _replay_video(log, args) -> str:
         speedup=args.speedup,
         width=args.width,
         height=args.height,
+        progress=bar.frames,
     )
     return f"{info.path} ({info.frames} frames)"
 
@@ -197,33 +338,53 @@ def _add_video_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int, default=480)
 
 
+def _prepare(args: argparse.Namespace):
+    """The scenario of ``args`` prepared with its ``--set`` values (``--control-period P``
+    is ``--set control_dt=P`` where the scenario declares control_dt: the design follows)."""
+    from dataclasses import replace
+
+    from sim.perturb import parse_perturbation
+    from sim.runner import prepare
+    from sim.scenario import parse_assignments
+    from sim.scenarios import load
+
+    sc = load(args.scenario)
+    overrides: dict[str, float | str] = {}
+    if args.control_period is not None and "control_dt" in sc.parameters:
+        overrides["control_dt"] = args.control_period
+    overrides.update(parse_assignments(args.set or ()))
+    prepared = prepare(
+        sc,
+        perturb=parse_perturbation(args.perturb),
+        timestep=args.timestep,
+        integrator=args.integrator,
+        params=overrides,
+    )
+    if args.control_period is not None and "control_dt" not in sc.parameters:
+        prepared = replace(prepared, case=replace(prepared.case, control_dt=args.control_period))
+    return prepared
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     import json
-    from dataclasses import replace
 
     from osmc.rollout import RolloutError
     from sim.comparison import compare
-    from sim.perturb import parse_perturbation
-    from sim.runner import prepare, run
+    from sim.runner import run
 
+    bar = _progress(args)
     try:
-        prepared = prepare(
-            args.scenario,
-            perturb=parse_perturbation(args.perturb),
-            timestep=args.timestep,
-            integrator=args.integrator,
-        )
-        if args.control_period is not None:
-            prepared = replace(
-                prepared, case=replace(prepared.case, control_dt=args.control_period)
-            )
+        prepared = _prepare(args)
         backends = ("mujoco", "analytic") if args.backend == "both" else (args.backend,)
         rollouts, failed = {}, False
         for backend in backends:
+            bar.start(f"{backend:8s} {prepared.scenario.name}")
             try:
                 rollouts[backend] = run(prepared, backend, seed=args.seed, duration=args.duration)
             except RolloutError as err:
                 rollouts[backend], failed = err.rollout, True
+            finally:
+                bar.done()
     except (KeyError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"osmc-sim run: {message}", file=sys.stderr)
@@ -237,13 +398,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
             observables=prepared.scenario.figures,
         )
     summary = _summary(prepared.scenario.name, rollouts, comparison)
-    problem = _write_outputs(args, prepared, rollouts, comparison, failed)
+    summary["parameters"] = dict(prepared.params)
+    problem = _write_outputs(args, prepared, rollouts, comparison, bar)
     if problem:
         print(f"osmc-sim run: {problem}", file=sys.stderr)
         return 1
     if args.json:
         print(json.dumps(summary, indent=1, default=float))
     else:
+        changed = {k: v for k, v in prepared.params.items() if v != prepared.scenario.defaults()[k]}
+        if changed:
+            print("parameters set: " + ", ".join(f"{k}={v:g}" for k, v in changed.items()))
         for backend, info in summary["backends"].items():
             final = ", ".join(f"{k}={v:.6g}" for k, v in info["final_state"].items())
             print(f"{backend:9s} {info['status']:12s} t_end={info['t_end']:g} s  {final}")
@@ -288,14 +453,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="run a scenario on one or both backends and compare them",
         epilog="examples:\n  python -m sim run inverted-pendulum/hjb --backend both\n"
         "  python -m sim run tora/published --duration 2 --json\n"
-        "  python -m sim run double-integrator/smc --perturb mass=1.3",
+        "  python -m sim run double-integrator/smc --perturb mass=1.3\n"
+        "  python -m sim run inverted-pendulum/hjb --set M=8 epsilon=0.05 x0.x1=1.2\n"
+        "  python -m sim run inverted-pendulum/hjb --log run.mcap --video run.mp4\n"
+        "parameters: `python -m sim list --parameters` shows every scenario's names,\n"
+        "defaults and units",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("scenario", help="a name from `python -m sim list`")
     p.add_argument("--backend", choices=("mujoco", "analytic", "both"), default="both")
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     p.add_argument("--seed", type=int, help="disturbance realisation (default: the scenario's)")
-    p.add_argument("--control-period", type=float, help="s; a sampled-data law refuses others")
+    p.add_argument(
+        "--control-period",
+        type=float,
+        help="s; the same as --set control_dt=... where the scenario declares it",
+    )
     p.add_argument("--timestep", type=float, help="MuJoCo timestep, s")
     p.add_argument("--integrator", help="MuJoCo integrator: Euler, implicitfast, implicit, RK4")
     p.add_argument(
@@ -307,7 +480,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--threshold", type=float, default=1e-6, help="divergence threshold of the comparison"
     )
+    p.add_argument(
+        "--set",
+        nargs="+",
+        action="extend",
+        metavar="NAME=VALUE",
+        help="scenario/design parameters, e.g. M=8 x0.x1=1.2 (see `list --parameters`)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--log", metavar="PATH", help="write an MCAP log of the run(s)")
     p.add_argument("--video", metavar="PATH", help="render an MP4 (the analytic run as a ghost)")
     _add_video_options(p)
@@ -326,22 +507,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", nargs="+", metavar=("CHANNEL", "FIELD"), help="plot fields to PNG")
     p.add_argument("--out", help="PNG path of --plot")
     p.add_argument("--video", metavar="PATH", help="re-render the logged qpos")
-    p.add_argument("--check", action="store_true", help="replay through mj_forward, bit-exact")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="replay through mj_forward and mj_step, bit for bit (exit 1 on a difference)",
+    )
     p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_video_options(p)
     p.set_defaults(func=_cmd_replay)
 
-    p = sub.add_parser("doctor", help="OpenGL backend, ffmpeg, versions, write permissions")
+    p = sub.add_parser(
+        "doctor",
+        help="OpenGL backend, ffmpeg, versions, write permissions",
+        epilog="examples:\n  python -m sim doctor\n  python -m sim doctor --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_doctor)
 
     p = sub.add_parser(
         "list",
         help="the scenarios with their tags and descriptions",
-        epilog="example:\n  python -m sim list --tag exact-twin",
+        epilog="examples:\n  python -m sim list --tag exact-twin\n"
+        "  python -m sim list --tag chapter3 --parameters",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--tag", help="only scenarios with this tag")
+    p.add_argument(
+        "--parameters", action="store_true", help="also each scenario's --set names and defaults"
+    )
     p.set_defaults(func=_cmd_list)
 
     p = sub.add_parser(
@@ -354,7 +549,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=10, help="noise realisations per case")
     p.add_argument("--workers", type=int, default=2, help="processes (fork)")
     p.add_argument("--scenarios", nargs="+", help="scenario names (default: all swept)")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors, no progress")
     p.set_defaults(func=_cmd_robustness)
     return parser
 
@@ -368,4 +563,10 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
-    return int(args.func(args))
+    try:
+        return int(args.func(args))
+    except BrokenPipeError:  # e.g. `python -m sim list | head`: stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1

@@ -15,7 +15,13 @@ the scenario or its plant, name -> unit, is used when there is one):
   (once per control period: on the MuJoCo backend the held values are not repeated per
   physics step); a kind with no names (a plant without disturbances) has no channel;
 - ``/<backend>/control_applied``: MuJoCo's ``ctrl`` after ctrlrange clamping, by actuator name;
-- ``/<backend>/qpos_qvel``: ``{"qpos": [...], "qvel": [...]}`` at every physics step;
+- ``/<backend>/qpos_qvel``: ``{"qpos": [...], "qvel": [...]}`` at every physics step, with
+  ``"act": [...]`` (MuJoCo's actuator activations, e.g. the car's integrated steering
+  setpoint) when the model has any;
+- ``/<backend>/qacc_warmstart``: ``{"qacc_warmstart": [...]}`` at every control instant, for
+  a model whose constraint solver runs (contacts, limits, equalities, friction loss): the
+  solver's warm start, the last piece of MuJoCo's integration state, so that
+  :func:`sim.replay.replay_check` re-steps every control period bit for bit;
 - ``/<backend>/tf``: ``foxglove.FrameTransforms`` world -> every body at ``transform_rate``
   (and at the last sample); ``/scene``: one ``foxglove.SceneUpdate`` with the body geoms;
 - ``/compare/summary``: one message, ``Comparison.as_dict()``;
@@ -25,17 +31,26 @@ the scenario or its plant, name -> unit, is used when there is one):
 
 A value that is not finite (NaN, inf) is written as JSON ``null``.
 
-Metadata record ``osmc`` (every value is JSON text): the scenario, its description, the
+``act`` and ``qacc_warmstart`` come from the rollout's channels of those names when the
+backend records them; otherwise they are recovered here by stepping the logged controls
+through MuJoCo again from the rollout's first state (exactly the backend's sequence of
+calls), and written only when that reproduces every logged qpos and qvel bit for bit.
+
+Metadata record ``osmc`` (every value is JSON text): the scenario, its description, its
+parameters (name -> value, default, unit, description: what ``run --set`` changed), the
 Case (x0, duration, control period, seed), the controller type and its design as far as it
 serialises, timestep, integrator, perturbation, versions, git commit. Attachments: the
 scene MJCF and every file it includes or loads, named by path relative to the scene's
 folder, so that :func:`sim.replay.model_from_log` rebuilds the model without the repository.
 
 The file is written by this module (records serialised with ``mcap.records``), because
-``mcap.Writer.add_message`` costs several microseconds per message: messages are formatted
-per block with one ``%`` operation (``%r`` keeps every float exactly) and packed with numpy.
-A 20 s, 1 kHz pendulum run of both backends (201k messages, 420k floats) takes about 0.64 s
-on a shared 2-core machine, 0.45 s of it in Python's float repr (``bench/log_write.py``).
+``mcap.Writer.add_message`` costs several microseconds per message: the floats of a block
+(every channel of it) are turned into exact decimal text at once by numpy (see
+``_float_texts``: the digits of Python's repr for 98 % of values, 17 digits for the rest,
+always reading back as the same double; Python's repr costs 0.9 us a float here, this 0.3),
+laid between the fixed JSON pieces of each message and packed with numpy. A 20 s, 1 kHz
+pendulum run of both backends (201k messages, 420k floats) takes about 0.35 s of CPU on a
+shared 2-core machine (0.64 s with repr; ``bench/log_write.py``).
 Chunks are closed at ``chunk_size`` bytes (uncompressed); a killed process loses at most
 the chunk in progress, and :func:`sim.replay.open_log` reads a cut file linearly.
 :class:`LogWriter` finishes the file (summary and index) in ``__exit__`` whatever happens,
@@ -54,7 +69,7 @@ import sys
 import types
 import xml.etree.ElementTree as ET
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -91,7 +106,9 @@ __all__ = [
     "LogError",
     "LogWarning",
     "LogWriter",
+    "integration_state",
     "scene_files",
+    "uses_constraint_solver",
     "write_log",
 ]
 
@@ -396,51 +413,192 @@ class _McapFile:
 
 
 def _key(name: str) -> str:
-    return json.dumps(str(name)).replace("%", "%%")
+    return json.dumps(str(name))
 
 
-def _template(names: Sequence[str]) -> str:
-    return "{" + ",".join(f"{_key(n)}:%r" for n in names) + "}"
+# The exact decimal text of many floats at once (numpy, no per-value Python call): the
+# shortest of 16 or 17 significant digits that reads back as the same double, in repr's
+# layout (positional for 1e-4 <= |v| < 1e16, else d.ddde+XX; trailing zeros dropped).
+#
+# Why it is exact: with e = floor(log10 |v|), D = rint(|v| 10^(16 - e)) is computed in
+# x87 extended precision (64-bit significand: the product and the power of ten are each
+# within 2^-64 relative), so |D - |v| 10^(16 - e)| < 0.52 units of the 17th digit, while
+# the doubles next to v lie at least 1.11 such units away (a double's spacing is at least
+# 2^-53 |v|): D 10^(e - 16) is nearer v than any other double, and reads back as v. The
+# 16-digit candidate is kept only where its distance to v, in extended precision, is below
+# 0.49 of the spacing on either side. Where long double has no 64-bit significand
+# (:data:`_EXACT_TEXT` false) the text is Python's repr, as is a row with a non-finite value.
+_PAD = 0xFF  # marks unused bytes of the fixed-width texts; never in the output
+_WIDTH = 24  # "-d.dddddddddddddddde+XXX"
+_LD = np.longdouble
+_EXACT_TEXT = np.finfo(_LD).nmant >= 63
+_K0 = 350
+_POW10 = np.array([_LD(f"1e{k}") for k in range(-_K0, _K0 + 11)], dtype=_LD)
+_U10 = np.array([10**i for i in range(18)], dtype=np.uint64)
+_ZERO, _DOT, _MINUS, _PLUS, _EXP = (ord(c) for c in "0.-+e")
+
+
+def _scaled(a: np.ndarray, k: np.ndarray) -> np.ndarray:
+    return np.rint(a * _POW10[k + _K0]).astype(np.uint64)
+
+
+def _decimal(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(digits (n, 17) of 0-9, decimal exponent e, significant digits nd) of finite ``v``:
+    |v| reads back from d0.d1...d(nd-1) x 10^e (see the comment above)."""
+    a = np.abs(v)
+    zero = a == 0.0
+    a = np.where(zero, 1.0, a)
+    e = np.floor(np.log10(a)).astype(np.int64)
+    al = a.astype(_LD)
+    D = _scaled(al, 16 - e)
+    for bad, step in ((D >= _U10[17], 1), (D < _U10[16], -1)):  # log10 off by one
+        if bad.any():
+            e[bad] += step
+            D[bad] = _scaled(al[bad], 16 - e[bad])
+    D16 = _scaled(al, 15 - e)
+    back = D16.astype(_LD) * _POW10[e - 15 + _K0]
+    with np.errstate(over="ignore"):  # the spacing above the largest double is inf
+        gap = np.minimum(np.spacing(a), a - np.nextafter(a, 0.0)).astype(_LD)
+    ok16 = (np.abs(back - al) < gap * _LD(0.49)) & (D16 < _U10[16])
+    D = np.where(ok16, D16 * np.uint64(10), D)
+    D[zero] = 0
+    e[zero] = 0
+    hi = (D // np.uint64(10**9)).astype(np.uint32)  # the first 8 digits
+    lo = (D - hi.astype(np.uint64) * np.uint64(10**9)).astype(np.uint32)  # the last 9
+    digits = np.empty((v.size, 17), np.uint8)
+    for part, first, count in ((hi, 0, 8), (lo, 8, 9)):
+        for i in range(first + count - 1, first - 1, -1):
+            q = part // np.uint32(10)
+            digits[:, i] = part - q * np.uint32(10)
+            part = q
+    nd = 17 - np.argmax(digits[:, ::-1] != 0, axis=1)
+    nd[zero] = 1
+    return digits, e, nd
+
+
+def _float_texts(v: np.ndarray) -> np.ndarray:
+    """(n, _WIDTH) bytes: the text of each finite float of ``v``, padded with _PAD."""
+    v = np.asarray(v, dtype=np.float64).reshape(-1)
+    out = np.full((v.size, _WIDTH), _PAD, np.uint8)
+    if not v.size:
+        return out
+    digits, e, nd = _decimal(v)
+    out[:, 0] = np.where(np.signbit(v), _MINUS, _PAD)
+    positional = (e >= -4) & (e <= 15)
+    # One layout per class: e (positional) or the exponent's digit count; the text starts
+    # at column 1, after the sign (or a pad).
+    key = np.where(positional, e + 4, 20 + (np.abs(e) >= 100))
+    cols = np.arange(17)[None, :]
+    for c in np.flatnonzero(np.bincount(key, minlength=22)).tolist():
+        rows = np.flatnonzero(key == c)
+        block = out[rows]
+        d = digits[rows] + np.uint8(_ZERO)
+        n_sig = nd[rows]
+        strip = cols >= n_sig[:, None]
+        if 4 <= c < 20:  # positional, e >= 0: the integer digits, '.', the fraction
+            ee = c - 4
+            frac = d[:, ee + 1 :]
+            frac[strip[:, ee + 1 :]] = _PAD
+            block[:, 1 : ee + 2] = d[:, : ee + 1]
+            block[:, ee + 2] = _DOT
+            block[:, ee + 3 : 19] = frac
+            block[n_sig <= ee + 1, ee + 3] = _ZERO  # "30.0"
+        elif c < 4:  # positional, e < 0: "0.", -e - 1 zeros, the digits
+            z = 3 - c
+            block[:, 1] = _ZERO
+            block[:, 2] = _DOT
+            block[:, 3 : 3 + z] = _ZERO
+            d[strip] = _PAD
+            block[:, 3 + z : 20 + z] = d
+        else:  # d[.ddd]e+XX
+            d[strip] = _PAD
+            block[:, 1] = d[:, 0]
+            block[:, 2] = np.where(n_sig > 1, _DOT, _PAD)
+            block[:, 3:19] = d[:, 1:]
+            er = e[rows]
+            ea = np.abs(er)
+            block[:, 19] = _EXP
+            block[:, 20] = np.where(er < 0, _MINUS, _PLUS)
+            for j, place in enumerate((100, 10, 1) if c == 21 else (10, 1)):
+                block[:, 21 + j] = ea // place % 10 + _ZERO
+        out[rows] = block
+    return out
 
 
 def _finite_or_none(row: Iterable[float]) -> list[float | None]:
     return [v if math.isfinite(v) else None for v in row]
 
 
-def _formatted(fmt: str, rows: np.ndarray, slow) -> bytes:
-    """Every row through ``fmt`` (one ``%r`` per column), each after a :data:`MARK`, in one
-    string operation; rows with a non-finite value through ``slow(row) -> dict``."""
-    n = rows.shape[0]
-    if n == 0:
-        return b""
-    mark = MARK.replace("%", "%%")
+def _slow_formatted(pieces: Sequence[str], rows: np.ndarray, slow) -> bytes:
+    """The rows through ``%r`` (Python's repr: exact), each after a :data:`MARK`; rows with a
+    non-finite value through ``slow(row) -> dict`` (JSON null for the non-finite values)."""
+    fmt = "%r".join(p.replace("%", "%%") for p in pieces)
     if np.isfinite(rows).all():
-        return (((mark + fmt) * n) % tuple(rows.ravel().tolist())).encode()
+        n = rows.shape[0]
+        return (((MARK.replace("%", "%%") + fmt) * n) % tuple(rows.ravel().tolist())).encode()
     return "".join(
         MARK + (fmt % tuple(r) if all(map(math.isfinite, r)) else json.dumps(slow(r)))
         for r in rows.tolist()
     ).encode()
 
 
-def _rows_json(names: Sequence[str], rows: np.ndarray) -> bytes:
-    """One JSON object per row, ``{name: value}``; repr keeps every float exactly."""
+def _assembled(pieces: Sequence[str], texts: np.ndarray) -> bytes:
+    """``MARK pieces[0] v0 pieces[1] v1 ... pieces[c]`` per row of ``texts`` (n, c, _WIDTH)."""
+    n, c = texts.shape[:2]
+    parts = [np.frombuffer((MARK + pieces[0]).encode(), np.uint8)]
+    parts += [np.frombuffer(p.encode(), np.uint8) for p in pieces[1:]]
+    table = np.empty((n, sum(p.size for p in parts) + c * _WIDTH), np.uint8)
+    at = 0
+    for j, p in enumerate(parts):
+        table[:, at : at + p.size] = p
+        at += p.size
+        if j < c:
+            table[:, at : at + _WIDTH] = texts[:, j]
+            at += _WIDTH
+    flat = table.reshape(-1)
+    return flat[flat != _PAD].tobytes()
+
+
+def _payloads(jobs: Sequence[tuple[Sequence[str], np.ndarray, Any]]) -> list[bytes]:
+    """The messages of several ``(pieces, rows, slow)`` jobs (see :func:`_rows_job`): each
+    row as ``pieces[0] v0 pieces[1] ... v(c-1) pieces[c]`` after a :data:`MARK`, the floats
+    of every job turned into text by one :func:`_float_texts` call."""
+    fast = [i for i, (_, rows, _) in enumerate(jobs) if _EXACT_TEXT and np.isfinite(rows).all()]
+    out: list[bytes] = [b""] * len(jobs)
+    if fast:
+        texts = _float_texts(np.concatenate([jobs[i][1].reshape(-1) for i in fast]))
+        at = 0
+        for i in fast:
+            pieces, rows, _ = jobs[i]
+            block = texts[at : at + rows.size].reshape(rows.shape[0], rows.shape[1], _WIDTH)
+            out[i] = _assembled(pieces, block) if rows.shape[0] else b""
+            at += rows.size
+    for i, (pieces, rows, slow) in enumerate(jobs):
+        if i not in fast and rows.shape[0]:
+            out[i] = _slow_formatted(pieces, rows, slow)
+    return out
+
+
+def _rows_job(names: Sequence[str], rows: np.ndarray) -> tuple[list[str], np.ndarray, Any]:
+    """One JSON object per row, ``{name: value}``, as a job of :func:`_payloads`."""
     names = [str(n) for n in names]
     rows = np.asarray(rows, dtype=float).reshape(-1, len(names))
-    return _formatted(
-        _template(names), rows, lambda r: dict(zip(names, _finite_or_none(r), strict=True))
-    )
+    keys = [_key(n) for n in names]
+    pieces = ["{" + keys[0] + ":", *(f",{k}:" for k in keys[1:]), "}"] if keys else ["{}"]
+    return pieces, rows, lambda r: dict(zip(names, _finite_or_none(r), strict=True))
 
 
-def _arrays_json(keys: Sequence[str], widths: Sequence[int], rows: np.ndarray) -> bytes:
-    """``{"qpos": [...], "qvel": [...]}`` per row of the concatenated arrays."""
+def _arrays_job(
+    keys: Sequence[str], widths: Sequence[int], rows: np.ndarray
+) -> tuple[list[str], np.ndarray, Any]:
+    """``{"qpos": [...], "qvel": [...]}`` per row of the concatenated arrays, as a job."""
     rows = np.asarray(rows, dtype=float).reshape(-1, sum(widths))
-    fmt = (
-        "{"
-        + ",".join(
-            f"{_key(k)}:[" + ",".join(["%r"] * w) + "]" for k, w in zip(keys, widths, strict=True)
-        )
-        + "}"
-    )
+    pieces = [""]  # the text before, between and after the values
+    for i, (k, w) in enumerate(zip(keys, widths, strict=True)):
+        pieces[-1] += ("{" if i == 0 else "],") + f"{_key(k)}:["
+        if w:
+            pieces += [","] * (w - 1) + [""]
+    pieces[-1] += "]}" if keys else "{}"
 
     def slow(r: list[float]) -> dict[str, list[float | None]]:
         out, i = {}, 0
@@ -449,7 +607,7 @@ def _arrays_json(keys: Sequence[str], widths: Sequence[int], rows: np.ndarray) -
             i += w
         return out
 
-    return _formatted(fmt, rows, slow)
+    return pieces, rows, slow
 
 
 def _json_lines(values: Iterable[Any]) -> bytes:
@@ -636,6 +794,92 @@ def _joint_units(model: mujoco.MjModel) -> tuple[list[str], list[str]]:
     return qpos, qvel
 
 
+# ------------------------------------------------------------------ integration state
+
+
+def uses_constraint_solver(model: mujoco.MjModel) -> bool:
+    """Whether MuJoCo's constraint solver can run for ``model`` (equalities, explicit
+    contact pairs, joint or tendon limits, friction loss, or two geoms of different bodies
+    that may collide), so that a step depends on ``qacc_warmstart``."""
+    disabled = int(model.opt.disableflags)
+    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT):
+        return False
+    if (
+        model.neq
+        or model.npair
+        or model.jnt_limited.any()
+        or model.tendon_limited.any()
+        or (model.dof_frictionloss > 0).any()
+        or (model.tendon_frictionloss > 0).any()
+    ):
+        return True
+    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONTACT):
+        return False
+    ct, ca, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
+    may = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
+    return bool(np.any(may & (body[:, None] != body[None, :])))
+
+
+def integration_state(prepared: Any, rollout: Rollout) -> tuple[Any, Any, str]:
+    """``(act, qacc_warmstart, note)`` of a MuJoCo rollout of ``prepared``: the actuator
+    activations after every physics step (N+1 rows; None when the model has none) and the
+    solver's warm start at the start of every control period (one row per period; None when
+    the model's constraint solver never runs, see :func:`uses_constraint_solver`).
+
+    Taken from ``rollout.channels["act"]`` / ``["qacc_warmstart"]`` when the backend
+    recorded them; otherwise recovered by stepping the rollout's logged controls through
+    MuJoCo again from its first state, the backend's sequence of calls (``set_state``,
+    ``mj_forward``, then per period ``apply`` and per step ``before_step``, ``mj_step``).
+    A recovery that does not reproduce every logged qpos and qvel bit for bit gives
+    ``(None, None, why)``: the log then holds neither and the replay check says so."""
+    model = prepared.model
+    ch = rollout.channels
+    need_act, need_ws = model.na > 0, uses_constraint_solver(model)
+    act = ch.get("act") if need_act else None
+    ws = ch.get("qacc_warmstart") if need_ws else None
+    if (act is not None or not need_act) and (ws is not None or not need_ws):
+        return act, ws, ""
+    if "control_index" not in ch or rollout.n_intervals == 0:
+        return None, None, "no control periods to recover act/qacc_warmstart from"
+    qpos, qvel = np.asarray(ch["qpos"]), np.asarray(ch["qvel"])
+    ci = np.asarray(ch["control_index"])
+    n = rollout.n_intervals
+    starts = np.flatnonzero(np.concatenate([[True], ci[1:] != ci[:-1]]))
+    adapter = prepared.scenario.adapter(model, nominal=prepared.nominal)
+    step_forces = bool(getattr(adapter, "has_step_forces", False))
+    data = mujoco.MjData(model)
+    for x0 in (prepared.case.x0, rollout.x[0]):
+        mujoco.mj_resetData(model, data)
+        data.time = float(rollout.t[0])
+        adapter.set_state(data, [float(v) for v in x0])
+        mujoco.mj_forward(model, data)
+        if np.array_equal(data.qpos, qpos[0]) and np.array_equal(data.qvel, qvel[0]):
+            break
+    else:
+        return None, None, "the rollout's first qpos/qvel is not its initial state's"
+    acts = np.empty((n + 1, model.na))
+    warm = np.empty((starts.size, model.nv))
+    got = np.empty((n + 1, model.nq + model.nv))
+    acts[0], got[0] = data.act, np.concatenate([data.qpos, data.qvel])
+    bounds = [*starts.tolist(), n]
+    u, d = np.asarray(rollout.u), np.asarray(rollout.d)
+    step = mujoco.mj_step
+    for j in range(starts.size):
+        k0, k1 = bounds[j], bounds[j + 1]
+        warm[j] = data.qacc_warmstart
+        adapter.apply(data, u[k0].tolist(), d[k0].tolist())
+        for i in range(k0, k1):
+            if step_forces:
+                adapter.before_step(data)
+            step(model, data)
+            acts[i + 1] = data.act
+            got[i + 1, : model.nq] = data.qpos
+            got[i + 1, model.nq :] = data.qvel
+    if not np.array_equal(got, np.hstack([qpos, qvel])):
+        return None, None, "stepping the logged controls again did not reproduce qpos/qvel"
+    return (acts if need_act else None), (warm if need_ws else None), "recovered by re-stepping"
+
+
 # ---------------------------------------------------------------------------- writer
 
 
@@ -806,6 +1050,17 @@ class LogWriter:
             ctl = {"type": type(controller).__name__, "design": _plain(controller)}
         except Exception as exc:  # the log still records what it can
             ctl = {"type": None, "design": f"not available: {type(exc).__name__}: {exc}"}
+        declared = getattr(sc, "parameters", None) or {}
+        values = dict(getattr(p, "params", None) or {})
+        parameters = {
+            name: {
+                "value": values.get(name, float(par.default)),
+                "default": float(par.default),
+                "unit": par.unit,
+                "description": par.description,
+            }
+            for name, par in declared.items()
+        }
         return {
             "format": FORMAT,
             "scenario": sc.name,
@@ -813,6 +1068,7 @@ class LogWriter:
             "tags": list(sc.tags),
             "model": sc.model,
             "scene": self.scene_name,
+            "parameters": parameters,
             "case": {
                 "x0": list(case.x0),
                 "duration": case.duration,
@@ -903,9 +1159,25 @@ class LogWriter:
                     for i, a in enumerate(actuators)
                 },
             )
+            act, warmstart, note = integration_state(self.prepared, rollout)
+            info["act"], info["warmstart"], info["integration_note"] = act, warmstart, note
+            arrays = [("qpos", qpos_u), ("qvel", qvel_u)]
+            if act is not None:
+                arrays.append(
+                    (
+                        "act",
+                        [
+                            f"activation of actuator {actuators[int(i)]} [activation units]"
+                            for i in np.flatnonzero(m.actuator_actnum > 0)
+                            for _ in range(int(m.actuator_actnum[i]))
+                        ],
+                    )
+                )
+            info["arrays"] = tuple((k, len(d)) for k, d in arrays)
             info["schemas"]["qpos_qvel"] = {
                 "title": f"osmc.{backend}.qpos_qvel",
-                "description": "MuJoCo qpos and qvel after each physics step; "
+                "description": "MuJoCo qpos and qvel (and act, the actuator activations, "
+                "where the model has any) after each physics step; "
                 "null marks a value that was not finite",
                 "type": "object",
                 "properties": {
@@ -916,10 +1188,30 @@ class LogWriter:
                         "minItems": len(desc),
                         "maxItems": len(desc),
                     }
-                    for key, desc in (("qpos", qpos_u), ("qvel", qvel_u))
+                    for key, desc in arrays
                 },
-                "required": ["qpos", "qvel"],
+                "required": [k for k, _ in arrays],
             }
+            if warmstart is not None:
+                info["schemas"]["qacc_warmstart"] = {
+                    "title": f"osmc.{backend}.qacc_warmstart",
+                    "description": "MuJoCo qacc_warmstart (the constraint solver's warm "
+                    "start) at the start of each control period",
+                    "type": "object",
+                    "properties": {
+                        "qacc_warmstart": {
+                            "type": "array",
+                            "description": "qacc_warmstart per degree of freedom",
+                            "prefixItems": [
+                                {"type": "number", "description": f"dof {i} [qvel units / s]"}
+                                for i in range(m.nv)
+                            ],
+                            "minItems": m.nv,
+                            "maxItems": m.nv,
+                        }
+                    },
+                    "required": ["qacc_warmstart"],
+                }
         self._backends[backend] = info
         return info
 
@@ -950,13 +1242,10 @@ class LogWriter:
         schemas = info["schemas"]
         t = rollout.t
         times = np.round(t[start:stop] * 1e9).astype(np.int64)
-        self._messages(
-            f"/{backend}/state",
-            schemas["state"]["title"],
-            schemas["state"],
-            times,
-            _rows_json(rollout.state_names, rollout.x[start:stop]),
-        )
+        # (kind, log times, (pieces, rows, slow)): formatted together, written in this order.
+        jobs: list[tuple[str, Any, tuple]] = [
+            ("state", times, _rows_job(rollout.state_names, rollout.x[start:stop]))
+        ]
         # Intervals of this block that begin a control period.
         hi = min(stop, n)
         ks = np.arange(start, hi)
@@ -970,35 +1259,30 @@ class LogWriter:
             ("disturbance", rollout.disturbance_names, rollout.d),
             ("diagnostics", rollout.diagnostic_names, rollout.diagnostics),
         ):
-            if not names:  # e.g. a plant without disturbance channels: no channel
-                continue
-            self._messages(
-                f"/{backend}/{kind}",
-                schemas[kind]["title"],
-                schemas[kind],
-                ctimes,
-                _rows_json(names, arr[ks]),
-            )
+            if names:  # e.g. a plant without disturbance channels: no channel
+                jobs.append((kind, ctimes, _rows_job(names, arr[ks])))
+        m = self.scene_model
         if "qpos_qvel" in schemas:
             qpos = np.asarray(rollout.channels["qpos"])[start:stop]
             qvel = np.asarray(rollout.channels["qvel"])[start:stop]
-            m = self.scene_model
-            self._messages(
-                f"/{backend}/qpos_qvel",
-                schemas["qpos_qvel"]["title"],
-                schemas["qpos_qvel"],
-                times,
-                _arrays_json(("qpos", "qvel"), (m.nq, m.nv), np.hstack([qpos, qvel])),
-            )
+            columns = [qpos, qvel]
+            if info["act"] is not None:
+                columns.append(info["act"][start:stop])
+            keys, widths = zip(*info["arrays"], strict=True)
+            jobs.append(("qpos_qvel", times, _arrays_job(keys, widths, np.hstack(columns))))
+            if info["warmstart"] is not None and ks.size:
+                ci = np.asarray(rollout.channels["control_index"])[ks].astype(np.int64)
+                warm = info["warmstart"][ci]
+                jobs.append(
+                    ("qacc_warmstart", ctimes, _arrays_job(("qacc_warmstart",), (m.nv,), warm))
+                )
             applied = np.asarray(rollout.channels.get("ctrl_applied", np.empty((0, m.nu))))
             if applied.shape[0] >= hi:
-                self._messages(
-                    f"/{backend}/control_applied",
-                    schemas["control_applied"]["title"],
-                    schemas["control_applied"],
-                    ctimes,
-                    _rows_json(info["actuators"], applied[ks].reshape(-1, m.nu)),
-                )
+                rows = applied[ks].reshape(-1, m.nu)
+                jobs.append(("control_applied", ctimes, _rows_job(info["actuators"], rows)))
+        for (kind, when, _), blob in zip(jobs, _payloads([j for _, _, j in jobs]), strict=True):
+            self._messages(f"/{backend}/{kind}", schemas[kind]["title"], schemas[kind], when, blob)
+        if "qpos_qvel" in schemas:
             # FrameTransforms: the first sample of every 1/transform_rate slot, and the last.
             slot = np.floor((t[start:stop] - t[0]) * self.transform_rate + 1e-9).astype(np.int64)
             prev_slot = info["last_tf"]
@@ -1103,13 +1387,14 @@ def write_log(
     transform_rate: float = TRANSFORM_RATE,
     chunk_size: int = CHUNK_SIZE,
     block_seconds: float = 1.0,
+    progress: Callable[[float], None] | None = None,
 ) -> Path:
     """Write the rollouts of one run (``{"mujoco": ..., "analytic": ...}``), the comparison
     and how the run ended to the MCAP log ``path``; returns the path.
 
     The backends are written interleaved in blocks of ``block_seconds`` of simulated time,
-    so chunks cover one time span each. ``status`` defaults to the first backend status
-    other than ``completed``."""
+    so chunks cover one time span each; ``progress(fraction)`` is called after each block.
+    ``status`` defaults to the first backend status other than ``completed``."""
     if not block_seconds > 0:
         raise ValueError(f"block_seconds must be > 0 s, got {block_seconds!r}")
     with LogWriter(
@@ -1122,8 +1407,11 @@ def write_log(
         chunk_size=chunk_size,
     ) as writer:
         cursors = {k: 0 for k in rollouts}
-        t_hi = min((float(r.t[0]) for r in rollouts.values()), default=0.0)
+        t_hi = t_lo = min((float(r.t[0]) for r in rollouts.values()), default=0.0)
+        span = max((float(r.t[-1]) for r in rollouts.values()), default=0.0) - t_lo
         while any(cursors[k] <= r.n_intervals for k, r in rollouts.items()):
+            if progress is not None:
+                progress((t_hi - t_lo) / span if span > 0 else 1.0)
             t_hi += block_seconds
             for k, r in rollouts.items():
                 lo = cursors[k]

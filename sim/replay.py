@@ -25,7 +25,7 @@ import struct
 import tempfile
 import warnings
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -498,6 +498,8 @@ def summary(log: LogData) -> dict[str, Any]:
             "observables": c.get("observables", {}),
         }
     case = md.get("case", {}) if isinstance(md.get("case"), dict) else {}
+    declared = md.get("parameters") if isinstance(md.get("parameters"), dict) else {}
+    parameters = {k: v.get("value") if isinstance(v, dict) else v for k, v in declared.items()}
     return {
         "file": str(log.path),
         "complete": log.complete,
@@ -505,6 +507,7 @@ def summary(log: LogData) -> dict[str, Any]:
         "scenario": md.get("scenario"),
         "description": md.get("description"),
         "seed": case.get("seed"),
+        "parameters": parameters,
         "status": status["status"] if status else "unfinished",
         "message": status["message"] if status else "the log has no /status record",
         "duration": float(t_hi - t_lo) if t_hi >= t_lo else 0.0,
@@ -625,11 +628,17 @@ def model_from_log(log: LogData, *, stepped: bool = False):
     return model
 
 
-def _qpos_qvel(log: LogData, backend: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _array_field(ch: ChannelData, key: str) -> np.ndarray:
+    rows = [[math.nan if v is None else v for v in m[key]] for m in ch.messages]
+    return np.array(rows, dtype=float).reshape(len(rows), -1)
+
+
+def _qpos_qvel(log: LogData, backend: str) -> tuple[np.ndarray, ...]:
+    """(log times, qpos, qvel, act or None) of ``/<backend>/qpos_qvel``."""
     ch = log[f"/{backend}/qpos_qvel"]
-    qpos = np.array([[math.nan if v is None else v for v in m["qpos"]] for m in ch.messages])
-    qvel = np.array([[math.nan if v is None else v for v in m["qvel"]] for m in ch.messages])
-    return ch.log_time, qpos, qvel
+    has_act = bool(ch.messages) and "act" in ch.messages[0]
+    act = _array_field(ch, "act") if has_act else None
+    return ch.log_time, _array_field(ch, "qpos"), _array_field(ch, "qvel"), act
 
 
 def _bitwise(a: np.ndarray, b: np.ndarray) -> tuple[bool, float]:
@@ -642,42 +651,67 @@ def _bitwise(a: np.ndarray, b: np.ndarray) -> tuple[bool, float]:
     return equal, diff if math.isfinite(diff) else (0.0 if equal else math.inf)
 
 
-def replay_check(log: LogData, *, backend: str = "mujoco", physics: bool = True) -> dict[str, Any]:
+def replay_check(
+    log: LogData,
+    *,
+    backend: str = "mujoco",
+    physics: bool = True,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
     """Replay the logged MuJoCo states on the model from the log and check them exactly.
 
-    For every ``/<backend>/qpos_qvel`` message: qpos/qvel set into MjData, ``mj_forward``,
-    read back with ``mj_getState`` (the round trip); the reduced state through the
-    scenario's adapter (when the scenario is known to this code) against
+    For every ``/<backend>/qpos_qvel`` message: qpos, qvel (and act, where logged) set into
+    MjData, ``mj_forward``, read back with ``mj_getState`` (the round trip); the reduced
+    state through the scenario's adapter (when the scenario is known to this code) against
     ``/<backend>/state``; the FrameTransforms recomputed from qpos by ``mj_kinematics``
-    against ``/<backend>/tf``. Each check gives ``equal`` (bit for bit), ``max_abs`` and the
-    count compared; ``ok`` is true when every check that ran is equal.
-
-    ``physics=True`` adds ``physics``: every control period stepped again from its logged
-    state with the logged u and d (see :func:`_physics`); bit for bit on the exact twins,
-    it is reported apart from ``ok`` because a model with contacts also depends on solver
-    warm starts the log does not hold."""
+    against ``/<backend>/tf``. ``physics=True`` adds ``physics``: every control period
+    stepped again from its logged state (qpos, qvel, act and the solver's warm start
+    ``/<backend>/qacc_warmstart`` where the model needs them) with the logged u and d
+    through the adapter, against the logged qpos/qvel/act of each physics step and the
+    logged applied ctrl. Each check gives ``equal`` (bit for bit), ``max_abs`` and the count
+    compared, or ``skipped`` and why; ``ok`` is true when every check that ran is equal.
+    ``progress(fraction)`` is called every 1000 samples."""
     import mujoco
 
     from sim import foxglove
 
     model = model_from_log(log)
-    times, qpos, qvel = _qpos_qvel(log, backend)
-    if qpos.shape[1:] != (model.nq,) or qvel.shape[1:] != (model.nv,):
+    times, qpos, qvel, act = _qpos_qvel(log, backend)
+    n_act = 0 if act is None else act.shape[1]
+    if (
+        qpos.shape[1:] != (model.nq,)
+        or qvel.shape[1:] != (model.nv,)
+        or n_act
+        not in (
+            0,
+            model.na,
+        )
+    ):
         raise _fail(
             log.path,
-            f"logged qpos/qvel have {qpos.shape[1:]}/{qvel.shape[1:]} columns, the model "
-            f"from the log nq={model.nq}, nv={model.nv}",
+            f"logged qpos/qvel/act have {qpos.shape[1:]}/{qvel.shape[1:]}/({n_act},) columns, "
+            f"the model from the log nq={model.nq}, nv={model.nv}, na={model.na}",
         )
+    report = progress if progress is not None else (lambda _: None)
+    n_total = 2 * len(times) if physics else len(times)
     data = mujoco.MjData(model)
     spec = int(mujoco.mjtState.mjSTATE_QPOS) | int(mujoco.mjtState.mjSTATE_QVEL)
+    logged_state = [qpos, qvel]
+    if act is not None:
+        spec |= int(mujoco.mjtState.mjSTATE_ACT)
+        logged_state.append(act)
     back = np.empty((len(times), mujoco.mj_stateSize(model, spec)))
     for k in range(len(times)):
         data.qpos[:] = qpos[k]
         data.qvel[:] = qvel[k]
+        if act is not None:
+            data.act[:] = act[k]
         mujoco.mj_forward(model, data)
         mujoco.mj_getState(model, data, back[k], spec)
+        if not k % 1000:
+            report(k / n_total)
     checks: dict[str, Any] = {}
-    eq, diff = _bitwise(back, np.hstack([qpos, qvel]))
+    eq, diff = _bitwise(back, np.hstack(logged_state))
     checks["state_roundtrip"] = {"equal": eq, "max_abs": diff, "n": len(times)}
 
     scenario = log.metadata.get("scenario")
@@ -724,29 +758,51 @@ def replay_check(log: LogData, *, backend: str = "mujoco", physics: bool = True)
             "n": int(i_q.size),
             "n_logged": len(tf),
         }
+    if physics:
+        checks["physics"] = _physics(
+            log,
+            backend,
+            model,
+            adapter_cls,
+            times,
+            (qpos, qvel, act),
+            lambda f: report((len(times) + f * len(times)) / n_total),
+        )
     ran = [c for c in checks.values() if "equal" in c]
     out = {
         "ok": bool(ran) and all(c["equal"] for c in ran),
-        "model": {"nq": model.nq, "nv": model.nv, "nbody": model.nbody},
+        "model": {"nq": model.nq, "nv": model.nv, "na": model.na, "nbody": model.nbody},
         "checks": checks,
     }
     if physics:
-        out["physics"] = _physics(log, backend, model, adapter_cls, times, qpos, qvel)
+        out["physics"] = checks["physics"]  # also at the top level, as before
     return out
 
 
-def _physics(log, backend, nominal, adapter_cls, times, qpos, qvel) -> dict[str, Any]:
+def _physics(log, backend, nominal, adapter_cls, times, state, report) -> dict[str, Any]:
     """Each control period stepped again on the model from the log (perturbation, timestep
     and integrator applied), from the logged state with the logged u and d through the
-    adapter, against the logged qpos/qvel and applied ctrl of each physics step."""
+    adapter, against the logged qpos/qvel/act and applied ctrl of each physics step."""
     import mujoco
 
+    qpos, qvel, act = state
     topics = [f"/{backend}/{k}" for k in ("control", "control_applied")]
     if adapter_cls is None or any(t not in log.channels for t in topics):
         return {"skipped": "no adapter, or no control/control_applied channel"}
     model = model_from_log(log, stepped=True)
-    if model.na:
+    if model.na and act is None:
         return {"skipped": "the model has actuator activations, which the log does not hold"}
+    from sim.log import uses_constraint_solver
+
+    warm_topic = f"/{backend}/qacc_warmstart"
+    warm = None
+    if uses_constraint_solver(model):
+        if warm_topic not in log.channels:
+            return {
+                "skipped": "the model's constraint solver runs, and the log holds no "
+                f"{warm_topic} (the solver's warm start) to re-step from"
+            }
+        warm = _array_field(log[warm_topic], "qacc_warmstart")
     adapter = adapter_cls(model, nominal=nominal)
     cu, ca = (log[t] for t in topics)
     u = [list(m.values()) for m in cu.messages]
@@ -759,6 +815,11 @@ def _physics(log, backend, nominal, adapter_cls, times, qpos, qvel) -> dict[str,
     starts = np.searchsorted(times, cu.log_time)
     if not np.array_equal(times[np.minimum(starts, len(times) - 1)], cu.log_time):
         return {"skipped": "control instants are not physics-step times of the log"}
+    if warm is not None and (
+        warm.shape != (len(starts), model.nv)
+        or not np.array_equal(log[warm_topic].log_time, cu.log_time)
+    ):
+        return {"skipped": f"{warm_topic} does not have one row per control instant"}
     bounds = [*starts.tolist(), len(times) - 1]
     data = mujoco.MjData(model)
     got_q, want_q, got_c = [], [], []
@@ -767,6 +828,10 @@ def _physics(log, backend, nominal, adapter_cls, times, qpos, qvel) -> dict[str,
         if i1 <= i0:
             continue
         data.qpos[:], data.qvel[:] = qpos[i0], qvel[i0]
+        if act is not None:
+            data.act[:] = act[i0]
+        if warm is not None:
+            data.qacc_warmstart[:] = warm[j]
         data.time = times[i0] / 1e9
         adapter.apply(data, u[j], d[j])
         ctrl = data.ctrl.copy()
@@ -776,8 +841,12 @@ def _physics(log, backend, nominal, adapter_cls, times, qpos, qvel) -> dict[str,
             if adapter.has_step_forces:
                 adapter.before_step(data)
             mujoco.mj_step(model, data)
-            got_q.append(np.concatenate([data.qpos, data.qvel]))
-            want_q.append(np.concatenate([qpos[i + 1], qvel[i + 1]]))
+            got_q.append(np.concatenate([data.qpos, data.qvel, data.act]))
+            want_q.append(
+                np.concatenate([qpos[i + 1], qvel[i + 1], act[i + 1] if act is not None else []])
+            )
+        if not j % 1000:
+            report(j / len(starts))
     eq_q, d_q = _bitwise(np.array(got_q), np.array(want_q))
     n_c = min(len(got_c), len(applied))
     eq_c, d_c = _bitwise(np.array(got_c)[:n_c], applied[:n_c])
@@ -787,6 +856,8 @@ def _physics(log, backend, nominal, adapter_cls, times, qpos, qvel) -> dict[str,
         "ctrl_max_abs": d_c,
         "n_steps": len(got_q),
         "n_periods": len(got_c),
+        "act": act is not None,
+        "warmstart": warm is not None,
     }
 
 

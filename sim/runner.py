@@ -27,13 +27,15 @@ BACKENDS = ("analytic", "mujoco")
 @dataclass(frozen=True)
 class Prepared:
     """A scenario made ready: the nominal model (the design's source of parameters), the
-    model MuJoCo steps (a perturbed copy, or the nominal one) and the Case."""
+    model MuJoCo steps (a perturbed copy, or the nominal one), the Case, and ``params``,
+    the scenario's parameter values it was built with (defaults and overrides resolved)."""
 
     scenario: Scenario
     nominal: mujoco.MjModel
     model: mujoco.MjModel
     case: Case
     model_metadata: Mapping[str, Any] = field(default_factory=dict)
+    params: Mapping[str, float] = field(default_factory=dict)
 
 
 def prepare(
@@ -42,15 +44,19 @@ def prepare(
     perturb: Mapping[str, float] | None = None,
     timestep: float | None = None,
     integrator: str | None = None,
+    params: Mapping[str, float | str] | None = None,
 ) -> Prepared:
-    """Load the scenario's model, read the reduced plant from it, build the Case; then
+    """Load the scenario's model, read the reduced plant from it, build the Case with the
+    scenario's parameters (``params`` overrides some defaults: numbers, or text parsed as a
+    float; :class:`sim.scenario.ParameterError` for an unknown name or a bad value); then
     perturb a copy of the model and set its timestep/integrator (``"Euler"``,
     ``"implicitfast"``, ``"implicit"``, ``"RK4"``) when asked."""
     from sim.scenarios import load
 
     sc = load(scenario) if isinstance(scenario, str) else scenario
+    values = sc.resolve(params)  # before any loading: a bad name fails at once
     nominal = load_model(sc.model)
-    case = sc.build(sc.adapter.reduced_plant(nominal))
+    case = sc.build(sc.adapter.reduced_plant(nominal), values)
     model = perturb_model(nominal, perturb or {})
     if timestep is not None:
         if not timestep > 0.0:
@@ -62,8 +68,10 @@ def prepare(
         if integrator.lower() not in lookup:
             raise ValueError(f"unknown integrator {integrator!r}; valid: {', '.join(names)}")
         model.opt.integrator = lookup[integrator.lower()]
-    meta = {"model": sc.model, "perturbation": dict(perturb or {})}
-    return Prepared(scenario=sc, nominal=nominal, model=model, case=case, model_metadata=meta)
+    meta = {"model": sc.model, "perturbation": dict(perturb or {}), "parameters": dict(values)}
+    return Prepared(
+        scenario=sc, nominal=nominal, model=model, case=case, model_metadata=meta, params=values
+    )
 
 
 def run(

@@ -24,8 +24,12 @@ Conventions:
   detail: the floors' 0.1 m grid cost 20 % of the frame; pixels change by at most one level
   apart from a handful at the edges);
 - each frame goes to ffmpeg (imageio-ffmpeg's static binary, mediapy.VideoWriter's command
-  line: x264 preset ``superfast``, ``qp`` 20, yuv420p) as soon as it is rendered: no frame
-  list is kept;
+  line: x264 preset ``superfast``, ``qp`` 20, rgb24 in, yuv420p converted by ffmpeg) as soon
+  as it is rendered, by a writer thread: the next frame renders while ffmpeg reads the last
+  (three frame buffers rotate; no frame list is kept);
+- textures are sampled from the nearest mipmap level (``GL_LINEAR_MIPMAP_NEAREST``) instead
+  of blending two (MuJoCo's trilinear default): with Mesa's software rasteriser a textured
+  floor costs 15 % less a frame, and pixels move by at most a few levels;
 - the ghost is a second, translucent copy of the moving bodies (MuJoCo's dynamic geom
   category: bodies welded to the world are not repeated), drawn from ``ghost_qpos`` with a
   second ``MjData`` and ``mjv_addGeoms``, each of its geoms' alpha scaled by ``ghost_alpha``;
@@ -321,6 +325,10 @@ class _Encoder:
         finally:
             self._log.close()
 
+    def kill(self) -> None:
+        if self._proc.poll() is None:
+            self._proc.kill()
+
     def abort(self) -> None:
         """Stop ffmpeg without finishing the file."""
         self._proc.kill()
@@ -330,6 +338,62 @@ class _Encoder:
             pass
         self._proc.wait()
         self._log.close()
+
+
+class _PipeWriter:
+    """Frames written to an :class:`_Encoder` by a thread, so that the next frame renders
+    while ffmpeg reads the last one (the pipe write releases the GIL; ffmpeg encodes in its
+    own process). ``buffers`` frames rotate: :meth:`frame` hands out the next free one,
+    :meth:`submit` queues it; an ffmpeg failure is raised by the next call."""
+
+    def __init__(self, encoder: _Encoder, shape: tuple[int, ...], *, buffers: int = 3) -> None:
+        import queue
+        import threading
+
+        self._encoder = encoder
+        self._frames = [np.empty(shape, dtype=np.uint8) for _ in range(buffers)]
+        self._free: queue.Queue[int] = queue.Queue()
+        for i in range(buffers):
+            self._free.put(i)
+        self._todo: queue.Queue[int | None] = queue.Queue()
+        self._error: BaseException | None = None
+        self.waited = 0.0  # s the renderer waited for a free buffer (ffmpeg behind)
+        self._thread = threading.Thread(target=self._run, name="osmc-video-writer", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while (i := self._todo.get()) is not None:
+            if self._error is None:
+                try:
+                    self._encoder.write(self._frames[i])
+                except BaseException as exc:  # handed to the rendering thread
+                    self._error = exc
+            self._free.put(i)
+
+    def _check(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def frame(self) -> tuple[int, np.ndarray]:
+        self._check()
+        t0 = time.perf_counter()
+        i = self._free.get()
+        self.waited += time.perf_counter() - t0
+        return i, self._frames[i]
+
+    def submit(self, i: int) -> None:
+        self._check()
+        self._todo.put(i)
+
+    def finish(self) -> None:
+        """Wait for every queued frame to be written (raises ffmpeg's error, if any)."""
+        self.finish_quietly()
+        self._check()
+
+    def finish_quietly(self) -> None:
+        if self._thread.is_alive():
+            self._todo.put(None)
+            self._thread.join()
 
 
 # ---------------------------------------------------------------------------- rendering
@@ -370,6 +434,32 @@ def _coarse_plane_copy(model: mujoco.MjModel) -> mujoco.MjModel:
     return copy
 
 
+def _nearest_mipmap_level(renderer: Any) -> bool:
+    """Sample the renderer's 2D textures from the nearest mipmap level (bilinear within it)
+    instead of MuJoCo's trilinear blend; False where that cannot be set (the renderer then
+    keeps MuJoCo's filtering)."""
+    try:
+        import mujoco
+        from OpenGL import GL
+
+        context = renderer._mjr_context  # mujoco.Renderer's MjrContext and GL context
+        gl = renderer._gl_context
+        if context is None or gl is None:
+            return False
+        gl.make_current()
+        kinds = np.asarray(context.textureType)[: context.ntexture]
+        for tex, kind in zip(np.asarray(context.texture)[: context.ntexture], kinds, strict=True):
+            if int(kind) == int(mujoco.mjtTexture.mjTEXTURE_2D):
+                GL.glBindTexture(GL.GL_TEXTURE_2D, int(tex))
+                GL.glTexParameteri(
+                    GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_NEAREST
+                )
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+        return True
+    except Exception:  # an optional speed-up: never a reason to fail a render
+        return False
+
+
 class FrameRenderer:
     """One headless renderer for ``model``: :meth:`render` draws one qpos (plus an optional
     translucent ghost qpos and text) into an RGB uint8 array of shape (height, width, 3).
@@ -377,9 +467,9 @@ class FrameRenderer:
     ``camera``: a camera name of the model, or ``None`` for MuJoCo's default free camera
     (distance and angles from the model's extent), aimed at the system's centre of mass in
     the first frame rendered and fixed from then on.
-    Fast settings by default: ``shadows`` and ``reflections`` off, ``coarse_planes`` (see
-    the module docstring; ``model`` itself is never modified). Use as a context manager or
-    call :meth:`close` (it frees the OpenGL context).
+    Fast settings by default: ``shadows`` and ``reflections`` off, ``coarse_planes`` and
+    ``fast_textures`` (see the module docstring; ``model`` itself is never modified). Use
+    as a context manager or call :meth:`close` (it frees the OpenGL context).
     """
 
     def __init__(
@@ -393,6 +483,7 @@ class FrameRenderer:
         shadows: bool = False,
         reflections: bool = False,
         coarse_planes: bool = True,
+        fast_textures: bool = True,
     ) -> None:
         import mujoco
 
@@ -440,6 +531,8 @@ class FrameRenderer:
                 f"mujoco uses {backend}): {type(exc).__name__}: {first}; "
                 f"{_backend_hint(backend)}"
             ) from exc
+        if fast_textures:
+            _nearest_mipmap_level(self._renderer)
 
     def __enter__(self) -> FrameRenderer:
         return self
@@ -588,18 +681,19 @@ def render_video(
         reflections=reflections,
     )
     partial = out_path.with_name(f"{out_path.stem}.partial{out_path.suffix}")
-    frame = np.empty((height, width, 3), dtype=np.uint8)
-    encoder = None
+    encoder = writer = None
     done = False
     try:
         out_path.parent.mkdir(parents=True, exist_ok=True)
         encoder = _Encoder(
             partial, width=width, height=height, fps=fps, codec=codec, preset=preset, qp=qp
         )
+        writer = _PipeWriter(encoder, (height, width, 3))
         t_loop = time.perf_counter()
         timings["setup"] = t_loop - t_start
         for k in range(n):
             i = int(idx[k])
+            slot, frame = writer.frame()
             t0 = time.perf_counter()
             renderer.render(
                 q[i],
@@ -608,22 +702,27 @@ def render_video(
                 t=float(t[i]),
                 out=frame,
             )
-            t1 = time.perf_counter()
-            encoder.write(frame)
-            timings["render"] += t1 - t0
-            timings["encode"] += time.perf_counter() - t1
+            timings["render"] += time.perf_counter() - t0
+            writer.submit(slot)
             if progress is not None:
                 progress(k + 1, n)
         t_close = time.perf_counter()
+        writer.finish()
+        waited, writer = writer.waited, None
         encoder.close()
         encoder = None
-        timings["encode"] += time.perf_counter() - t_close  # ffmpeg finishing
+        # Waiting for ffmpeg: for a free frame buffer, then for the last frames and the end.
+        timings["encode"] = waited + time.perf_counter() - t_close
         os.replace(partial, out_path)
         done = True
     except OSError as exc:
         raise VideoError(f"{out_path}: {exc.strerror or exc}") from exc
     finally:
         renderer.close()
+        if writer is not None:  # failed or interrupted: stop ffmpeg, so that a write returns
+            if encoder is not None:
+                encoder.kill()
+            writer.finish_quietly()
         if encoder is not None:
             encoder.abort()
         if not done:

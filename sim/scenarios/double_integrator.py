@@ -2,14 +2,26 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
+import numpy as np
+
+from osmc.controllers.base import Controller
 from osmc.controllers.discrete_sliding_mode import ReachingLawDiscreteSMC
+from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
+from osmc.controllers.state_feedback import LinearStateFeedback
+from osmc.design.lqr import lqr
+from osmc.design.odsmc import odsmc_rate_bounded, sampled_pair
+from osmc.design.osmc_lqr import on_surface_rate_gains, osmc_lqr
 from osmc.metrics import quadratic_cost
 from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch4_discrete as ch4
 from sim.adapters.double_integrator import DoubleIntegratorAdapter
-from sim.scenario import Case, Scenario
+from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
 
-__all__ = ["SCENARIOS", "costs"]
+__all__ = ["SCENARIOS", "controller_2_5_3", "costs"]
+
+_STATES = ("x1", "x2")
 
 _FIG = {"optimal": "fig2.3", "smc": "fig2.4", "osmc": "fig2.5", "osmc_on_surface": "fig2.5"}
 _WHAT = {
@@ -29,14 +41,82 @@ def costs(rollout) -> dict[str, float]:
     return out
 
 
+def _weights(q11: float, q22: float, r: float) -> dict[str, Parameter]:
+    return {
+        "Q11": Parameter(q11, "", "state weight on x1^2 of the design's cost"),
+        "Q22": Parameter(q22, "", "state weight on x2^2 of the design's cost"),
+        "R": Parameter(r, "", "control weight on u^2 of the design's cost"),
+    }
+
+
+def _parameters_2_5_3(name: str) -> dict[str, Parameter]:
+    out = {
+        **state_parameters(_STATES, ch2.X0),
+        "duration": Parameter(ch2.DURATION, "s", "simulated time"),
+        "control_dt": Parameter(ch2.CONTROL_DT, "s", "control period (u held over it)"),
+    }
+    q = np.diag(ch2.Q_2_53)
+    weights = _weights(float(q[0]), float(q[1]), float(ch2.R_2_53[0, 0]))
+    if name == "optimal":
+        return {**out, **weights}
+    if name == "smc":
+        return {
+            **out,
+            "M": Parameter(ch2.SMC_M, "", "switching gain of eq. 2.55"),
+            "epsilon": Parameter(ch2.EPSILON, "", "boundary layer of sigma_eps"),
+            "c1": Parameter(ch2.SMC_C[0], "1/s", "surface s = c1 x1 + x2"),
+        }
+    return {
+        **out,
+        "M": Parameter(ch2.OSMC_M, "", "switching gain (Table 2.1), a design input of k1..k3"),
+        "epsilon": Parameter(ch2.EPSILON, "", "boundary layer"),
+        **weights,
+    }
+
+
+def controller_2_5_3(name: str, plant, params: Mapping[str, float]):
+    """A factory of fresh §2.5.3 controllers ``name`` (one of ``ch2.CONTROLLERS``) designed
+    on ``plant`` with the parameter values ``params`` (every name the scenario declares);
+    at the defaults, the laws of ``ch2.controllers()``."""
+    A, B, _ = plant.matrices()
+    Q = np.diag([params["Q11"], params["Q22"]]) if "Q11" in params else None
+    if name == "optimal":
+        K = lqr(A, B, Q, np.array([[params["R"]]])).K
+        return lambda: LinearStateFeedback(K)
+
+    def sliding(C, CB, M, epsilon, rate) -> Controller:
+        C = np.asarray(C, dtype=float)
+        return SlidingModeControl(
+            C=C, CB=CB, drift=LinearForm(C @ A), M=M, epsilon=epsilon, surface_rate=rate
+        )
+
+    eps = params["epsilon"]
+    if name == "smc":
+        C = np.array([params["c1"], ch2.SMC_C[1]])
+        CB = float(C @ B[:, 0])
+        return lambda: sliding(C, CB, params["M"], eps, None)
+    d = osmc_lqr(
+        A,
+        B,
+        ch2.OSMC_C,
+        M=params["M"],
+        epsilon=eps,
+        Q=Q,
+        R=params["R"],
+        disturbance_bound=ch2.NOISE_BOUND,
+    )
+    k = d.k if name == "osmc" else on_surface_rate_gains(d)
+    return lambda: sliding(d.C, d.CB, d.M, eps, LinearSurfaceRate(k))
+
+
 def _sec_2_5_3(name: str) -> Scenario:
-    def build(plant) -> Case:
+    def build(plant, params: Mapping[str, float]) -> Case:
         return Case(
             plant=plant,
-            make_controller=lambda: ch2.controllers()[name],
-            x0=ch2.X0,
-            duration=ch2.DURATION,
-            control_dt=ch2.CONTROL_DT,
+            make_controller=controller_2_5_3(name, plant, params),
+            x0=initial_state(params, _STATES),
+            duration=params["duration"],
+            control_dt=params["control_dt"],
             make_disturbance=ch2.noise,
         )
 
@@ -49,19 +129,53 @@ def _sec_2_5_3(name: str) -> Scenario:
         build=build,
         exact_twin=True,
         observables=costs,
+        parameters=_parameters_2_5_3(name),
+    )
+
+
+def _odsmc_parameters(i: int) -> dict[str, Parameter]:
+    spec = ch4.CONTROLLERS[i]
+    q = np.diag(ch4.Q_4_40)
+    return {
+        **state_parameters(_STATES, ch4.X0_4_35),
+        "duration": Parameter(ch4.DURATION_FIGS_4_1_TO_4_9, "s", "simulated time"),
+        "control_dt": Parameter(spec.T, "s", "sampling period T: the law is designed for it"),
+        "r": Parameter(spec.r, "", "reaching-law rate, 0 < r < 1"),
+        "epsilon": Parameter(spec.epsilon, "", "switching gain eps (eps T sign(s))"),
+        "c1": Parameter(spec.C[0], "", "surface s = c1 x1 + c2 x2"),
+        "c2": Parameter(spec.C[1], "", "surface s = c1 x1 + c2 x2"),
+        "Q11": Parameter(float(q[0]), "", "state weight on x1^2 (eq. 4.40)"),
+        "Q22": Parameter(float(q[1]), "", "state weight on x2^2 (eq. 4.40)"),
+    }
+
+
+def _odsmc_design(plant, params: Mapping[str, float]):
+    """``ch4.table_4_1_design`` with the scenario's parameters, on ``plant``."""
+    T = params["control_dt"]
+    F, G, _ = sampled_pair(plant, T)
+    return odsmc_rate_bounded(
+        F,
+        G,
+        (params["c1"], params["c2"]),
+        T=T,
+        r=params["r"],
+        epsilon=params["epsilon"],
+        delta_d=ch4.DELTA_D_4_39,
+        Q=np.diag([params["Q11"], params["Q22"]]),
     )
 
 
 def _odsmc(i: int) -> Scenario:
     spec = ch4.CONTROLLERS[i]
 
-    def build(plant) -> Case:
+    def build(plant, params: Mapping[str, float]) -> Case:
+        design = _odsmc_design(plant, params)
         return Case(
             plant=plant,
-            make_controller=lambda: ReachingLawDiscreteSMC.from_design(ch4.table_4_1_design(i)),
-            x0=ch4.X0_4_35,
-            duration=ch4.DURATION_FIGS_4_1_TO_4_9,
-            control_dt=spec.T,
+            make_controller=lambda: ReachingLawDiscreteSMC.from_design(design),
+            x0=initial_state(params, _STATES),
+            duration=params["duration"],
+            control_dt=params["control_dt"],
             make_disturbance=lambda seed: ch4.disturbance_4_38(),
             analytic_method="exact",
         )
@@ -76,6 +190,7 @@ def _odsmc(i: int) -> Scenario:
         adapter=DoubleIntegratorAdapter,
         build=build,
         exact_twin=True,
+        parameters=_odsmc_parameters(i),
     )
 
 

@@ -10,21 +10,51 @@ the MuJoCo backend steps the planar body with the tire law applied at its axles
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
+from osmc.design.osmc_min_energy import min_energy_osmc
 from osmc.published import ch2_lane_change as ch2
+from osmc.systems.lane_change import LaneChangeVehicle, nominal_lateral_model
 from sim.adapters.lane_change import LaneChangeAdapter
-from sim.scenario import Case, Scenario
+from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
 
-__all__ = ["SCENARIOS"]
+__all__ = ["PARAMETERS", "SCENARIOS"]
+
+_STATES = LaneChangeVehicle.state_names
+PARAMETERS = {
+    **state_parameters(
+        _STATES,
+        LaneChangeVehicle(U_nominal=ch2.U_NOMINAL).operating_point(),
+        ("m", "m", "rad", "m/s", "m/s", "rad/s"),
+    ),
+    "duration": Parameter(ch2.T_FINAL, "s", "simulated time"),
+    "control_dt": Parameter(ch2.CONTROL_DT, "s", "control period (u held over it)"),
+    "M": Parameter(ch2.GAIN_M, "", "switching gain"),
+    "epsilon": Parameter(ch2.EPSILON, "", "boundary layer"),
+    "t_f": Parameter(ch2.T_FINAL, "s", "the design's final time (lane change completed)"),
+    "y_E_final": Parameter(ch2.X_FINAL[0], "m", "lateral offset reached at t_f"),
+}
 
 
-def _build(plant) -> Case:
-    designed = ch2.design(plant)
+def _build(plant, params: Mapping[str, float]) -> Case:
+    A, B, _ = nominal_lateral_model(plant).matrices()
+    designed = min_energy_osmc(  # ch2.design(plant) at the defaults
+        A,
+        B,
+        ch2.SURFACE_C,
+        params["M"],
+        params["epsilon"],
+        x0=ch2.X0,
+        x_f=(params["y_E_final"], *ch2.X_FINAL[1:]),
+        t_f=params["t_f"],
+        t0=0.0,
+    )
     return Case(
         plant=plant,
         make_controller=lambda: ch2.controller(plant, designed),
-        x0=tuple(float(v) for v in plant.operating_point()),
-        duration=ch2.T_FINAL,
-        control_dt=ch2.CONTROL_DT,
+        x0=initial_state(params, _STATES),
+        duration=params["duration"],
+        control_dt=params["control_dt"],
         analytic_method="rk4",
     )
 
@@ -39,5 +69,6 @@ SCENARIOS = (
         adapter=LaneChangeAdapter,
         build=_build,
         exact_twin=False,  # tire forces held over each physics step: first-order agreement
+        parameters=PARAMETERS,
     ),
 )

@@ -16,18 +16,55 @@ kinematics and the body-rate placement of the rotational drag (models/quadrotor/
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 from osmc.controllers.base import Controller
 from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
+from osmc.design.quadrotor_cascade import (
+    TABLE_5_4,
+    QuadrotorCascadeDesign,
+    quadrotor_cascade_design,
+)
 from osmc.published import ch5_quadrotor as ch5
-from osmc.systems.quadrotor import QuadrotorParameters, inputs_to_rotor_forces
+from osmc.systems.quadrotor import STATE_NAMES, QuadrotorParameters, inputs_to_rotor_forces
 from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
 from sim.adapters.quadrotor import QuadrotorAdapter
 from sim.models import load_model
-from sim.scenario import Case, Scenario
+from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
 
-__all__ = ["SCENARIOS", "RotorLimitedControl"]
+__all__ = ["PARAMETERS", "SCENARIOS", "RotorLimitedControl", "design"]
+
+_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+# Table 5.4 entries a user varies, by parameter name -> QuadrotorControlData field.
+_TABLE = {
+    "M": ("M", "", "switching gain of the cascaded SMC (5.6)"),
+    "rho": ("rho", "", "reaching margin rho of the cascaded SMC"),
+    "lam": ("lam", "", "proportional reaching gain lambda of the cascaded SMC"),
+    "epsilon": ("epsilon", "m/s^2", "linear band of sat in the thrust rate loop (5.25)"),
+    "M_phi": ("M_phi", "rad/s^2", "switching gain of the yaw law (5.28)"),
+    "z_d": ("z_d", "m", "desired altitude"),
+    "phi_d": ("phi_d", "rad", "desired yaw"),
+}
+PARAMETERS = {
+    **state_parameters(STATE_NAMES, ch5.X0, _UNITS),
+    "duration": Parameter(ch5.DURATION, "s", "simulated time"),
+    "control_dt": Parameter(ch5.CONTROL_DT, "s", "control period (u held over it)"),
+    **{
+        name: Parameter(float(getattr(TABLE_5_4, f)), unit, what)
+        for name, (f, unit, what) in _TABLE.items()
+    },
+}
+
+
+def design(
+    plant_params: QuadrotorParameters, params: Mapping[str, float]
+) -> QuadrotorCascadeDesign:
+    """``ch5.design(plant_params)`` with the scenario's parameter values (Table 5.4 entries
+    and the initial state, which the design checks)."""
+    data = replace(TABLE_5_4, **{f: params[name] for name, (f, _, _) in _TABLE.items()})
+    return quadrotor_cascade_design(plant_params, data, initial_state(params, STATE_NAMES))
+
 
 _TAGS = ("quadrotor", "chapter5", "fig5.6", "fig5.7", "fig5.8", "fig5.9", "rigid-body")
 
@@ -67,29 +104,29 @@ class RotorLimitedControl(Controller):
         return limited, (*diag, *forces)
 
 
-def _published(plant) -> Case:
-    designed = ch5.design(plant.params)  # once per scenario: a run only builds the law
+def _published(plant, params: Mapping[str, float]) -> Case:
+    designed = design(plant.params, params)  # once per scenario: a run only builds the law
     return Case(
         plant=plant,
         make_controller=lambda: QuadrotorCascadeControl(designed),
-        x0=ch5.X0,
-        duration=ch5.DURATION,
-        control_dt=ch5.CONTROL_DT,
+        x0=initial_state(params, STATE_NAMES),
+        duration=params["duration"],
+        control_dt=params["control_dt"],
         analytic_method="rk4",
     )
 
 
-def _nonnegative_thrust(plant) -> Case:
+def _nonnegative_thrust(plant, params: Mapping[str, float]) -> Case:
     _, upper = QuadrotorAdapter.rotor_force_range(load_model("quadrotor"))
-    designed = ch5.design(plant.params)
+    designed = design(plant.params, params)
     return Case(
         plant=plant,
         make_controller=lambda: RotorLimitedControl(
             QuadrotorCascadeControl(designed), plant.params, lower=0.0, upper=upper
         ),
-        x0=ch5.X0,
-        duration=ch5.DURATION,
-        control_dt=ch5.CONTROL_DT,
+        x0=initial_state(params, STATE_NAMES),
+        duration=params["duration"],
+        control_dt=params["control_dt"],
         analytic_method="rk4",
     )
 
@@ -104,6 +141,7 @@ SCENARIOS = (
         adapter=QuadrotorAdapter,
         build=_published,
         short_duration=5.0,
+        parameters=PARAMETERS,
     ),
     Scenario(
         name="quadrotor/nonnegative-thrust",
@@ -113,5 +151,6 @@ SCENARIOS = (
         adapter=QuadrotorAdapter,
         build=_nonnegative_thrust,
         short_duration=5.0,  # before the loss of the vehicle at about 6.5 s
+        parameters=PARAMETERS,
     ),
 )

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+CLI = (sys.executable, "-m", "sim")
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
@@ -112,3 +114,146 @@ def test_run_log_video_then_replay_from_the_log_alone(tmp_path):
     )
     assert refused.returncode == 2 and "junk.mcap" in refused.stderr
     assert "Traceback" not in refused.stderr
+
+
+# -------------------------------------------------------------------- --set NAME=VALUE
+
+
+def test_set_changes_the_logged_metadata_and_the_rollout(tmp_path, capsys):
+    from dataclasses import replace
+
+    from osmc.controllers.nonlinear_surface import HjbSeriesSurfaceRate, nonlinear_sliding_mode
+    from osmc.design.hjb_series import osmc_hjb_series
+    from osmc.design.nonlinear_osmc import nonlinear_osmc_problem
+    from osmc.published import ch3_inverted_pendulum as ch3
+    from sim.cli import main
+    from sim.replay import open_log, summary
+    from sim.runner import prepare, run
+
+    name, M = "inverted-pendulum/hjb", 8.0
+    log = tmp_path / "m8.mcap"
+    args = ["run", name, "--duration", "0.5", "--backend", "mujoco", "--json"]
+    assert main([*args, "--set", f"M={M}", "--log", str(log)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert main(args) == 0
+    default = json.loads(capsys.readouterr().out)
+    # The oracle: the same law built directly from the design functions with M = 8.
+    p = prepare(name)
+    plant = p.case.plant
+    problem = nonlinear_osmc_problem(
+        plant,
+        c=[ch3.C1],
+        M=M,
+        epsilon=ch3.EPSILON,
+        Q=ch3.Q,
+        xi_bound=plant.xi_from_torque(ch3.D_BOUND),
+    )
+    hjb = osmc_hjb_series(problem, ch3.HJB_ORDER)
+    law = lambda: nonlinear_sliding_mode(problem, HjbSeriesSurfaceRate(hjb))  # noqa: E731
+    direct = run(replace(p, case=replace(p.case, make_controller=law)), "mujoco", duration=0.5)
+    final = dict(zip(direct.state_names, direct.x[-1].tolist(), strict=True))
+    assert out["backends"]["mujoco"]["final_state"] == final  # bit for bit
+    assert default["backends"]["mujoco"]["final_state"] != final
+    assert out["parameters"]["M"] == M and default["parameters"]["M"] == ch3.M
+    data = open_log(log)
+    md = data.metadata["parameters"]
+    assert md["M"] == {
+        "value": M,
+        "default": ch3.M,
+        "unit": "",
+        "description": md["M"]["description"],
+    }
+    assert md["epsilon"]["value"] == md["epsilon"]["default"] == ch3.EPSILON
+    assert data.metadata["model_metadata"]["parameters"]["M"] == M
+    assert summary(data)["parameters"]["M"] == M
+    st = data["/mujoco/state"]
+    assert [float(st.field(n)[-1]) for n in direct.state_names] == direct.x[-1].tolist()
+
+
+def test_set_with_an_unknown_name_or_a_bad_value_exits_2_with_one_line(capsys):
+    from sim.cli import main
+
+    base = ["run", "inverted-pendulum/hjb", "--duration", "0.1"]
+    for extra, expect in (
+        (["--set", "Mx=3"], "unknown parameter 'Mx' of scenario inverted-pendulum/hjb; valid "),
+        (["--set", "M=abc"], "parameter 'M' of scenario inverted-pendulum/hjb: 'abc' is not a"),
+        (["--set", "M"], "--set expects NAME=VALUE, got 'M'"),
+    ):
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"osmc-sim run: {expect}") and err.count("\n") == 1, err
+    assert main([*base, "--set", "Mx=3"]) == 2
+    assert "x0.x1, x0.x2, duration, control_dt, M, epsilon" in capsys.readouterr().err
+
+
+def test_list_parameters_shows_names_defaults_and_units(capsys):
+    from sim.cli import main
+
+    assert main(["list", "--tag", "chapter3", "--parameters"]) == 0
+    out = capsys.readouterr().out
+    assert "x0.x1=1.570796327" in out and " rad " in out and "M=5 " in out
+
+
+# ----------------------------------------------------------------------- progress bar
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_draws_only_on_a_terminal_and_at_most_every_interval():
+    from sim.cli import Progress
+
+    quiet = io.StringIO()  # not a terminal
+    p = Progress(stream=quiet)
+    p.start("x")
+    p(0.5)
+    p.done()
+    assert not p.enabled and quiet.getvalue() == ""
+    now = [0.0]
+    tty = _Tty()
+    bar = Progress(stream=tty, interval=0.1, width=10, clock=lambda: now[0])
+    bar.start("mujoco")
+    assert tty.getvalue() == "\rmujoco    0.0 s\x1b[K"
+    now[0] = 0.05
+    bar(0.3)  # within the interval: nothing drawn
+    assert tty.getvalue().count("\r") == 1
+    now[0] = 0.2
+    bar(0.3)
+    assert tty.getvalue().endswith("\rmujoco [###.......]  30%    0.2 s\x1b[K")
+    now[0] = 1.25
+    bar.done()
+    assert tty.getvalue().endswith("\rmujoco [##########] 100%    1.2 s\x1b[K\n")
+    assert Progress(stream=_Tty(), enabled=False).enabled is False  # --quiet
+
+
+def test_the_cli_draws_progress_on_a_terminal_stderr_and_not_with_quiet():
+    import os
+    import pty
+
+    outs = []
+    for quiet in ((), ("--quiet",)):
+        master, slave = pty.openpty()
+        proc = subprocess.run(
+            [*CLI, "run", "double-integrator/smc", "--duration", "0.2", "--json", *quiet],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            stderr=slave,
+            timeout=600,
+        )
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # EIO once the terminal's other side is closed and drained
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+        os.close(master)
+        assert proc.returncode == 0
+        outs.append(b"".join(chunks).decode())
+    assert "\rmujoco   double-integrator/smc" in outs[0] and outs[0].endswith("\x1b[K\r\n")
+    assert outs[1] == ""

@@ -1,22 +1,25 @@
 """The CLI, as a subprocess, on every scenario's short variant with both backends, a log and
-a video; then replay from the log alone."""
+a video; then replay from the log alone: in a temporary folder, with ``OSMC_MODELS_DIR``
+pointing at an empty folder so that any model read from disk fails."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from sim.replay import model_from_log, open_log, replay_check, summary
+from sim.replay import model_from_log, open_log
 from sim.scenarios import all_scenarios
 from tests.sim.test_log import published, schema_errors
 
 ROOT = Path(__file__).resolve().parents[2]
 FPS = 10  # frames per simulated second (kept low: software rendering)
+REPLAY = (sys.executable, "-m", "sim", "replay", "run.mcap", "--summary", "--check")
 
 
 @pytest.mark.parametrize("sc", all_scenarios(), ids=lambda s: s.name)
@@ -56,30 +59,31 @@ def test_run_log_video_and_replay_every_scenario(sc, tmp_path):
     assert all(schema_errors(m, published("FrameTransforms")) == [] for m in tf.messages)
     assert schema_errors(scene.messages[0], published("SceneUpdate")) == []
     assert data.metadata["scenario"] == sc.name and data.attachments
-    # From the log alone: the model compiles from the attachment, the logged states replay
-    # bit for bit, and the summary's final state is the run's.
-    assert model_from_log(data).nq > 0
-    checks = replay_check(data)["checks"]
-    assert checks["state_roundtrip"]["equal"], checks
-    assert summary(data)["backends"]["mujoco"]["final_state"] == final
-    frames = math.ceil(sc.short_duration * FPS - 1e-9)
-    rendered = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "sim",
-            "replay",
-            str(log),
-            "--video",
-            str(tmp_path / "r.mp4"),
-            "--fps",
-            str(FPS),
-            "--json",
-        ],
-        cwd=tmp_path,
+    assert model_from_log(data).nq > 0  # the model compiles from the attachments
+    # Replay from the log alone, where no model can be read from disk: the summary's final
+    # state is the run's (exactly), the check replays every state and every control period
+    # bit for bit, and the video has one frame per 1/fps of the run.
+    alone, empty = tmp_path / "alone", tmp_path / "no-models"
+    alone.mkdir()
+    empty.mkdir()
+    (alone / "run.mcap").write_bytes(log.read_bytes())
+    replayed = subprocess.run(
+        [*REPLAY, "--video", "r.mp4", "--fps", str(FPS), "--json"],
+        cwd=alone,
+        env={**os.environ, "OSMC_MODELS_DIR": str(empty)},
         capture_output=True,
         text=True,
         timeout=600,
     )
-    assert rendered.returncode == 0, rendered.stderr
-    assert json.loads(rendered.stdout)["video"].endswith(f"({frames} frames)")
+    assert replayed.returncode == 0, replayed.stderr
+    out = json.loads(replayed.stdout)
+    assert out["summary"]["backends"]["mujoco"]["final_state"] == final
+    check = out["check"]
+    assert check["ok"], check
+    assert all(c["equal"] for c in check["checks"].values()), check["checks"]
+    assert check["checks"]["physics"]["n_steps"] == round(
+        sc.short_duration / data.metadata["timestep"]
+    )
+    frames = math.ceil(sc.short_duration * FPS - 1e-9)
+    assert out["video"] == f"r.mp4 ({frames} frames)"
+    assert sorted(p.name for p in alone.iterdir()) == ["r.mp4", "run.mcap"]

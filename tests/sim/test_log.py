@@ -382,3 +382,24 @@ def test_scene_files_are_the_scene_and_what_it_includes(tmp_path):
     scene.write_text('<mujoco><include file="missing.xml"/></mujoco>')
     with pytest.raises(ValueError, match="does not exist"):
         scene_files(scene)
+
+
+def test_a_model_without_activations_or_constraints_logs_neither(log_path, run, tmp_path):
+    from sim.log import uses_constraint_solver
+
+    prepared, comparison, rollouts = run
+    assert prepared.model.na == 0 and not uses_constraint_solver(prepared.model)
+    log = open_log(log_path)
+    assert "/mujoco/qacc_warmstart" not in log.channels
+    assert set(log["/mujoco/qpos_qvel"].messages[0]) == {"qpos", "qvel"}
+    seen: list[float] = []
+    write_log(
+        tmp_path / "p.mcap",
+        rollouts=rollouts,
+        prepared=prepared,
+        comparison=comparison,
+        block_seconds=0.1,
+        progress=seen.append,
+    )
+    # One call per block of 0.1 s of the 0.5 s run (the last one holds the final sample).
+    assert seen == pytest.approx([0.0, 0.2, 0.4, 0.6, 0.8, 1.0], abs=1e-12)

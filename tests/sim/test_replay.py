@@ -158,6 +158,10 @@ def test_replay_check_finds_a_changed_qpos(logs, tmp_path):
     assert not checks["frame_transforms"]["equal"]
     assert 0.0 < checks["frame_transforms"]["max_abs"] < 1e-11
     assert not result["physics"]["equal"] and result["physics"]["max_abs"] > 0.0
+    from sim.cli import main  # the CLI's check exits 1 on a difference, 0 on the original
+
+    assert main(["replay", str(path), "--check", "--quiet"]) == 1
+    assert main(["replay", str(logs["default"]), "--check", "--quiet"]) == 0
 
 
 # ---------------------------------------------------------------------- cut files
@@ -362,3 +366,73 @@ def test_compare_logs_gives_the_differences_on_shared_times(logs, run, tmp_path)
     # The analytic backend never sees the perturbation (the design stays nominal).
     assert diff["channels"]["/analytic/state"]["fields"]["x1"]["max_abs"] == 0.0
     assert diff["only_in_a"] == ["/compare/summary"]  # the second log has no comparison
+
+
+# ------------------------------------------------------------ the car: act, warm start
+
+CAR = "dubins-car/published"
+
+
+@pytest.fixture(scope="module")
+def car_log(tmp_path_factory):
+    from sim.runner import run as run_backend
+
+    prepared = prepare(CAR)
+    rollout = run_backend(prepared, "mujoco", duration=0.1)
+    path = tmp_path_factory.mktemp("car") / "car.mcap"
+    write_log(path, rollouts={"mujoco": rollout}, prepared=prepared)
+    return prepared, rollout, path
+
+
+def test_the_car_log_holds_the_steering_activation_and_the_solver_warm_start(car_log):
+    prepared, rollout, path = car_log
+    model = prepared.model
+    log = open_log(path)
+    act = log["/mujoco/qpos_qvel"].field("act[0]")
+    # Oracle: the steering servo integrates its ctrl, act' = v2, clipped to its actrange,
+    # from the initial steering angle (MuJoCo's Euler update of an integrator actuator).
+    steer = model.actuator("steer_angle").id
+    lo, hi = model.actuator_actrange[steer]
+    expected = [float(rollout.x[0, 3])]
+    for c in rollout.channels["ctrl_applied"][:, steer]:
+        expected.append(min(max(expected[-1] + c * model.opt.timestep, lo), hi))
+    assert np.array_equal(act, expected)
+    warm = log["/mujoco/qacc_warmstart"]
+    assert np.array_equal(warm.log_time, log["/mujoco/control"].log_time)  # one per period
+    assert len(warm) == 100 and warm.messages[0]["qacc_warmstart"] == [0.0] * model.nv
+    assert log.metadata["parameters"]["M"]["value"] == 3.0
+
+
+def test_the_car_replays_every_control_period_bit_for_bit(car_log, tmp_path):
+    _, _, path = car_log
+    result = replay_check(open_log(path))
+    phys = result["checks"]["physics"]
+    assert result["ok"] and phys["equal"] and phys["max_abs"] == 0.0
+    assert phys["act"] and phys["warmstart"] and phys["n_steps"] == 200
+    assert phys["n_periods"] == 100
+
+    # A changed activation at a period start: that period's steps differ.
+    def edit(r):
+        if isinstance(r, Message) and b'"act":[' in r.data and r.log_time == 50_000_000:
+            msg = json.loads(r.data)
+            msg["act"][0] += 1e-9
+            return Message(r.channel_id, r.log_time, json.dumps(msg).encode(), r.publish_time, 0)
+        return r
+
+    tampered = replay_check(open_log(_rewrite(path, tmp_path / "t.mcap", edit=edit)))
+    assert not tampered["ok"] and not tampered["checks"]["physics"]["equal"]
+    assert tampered["checks"]["state_roundtrip"]["equal"]
+
+    # Without the warm start the contact solver would start elsewhere: no re-stepping.
+    with open(path, "rb") as f:
+        summary_ = make_reader(f).get_summary()
+    (warm_id,) = [c.id for c in summary_.channels.values() if c.topic == "/mujoco/qacc_warmstart"]
+
+    def keep(r):
+        return not (
+            (isinstance(r, Channel) and r.id == warm_id)
+            or (isinstance(r, Message) and r.channel_id == warm_id)
+        )
+
+    dropped = replay_check(open_log(_rewrite(path, tmp_path / "d.mcap", keep=keep)))
+    assert "qacc_warmstart" in dropped["checks"]["physics"]["skipped"]

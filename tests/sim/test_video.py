@@ -105,6 +105,38 @@ out["left_after_failure"] = sorted(x.name for x in tmp.iterdir() if x.name.start
 gif = render_video(tmp / "g.gif", model=scene, qpos=r.channels["qpos"][:501], times=r.t[:501],
                    camera="side", width=160, height=120)
 out["gif"] = [gif.frames, sum(1 for _ in frames_of(tmp / "g.gif"))]
+
+# ffmpeg failing half way (its 6th frame): the writer thread's error reaches the caller.
+import sim.video
+write, calls = sim.video._Encoder.write, []
+def failing(self, frame):
+    calls.append(1)
+    if len(calls) == 6:
+        raise VideoError("ffmpeg stopped (test)")
+    write(self, frame)
+sim.video._Encoder.write = failing
+try:
+    render_video(tmp / "cut.mp4", model=scene, qpos=np.zeros((30, 1)), times=np.arange(30) / 30)
+except VideoError as exc:
+    out["writer_error"] = str(exc)
+sim.video._Encoder.write = write
+out["left_after_writer_error"] = sorted(x.name for x in tmp.iterdir() if x.name.startswith("cut"))
+
+# Textures from the nearest mipmap level: set on the GL texture, nearly the same pixels.
+from OpenGL import GL
+quad = load_model("quadrotor", scene=True)
+frames = {}
+for fast in (False, True):
+    with FrameRenderer(quad, camera="chase", fast_textures=fast) as fr:
+        frames[fast] = fr.render(quad.qpos0).astype(np.int16)
+        ctx = fr._renderer._mjr_context
+        fr._renderer._gl_context.make_current()
+        GL.glBindTexture(GL.GL_TEXTURE_2D, int(ctx.texture[0]))
+        got = GL.glGetTexParameteriv(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER)
+        out[f"min_filter_{fast}"] = int(got)
+d = np.abs(frames[True] - frames[False])
+out["texture_diff"] = [int(d.max()), float((d > 2).mean()), float((d > 0).mean())]
+out["filters"] = [int(GL.GL_LINEAR_MIPMAP_LINEAR), int(GL.GL_LINEAR_MIPMAP_NEAREST)]
 print("RESULT " + json.dumps(out))
 """
 
@@ -273,6 +305,19 @@ def test_ghost_draws_a_translucent_second_copy(rendered):
 
 def test_failed_render_leaves_no_file(rendered):
     assert rendered["left_after_failure"] == []
+
+
+def test_an_ffmpeg_failure_in_the_writer_thread_is_raised_and_leaves_no_file(rendered):
+    assert rendered["writer_error"] == "ffmpeg stopped (test)"
+    assert rendered["left_after_writer_error"] == []
+
+
+def test_fast_textures_sample_the_nearest_mipmap_and_change_almost_no_pixel(rendered):
+    trilinear, nearest_level = rendered["filters"]
+    assert rendered["min_filter_False"] == trilinear  # MuJoCo's own setting
+    assert rendered["min_filter_True"] == nearest_level
+    worst, above_2, changed = rendered["texture_diff"]
+    assert 0 < changed and worst <= 16 and above_2 < 0.01  # on the floor's far checker only
 
 
 def test_gif_by_extension(rendered):
