@@ -173,6 +173,7 @@ def simulate(
     atol: float = 1e-12,
     divergence_bound: float = 1e8,
     metadata: Mapping[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> Rollout:
     """Simulate ``controller`` on ``plant`` from ``x0`` for ``duration`` seconds.
 
@@ -199,6 +200,7 @@ def simulate(
         ValueError: bad arguments (each message names the parameter and value).
         RolloutError: the run stopped early (NaN, divergence, domain violation, an exception
             in the law or the plant); ``err.rollout`` holds what was recorded.
+        ``progress(fraction)``, when given, is called every 1000 control periods.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
@@ -296,6 +298,8 @@ def simulate(
     schedule = None if disturbance.state_dependent else disturbance.schedule(t_rec[:n_steps])
     try:
         for k in range(n_steps):
+            if progress is not None and not k % 1000:
+                progress(k / n_steps)
             tk = t_rec[k]
             try:
                 u, diag = controller(tk, xl)

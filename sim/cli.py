@@ -380,7 +380,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for backend in backends:
             bar.start(f"{backend:8s} {prepared.scenario.name}")
             try:
-                rollouts[backend] = run(prepared, backend, seed=args.seed, duration=args.duration)
+                rollouts[backend] = run(
+                    prepared,
+                    backend,
+                    seed=args.seed,
+                    duration=args.duration,
+                    progress=bar if bar.enabled else None,
+                )
             except RolloutError as err:
                 rollouts[backend], failed = err.rollout, True
             finally:

@@ -96,6 +96,7 @@ from mcap.records import (
 
 from osmc.rollout import Rollout, Status
 from sim import foxglove
+from sim.backends.mujoco import uses_constraint_solver
 
 __all__ = [
     "CHUNK_SIZE",
@@ -795,29 +796,6 @@ def _joint_units(model: mujoco.MjModel) -> tuple[list[str], list[str]]:
 
 
 # ------------------------------------------------------------------ integration state
-
-
-def uses_constraint_solver(model: mujoco.MjModel) -> bool:
-    """Whether MuJoCo's constraint solver can run for ``model`` (equalities, explicit
-    contact pairs, joint or tendon limits, friction loss, or two geoms of different bodies
-    that may collide), so that a step depends on ``qacc_warmstart``."""
-    disabled = int(model.opt.disableflags)
-    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT):
-        return False
-    if (
-        model.neq
-        or model.npair
-        or model.jnt_limited.any()
-        or model.tendon_limited.any()
-        or (model.dof_frictionloss > 0).any()
-        or (model.tendon_frictionloss > 0).any()
-    ):
-        return True
-    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONTACT):
-        return False
-    ct, ca, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
-    may = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
-    return bool(np.any(may & (body[:, None] != body[None, :])))
 
 
 def integration_state(prepared: Any, rollout: Rollout) -> tuple[Any, Any, str]:

@@ -6,8 +6,10 @@ control (LQR), the conventional SMC and the OSMC (plus the corrected OSMC varian
 by I1 and I2 (eqs 2.56-2.57); on the pendulum the HJB, CLF and SDRE surfaces, scored by the
 cost of eq. 3.73. The controllers keep their nominal designs; only the physics changes.
 
-Each case (scenario x factor x seed) is an independent pure function of its
-specification, so a sweep can run through any ``concurrent.futures.Executor``.
+Each case (scenario x factor x seed) is a :class:`sim.sweep.CaseSpec` evaluated by a pure
+function of it, so :func:`sweep` runs on :func:`sim.sweep.run_sweep`: serially, on a local
+fork pool, on a Dask cluster (``"dask://HOST:PORT"``) or through any
+``concurrent.futures.Executor``, with the same results bit for bit.
 """
 
 from __future__ import annotations
@@ -21,12 +23,21 @@ from pathlib import Path
 
 import numpy as np
 
-from osmc.rollout import RolloutError
-from sim.runner import prepare, run
+from sim import sweep as sweep_engine
 from sim.scenarios.double_integrator import costs as di_costs
 from sim.scenarios.inverted_pendulum import cost as pendulum_cost
+from sim.sweep import CaseSpec, evaluate, run_sweep
 
-__all__ = ["FACTORS", "CaseResult", "RobustnessCase", "run_case", "sweep", "write_table"]
+__all__ = [
+    "FACTORS",
+    "CaseResult",
+    "RobustnessCase",
+    "evaluate_costs",
+    "run_case",
+    "summarise",
+    "sweep",
+    "write_table",
+]
 
 FACTORS = (0.7, 0.85, 1.0, 1.15, 1.3)
 DOUBLE_INTEGRATOR = (
@@ -46,6 +57,16 @@ class RobustnessCase:
     backend: str = "mujoco"
     duration: float | None = None
 
+    def spec(self) -> CaseSpec:
+        """The engine's case: the model's masses and inertias scaled by ``factor``."""
+        return CaseSpec(
+            self.scenario,
+            self.backend,
+            seed=self.seed,
+            perturbation={} if self.factor == 1.0 else {"mass": self.factor},
+            duration=self.duration,
+        )
+
 
 @dataclass(frozen=True)
 class CaseResult:
@@ -54,22 +75,23 @@ class CaseResult:
     status: str
 
 
-def _costs(name: str, rollout) -> dict[str, float]:
-    if name.startswith("double-integrator/"):
-        return di_costs(rollout)
+def _pendulum_costs(rollout) -> dict[str, float]:
     return {"I_3_73": pendulum_cost(rollout)["I_3_73"]}
+
+
+def evaluate_costs(spec: CaseSpec) -> sweep_engine.CaseResult:
+    """The engine's case function: I1, I2 (double integrator) or I_3_73 (pendulum)."""
+    family = spec.scenario.startswith("double-integrator/")
+    return evaluate(spec, di_costs if family else _pendulum_costs)
+
+
+def _result(case: RobustnessCase, r: sweep_engine.CaseResult) -> CaseResult:
+    return CaseResult(case=case, costs=dict(r.metrics), status=r.status)
 
 
 def run_case(case: RobustnessCase) -> CaseResult:
     """One case: the scenario on its model with mass and inertia scaled by ``factor``."""
-    perturb = {} if case.factor == 1.0 else {"mass": case.factor}
-    p = prepare(case.scenario, perturb=perturb)
-    try:
-        r = run(p, case.backend, seed=case.seed, duration=case.duration)
-        status = "completed"
-    except RolloutError as err:
-        r, status = err.rollout, err.rollout.status.value
-    return CaseResult(case=case, costs=_costs(case.scenario, r), status=status)
+    return _result(case, evaluate_costs(case.spec()))
 
 
 def sweep(
@@ -78,17 +100,24 @@ def sweep(
     seeds: Iterable[int] = range(10),
     *,
     duration: float | None = None,
-    executor: Executor | None = None,
+    executor: Executor | str | None = "serial",
+    workers: int | None = None,
 ) -> list[CaseResult]:
+    """Every scenario x factor x seed, in that order; ``executor`` and ``workers`` as in
+    :func:`sim.sweep.run_sweep` (default: serial; ``None``: a local fork pool)."""
     cases = [
         RobustnessCase(s, f, seed, duration=duration)
         for s in scenarios
         for f in factors
         for seed in seeds
     ]
-    if executor is None:
-        return [run_case(c) for c in cases]
-    return list(executor.map(run_case, cases))
+    results = run_sweep(
+        [c.spec() for c in cases],
+        evaluate_costs,
+        executor=executor,
+        workers=workers,
+    )
+    return [_result(c, r) for c, r in zip(cases, results, strict=True)]
 
 
 def summarise(results: Sequence[CaseResult]) -> list[dict]:

@@ -8,7 +8,7 @@ duration, seed)`` function, and this module never switches on their type.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -80,10 +80,12 @@ def run(
     *,
     seed: int | None = None,
     duration: float | None = None,
+    progress: Callable[[float], None] | None = None,
     **prepare_options: Any,
 ) -> Rollout:
     """Run ``scenario`` on ``backend`` (one of BACKENDS); raises RolloutError (with the
-    partial rollout) when the run stops early."""
+    partial rollout) when the run stops early. ``progress(fraction)`` is called every
+    1000 control periods."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
     prepared = scenario if isinstance(scenario, Prepared) else prepare(scenario, **prepare_options)
@@ -92,6 +94,7 @@ def run(
         prepared,
         duration=prepared.case.duration if duration is None else duration,
         seed=prepared.scenario.default_seed if seed is None else seed,
+        progress=progress,
     )
 
 

@@ -24,7 +24,7 @@ thread (a new one costs 0.65 ms, reset costs 5 us). The rest of a step is the la
 from __future__ import annotations
 
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import mujoco
@@ -43,6 +43,29 @@ FATAL_WARNINGS = tuple(
     int(mujoco.mjtWarning.__members__[name])
     for name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS", "mjWARN_BADCTRL")
 )
+
+
+def uses_constraint_solver(model: mujoco.MjModel) -> bool:
+    """Whether MuJoCo's constraint solver can run for ``model`` (equalities, explicit
+    contact pairs, joint or tendon limits, friction loss, or two geoms of different bodies
+    that may collide), so that a step depends on ``qacc_warmstart``."""
+    disabled = int(model.opt.disableflags)
+    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT):
+        return False
+    if (
+        model.neq
+        or model.npair
+        or model.jnt_limited.any()
+        or model.tendon_limited.any()
+        or (model.dof_frictionloss > 0).any()
+        or (model.tendon_frictionloss > 0).any()
+    ):
+        return True
+    if disabled & int(mujoco.mjtDisableBit.mjDSBL_CONTACT):
+        return False
+    ct, ca, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
+    may = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
+    return bool(np.any(may & (body[:, None] != body[None, :])))
 
 
 _DATA = threading.local()
@@ -78,6 +101,7 @@ def simulate(
     t0: float = 0.0,
     plant: Any,
     metadata: Mapping[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> Rollout:
     """Run ``controller`` on the twin; the rollout has one interval per physics step.
 
@@ -87,7 +111,11 @@ def simulate(
     ``u``, ``d`` and ``diagnostics`` are the values held over each physics step (repeated
     across the substeps of a control period); ``channels`` holds ``qpos``, ``qvel`` (N+1
     rows) and ``ctrl_applied`` (N rows, after ctrlrange clamping) and ``control_index``
-    (the control period each physics step belongs to).
+    (the control period each physics step belongs to); for a model with actuator
+    activations ``act`` (N+1 rows), and for one whose constraint solver can run
+    (:func:`uses_constraint_solver`) ``qacc_warmstart`` at the start of each control period
+    (one row per period): with qpos and qvel, the whole integration state, so that a log
+    re-steps bit for bit. ``progress(fraction)`` is called every 1000 control periods.
     """
     check_period(controller, control_dt)
     state_names, input_names = plant.state_names, plant.input_names
@@ -122,6 +150,9 @@ def simulate(
     d_rec: list[Sequence[float]] = []
     g_rec: list[Sequence[float]] = []
     c_rec: list[list[float]] = []
+    a_rec: list[list[float]] = []  # act after every physics step (models with activations)
+    w_rec: list[list[float]] = []  # qacc_warmstart at each control instant (constraints)
+    record_act, record_warm = model.na > 0, uses_constraint_solver(model)
     meta = {
         "backend": "mujoco",
         "controller": type(controller).__name__,
@@ -144,6 +175,9 @@ def simulate(
     q_last, v_last = qpos_view.tolist(), qvel_view.tolist()
     q_rec.append(q_last)
     v_rec.append(v_last)
+    act_tolist, warm_tolist = data.act.tolist, data.qacc_warmstart.tolist
+    if record_act:
+        a_rec.append(act_tolist())
     state_from = adapter.state_from
     write = adapter.writer(data)
     controller.reset(state_from(q_last, v_last), t0)
@@ -182,6 +216,8 @@ def simulate(
                 "qvel": qv,
                 "ctrl_applied": applied,
                 "control_index": idx.astype(float),
+                **({"act": stack_rows(a_rec[: n_done_phys + 1], model.na)} if record_act else {}),
+                **({"qacc_warmstart": stack_rows(w_rec[:k_done], nv)} if record_warm else {}),
             },
         )
 
@@ -198,11 +234,13 @@ def simulate(
         if disturbance.state_dependent
         else disturbance.schedule([t0 + k * control_dt for k in range(n_ctrl)])
     )
-    simple = n_sub == 1 and not step_forces
+    simple = n_sub == 1 and not step_forces and not record_act
     i = 0
     try:
         for k in range(n_ctrl):
             tk = t0 + k * control_dt
+            if progress is not None and not k % 1000:
+                progress(k / n_ctrl)
             x = state_from(q_last, v_last)
             if domain_violation is not None:
                 why = domain_violation(x)
@@ -220,6 +258,8 @@ def simulate(
             u_append(u)
             d_append(d)
             g_append(diag)
+            if record_warm:
+                w_rec.append(warm_tolist())
             write(u, d)
             c_append(c_tolist())
             if simple:
@@ -236,6 +276,8 @@ def simulate(
                     q_last, v_last = q_tolist(), v_tolist()
                     q_append(q_last)
                     v_append(v_last)
+                    if record_act:
+                        a_rec.append(act_tolist())
                     i += 1
             # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
             # ctrl) and counts a warning: the counters are the complete divergence test.
@@ -260,7 +302,9 @@ def simulate(
     return finish(n_phys, Status.COMPLETED, "")
 
 
-def run(prepared, *, duration: float, seed: int) -> Rollout:
+def run(
+    prepared, *, duration: float, seed: int, progress: Callable[[float], None] | None = None
+) -> Rollout:
     """The scenario on its (possibly perturbed) MJCF twin."""
     case, scenario = prepared.case, prepared.scenario
     adapter = scenario.adapter(prepared.model, nominal=prepared.nominal)
@@ -274,4 +318,5 @@ def run(prepared, *, duration: float, seed: int) -> Rollout:
         disturbance=None if case.make_disturbance is None else case.make_disturbance(seed),
         plant=case.plant,
         metadata={"scenario": scenario.name, "seed": seed, **prepared.model_metadata},
+        progress=progress,
     )
