@@ -141,6 +141,43 @@ def _cmd_published(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from sim.reproduce import STEPS, reproduce
+
+    if args.steps:
+        unknown = [s for s in args.steps if s not in STEPS]
+        if unknown:
+            print(
+                f"osmc-sim reproduce: unknown step(s) {unknown}; valid: {', '.join(STEPS)}",
+                file=sys.stderr,
+            )
+            return 2
+    executor = args.executor
+    if executor not in (None, "serial", "process") and not executor.startswith("dask://"):
+        print(
+            f"osmc-sim reproduce: --executor {executor!r}: expected serial, process or "
+            "dask://HOST:PORT",
+            file=sys.stderr,
+        )
+        return 2
+    start = time.perf_counter()
+
+    def say(step: str) -> None:
+        if not args.quiet:
+            print(f"[{time.perf_counter() - start:6.1f} s] {step}", file=sys.stderr, flush=True)
+
+    summary = reproduce(
+        Path(args.out), quick=args.quick, executor=executor, steps=args.steps, progress=say
+    )
+    if not args.quiet:
+        for step, seconds in summary["timings"].items():
+            print(f"{step:12s} {seconds:7.1f} s")
+        print(f"wrote {Path(args.out) / 'summary.json'} and {Path(args.out) / 'README.md'}")
+    return 0
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from sim.scenarios import all_scenarios
 
@@ -544,6 +581,31 @@ def build_parser() -> argparse.ArgumentParser:
         "--parameters", action="store_true", help="also each scenario's --set names and defaults"
     )
     p.set_defaults(func=_cmd_list)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="regenerate results/: the report, its figures, clips, tables and summary.json",
+        epilog="examples:\n"
+        "  python -m sim reproduce                 # everything (~15 min on 2 cores)\n"
+        "  python -m sim reproduce --quick         # numbers only, fewer realisations (~2 min)\n"
+        "  python -m sim reproduce --out /tmp/r --steps published twins\n"
+        "  python -m sim reproduce --executor dask://scheduler:8786",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer realisations, coarser grids, shorter study horizons and clips, no figures",
+    )
+    p.add_argument("--steps", nargs="+", help="run only these steps (writes no README)")
+    p.add_argument(
+        "--executor",
+        help="the sweeps' executor: serial, process (default: a local fork pool) or "
+        "dask://HOST:PORT (needs the dask extra)",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser(
         "robustness",
