@@ -1,0 +1,157 @@
+"""The sweep engine: results depend on the case specs only, never on the scheduling."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from osmc.rollout import RolloutError
+from sim.runner import prepare, run
+from sim.sweep import CaseResult, CaseSpec, evaluate, observables, run_spec, run_sweep
+
+# Short, cheap, and varied: both backends, a seeded noise, a perturbation, an initial-state
+# override and a failure (the fixed-pitch quadrotor is lost at about 6.5 s: left-domain).
+TORA_X0 = (0.5, 0.0, 1.0, 0.0)
+CASES = [
+    CaseSpec("inverted-pendulum/hjb", "analytic", seed=1, duration=0.5),
+    CaseSpec("inverted-pendulum/hjb", "mujoco", seed=2, duration=0.5),
+    CaseSpec("inverted-pendulum/clf", "mujoco", seed=3, perturbation={"mass": 1.3}, duration=0.5),
+    CaseSpec("double-integrator/smc", "mujoco", seed=4, perturbation={"mass": 0.7}, duration=0.5),
+    CaseSpec("double-integrator/osmc", "analytic", seed=5, duration=0.5),
+    CaseSpec("tora/corrected", "mujoco", x0=TORA_X0, duration=0.5),
+    CaseSpec("tora/corrected", "analytic", x0=TORA_X0, duration=0.5),
+]
+FAILING = CaseSpec("quadrotor/nonnegative-thrust", "mujoco", duration=7.0)
+
+
+def _bits(metrics) -> dict[str, str]:
+    """Floats by their exact bits (so that NaN equals NaN)."""
+    return {k: float(v).hex() for k, v in metrics.items()}
+
+
+def _key(results: list[CaseResult]) -> list:
+    """Everything a result carries, floats bit for bit."""
+    return [(r.spec, r.status, _bits(r.metrics)) for r in results]
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return run_sweep(CASES, observables, executor="serial")
+
+
+def test_serial_results_are_the_direct_runs(serial):
+    """The engine adds nothing: each metric is the scenario's observable of the run the
+    runner gives for the same spec (same prepare, seed, duration, state)."""
+    assert [r.spec for r in serial] == CASES and all(r.ok for r in serial)
+    for spec, r in zip(CASES, serial, strict=True):
+        p = prepare(spec.scenario, perturb=spec.perturb)
+        if spec.x0 is not None:
+            p = dataclasses.replace(p, case=dataclasses.replace(p.case, x0=spec.x0))
+        direct = p.scenario.figures(run(p, spec.backend, seed=spec.seed, duration=spec.duration))
+        assert _bits(r.metrics) == _bits(direct)
+
+
+def test_the_initial_state_override_reaches_the_rollout():
+    r = run_spec(CASES[5])
+    assert tuple(r.x[0]) == pytest.approx(TORA_X0, abs=1e-12)
+
+
+def test_local_pool_of_two_workers_is_bit_identical(serial):
+    pooled = run_sweep(CASES, observables, executor="process", workers=2, chunksize=2)
+    assert _key(pooled) == _key(serial)
+    # Any chunking and the default pool give the same.
+    assert _key(run_sweep(CASES, observables, workers=2, chunksize=1)) == _key(serial)
+
+
+def test_a_given_executor_is_used_and_left_open(serial):
+    with ThreadPoolExecutor(2) as ex:
+        assert _key(run_sweep(CASES[:2], observables, executor=ex)) == _key(serial[:2])
+        assert ex.submit(lambda: 1).result() == 1  # still open
+
+
+def test_dask_local_cluster_is_bit_identical(serial):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=2,
+        processes=True,
+        threads_per_worker=1,
+        dashboard_address=None,
+        silence_logs=40,
+    ) as cluster:
+        address = cluster.scheduler_address.removeprefix("tcp://")
+        results = run_sweep(CASES, observables, executor=f"dask://{address}", chunksize=2)
+    assert _key(results) == _key(serial)
+
+
+def test_a_failing_case_keeps_its_status_and_partial_metrics():
+    """The fixed-pitch quadrotor leaves the reduced model's domain (|psi| -> pi/2) at about
+    6.5 s: that case reports left-domain and the metrics of the rollout up to then; the
+    sweep goes on, serially and on a pool alike."""
+    with pytest.raises(RolloutError) as err:
+        run_spec(FAILING)
+    partial_rollout = err.value.rollout
+    expected = prepare(FAILING.scenario).scenario.figures(partial_rollout)
+    cases = [FAILING, CASES[0]]
+    for executor in ("serial", "process"):
+        failed, fine = run_sweep(cases, observables, executor=executor, workers=2, chunksize=1)
+        assert failed.status == "left-domain" and "psi" in failed.message
+        assert _bits(failed.metrics) == _bits(expected)
+        assert 6.0 < partial_rollout.t[-1] < FAILING.duration
+        assert fine.ok
+
+
+def test_a_metric_undefined_on_a_partial_rollout_leaves_the_status():
+    def needs_ten_seconds(rollout):
+        if rollout.t[-1] < 10.0:
+            raise ValueError("too short")
+        return {}
+
+    r = evaluate(FAILING, needs_ten_seconds)
+    assert r.status == "left-domain" and r.metrics == {} and "too short" in r.message
+
+
+def _final_x1(spec):
+    return {"x1": run_spec(spec).x[-1, 0]}
+
+
+def test_a_metrics_mapping_is_taken_as_completed(serial):
+    (r,) = run_sweep(CASES[:1], _final_x1, executor="serial")
+    assert r.ok and r.metrics == {"x1": serial[0].metrics["x1_final"]}
+
+
+@pytest.mark.parametrize(
+    "executor", ["threads", "dask://", "dask://host", "dask://host:port", "tcp://h:1", 3]
+)
+def test_bad_executor_lists_the_valid_forms(executor):
+    with pytest.raises(ValueError, match=r"valid forms: .*'serial'.*'process'.*'dask://HOST:PORT'"):
+        run_sweep(CASES[:1], observables, executor=executor)
+
+
+def test_missing_dask_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails
+    with pytest.raises(ImportError, match=r"'\.\[dask\]'.*'dask' extra"):
+        run_sweep(CASES[:1], observables, executor="dask://127.0.0.1:8786")
+
+
+@pytest.mark.parametrize("kw", [{"workers": 0}, {"workers": 1.5}, {"chunksize": 0}])
+def test_bad_sizes_are_refused(kw):
+    with pytest.raises(ValueError, match="positive integer"):
+        run_sweep(CASES[:1], observables, executor="process", **kw)
+
+
+def test_spec_normalises_and_pickles():
+    a = CaseSpec("tora/corrected", perturbation={"mass": 1.3, "damping": 2}, seed=True + 1)
+    b = CaseSpec("tora/corrected", perturbation=(("damping", 2.0), ("mass", 1.3)), seed=2)
+    assert a == b and hash(a) == hash(b) and pickle.loads(pickle.dumps(a)) == a
+    assert a.perturb == {"damping": 2.0, "mass": 1.3}
+    for bad in ({"seed": -1}, {"seed": 1.5}, {"backend": "bullet"}, {"duration": 0.0}):
+        with pytest.raises(ValueError):
+            CaseSpec("tora/corrected", **bad)
+
+
+def test_empty_sweep_is_empty():
+    assert run_sweep([], observables, executor="process", workers=2) == []
