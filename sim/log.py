@@ -97,6 +97,7 @@ from mcap.records import (
 from osmc.rollout import Rollout, Status
 from sim import foxglove
 from sim.backends.mujoco import uses_constraint_solver
+from sim.units import UNITS
 
 __all__ = [
     "CHUNK_SIZE",
@@ -935,7 +936,7 @@ class LogWriter:
         self.units = dict(
             getattr(prepared.scenario, "units", None)
             or getattr(prepared.case.plant, "units", None)
-            or {}
+            or UNITS.get(prepared.scenario.model, {})
         )
 
     # ------------------------------------------------------------------ context

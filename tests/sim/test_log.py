@@ -140,7 +140,10 @@ def test_schema_subset_validator_refuses_what_the_schemas_forbid():
     assert schema_errors(1.5, {"type": "integer"}) and not schema_errors(2, {"type": "number"})
 
 
-def test_every_channel_has_a_jsonschema_and_its_messages_validate(log_path):
+def test_every_channel_has_a_jsonschema_and_its_messages_validate(run, log_path):
+    from sim.units import UNITS
+
+    units = UNITS[run[0].scenario.model]
     summary, messages, _, _ = _read(log_path)
     topics = {ch.topic for ch in summary.channels.values()}
     per_backend = ("state", "control", "disturbance", "diagnostics")
@@ -154,9 +157,10 @@ def test_every_channel_has_a_jsonschema_and_its_messages_validate(log_path):
         assert ch.message_encoding == "json" and schema.encoding == "jsonschema"
         schemas[ch.topic] = json.loads(schema.data)
         if ch.topic.endswith(("/state", "/control", "/disturbance", "/diagnostics")):
-            # Every named field has a description ending in its unit.
-            for prop in schemas[ch.topic]["properties"].values():
-                assert prop["description"].endswith("[reduced-model units]")
+            # Every named field has a description ending in its unit (sim.units).
+            for name, prop in schemas[ch.topic]["properties"].items():
+                unit = units.get(name, "reduced-model units")
+                assert prop["description"].endswith(f"[{unit}]"), (ch.topic, name)
     counts = {}
     for topic, _, msg in messages:
         assert schema_errors(msg, schemas[topic]) == [], topic
