@@ -598,7 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="fewer realisations, coarser grids, shorter study horizons and clips, no figures",
     )
-    p.add_argument("--steps", nargs="+", help="run only these steps (writes no README)")
+    p.add_argument(
+        "--steps", nargs="+", help="run only these steps (updating an existing summary.json)"
+    )
     p.add_argument(
         "--executor",
         help="the sweeps' executor: serial, process (default: a local fork pool) or "

@@ -4,6 +4,7 @@ tables, and ``summary.json``) from nothing but the code and the models.
 Steps, in order (each timed; the summary keeps the wall times):
 
 1. ``published``: every number of ``osmc.published`` recomputed (``published.json``/``.md``);
+   ``quickstart``: the README's quick start, command for command (``quickstart/``);
 2. ``figures``: our version of every data figure of Chapters 2-5 (``figures/``);
 3. ``twins``: every scenario on both backends, overlaid and compared (``twins/``);
 4. ``clips``: one short clip per physical system, rendered from its MCAP log (``clips/``);
@@ -39,7 +40,49 @@ import numpy as np
 __all__ = ["RESULTS", "STEPS", "reproduce"]
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
-STEPS = ("published", "figures", "twins", "clips", "ladder", "timestep", "sweeps", "robustness")
+STEPS = (
+    "published",
+    "quickstart",
+    "figures",
+    "twins",
+    "clips",
+    "ladder",
+    "timestep",
+    "sweeps",
+    "robustness",
+)
+# The README's quick start, command for command (``python -m sim ...``); its outputs are
+# the frames the README shows.
+QUICKSTART = (
+    (
+        "run",
+        "inverted-pendulum/hjb",
+        "--duration",
+        "5",
+        "--log",
+        "run.mcap",
+        "--video",
+        "run.mp4",
+        "--camera",
+        "side",
+    ),
+    ("replay", "run.mcap", "--summary", "--check"),
+    ("replay", "run.mcap", "--plot", "/mujoco/state", "x1", "x2", "--out", "state.png"),
+    (
+        "replay",
+        "run.mcap",
+        "--video",
+        "pendulum.gif",
+        "--camera",
+        "side",
+        "--fps",
+        "10",
+        "--width",
+        "320",
+        "--height",
+        "240",
+    ),
+)
 ROBUSTNESS_SEEDS = {False: 10, True: 2}  # noise realisations per (controller, factor)
 CLIP_SECONDS = {False: 10.0, True: 2.0}  # simulated seconds per clip, full / quick
 # Divergence thresholds of the twin comparisons. An exact twin agrees to rounding (measured
@@ -82,6 +125,38 @@ def _published(out: Path) -> dict[str, Any]:
     write_table(entries, out)
     rows = [e.as_dict() for e in entries]
     return {"counts": dict(Counter(e["status"] for e in rows)), "entries": rows}
+
+
+def _quickstart(out: Path) -> dict[str, Any]:
+    """Run the README's quick start in a scratch folder; keep its plot and GIF."""
+    import contextlib
+    import io
+    import os
+    import tempfile
+
+    from sim.cli import main
+
+    target = out / "quickstart"
+    shutil.rmtree(target, ignore_errors=True)
+    target.mkdir(parents=True)
+    codes = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cwd = os.getcwd()
+        os.chdir(tmp)
+        try:
+            for argv in QUICKSTART:
+                with contextlib.redirect_stdout(io.StringIO()):
+                    codes.append(main([*argv, "--quiet"]))
+        finally:
+            os.chdir(cwd)
+        if any(codes):
+            raise RuntimeError(f"the quick start's commands exited {codes}")
+        for name in ("state.png", "pendulum.gif"):
+            shutil.copy(Path(tmp) / name, target / name)
+    return {
+        "commands": [" ".join(("python -m sim", *a)) for a in QUICKSTART],
+        "files": [f"quickstart/{n}" for n in ("state.png", "pendulum.gif")],
+    }
 
 
 def _figures(out: Path, quick: bool, cache: dict) -> dict[str, Any]:
@@ -242,8 +317,9 @@ def reproduce(
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Regenerate ``out`` (default ``results/``); returns the summary (also written as
-    ``summary.json``). ``steps`` runs a subset of :data:`STEPS` (the README needs all of
-    them; a subset writes the summary only). ``executor`` goes to the sweeps
+    ``summary.json``). ``steps`` runs a subset of :data:`STEPS`, which updates those steps in
+    an existing ``summary.json`` of the same mode (and the README, once every step is
+    there). ``executor`` goes to the sweeps
     (:func:`sim.sweep.run_sweep`: None for a local process pool, ``"serial"``, or
     ``"dask://host:port"``)."""
     out = Path(out)
@@ -260,6 +336,7 @@ def reproduce(
     t_all = time.perf_counter()
     runners: dict[str, Callable[[], Any]] = {
         "published": lambda: _published(out),
+        "quickstart": lambda: _quickstart(out),
         "figures": lambda: _figures(out, quick, cache),
         "twins": lambda: _twins(out, quick, cache),
         "clips": lambda: _clips(out, quick),
@@ -276,8 +353,18 @@ def reproduce(
         summary["timings"][step] = time.perf_counter() - t
     summary["timings"]["total"] = time.perf_counter() - t_all
     summary = _json(summary)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=False) + "\n")
-    if set(STEPS) <= set(chosen):
+    path = out / "summary.json"
+    if set(chosen) != set(STEPS) and path.is_file():
+        # A subset of the steps updates their entries of the existing summary (of the same
+        # mode); the total is then the sum of the steps' times.
+        previous = json.loads(path.read_text())
+        if previous.get("quick") == quick:
+            timings = {**previous.get("timings", {}), **summary["timings"]}
+            timings.pop("total", None)
+            timings["total"] = sum(timings.values())
+            summary = {**previous, **summary, "timings": timings}
+    path.write_text(json.dumps(summary, indent=1, sort_keys=False) + "\n")
+    if all(step in summary for step in STEPS):
         from sim.report.readme import render
 
         (out / "README.md").write_text(render(summary))
