@@ -82,6 +82,20 @@ QUICK_PENDULUM_REALISATIONS = 2
 
 FACTORS = (0.7, 0.85, 1.0, 1.15, 1.3)
 QUICK_FACTORS = (0.7, 1.3)
+# The backends of the large (200-realisation) statistics: the reduced model, as the
+# dissertation computed them. The MuJoCo twins run the table's 10 realisations (exact twins:
+# their numbers equal the reduced model's to rounding, which the report shows); 200 of
+# them would double the report's time for numbers known in advance.
+LARGE_BACKENDS = ("analytic",)
+
+
+def _regroup(results: Sequence[CaseResult]) -> dict[tuple[str, str], list[CaseResult]]:
+    """Results keyed by (backend, controller or approach), in case order."""
+    groups: dict[tuple[str, str], list[CaseResult]] = {}
+    for r in results:
+        name = r.spec.scenario.split("/", 1)[1].replace("-", "_")
+        groups.setdefault((r.spec.backend, name), []).append(r)
+    return groups
 
 
 # ------------------------------------------------------------------ statistics
@@ -146,13 +160,14 @@ def tables_2_2_and_2_3(
     table_realisations: int | None = None,
     controllers: Sequence[str] = ch2.CONTROLLERS,
     backends: Sequence[str] = BACKENDS,
+    large_backends: Sequence[str] = LARGE_BACKENDS,
     executor=None,
     workers: int | None = None,
     chunksize: int | None = None,
 ) -> dict[str, Any]:
     """I1 and I2 per controller and backend: ``table`` over seeds 0..table_realisations-1
     (10: the dissertation's realisations, with the values), ``large`` over seeds
-    0..realisations-1 (200). ``quick``: 2 and 3."""
+    0..realisations-1 (200) on ``large_backends`` (None on the others). ``quick``: 2 and 3."""
     n_table = table_realisations or (QUICK_TABLE_REALISATIONS if quick else TABLE_REALISATIONS)
     n_large = realisations or (QUICK_REALISATIONS if quick else REALISATIONS)
     n_table = _check_count("table_realisations", n_table)
@@ -163,11 +178,12 @@ def tables_2_2_and_2_3(
     if unknown:
         raise ValueError(f"controllers must be among {ch2.CONTROLLERS}, got {unknown}")
     backends = _check_backends(backends)
+    n_for = {b: n_large if b in large_backends else n_table for b in backends}
     cases = [
         CaseSpec(_scenario_name("double-integrator", c), b, seed=s)
         for b in backends
         for c in controllers
-        for s in range(n_large)
+        for s in range(n_for[b])
     ]
     results = run_sweep(
         cases,
@@ -177,14 +193,15 @@ def tables_2_2_and_2_3(
         chunksize=chunksize,
     )
     out: dict[str, dict[str, Any]] = {b: {} for b in backends}
-    for (b, c), group in _groups(results, len(controllers) * len(backends), n_large):
+    for (b, c), group in _regroup(results).items():
         row: dict[str, Any] = {"failed": _failures(group)}
         for metric in ("I1", "I2"):
             done = [r for r in group if r.ok]
             table = [r.metrics[metric] for r in done if r.spec.seed < n_table]
+            large = [r.metrics[metric] for r in done] if b in large_backends else None
             row[metric] = {
                 "table": {**describe(table), "values": table},
-                "large": describe([r.metrics[metric] for r in done]),
+                "large": None if large is None else describe(large),
             }
         out[b][c] = row
     return {
@@ -194,20 +211,12 @@ def tables_2_2_and_2_3(
         "statistics": STATISTICS,
         "quick": bool(quick),
         "realisations": {"table": n_table, "large": n_large},
+        "large_backends": [b for b in backends if b in large_backends],
         "seeds": {"table": [0, n_table - 1], "large": [0, n_large - 1]},
         "controllers": list(controllers),
         "backends": list(backends),
         "results": out,
     }
-
-
-def _groups(results: list[CaseResult], n_groups: int, size: int):
-    """Consecutive groups of ``size`` results, keyed by (backend, controller scenario)."""
-    for g in range(n_groups):
-        group = results[g * size : (g + 1) * size]
-        spec = group[0].spec
-        name = spec.scenario.split("/", 1)[1].replace("-", "_")
-        yield (spec.backend, name), group
 
 
 # ----------------------------------------------------------- pendulum costs
@@ -217,13 +226,16 @@ def pendulum_costs(
     realisations: int | None = None,
     approaches: Sequence[str] = ch3.APPROACHES,
     backends: Sequence[str] = BACKENDS,
+    large_backends: Sequence[str] = LARGE_BACKENDS,
+    table_realisations: int | None = None,
     executor=None,
     workers: int | None = None,
     chunksize: int | None = None,
 ) -> dict[str, Any]:
     """The cost of eq. 3.73 (``I_3_73``) and x1's settling time into 0.05 rad
     (``x1_settling``, s) of §3.6 per approach and backend over seeds 0..realisations-1
-    (200; ``quick``: 2)."""
+    (200; ``quick``: 2) on ``large_backends``, over the first ``table_realisations`` (10;
+    ``quick``: 2) on the others."""
     n = _check_count(
         "realisations",
         realisations or (QUICK_PENDULUM_REALISATIONS if quick else REALISATIONS),
@@ -232,11 +244,13 @@ def pendulum_costs(
     if unknown:
         raise ValueError(f"approaches must be among {ch3.APPROACHES}, got {unknown}")
     backends = _check_backends(backends)
+    n_table = min(n, table_realisations or TABLE_REALISATIONS)
+    n_for = {b: n if b in large_backends else n_table for b in backends}
     cases = [
         CaseSpec(f"inverted-pendulum/{a}", b, seed=s)
         for b in backends
         for a in approaches
-        for s in range(n)
+        for s in range(n_for[b])
     ]
     results = run_sweep(
         cases,
@@ -246,7 +260,7 @@ def pendulum_costs(
         chunksize=chunksize,
     )
     out: dict[str, dict[str, Any]] = {b: {} for b in backends}
-    for (b, a), group in _groups(results, len(approaches) * len(backends), n):
+    for (b, a), group in _regroup(results).items():
         done = [r for r in group if r.ok]
         out[b][a] = {
             "failed": _failures(group),
@@ -260,6 +274,7 @@ def pendulum_costs(
         "statistics": STATISTICS,
         "quick": bool(quick),
         "realisations": n,
+        "realisations_per_backend": n_for,
         "seeds": [0, n - 1],
         "approaches": list(approaches),
         "backends": list(backends),
@@ -314,7 +329,11 @@ def convergence_metrics(rollout: Rollout, convergence: Convergence) -> dict[str,
 
 @dataclass(frozen=True)
 class MapSystem:
-    """One system of the map: a scenario, its initial states, its duration, the criterion."""
+    """One system of the map: a scenario, its initial states, its duration, the criterion.
+
+    An initial state replaces the Case's x0 only: the controller keeps the scenario's
+    design (the quadrotor's, whose thrust feedforward and yaw reaching bound are computed
+    from Table 5.3's x(0), included), as the mismatch keeps the nominal design."""
 
     scenario: str
     initial_states: tuple[tuple[float, ...], ...]

@@ -239,16 +239,68 @@ def observables(spec: CaseSpec) -> CaseResult:
     return evaluate(spec, load(spec.scenario).figures)
 
 
+# OpenBLAS (numpy's and scipy's copies) by default keeps a pool of threads that spin
+# after each call; a case is single-threaded Python with small array operations, so those
+# threads only compete with it for the cores (measured: a double-integrator case on the
+# analytic backend takes 200 ms with them, 140 ms with one thread) and with the sweep's
+# other workers. Each chunk therefore runs with one BLAS thread, and restores the count.
+_BLAS_NAMES = (
+    ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
+    ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"),
+    ("openblas_set_num_threads64_", "openblas_get_num_threads64_"),
+    ("openblas_set_num_threads", "openblas_get_num_threads"),
+)
+
+
+def _blas_controls() -> list[tuple[Any, Any]]:
+    """(set, get) of every OpenBLAS loaded in this process now (Linux; elsewhere none)."""
+    import ctypes
+
+    found: list[tuple[Any, Any]] = []
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split()[-1] for line in maps if "openblas" in line.lower()}
+    except OSError:
+        return found
+    for path in sorted(p for p in paths if ".so" in p):
+        try:
+            lib = ctypes.CDLL(path)  # already loaded: the same handle
+        except OSError:
+            continue
+        for set_name, get_name in _BLAS_NAMES:
+            setter, getter = getattr(lib, set_name, None), getattr(lib, get_name, None)
+            if setter is not None and getter is not None:
+                setter.argtypes, setter.restype = [ctypes.c_int], None
+                getter.argtypes, getter.restype = [], ctypes.c_int
+                found.append((setter, getter))
+                break
+    return found
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    controls = _blas_controls()
+    before = [get() for _, get in controls]
+    for setter, _ in controls:
+        setter(1)
+    try:
+        yield
+    finally:
+        for (setter, _), n in zip(controls, before, strict=True):
+            setter(n)
+
+
 def _run_chunk(fn: Callable[[Any], CaseResult | Mapping[str, float]], specs: Sequence[Any]):
     out = []
-    for spec in specs:
-        try:
-            result = fn(spec)
-        except RolloutError as err:  # fn left it to us: status, no metrics
-            result = CaseResult(spec, {}, err.rollout.status.value, str(err))
-        if not isinstance(result, CaseResult):
-            result = CaseResult(spec, {str(k): float(v) for k, v in dict(result).items()})
-        out.append(result)
+    with _one_blas_thread():
+        for spec in specs:
+            try:
+                result = fn(spec)
+            except RolloutError as err:  # fn left it to us: status, no metrics
+                result = CaseResult(spec, {}, err.rollout.status.value, str(err))
+            if not isinstance(result, CaseResult):
+                result = CaseResult(spec, {str(k): float(v) for k, v in dict(result).items()})
+            out.append(result)
     return out
 
 

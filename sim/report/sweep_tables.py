@@ -14,6 +14,8 @@ def _g(v: Any, fmt: str = ".4g") -> str:
 
 def _stat(d: Mapping[str, Any]) -> str:
     """mean ± sem [ci_low, ci_high] (n)."""
+    if d is None:
+        return "-"
     if d.get("mean") is None:
         return "-"
     if d.get("sem") is None:
@@ -83,14 +85,16 @@ def sweep_markdown(s: Mapping[str, Any]) -> str:
         lines += [
             f"Over the dissertation's {r['table']} realisations (seeds {s['seeds']['table'][0]}-"
             f"{s['seeds']['table'][1]}) and over {r['large']} (seeds {s['seeds']['large'][0]}-"
-            f"{s['seeds']['large'][1]}). {s['statistics']}.",
+            f"{s['seeds']['large'][1]}) on the {', '.join(s.get('large_backends', []))} "
+            f"backend. {s['statistics']}.",
             "",
             *_costs(s, ("I1", "I2"), ("table", "large")),
         ]
     elif kind == "pendulum-costs":
+        per = s.get("realisations_per_backend", {})
+        counts = ", ".join(f"{n} on the {b} backend" for b, n in per.items())
         lines += [
-            f"Over {s['realisations']} realisations (seeds {s['seeds'][0]}-{s['seeds'][1]}). "
-            f"{s['statistics']}.",
+            f"Realisations (seeds from 0): {counts or s['realisations']}. {s['statistics']}.",
             "",
             *_costs(s, ("I_3_73", "x1_settling"), ("",)),
         ]

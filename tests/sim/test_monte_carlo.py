@@ -48,7 +48,8 @@ def test_double_integrator_twin_gives_the_same_costs_on_both_backends():
     a, m = (d["results"][b]["osmc_on_surface"] for b in ("analytic", "mujoco"))
     for metric in ("I1", "I2"):
         assert m[metric]["table"]["values"] == pytest.approx(a[metric]["table"]["values"], rel=1e-9)
-        assert m[metric]["large"]["n"] == mc.QUICK_REALISATIONS
+        # The large statistics run on the reduced model only (LARGE_BACKENDS).
+        assert a[metric]["large"]["n"] == mc.QUICK_REALISATIONS and m[metric]["large"] is None
 
 
 def test_pendulum_costs_are_the_scenario_cost_of_each_realisation():

@@ -155,3 +155,22 @@ def test_spec_normalises_and_pickles():
 
 def test_empty_sweep_is_empty():
     assert run_sweep([], observables, executor="process", workers=2) == []
+
+
+def _blas_threads(spec):
+    from sim.sweep import _blas_controls
+
+    return {f"lib{i}": get() for i, (_, get) in enumerate(_blas_controls())}
+
+
+def test_cases_run_with_one_blas_thread_and_the_count_is_restored():
+    """A case is single-threaded: the engine sets every loaded OpenBLAS to one thread for
+    the chunk (its idle threads otherwise compete for the cores) and restores the count."""
+    from sim.sweep import _blas_controls
+
+    before = [get() for _, get in _blas_controls()]
+    if not before:
+        pytest.skip("no OpenBLAS loaded (numpy built on another BLAS)")
+    (r,) = run_sweep(CASES[:1], _blas_threads, executor="serial")
+    assert set(r.metrics.values()) == {1.0}
+    assert [get() for _, get in _blas_controls()] == before
