@@ -138,13 +138,7 @@ def _twins_section(twins: Mapping[str, Mapping[str, Any]], clips: Mapping[str, A
             "",
             f"![{name}]({t['overlay']})" if t["overlay"] else "(not drawn in quick mode)",
             "",
-            f"Runs ({t['duration']:g} s): {ends}. Earliest divergence over all signals: "
-            + (
-                "none"
-                if ttd is None or (isinstance(ttd, float) and math.isnan(ttd))
-                else f"{ttd:g} s"
-            )
-            + ".",
+            f"Runs ({t['duration']:g} s): {ends}. Earliest divergence over all signals: {ttd}.",
             "",
             "| state | max abs diff | final abs diff | threshold | diverges at (s) |",
             "|---|---|---|---|---|",
