@@ -35,7 +35,7 @@ class Item:
 
 
 CATALOGUE: tuple[Item, ...] = (
-    Item("fig2.1", "Saturation function sigma_epsilon(s)", 1262),
+    Item("fig2.1", "Saturation function sigma_epsilon(s)", 1262, data=False),
     Item("table2.1", "OSMC parameters for LQR problem", 1908),
     Item("fig2.2", "One realization of the white noise", 1963),
     Item("fig2.3", "The simulation results of the optimal control", 2014),
