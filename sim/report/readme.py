@@ -63,7 +63,8 @@ def _num(v: Any) -> str:
 
 
 def _cell(text: str) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    # "|" would end the cell; "[" could open a link ("[F1..F4](0)" in a reason).
+    return str(text).replace("|", "\\|").replace("[", "\\[").replace("\n", " ")
 
 
 def _entries_table(entries: Sequence[Mapping[str, Any]]) -> list[str]:

@@ -123,7 +123,8 @@ def test_quick_study_orders_and_ladder_agree_with_the_full_run(quick, committed)
 
 def test_every_file_the_committed_report_names_exists():
     text = (RESULTS / "README.md").read_text()
-    links = re.findall(r"\]\(([^)#]+)\)", text)
+    # Markdown links and images, [text](target) with an unescaped "[" (reasons escape theirs).
+    links = re.findall(r"(?<!\\)\[[^\[\]]*\]\(([^)#\s]+)\)", text)
     assert links, "the report links no figure"
     missing = [p for p in links if not (RESULTS / p).is_file()]
     assert missing == []
