@@ -67,6 +67,7 @@ __all__ = [
     "frame_indices",
     "frame_times",
     "gl_backend_in_use",
+    "qpos_from_states",
     "render_rollout",
     "render_video",
     "rollout_overlay",
@@ -759,7 +760,9 @@ def rollout_overlay(
     return text
 
 
-def _qpos_from_states(adapter: Any, model: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
+def qpos_from_states(adapter: Any, model: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
+    """qpos (N, nq) of reduced states (N, n) through the adapter's ``set_state`` (the ghost of
+    a reduced-model rollout)."""
     import mujoco
 
     data = mujoco.MjData(model)
@@ -810,7 +813,7 @@ def render_rollout(
             adapter = prepared.scenario.adapter(system)
         # Only the samples the frames show, and the last one (it fixes the span).
         rows = np.unique(np.append(frame_indices(r.t, at), len(r.t) - 1))
-        return _qpos_from_states(adapter, system, np.asarray(r.x)[rows]), np.asarray(r.t)[rows]
+        return qpos_from_states(adapter, system, np.asarray(r.x)[rows]), np.asarray(r.t)[rows]
 
     if "qpos" in rollout.channels:
         qpos, times = np.asarray(rollout.channels["qpos"]), np.asarray(rollout.t)

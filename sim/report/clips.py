@@ -13,7 +13,6 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from osmc.rollout import Rollout
@@ -31,16 +30,6 @@ CLIP_SCENARIOS = {
     "dubins-car/published": "oblique",
     "lane-change/min-energy-osmc": "lane",
 }
-
-
-def _ghost_qpos(scenario, model: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
-    adapter = scenario.adapter(model)
-    data = mujoco.MjData(model)
-    out = np.empty((states.shape[0], model.nq))
-    for row, x in enumerate(states):
-        adapter.set_state(data, x.tolist())
-        out[row] = data.qpos
-    return out
 
 
 def render_clip(
@@ -62,7 +51,7 @@ def render_clip(
     from sim.replay import model_from_log, open_log
     from sim.runner import prepare, run
     from sim.scenarios import load
-    from sim.video import render_video
+    from sim.video import qpos_from_states, render_video
 
     if camera == "":
         camera = CLIP_SCENARIOS.get(name)
@@ -85,7 +74,7 @@ def render_clip(
         qpos = np.column_stack([qpos_channel.field(f"qpos[{i}]") for i in range(scene.nq)])
         state = log["/analytic/state"]
         states = np.column_stack([state.field(n) for n in rollouts["analytic"].state_names])
-        ghost = _ghost_qpos(load(name), scene, states)
+        ghost = qpos_from_states(load(name).adapter(scene), scene, states)
         info = render_video(
             out_path,
             model=scene,
