@@ -141,6 +141,39 @@ def _cmd_published(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import json
+
+    from sim.log import LogError
+    from sim.replay import compare_logs, open_log
+
+    try:
+        out = compare_logs(open_log(args.a), open_log(args.b), topics=args.topics)
+    except (LogError, KeyError, OSError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"osmc-sim compare: {message}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(out, indent=1, default=str))
+    else:
+        for topic, ch in out["channels"].items():
+            worst = max((f["max_abs"] for f in ch["fields"].values()), default=0.0)
+            print(f"{topic:28s} {ch['n_shared']:7d} shared  max |a - b| {worst:.3g}")
+        for side in ("only_in_a", "only_in_b"):
+            if out[side]:
+                print(f"{side}: {', '.join(out[side])}")
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    # A run that writes only its video: the MuJoCo rollout, with the reduced model as the
+    # ghost unless --no-ghost.
+    args.video, args.log = args.out, None
+    args.backend = "mujoco" if args.no_ghost else "both"
+    args.threshold, args.json = 1e-6, False
+    return _cmd_run(args)
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
@@ -581,6 +614,37 @@ def build_parser() -> argparse.ArgumentParser:
         "--parameters", action="store_true", help="also each scenario's --set names and defaults"
     )
     p.set_defaults(func=_cmd_list)
+
+    p = sub.add_parser(
+        "compare",
+        help="compare two logs channel by channel (two backends, runs or versions)",
+        epilog="examples:\n  python -m sim compare old.mcap new.mcap\n"
+        "  python -m sim compare a.mcap b.mcap --topics /mujoco/state --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("a", help="an .mcap log")
+    p.add_argument("b", help="another .mcap log")
+    p.add_argument("--topics", nargs="+", help="channels to compare (default: every shared one)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "render",
+        help="run a scenario and render its video (the reduced model as a ghost)",
+        epilog="examples:\n  python -m sim render quadrotor/published quad.mp4 --camera chase\n"
+        "  python -m sim render tora/corrected tora.gif --duration 5 --fps 15 --no-ghost",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", help="a name from `python -m sim list`")
+    p.add_argument("out", help="the video file (.mp4 or .gif)")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--seed", type=int, help="disturbance realisation (default: the scenario's)")
+    p.add_argument("--no-ghost", action="store_true", help="the MuJoCo run alone")
+    p.add_argument("--set", nargs="+", action="extend", metavar="NAME=VALUE")
+    p.add_argument("--perturb", nargs="*", metavar="KEY=FACTOR")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_video_options(p)
+    p.set_defaults(func=_cmd_render, control_period=None, timestep=None, integrator=None)
 
     p = sub.add_parser(
         "reproduce",

@@ -257,3 +257,47 @@ def test_the_cli_draws_progress_on_a_terminal_stderr_and_not_with_quiet():
         outs.append(b"".join(chunks).decode())
     assert "\rmujoco   double-integrator/smc" in outs[0] and outs[0].endswith("\x1b[K\r\n")
     assert outs[1] == ""
+
+
+def test_compare_two_logs_and_render(tmp_path):
+    import json
+    import math
+    import subprocess
+    import sys
+
+    def cli(*argv):
+        return subprocess.run(
+            [sys.executable, "-m", "sim", *argv], capture_output=True, text=True, timeout=300
+        )
+
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    for path, seed in ((a, "0"), (b, "1")):
+        run = cli(
+            "run",
+            "inverted-pendulum/hjb",
+            "--duration",
+            "0.3",
+            "--seed",
+            seed,
+            "--log",
+            str(path),
+            "--quiet",
+        )
+        assert run.returncode == 0, run.stderr
+    same = json.loads(cli("compare", str(a), str(a), "--json").stdout)
+    assert all(
+        f["max_abs"] == 0.0 for ch in same["channels"].values() for f in ch["fields"].values()
+    )
+    other = json.loads(cli("compare", str(a), str(b), "--json").stdout)
+    # Another noise realisation: the disturbances differ, by at most twice their bound.
+    d = other["channels"]["/mujoco/disturbance"]["fields"]["xi"]["max_abs"]
+    assert 0.0 < d <= 2 * 0.05 / 0.01  # |d| < 0.05 N m, J = 0.01 kg m^2 (Table 3.1)
+    assert cli("compare", str(a), str(tmp_path / "missing.mcap")).returncode == 2
+    video = tmp_path / "r.gif"
+    rendered = cli(
+        "render", "tora/corrected", str(video), "--duration", "0.5", "--fps", "6", "--quiet"
+    )
+    assert rendered.returncode == 0, rendered.stderr
+    from PIL import Image
+
+    assert Image.open(video).n_frames == math.ceil(0.5 * 6)  # duration x fps
