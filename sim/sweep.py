@@ -23,7 +23,10 @@ next to which other cases. :func:`run_sweep` runs such a function over the cases
 Cases travel in chunks (``chunksize`` cases per task, by default about four tasks per
 worker and at most 16 cases), so that a task's overhead (pickling, scheduling:
 milliseconds in a local pool, more on a cluster) stays small beside the cases' run time
-(a 10 s pendulum case takes about 0.3 s here) while the last chunks still balance.
+(a 10 s pendulum case takes about 0.3 s here) while the last chunks still balance. A
+chunk runs with one OpenBLAS thread (restored after): a case is single-threaded, and the
+idle BLAS threads otherwise slow it (a double-integrator case by 1.4x) and crowd the other
+workers.
 
 A case that stops early (:class:`~osmc.rollout.RolloutError`: divergence, a MuJoCo
 warning, a left validity domain) gives its status and message and the metrics of the
