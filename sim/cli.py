@@ -235,7 +235,13 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     bar = _progress(args)
     n_cases = len(scenarios) * len(FACTORS) * len(seeds)
     bar.start(f"robustness, {n_cases} cases")
-    if args.workers > 1:
+    if args.executor:  # the sweep engine's own forms (no progress per case)
+        try:
+            results = sweep(scenarios, FACTORS, seeds, executor=args.executor, workers=args.workers)
+        except ValueError as exc:
+            print(f"osmc-sim robustness: {exc}", file=sys.stderr)
+            return 2
+    elif args.workers > 1:
         import multiprocessing
 
         with ProcessPoolExecutor(
@@ -683,6 +689,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=10, help="noise realisations per case")
     p.add_argument("--workers", type=int, default=2, help="processes (fork)")
     p.add_argument("--scenarios", nargs="+", help="scenario names (default: all swept)")
+    p.add_argument(
+        "--executor", help="serial, process (a fork pool of --workers) or dask://HOST:PORT"
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors, no progress")
     p.set_defaults(func=_cmd_robustness)
     return parser
