@@ -521,7 +521,8 @@ def summary(log: LogData) -> dict[str, Any]:
 
 def plot_labels(log: LogData, channel: str, fields: str | Sequence[str]) -> dict[str, Any]:
     """The axis labels :func:`plot` uses: ``x`` (simulation time [s]), ``y`` (the field
-    and its unit, or the unit the fields share), ``lines`` (each field and its unit)."""
+    and its unit, or the units of the fields in brackets), ``lines`` (each field and its
+    unit)."""
     ch = log[channel]
     names = [fields] if isinstance(fields, str) else list(fields)
     if not names:
@@ -535,7 +536,8 @@ def plot_labels(log: LogData, channel: str, fields: str | Sequence[str]) -> dict
     if len(names) == 1:
         y = lines[0]
     else:
-        y = f"[{units[0]}]" if len(set(units)) == 1 and units[0] else "value"
+        distinct = list(dict.fromkeys(u for u in units if u))
+        y = "[" + ", ".join(distinct) + "]" if distinct else "value"
     return {"x": "simulation time [s]", "y": y, "lines": lines, "fields": names}
 
 

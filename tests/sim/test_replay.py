@@ -334,8 +334,9 @@ def test_summary_reports_the_run(logs, run):
 def test_plot_writes_a_png_with_labelled_axes(logs, tmp_path):
     log = open_log(logs["default"])
     labels = plot_labels(log, "/mujoco/state", ["x1", "x2"])
-    assert labels["x"] == "simulation time [s]" and labels["y"] == "[reduced-model units]"
-    assert labels["lines"] == ["x1 [reduced-model units]", "x2 [reduced-model units]"]
+    # The pendulum's units (sim.units, Table 3.1): x1 in rad, x2 in rad/s.
+    assert labels["x"] == "simulation time [s]" and labels["y"] == "[rad, rad/s]"
+    assert labels["lines"] == ["x1 [rad]", "x2 [rad/s]"]
     assert plot_labels(log, "/mujoco/qpos_qvel", "qpos[0]")["y"] == "qpos[0] [rad]"
     assert plot_labels(log, "/mujoco/qpos_qvel", "qvel[0]")["y"] == "qvel[0] [rad/s]"
     out = plot(log, "/mujoco/state", ["x1", "x2"], tmp_path / "figs" / "state.png")

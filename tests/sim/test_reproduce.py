@@ -15,10 +15,12 @@ from __future__ import annotations
 import json
 import math
 import re
+import subprocess
+import sys
 
 import pytest
 
-from sim.reproduce import RESULTS, reproduce
+from sim.reproduce import RESULTS
 
 COMMITTED = RESULTS / "summary.json"
 ROUNDING = dict(rel=1e-9, abs=1e-12)  # the same computation; libm/SIMD rounding at most
@@ -31,10 +33,17 @@ def committed():
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    from sim.video import select_gl_backend
-
-    select_gl_backend()
-    return reproduce(tmp_path_factory.mktemp("results"), quick=True)
+    # A subprocess, as a user runs it: the CLI chooses the OpenGL backend before mujoco is
+    # first imported (pytest has imported it already, without MUJOCO_GL).
+    out = tmp_path_factory.mktemp("results")
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", "reproduce", "--quick", "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads((out / "summary.json").read_text())
 
 
 def _close(a, b) -> bool:
