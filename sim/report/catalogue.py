@@ -20,6 +20,7 @@ class Item:
     caption: str
     line: int  # line of the caption in the reference text
     data: bool = True  # False: a drawing, nothing to recompute
+    note: str = ""  # what stands for "our version" when it is problem data, not a result
 
     @property
     def kind(self) -> str:
@@ -51,7 +52,15 @@ CATALOGUE: tuple[Item, ...] = (
     Item("fig2.10", "Time response of the longitudinal velocity U(t)", 2688),
     Item("fig2.11", "Trajectory of the automatic steering controlled vehicle: xE vs. yE", 2708),
     Item("fig3.1", "An inverted pendulum", 3692, data=False),
-    Item("table3.1", "Parameter values for the inverted pendulum", 3700),
+    Item(
+        "table3.1",
+        "Parameter values for the inverted pendulum",
+        3700,
+        note="Problem data, typed into `osmc/systems/inverted_pendulum.py` with their line; "
+        "the MJCF twin's values are read back from the compiled model and asserted equal "
+        "(m g l / J = 10 s^-2, beta / J = 10 s^-1: "
+        "`tests/sim/test_exact_twins.py::test_parameters_read_from_mjcf_are_the_dissertations`).",
+    ),
     Item("fig3.2", "The exogenous disturbance", 3726),
     Item("fig3.3", "Response of x1(t) using HJB equation approach", 3869),
     Item("fig3.4", "Response of x2(t) using HJB equation approach", 3895),
@@ -86,7 +95,15 @@ CATALOGUE: tuple[Item, ...] = (
     Item("fig5.3", "The response of position z1 and angle theta1", 6217),
     Item("fig5.4", "The control input v", 6256),
     Item("fig5.5", "A quadrotor configuration", 6290, data=False),
-    Item("table5.3", "Parameters and initial conditions of the quadrotor", 6510),
+    Item(
+        "table5.3",
+        "Parameters and initial conditions of the quadrotor",
+        6510,
+        note="Problem data, typed into `osmc/systems/quadrotor.py` with their line; the MJCF "
+        "twin's mass, inertias and arm are read back from the compiled model and asserted "
+        "equal (`tests/sim/test_quadrotor_twin.py::"
+        "test_parameters_read_from_the_model_equal_table_5_3`).",
+    ),
     Item("table5.4", "Parameters of the controllers for the quadrotor", 6524),
     Item("fig5.6", "Position outputs x, y, z", 6574),
     Item("fig5.7", "Angle outputs theta, psi, phi", 6616),

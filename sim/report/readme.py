@@ -94,7 +94,7 @@ def _item_section(
         return lines
     v = verdict(mine)
     if v is None and not ours:
-        lines += ["Not recomputed: no scenario or published module covers it.", ""]
+        lines += [item.note or "Not recomputed: no scenario or published module covers it.", ""]
         return lines
     if v is not None:
         counts = {s: sum(e["status"] == s for e in mine) for s in SEVERITY}
