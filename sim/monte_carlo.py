@@ -89,8 +89,15 @@ QUICK_FACTORS = (0.7, 1.3)
 LARGE_BACKENDS = ("analytic",)
 
 
-def _regroup(results: Sequence[CaseResult]) -> dict[tuple[str, str], list[CaseResult]]:
-    """Results keyed by (backend, controller or approach), in case order."""
+def _cost_sweep(
+    scenarios: Sequence[str], n_for: dict[str, int], metrics, **sweep_options
+) -> dict[tuple[str, str], list[CaseResult]]:
+    """Every scenario on every backend of ``n_for`` with seeds 0..n_for[backend]-1, scored by
+    ``metrics``; the results keyed by (backend, controller or approach), in seed order."""
+    cases = [
+        CaseSpec(name, b, seed=s) for b, n in n_for.items() for name in scenarios for s in range(n)
+    ]
+    results = run_sweep(cases, partial(evaluate, metrics=metrics), **sweep_options)
     groups: dict[tuple[str, str], list[CaseResult]] = {}
     for r in results:
         name = r.spec.scenario.split("/", 1)[1].replace("-", "_")
@@ -179,21 +186,16 @@ def tables_2_2_and_2_3(
         raise ValueError(f"controllers must be among {ch2.CONTROLLERS}, got {unknown}")
     backends = _check_backends(backends)
     n_for = {b: n_large if b in large_backends else n_table for b in backends}
-    cases = [
-        CaseSpec(_scenario_name("double-integrator", c), b, seed=s)
-        for b in backends
-        for c in controllers
-        for s in range(n_for[b])
-    ]
-    results = run_sweep(
-        cases,
-        partial(evaluate, metrics=di_costs),
+    groups = _cost_sweep(
+        [_scenario_name("double-integrator", c) for c in controllers],
+        n_for,
+        di_costs,
         executor=executor,
         workers=workers,
         chunksize=chunksize,
     )
     out: dict[str, dict[str, Any]] = {b: {} for b in backends}
-    for (b, c), group in _regroup(results).items():
+    for (b, c), group in groups.items():
         row: dict[str, Any] = {"failed": _failures(group)}
         for metric in ("I1", "I2"):
             done = [r for r in group if r.ok]
@@ -246,21 +248,16 @@ def pendulum_costs(
     backends = _check_backends(backends)
     n_table = min(n, table_realisations or TABLE_REALISATIONS)
     n_for = {b: n if b in large_backends else n_table for b in backends}
-    cases = [
-        CaseSpec(f"inverted-pendulum/{a}", b, seed=s)
-        for b in backends
-        for a in approaches
-        for s in range(n_for[b])
-    ]
-    results = run_sweep(
-        cases,
-        partial(evaluate, metrics=pendulum_cost),
+    groups = _cost_sweep(
+        [f"inverted-pendulum/{a}" for a in approaches],
+        n_for,
+        pendulum_cost,
         executor=executor,
         workers=workers,
         chunksize=chunksize,
     )
     out: dict[str, dict[str, Any]] = {b: {} for b in backends}
-    for (b, a), group in _regroup(results).items():
+    for (b, a), group in groups.items():
         done = [r for r in group if r.ok]
         out[b][a] = {
             "failed": _failures(group),

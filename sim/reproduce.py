@@ -27,7 +27,6 @@ clips. ``tests/sim/test_reproduce.py`` checks a quick run against the committed 
 from __future__ import annotations
 
 import json
-import math
 import platform
 import shutil
 import time
@@ -36,6 +35,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sim.study import json_ready
 
 __all__ = ["RESULTS", "STEPS", "reproduce"]
 
@@ -92,23 +93,6 @@ CLIP_SECONDS = {False: 10.0, True: 2.0}  # simulated seconds per clip, full / qu
 # the reduced model (the twin's response visibly leaving the reduced model's).
 EXACT_THRESHOLD = 1e-6
 VISIBLE_FRACTION = 0.05
-
-
-def _json(value: Any) -> Any:
-    """JSON-ready: numpy scalars and arrays to Python, NaN and inf to None, paths to str."""
-    if isinstance(value, dict):
-        return {str(k): _json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json(value.tolist())
-    if isinstance(value, np.generic):
-        return _json(value.item())
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 def _relative(path: str | Path, root: Path) -> str:
@@ -352,7 +336,7 @@ def reproduce(
         summary[step] = runners[step]()
         summary["timings"][step] = time.perf_counter() - t
     summary["timings"]["total"] = time.perf_counter() - t_all
-    summary = _json(summary)
+    summary = json_ready(summary)
     path = out / "summary.json"
     if set(chosen) != set(STEPS) and path.is_file():
         # A subset of the steps updates their entries of the existing summary (of the same

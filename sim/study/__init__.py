@@ -4,18 +4,24 @@
 from __future__ import annotations
 
 import math
+from pathlib import PurePath
 from typing import Any
 
 __all__ = ["json_ready"]
 
 
 def json_ready(value: Any) -> Any:
-    """``value`` with NaN and infinities as None, numpy scalars as Python numbers and
-    tuples as lists (strict JSON: ``json.dumps(..., allow_nan=False)`` accepts it)."""
+    """``value`` with NaN and infinities as None, numpy scalars as Python numbers, numpy
+    arrays and tuples as lists, paths as strings and keys as strings (strict JSON:
+    ``json.dumps(..., allow_nan=False)`` accepts it)."""
     if isinstance(value, dict):
-        return {k: json_ready(v) for k, v in value.items()}
+        return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [json_ready(v) for v in value]
+    if isinstance(value, PurePath):
+        return str(value)
+    if getattr(value, "ndim", 0) > 0 and callable(getattr(value, "tolist", None)):
+        return json_ready(value.tolist())
     if hasattr(value, "item") and callable(value.item) and getattr(value, "ndim", 1) == 0:
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
