@@ -10,6 +10,10 @@ bit the loop it replaces).
 Hot-path protocol: an object used inside a law (a surface rate, a drift) may expose ``fn``,
 a plain function with the same signature as its ``__call__``; laws call ``fast(obj)``, which
 returns ``obj.fn`` when there is one and ``obj`` otherwise.
+
+A function made by :func:`function` keeps its source and bound names (``SOURCE``), so that
+:mod:`osmc.vectorised` can compile the same expression a second time over arrays: one copy
+of each law, evaluated on floats in a run and on arrays of cases in a lockstep ensemble.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ from collections.abc import Callable, Sequence
 from types import CodeType
 from typing import Any
 
-__all__ = ["dot_source", "fast", "function", "linear_function"]
+__all__ = ["SOURCE", "dot_source", "fast", "function", "linear_function"]
+
+SOURCE = "__osmc_source__"  # attribute of a compiled function: (args, expression, name, bound)
 
 
 def fast(obj: Callable[..., Any]) -> Callable[..., Any]:
@@ -36,7 +42,9 @@ def _code(source: str, name: str) -> CodeType:
 def function(args: str, expression: str, name: str = "<compiled>", **bound: Any):
     """``lambda <args>: <expression>`` compiled once; ``bound`` names are its globals (other
     functions it calls, e.g. ``sin=math.sin``)."""
-    return eval(_code(f"lambda {args}: {expression}", name), dict(bound), {})
+    fn = eval(_code(f"lambda {args}: {expression}", name), dict(bound), {})
+    setattr(fn, SOURCE, (args, expression, name, bound))
+    return fn
 
 
 def dot_source(c: Sequence[float], var: str = "x", offset: int = 0) -> str:

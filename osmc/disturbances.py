@@ -47,6 +47,11 @@ class Disturbance:
             raise TypeError(f"{type(self).__name__} depends on the state: it has no schedule")
         return [self(t, ()) for t in times]
 
+    def schedule_array(self, times: Sequence[float]) -> np.ndarray:
+        """:meth:`schedule` as an array of shape (len(times), n_channels), the same floats."""
+        rows = self.schedule(times)
+        return np.array(rows, dtype=float).reshape(len(rows), self.n_channels)
+
 
 @dataclass(frozen=True)
 class ZeroDisturbance(Disturbance):
@@ -133,24 +138,39 @@ class BandLimitedNoise(Disturbance):
             extra = self._rng.standard_normal((n - self._values.shape[0], self.n_channels))
             extra = np.clip(self.std * extra, -self.bound, self.bound)
             self._values = np.concatenate([self._values, extra])
-            self._rows = [tuple(row) for row in self._values.tolist()]
         return self._values[:n]
+
+    def _row_list(self) -> list[tuple[float, ...]]:
+        """The samples as tuples of floats (what a call returns), made when first needed."""
+        if len(self._rows) != self._values.shape[0]:
+            self._rows = [tuple(row) for row in self._values.tolist()]
+        return self._rows
 
     state_dependent = False
 
-    def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
-        """The held samples at ``times``: the index of each time computed as ``index`` does
-        (the same float operations, vectorised), the rows generated once."""
+    def _indices(self, times: Sequence[float]) -> np.ndarray:
+        # The index of each time computed as ``index`` does (the same float operations,
+        # vectorised), with the samples generated up to the last one.
         t = np.asarray(times, dtype=float)
-        if t.size == 0:
-            return []
         k = np.floor((t - self.t0) / self.sample_time + 1e-9).astype(np.int64)
-        if k.min() < 0:
+        if k.size and k.min() < 0:
             bad = float(t[int(np.argmin(k))])
             raise ValueError(f"t={bad!r} s is before the noise's start t0={self.t0!r} s")
-        self.values(int(k.max()) + 1)
-        rows = self._rows
-        return [rows[i] for i in k.tolist()]
+        if k.size:
+            self.values(int(k.max()) + 1)
+        return k
+
+    def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
+        """The held samples at ``times``, the rows generated once."""
+        k = self._indices(times).tolist()
+        rows = self._row_list()
+        return [rows[i] for i in k]
+
+    def schedule_array(self, times: Sequence[float]) -> np.ndarray:
+        """:meth:`schedule` as an array (len(times), n_channels): the held samples indexed
+        directly, without the rows of tuples."""
+        k = self._indices(times)
+        return self._values[k] if k.size else np.zeros((0, self.n_channels))
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
         k = math.floor((t - self.t0) / self.sample_time + 1e-9)  # self.index(t), inlined
@@ -158,4 +178,5 @@ class BandLimitedNoise(Disturbance):
             raise ValueError(f"t={t!r} s is before the noise's start t0={self.t0!r} s")
         if k >= len(self._rows):
             self.values(max(k + 1, 2 * len(self._rows), 1024))
+            self._row_list()
         return self._rows[k]

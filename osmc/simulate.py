@@ -158,6 +158,96 @@ def _discrete_stepper(plant: DiscretePlant) -> Stepper:
     return advance
 
 
+def _check_run(plant, controller: Controller, duration: float, control_dt: float, method: str):
+    """The checks of a run's arguments shared by both simulators; the number of periods."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    check_period(controller, control_dt)
+    n_steps = whole_multiple("duration", duration, control_dt, "control_dt")
+    if len(controller.input_names) != plant.n_inputs:
+        raise ValueError(
+            f"controller returns {len(controller.input_names)} inputs "
+            f"{controller.input_names}, the plant takes {plant.n_inputs} {plant.input_names}"
+        )
+    if isinstance(plant, DiscretePlant):
+        if abs(plant.sample_time - control_dt) > 1e-12 * plant.sample_time:
+            raise ValueError(
+                f"control_dt={control_dt!r} s must equal the discrete plant's sample time "
+                f"{plant.sample_time!r} s"
+            )
+    return n_steps
+
+
+def _checked_disturbance(plant, disturbance: Disturbance | None, control_dt: float) -> Disturbance:
+    if disturbance is None:
+        return ZeroDisturbance(n_channels=plant.n_disturbances)
+    if disturbance.n_channels != plant.n_disturbances:
+        raise ValueError(
+            f"disturbance has {disturbance.n_channels} channels, the plant "
+            f"{type(plant).__name__} has {plant.n_disturbances} ({plant.disturbance_names})"
+        )
+    if disturbance.sample_time is not None:
+        whole_multiple("disturbance.sample_time", disturbance.sample_time, control_dt, "control_dt")
+    return disturbance
+
+
+def _resolve_method(plant, method: str) -> str:
+    if isinstance(plant, DiscretePlant):
+        return "discrete"
+    if method == "auto":
+        return "exact" if isinstance(plant, LinearPlant) else "rk4"
+    if method == "exact" and not isinstance(plant, LinearPlant):
+        raise ValueError(f"method='exact' needs a linear plant, {type(plant).__name__} is not")
+    return method
+
+
+def _stepper(
+    plant, method: str, control_dt: float, integration_dt: float | None, rtol: float, atol: float
+) -> tuple[str, float, Stepper]:
+    """(method, integration step, stepper) of a resolved method."""
+    if method == "discrete":
+        return "discrete", control_dt, _discrete_stepper(plant)
+    if method == "exact":
+        return "exact", control_dt, _exact_stepper(plant, control_dt)
+    if method == "rk4":
+        if integration_dt is None:
+            substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
+        else:
+            substeps = whole_multiple("control_dt", control_dt, integration_dt, "integration_dt")
+        return "rk4", control_dt / substeps, _rk4_stepper(plant, control_dt / substeps, substeps)
+    return "scipy", control_dt, _scipy_stepper(plant, control_dt, rtol, atol)
+
+
+def _run_metadata(plant, controller: Controller, control_dt: float, method: str, dt: float):
+    """What every analytic rollout's metadata says of how it was simulated."""
+    return {
+        "backend": "analytic",
+        "plant": type(plant).__name__,
+        "controller": type(controller).__name__,
+        "control_dt": control_dt,
+        "method": method,
+        "integration_dt": dt,
+    }
+
+
+def _rollout(plant, controller: Controller, t, x, u, d, g, status, message, meta) -> Rollout:
+    """The rollout of samples ``t``, ``x`` and intervals ``u``, ``d``, ``g`` (diagnostics)."""
+    return Rollout(
+        t=t,
+        x=x,
+        u=u,
+        d=d,
+        diagnostics=g,
+        state_names=plant.state_names,
+        input_names=plant.input_names,
+        disturbance_names=plant.disturbance_names,
+        diagnostic_names=controller.diagnostic_names,
+        status=status,
+        message=message,
+        metadata=meta,
+    )
+
+
 def simulate(
     plant: ContinuousPlant | DiscretePlant,
     controller: Controller,
@@ -202,67 +292,17 @@ def simulate(
             in the law or the plant); ``err.rollout`` holds what was recorded.
         ``progress(fraction)``, when given, is called every 1000 control periods.
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    check_period(controller, control_dt)
-    n_steps = whole_multiple("duration", duration, control_dt, "control_dt")
+    n_steps = _check_run(plant, controller, duration, control_dt, method)
     x = check_vector("x0", x0, plant.n_states)
-    disturbance = (
-        disturbance if disturbance is not None else ZeroDisturbance(n_channels=plant.n_disturbances)
+    disturbance = _checked_disturbance(plant, disturbance, control_dt)
+    used_method, used_dt, advance = _stepper(
+        plant, _resolve_method(plant, method), control_dt, integration_dt, rtol, atol
     )
-    if disturbance.n_channels != plant.n_disturbances:
-        raise ValueError(
-            f"disturbance has {disturbance.n_channels} channels, the plant "
-            f"{type(plant).__name__} has {plant.n_disturbances} ({plant.disturbance_names})"
-        )
-    if disturbance.sample_time is not None:
-        whole_multiple("disturbance.sample_time", disturbance.sample_time, control_dt, "control_dt")
-    if len(controller.input_names) != plant.n_inputs:
-        raise ValueError(
-            f"controller returns {len(controller.input_names)} inputs "
-            f"{controller.input_names}, the plant takes {plant.n_inputs} {plant.input_names}"
-        )
-
-    if isinstance(plant, DiscretePlant):
-        if abs(plant.sample_time - control_dt) > 1e-12 * plant.sample_time:
-            raise ValueError(
-                f"control_dt={control_dt!r} s must equal the discrete plant's sample time "
-                f"{plant.sample_time!r} s"
-            )
-        used_method, used_dt = "discrete", control_dt
-        advance = _discrete_stepper(plant)
-    else:
-        if method == "auto":
-            method = "exact" if isinstance(plant, LinearPlant) else "rk4"
-        if method == "exact":
-            if not isinstance(plant, LinearPlant):
-                raise ValueError(
-                    f"method='exact' needs a linear plant, {type(plant).__name__} is not"
-                )
-            used_method, used_dt = "exact", control_dt
-            advance = _exact_stepper(plant, control_dt)
-        elif method == "rk4":
-            if integration_dt is None:
-                substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
-            else:
-                substeps = whole_multiple(
-                    "control_dt", control_dt, integration_dt, "integration_dt"
-                )
-            used_method, used_dt = "rk4", control_dt / substeps
-            advance = _rk4_stepper(plant, used_dt, substeps)
-        else:
-            used_method, used_dt = "scipy", control_dt
-            advance = _scipy_stepper(plant, control_dt, rtol, atol)
 
     n_diag, n_u, n_x = len(controller.diagnostic_names), plant.n_inputs, plant.n_states
     t_rec = (t0 + control_dt * np.arange(n_steps + 1)).tolist()
     meta = {
-        "backend": "analytic",
-        "plant": type(plant).__name__,
-        "controller": type(controller).__name__,
-        "control_dt": control_dt,
-        "method": used_method,
-        "integration_dt": used_dt,
+        **_run_metadata(plant, controller, control_dt, used_method, used_dt),
         **(metadata or {}),
     }
     # The hot loop records into Python lists (cheaper per step than numpy row writes).
@@ -274,19 +314,17 @@ def simulate(
 
     def build(k: int, status: Status = Status.COMPLETED, message: str = "") -> Rollout:
         # Samples 0..k of x; intervals 0..k-1 of u, d and the diagnostics.
-        return Rollout(
-            t=t_rec[: k + 1],
-            x=stack_rows(x_rec[: k + 1], n_x),
-            u=stack_rows(u_rec[:k], n_u),
-            d=stack_rows(d_rec[:k], plant.n_disturbances),
-            diagnostics=stack_rows(g_rec[:k], n_diag),
-            state_names=plant.state_names,
-            input_names=plant.input_names,
-            disturbance_names=plant.disturbance_names,
-            diagnostic_names=controller.diagnostic_names,
-            status=status,
-            message=message,
-            metadata=meta,
+        return _rollout(
+            plant,
+            controller,
+            t_rec[: k + 1],
+            stack_rows(x_rec[: k + 1], n_x),
+            stack_rows(u_rec[:k], n_u),
+            stack_rows(d_rec[:k], plant.n_disturbances),
+            stack_rows(g_rec[:k], n_diag),
+            status,
+            message,
+            meta,
         )
 
     def stop(k: int, status: Status, why: str) -> RolloutError:

@@ -51,7 +51,7 @@ from osmc.rollout import Rollout
 from sim.runner import BACKENDS, prepare
 from sim.scenarios.double_integrator import costs as di_costs
 from sim.scenarios.inverted_pendulum import cost as pendulum_cost
-from sim.sweep import CaseResult, CaseSpec, evaluate, run_sweep
+from sim.sweep import CaseResult, CaseSpec, Evaluate, evaluate, run_sweep
 
 __all__ = [
     "FACTORS",
@@ -97,7 +97,7 @@ def _cost_sweep(
     cases = [
         CaseSpec(name, b, seed=s) for b, n in n_for.items() for name in scenarios for s in range(n)
     ]
-    results = run_sweep(cases, partial(evaluate, metrics=metrics), **sweep_options)
+    results = run_sweep(cases, Evaluate(metrics), **sweep_options)
     groups: dict[tuple[str, str], list[CaseResult]] = {}
     for r in results:
         name = r.spec.scenario.split("/", 1)[1].replace("-", "_")

@@ -28,6 +28,12 @@ chunk runs with one OpenBLAS thread (restored after): a case is single-threaded,
 idle BLAS threads otherwise slow it (a double-integrator case by 1.4x) and crowd the other
 workers.
 
+Cases that differ only in their seed and initial state (one scenario, perturbation and
+duration on the analytic backend) run together as lockstep ensembles when ``fn`` is an
+:class:`Evaluate` (``fn.many``, see :mod:`osmc.ensemble`): the same metrics, bit for bit,
+at a fraction of the cost (a 10 s pendulum case: 0.17 s alone, about 10 ms in an ensemble
+of a few hundred). Such cases then travel in a few large chunks (two per worker) instead.
+
 A case that stops early (:class:`~osmc.rollout.RolloutError`: divergence, a MuJoCo
 warning, a left validity domain) gives its status and message and the metrics of the
 rollout recorded up to the failure; it never stops the sweep. Any other exception is a
@@ -35,12 +41,11 @@ bug and propagates.
 
 Example::
 
-    from functools import partial
-    from sim.sweep import CaseSpec, evaluate, run_sweep
+    from sim.sweep import CaseSpec, Evaluate, run_sweep
     from sim.scenarios.inverted_pendulum import cost
 
     cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(100)]
-    results = run_sweep(cases, partial(evaluate, metrics=cost), workers=2)
+    results = run_sweep(cases, Evaluate(cost), workers=2)
 """
 
 from __future__ import annotations
@@ -57,15 +62,18 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-from osmc.rollout import Rollout, RolloutError
+from osmc.rollout import Rollout, RolloutError, Status
+from osmc.vectorised import NotVectorisable
 from sim.runner import BACKENDS, Prepared, prepare, run
 
 __all__ = [
     "EXECUTOR_FORMS",
     "CaseResult",
     "CaseSpec",
+    "Evaluate",
     "available_workers",
     "evaluate",
+    "evaluate_many",
     "observables",
     "run_spec",
     "run_sweep",
@@ -81,6 +89,7 @@ EXECUTOR_FORMS = (
 DASK_SCHEME = "dask://"
 _TASKS_PER_WORKER = 4  # chunks per worker: load balance against per-task overhead
 _MAX_CHUNK = 16  # cases: a chunk of 16 pendulum cases is ~5 s, a task's overhead ~1-50 ms
+_ENSEMBLE_TASKS = 2  # tasks per worker for cases that run as ensembles
 _PREPARED_CACHE_SIZE = 32
 
 
@@ -199,38 +208,110 @@ def _prepared(scenario: str, perturbation: tuple[tuple[str, float], ...]) -> Pre
     return p
 
 
+def _checked_x0(p: Prepared, spec: CaseSpec) -> None:
+    n = len(p.case.x0)
+    if spec.x0 is not None and len(spec.x0) != n:
+        raise ValueError(f"x0 of {spec.scenario} has {n} states, got {len(spec.x0)}")
+
+
 def run_spec(spec: CaseSpec) -> Rollout:
     """The rollout of one case; raises RolloutError (holding the partial rollout) when the
     run stops early."""
     p = _prepared(spec.scenario, spec.perturbation)
+    _checked_x0(p, spec)
     if spec.x0 is not None:
-        n = len(p.case.x0)
-        if len(spec.x0) != n:
-            raise ValueError(f"x0 of {spec.scenario} has {n} states, got {len(spec.x0)}")
         p = dataclasses.replace(p, case=dataclasses.replace(p.case, x0=spec.x0))
     return run(p, spec.backend, seed=spec.seed, duration=spec.duration)
+
+
+def _score(spec: Any, rollout: Rollout, metrics, message: str = "") -> CaseResult:
+    """The CaseResult of ``rollout`` (complete, or the partial one of an early stop)."""
+    status = rollout.status.value
+    if status != Status.COMPLETED.value:
+        message = rollout.message or message
+    try:
+        values = {str(k): float(v) for k, v in metrics(rollout).items()}
+    except Exception as err:  # a metric undefined on a too-short partial rollout
+        if status == Status.COMPLETED.value:
+            raise
+        values = {}
+        message += f"; metrics not evaluated on the partial rollout: {err!r}"
+    return CaseResult(spec=spec, metrics=values, status=status, message=message)
 
 
 def evaluate(spec: CaseSpec, metrics: Callable[[Rollout], Mapping[str, float]]) -> CaseResult:
     """Run one case and evaluate ``metrics`` (a module-level function, so that it pickles)
     on its rollout, or on the partial rollout when the run stopped early.
 
-    ``functools.partial(evaluate, metrics=f)`` is the usual ``fn`` of :func:`run_sweep`.
+    ``Evaluate(metrics)`` is the usual ``fn`` of :func:`run_sweep` (it also runs chunks of
+    cases as ensembles); ``functools.partial(evaluate, metrics=f)`` runs every case alone.
     """
     try:
-        rollout = run_spec(spec)
-        status, message = "completed", ""
+        return _score(spec, run_spec(spec), metrics)
     except RolloutError as err:
-        rollout = err.rollout
-        status, message = rollout.status.value, rollout.message or str(err)
-    try:
-        values = {str(k): float(v) for k, v in metrics(rollout).items()}
-    except Exception as err:  # a metric undefined on a too-short partial rollout
-        if status == "completed":
-            raise
-        values = {}
-        message += f"; metrics not evaluated on the partial rollout: {err!r}"
-    return CaseResult(spec=spec, metrics=values, status=status, message=message)
+        return _score(spec, err.rollout, metrics, str(err))
+
+
+def _ensemble_key(spec: Any) -> tuple | None:
+    """What cases must share to run as one ensemble, or None for a case that runs alone."""
+    if isinstance(spec, CaseSpec) and spec.backend == "analytic":
+        return (spec.scenario, spec.perturbation, spec.duration)
+    return None
+
+
+def evaluate_many(
+    specs: Sequence[CaseSpec], metrics: Callable[[Rollout], Mapping[str, float]]
+) -> list[CaseResult]:
+    """:func:`evaluate` over ``specs``, in order, with the analytic cases that share a
+    scenario, perturbation and duration simulated together
+    (:func:`sim.backends.analytic.run_ensemble`, in ensembles of at most
+    ``ensemble_size`` cases); a scenario without an array form runs case by case."""
+    from sim.backends.analytic import ensemble_size, run_ensemble
+
+    results: list[CaseResult | None] = [None] * len(specs)
+    groups: dict[tuple, list[int]] = {}
+    for i, spec in enumerate(specs):
+        key = _ensemble_key(spec)
+        if key is not None:
+            groups.setdefault(key, []).append(i)
+    for (scenario, perturbation, duration), members in groups.items():
+        if len(members) < 2:
+            continue
+        p = _prepared(scenario, perturbation)
+        for i in members:
+            _checked_x0(p, specs[i])
+        duration = p.case.duration if duration is None else duration
+        size = ensemble_size(p, duration)
+        for start in range(0, len(members), size):
+            batch = members[start : start + size]
+            try:
+                rollouts = run_ensemble(
+                    p,
+                    duration=duration,
+                    seeds=[specs[i].seed for i in batch],
+                    x0s=[specs[i].x0 for i in batch],
+                )
+            except NotVectorisable:
+                break  # this scenario's cases run one at a time below
+            for i, rollout in zip(batch, rollouts, strict=True):
+                results[i] = _score(specs[i], rollout, metrics)
+    return [evaluate(s, metrics) if r is None else r for s, r in zip(specs, results, strict=True)]
+
+
+@dataclass(frozen=True)
+class Evaluate:
+    """The ``fn`` of :func:`run_sweep` that scores each case with ``metrics`` (a
+    module-level function): ``Evaluate(m)(spec)`` is ``evaluate(spec, m)``, and
+    ``Evaluate(m).many(specs)`` is :func:`evaluate_many`, which :func:`run_sweep` uses for
+    a whole chunk."""
+
+    metrics: Callable[[Rollout], Mapping[str, float]]
+
+    def __call__(self, spec: CaseSpec) -> CaseResult:
+        return evaluate(spec, self.metrics)
+
+    def many(self, specs: Sequence[CaseSpec]) -> list[CaseResult]:
+        return evaluate_many(specs, self.metrics)
 
 
 def observables(spec: CaseSpec) -> CaseResult:
@@ -296,6 +377,9 @@ def _one_blas_thread() -> Iterator[None]:
 def _run_chunk(fn: Callable[[Any], CaseResult | Mapping[str, float]], specs: Sequence[Any]):
     out = []
     with _one_blas_thread():
+        many = getattr(fn, "many", None)
+        if many is not None:
+            return list(many(specs))
         for spec in specs:
             try:
                 result = fn(spec)
@@ -401,15 +485,44 @@ def run_sweep(
     with _open(executor, workers) as (ex, n_workers):
         if ex is None or not cases:
             return _run_chunk(fn, cases)
-        size = chunksize or min(
-            _MAX_CHUNK, max(1, math.ceil(len(cases) / (_TASKS_PER_WORKER * n_workers)))
-        )
-        futures = [
-            ex.submit(_run_chunk, fn, cases[i : i + size]) for i in range(0, len(cases), size)
-        ]
+        tasks = _tasks(cases, fn, n_workers, chunksize)
+        futures = [ex.submit(_run_chunk, fn, [cases[i] for i in task]) for task in tasks]
         try:
-            return [r for f in futures for r in f.result()]
+            results: list[Any] = [None] * len(cases)
+            for task, future in zip(tasks, futures, strict=True):
+                for i, result in zip(task, future.result(), strict=True):
+                    results[i] = result
+            return results
         except BaseException:
             for f in futures:
                 f.cancel()
             raise
+
+
+def _tasks(cases: Sequence[Any], fn: Any, n_workers: int, chunksize: int | None) -> list[list[int]]:
+    """The case indices of each task. With ``chunksize``: runs of that many cases. Else
+    about four tasks per worker of at most 16 cases; but when ``fn`` runs ensembles
+    (``fn.many``), the cases that can share one go in two large tasks per worker, grouped
+    by what they share."""
+
+    def runs(indices: list[int], size: int) -> list[list[int]]:
+        return [indices[i : i + size] for i in range(0, len(indices), size)]
+
+    everything = list(range(len(cases)))
+    if chunksize is not None:
+        return runs(everything, chunksize)
+    alone, together = everything, []
+    if getattr(fn, "many", None) is not None:
+        keys = [_ensemble_key(c) for c in cases]
+        alone = [i for i in everything if keys[i] is None]
+        order = {k: j for j, k in enumerate(dict.fromkeys(k for k in keys if k is not None))}
+        together = sorted(
+            (i for i in everything if keys[i] is not None), key=lambda i: order[keys[i]]
+        )
+    tasks = []
+    if together:
+        tasks += runs(together, max(1, math.ceil(len(together) / (_ENSEMBLE_TASKS * n_workers))))
+    if alone:
+        size = min(_MAX_CHUNK, max(1, math.ceil(len(alone) / (_TASKS_PER_WORKER * n_workers))))
+        tasks += runs(alone, size)
+    return tasks

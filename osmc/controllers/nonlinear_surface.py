@@ -70,8 +70,13 @@ class HjbSeriesSurfaceRate:
         self.fbar = _fbar(design.problem)
         self.half_b_grad = design.B_grad.scale(0.5).compile()
         self.order = design.order
-        fbar, grad = self.fbar, self.half_b_grad.fn
-        self.fn = lambda t, x, phi: -fbar(x, phi) - grad((*x, phi))
+        self.fn = function(
+            "t, x, phi",
+            "-fbar(x, phi) - grad((*x, phi))",
+            "<hjb rate>",
+            fbar=self.fbar,
+            grad=self.half_b_grad.fn,
+        )
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
         return self.fn(t, x, phi)

@@ -24,10 +24,12 @@ continuous phi is O(control_dt).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 
 from osmc.compiled import dot_source, fast, function, linear_function
 from osmc.controllers.base import Controller
+from osmc.vectorised import array_sat, array_sign, unit_sat, unit_sign, vectorised
 
 __all__ = ["LinearForm", "LinearSurfaceRate", "SlidingModeControl"]
 
@@ -104,6 +106,7 @@ class SlidingModeControl(Controller):
         self._cx = linear_function(self.C)
         self._drift = fast(drift)
         self._rate = fast(surface_rate) if surface_rate is not None else None
+        self._sat, self._sign = unit_sat, unit_sign  # their array forms in ``vectorised``
         self.input_names = (input_name,)
         self.phi = 0.0
         self._t_prev = 0.0
@@ -129,12 +132,19 @@ class SlidingModeControl(Controller):
         self._v_prev = v
         s = self._cx(x) + phi
         eps = self.epsilon
-        if eps > 0.0:  # sigma_eps(s) = sat(s / eps), inlined (boundary_layer)
-            sw = s / eps
-            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
-        else:
-            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)  # sign(s), inlined
+        # sigma_eps(s) = sat(s / eps) (boundary_layer), or sign(s) for eps = 0
+        sw = self._sat(s / eps) if eps > 0.0 else self._sign(s)
         inv_cb = self.inv_CB
         u_eq = -inv_cb * (self._drift(x) + v)
         u_sw = -inv_cb * (self.M * sw + self.linear_gain * s)
         return (u_eq + u_sw,), (s, phi, v, u_eq, u_sw)
+
+    def vectorised(self) -> SlidingModeControl:
+        """The same law over arrays of cases (:mod:`osmc.vectorised`); its phi is then an
+        array too, set by ``reset`` from the cases' initial states."""
+        twin = copy.copy(self)
+        twin._cx = vectorised(self._cx)
+        twin._drift = vectorised(self._drift)
+        twin._rate = vectorised(self._rate)
+        twin._sat, twin._sign = array_sat, array_sign
+        return twin

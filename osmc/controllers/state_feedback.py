@@ -30,6 +30,11 @@ class LinearStateFeedback(Controller):
         if len(x0) != len(self._rows[0]):
             raise ValueError(f"x0 must have length {len(self._rows[0])}, got {len(x0)}")
 
+    def vectorised(self) -> LinearStateFeedback:
+        """Itself: the law is plain arithmetic on ``x[i]`` and holds no state, so it runs
+        unchanged on states whose components are arrays of cases (:mod:`osmc.vectorised`)."""
+        return self
+
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         if len(self._rows) == 1:  # the common single-input case, without a generator
             return (-sum(map(mul, self._rows[0], x)),), ()

@@ -26,8 +26,9 @@ applies the torque J u (N m) and the disturbance torque d = J xi (N m).
 
 from __future__ import annotations
 
+import copy
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,6 +93,8 @@ class InvertedPendulum(ContinuousPlant):
     # a = m g l / J and b = beta / J as Python floats (the hot path reads them).
     _a: float = field(init=False, repr=False, compare=False)
     _b: float = field(init=False, repr=False, compare=False)
+    # sin of the drift: math.sin, numpy.sin in the array form (``vectorised``).
+    _sin: Callable[[float], float] = field(init=False, repr=False, compare=False)
 
     state_names = ("x1", "x2")
     input_names = ("u",)
@@ -102,11 +105,19 @@ class InvertedPendulum(ContinuousPlant):
             raise ValueError(f"params must be PendulumParameters, got {self.params!r}")
         object.__setattr__(self, "_a", float(self.params.a))
         object.__setattr__(self, "_b", float(self.params.b))
+        object.__setattr__(self, "_sin", math.sin)
+
+    def vectorised(self) -> InvertedPendulum:
+        """The same model over arrays of cases (:mod:`osmc.vectorised`): ``drift`` and
+        ``rates`` then take states whose components are arrays."""
+        twin = copy.copy(self)
+        object.__setattr__(twin, "_sin", np.sin)
+        return twin
 
     # ------------------------------------------------------------------ model
     def drift(self, x: Sequence[float]) -> float:
         """f(x) = a sin x1 - b x2 of (3.1)/(3.72), rad/s^2 (Python floats)."""
-        return self._a * math.sin(x[0]) - self._b * x[1]
+        return self._a * self._sin(x[0]) - self._b * x[1]
 
     def drift_vector(self, x: Sequence[float]) -> tuple[float, float]:
         """F(x) = [x2, f(x)] of x' = F(x) + B (u + xi)."""
@@ -118,8 +129,8 @@ class InvertedPendulum(ContinuousPlant):
         return np.array([0.0, 1.0])
 
     def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
-        x2 = float(x[1])
-        return (x2, self._a * math.sin(x[0]) - self._b * x2 + float(u[0] + d[0]))
+        x2 = x[1]
+        return (x2, self._a * self._sin(x[0]) - self._b * x2 + (u[0] + d[0]))
 
     def linearization(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of the linearisation at the upright equilibrium x = 0."""

@@ -1,14 +1,30 @@
-"""The analytic backend: the scenario's reduced model through ``osmc.simulate``."""
+"""The analytic backend: the scenario's reduced model through ``osmc.simulate``, and many
+seeds or initial states of one scenario at once through ``osmc.ensemble``."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
+import numpy as np
+
+from osmc.ensemble import simulate_ensemble
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from sim.runner import Prepared
 
-__all__ = ["run"]
+__all__ = ["ensemble_size", "run", "run_ensemble"]
+
+ENSEMBLE_BYTES = 256 * 2**20
+"""Memory an ensemble records into at most (its arrays of every sample, signal and case)."""
+
+
+def _metadata(prepared: Prepared, seed: int) -> dict:
+    return {"scenario": prepared.scenario.name, "seed": seed, **prepared.model_metadata}
+
+
+def _disturbance(prepared: Prepared, seed: int):
+    make = prepared.case.make_disturbance
+    return None if make is None else make(seed)
 
 
 def run(
@@ -25,8 +41,52 @@ def run(
         case.x0,
         duration=duration,
         control_dt=case.control_dt,
-        disturbance=None if case.make_disturbance is None else case.make_disturbance(seed),
+        disturbance=_disturbance(prepared, seed),
         method=case.analytic_method,
-        metadata={"scenario": prepared.scenario.name, "seed": seed, **prepared.model_metadata},
+        metadata=_metadata(prepared, seed),
+        progress=progress,
+    )
+
+
+def ensemble_size(prepared: Prepared, duration: float) -> int:
+    """The most cases of ``prepared`` one ensemble may hold within ``ENSEMBLE_BYTES``."""
+    case = prepared.case
+    plant, n_g = case.plant, len(case.make_controller().diagnostic_names)
+    signals = plant.n_states + plant.n_inputs + plant.n_disturbances + n_g
+    samples = round(duration / case.control_dt) + 1
+    return max(1, ENSEMBLE_BYTES // (8 * signals * samples))
+
+
+def run_ensemble(
+    prepared: Prepared,
+    *,
+    duration: float,
+    seeds: Sequence[int],
+    x0s: Sequence[Sequence[float] | None] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> list[Rollout]:
+    """The rollouts of ``run(prepared, seed=s, duration=duration)`` for every seed (and
+    initial state, ``None`` for the scenario's), simulated together
+    (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts, bit for bit where numpy's
+    sin and cos equal libm's). A case that stops early has its status and message instead
+    of raising. Raises NotVectorisable when the scenario's law or plant has no array form."""
+    case = prepared.case
+    x0s = [None] * len(seeds) if x0s is None else list(x0s)
+    if len(x0s) != len(seeds):
+        raise ValueError(f"x0s must have one entry per seed ({len(seeds)}), got {len(x0s)}")
+    n = len(case.x0)
+    for x0 in x0s:
+        if x0 is not None and len(x0) != n:
+            raise ValueError(f"x0 of {prepared.scenario.name} has {n} states, got {len(x0)}")
+    starts = np.array([case.x0 if x0 is None else x0 for x0 in x0s], dtype=float)
+    return simulate_ensemble(
+        case.plant,
+        case.make_controller(),
+        starts,
+        duration=duration,
+        control_dt=case.control_dt,
+        disturbances=[_disturbance(prepared, s) for s in seeds],
+        method=case.analytic_method,
+        metadata=[_metadata(prepared, s) for s in seeds],
         progress=progress,
     )

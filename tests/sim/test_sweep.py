@@ -6,12 +6,23 @@ import dataclasses
 import pickle
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 
+import numpy as np
 import pytest
 
 from osmc.rollout import RolloutError
 from sim.runner import prepare, run
-from sim.sweep import CaseResult, CaseSpec, evaluate, observables, run_spec, run_sweep
+from sim.sweep import (
+    CaseResult,
+    CaseSpec,
+    Evaluate,
+    _tasks,
+    evaluate,
+    observables,
+    run_spec,
+    run_sweep,
+)
 
 # Short, cheap, and varied: both backends, a seeded noise, a perturbation, an initial-state
 # override and a failure (the fixed-pitch quadrotor is lost at about 6.5 s: left-domain).
@@ -174,3 +185,56 @@ def test_cases_run_with_one_blas_thread_and_the_count_is_restored():
     (r,) = run_sweep(CASES[:1], _blas_threads, executor="serial")
     assert set(r.metrics.values()) == {1.0}
     assert [get() for _, get in _blas_controls()] == before
+
+
+def _summary(rollout):
+    """Metrics any scenario has: the final state, the control's energy, the length."""
+    out = {f"x{i}": v for i, v in enumerate(rollout.x[-1].tolist())}
+    return {**out, "u2": float(np.sum(rollout.u**2)), "n": float(rollout.n_intervals)}
+
+
+# Ensemble groups (hjb x 4 seeds, two initial states; osmc x 2), a scenario without an array
+# form (clf: Sontag's formula), a lone analytic case, and MuJoCo cases between them.
+MIXED = [
+    *(CaseSpec("inverted-pendulum/hjb", "analytic", seed=s, duration=0.5) for s in range(3)),
+    CaseSpec("inverted-pendulum/clf", "analytic", seed=1, duration=0.5),
+    CaseSpec("inverted-pendulum/hjb", "mujoco", seed=2, duration=0.5),
+    CaseSpec("inverted-pendulum/hjb", "analytic", seed=7, x0=(0.2, -1.0), duration=0.5),
+    CaseSpec("double-integrator/osmc", "analytic", seed=5, duration=0.5),
+    CaseSpec("inverted-pendulum/clf", "analytic", seed=2, duration=0.5),
+    CaseSpec("double-integrator/osmc", "analytic", seed=6, duration=0.5),
+    CaseSpec("tora/corrected", "analytic", x0=TORA_X0, duration=0.5),
+]
+
+
+def test_ensembles_give_the_one_at_a_time_metrics_bit_for_bit(monkeypatch):
+    import sim.backends.analytic as analytic
+
+    alone = run_sweep(MIXED, partial(evaluate, metrics=_summary), executor="serial")
+    calls = []
+    real = analytic.run_ensemble
+    monkeypatch.setattr(
+        analytic, "run_ensemble", lambda p, **kw: calls.append(p.scenario.name) or real(p, **kw)
+    )
+    together = run_sweep(MIXED, Evaluate(_summary), executor="serial")
+    assert _key(together) == _key(alone) and all(r.ok for r in together)
+    # hjb (4 cases) and osmc (2) ran as ensembles; clf tried and fell back to one at a time
+    assert sorted(calls) == [
+        "double-integrator/osmc",
+        "inverted-pendulum/clf",
+        "inverted-pendulum/hjb",
+    ]
+    monkeypatch.undo()
+    pooled = run_sweep(MIXED, Evaluate(_summary), executor="process", workers=2)
+    assert _key(pooled) == _key(alone)
+
+
+def test_cases_that_can_share_an_ensemble_travel_in_two_tasks_per_worker():
+    cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(100)]
+    cases += [CaseSpec("inverted-pendulum/hjb", "mujoco", seed=s) for s in range(40)]
+    tasks = _tasks(cases, Evaluate(_summary), n_workers=2, chunksize=None)
+    sizes = [len(t) for t in tasks]
+    assert sizes[:4] == [25, 25, 25, 25]  # the analytic cases: 2 tasks x 2 workers
+    assert sizes[4:] == [5] * 8  # the MuJoCo cases: 4 tasks per worker, as before
+    assert sorted(i for t in tasks for i in t) == list(range(140))
+    assert [len(t) for t in _tasks(cases, observables, 2, None)] == [16] * 8 + [12]

@@ -1,0 +1,119 @@
+"""Array forms of hot-path callables: one law evaluated over a whole ensemble of cases.
+
+A Monte-Carlo sweep runs the same design many times (other noise realisations, other
+initial states). Run one case at a time, each control period costs a dozen microseconds of
+interpreter work per case; run N cases in lockstep, the same operations on arrays of N
+values cost about the same dozen microseconds for all N together. :func:`vectorised` gives
+the array form of a law, a plant or one of their parts, *from the same code*: in the array
+form every state component ``x[i]`` is a numpy array over the cases, and each operation of
+the law is applied elementwise in the order the float code applies it. ``+ - * /`` on
+float64 arrays round exactly as on Python floats, so an ensemble reproduces the case-by-case
+runs bit for bit wherever numpy's transcendental functions equal libm's (``sin`` and
+``cos`` do on this machine; ``tests/osmc/test_vectorised.py`` checks them).
+
+What has an array form:
+
+- a function made by :func:`osmc.compiled.function`: the same expression compiled again with
+  its bound names replaced by their array forms (``math.sin`` -> ``numpy.sin``, another
+  compiled function -> its array form, a plant's method -> the method of the plant's array
+  form);
+- an object with a ``vectorised()`` method (a law, a plant, a surface rate): it returns a
+  copy whose hot-path parts are array forms. A law written in plain arithmetic on ``x[i]``
+  (``LinearStateFeedback``) returns itself or a copy; one with branches on values routes
+  them through an elementwise function (``SlidingModeControl``'s saturation);
+- numbers, ``None``, and the functions of :data:`ARRAY_FUNCTIONS`.
+
+Anything else raises :class:`NotVectorisable`, and the caller runs its cases one by one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from types import FunctionType, MethodType
+from typing import Any
+
+import numpy as np
+
+from osmc.compiled import SOURCE, function
+
+__all__ = [
+    "ARRAY_FUNCTIONS",
+    "NotVectorisable",
+    "array_sat",
+    "array_sign",
+    "unit_sat",
+    "vectorised",
+]
+
+
+class NotVectorisable(TypeError):
+    """The object has no array form (its cases must run one at a time)."""
+
+
+def unit_sat(v: float) -> float:
+    """sat(v) = v clipped to [-1, 1] on a float (NaN stays NaN)."""
+    return 1.0 if v > 1.0 else (-1.0 if v < -1.0 else v)
+
+
+def array_sat(v: np.ndarray) -> np.ndarray:
+    """:func:`unit_sat` elementwise, with the same comparisons (NaN stays NaN)."""
+    return np.where(v > 1.0, 1.0, np.where(v < -1.0, -1.0, v))
+
+
+def unit_sign(v: float) -> float:
+    """sign(v) in {-1, 0, 1} on a float (NaN gives 0, as the comparisons do)."""
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+def array_sign(v: np.ndarray) -> np.ndarray:
+    """:func:`unit_sign` elementwise, with the same comparisons."""
+    return np.where(v > 0.0, 1.0, np.where(v < 0.0, -1.0, 0.0))
+
+
+ARRAY_FUNCTIONS: dict[Callable[..., Any], Callable[..., Any]] = {
+    math.sin: np.sin,
+    math.cos: np.cos,
+    math.tan: np.tan,
+    math.sqrt: np.sqrt,
+    math.exp: np.exp,
+    math.tanh: np.tanh,
+    math.atan: np.arctan,
+    math.atan2: np.arctan2,
+    abs: np.abs,
+    unit_sat: array_sat,
+    unit_sign: array_sign,
+}
+"""Float functions and their elementwise array counterparts."""
+
+
+def vectorised(obj: Any) -> Any:
+    """The array form of ``obj`` (see the module docstring); raises NotVectorisable."""
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    try:
+        mapped = ARRAY_FUNCTIONS.get(obj)
+    except TypeError:  # unhashable
+        mapped = None
+    if mapped is not None:
+        return mapped
+    if isinstance(obj, FunctionType):
+        source = getattr(obj, SOURCE, None)
+        if source is None:
+            raise NotVectorisable(
+                f"function {obj.__qualname__} has no array form: only functions made by "
+                "osmc.compiled.function (which keep their source) can be recompiled over arrays"
+            )
+        args, expression, name, bound = source
+        return function(args, expression, name, **{k: vectorised(v) for k, v in bound.items()})
+    if isinstance(obj, MethodType):
+        return getattr(vectorised(obj.__self__), obj.__func__.__name__)
+    if isinstance(obj, tuple):
+        return tuple(vectorised(v) for v in obj)
+    method = getattr(obj, "vectorised", None)
+    if method is None or not callable(method):
+        raise NotVectorisable(
+            f"{type(obj).__name__} has no array form (no vectorised() method): its cases "
+            "run one at a time"
+        )
+    return method()

@@ -1,0 +1,170 @@
+"""Lockstep ensembles: every case's rollout equals its own ``simulate`` run, bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from osmc.compiled import function
+from osmc.controllers.nonlinear_surface import SontagSurfaceRate, nonlinear_sliding_mode
+from osmc.controllers.state_feedback import LinearStateFeedback
+from osmc.design.clf import osmc_clf
+from osmc.disturbances import BandLimitedNoise, FunctionDisturbance
+from osmc.ensemble import simulate_ensemble
+from osmc.published import ch2_double_integrator as ch2
+from osmc.published import ch3_inverted_pendulum as ch3
+from osmc.rollout import RolloutError, Status
+from osmc.simulate import simulate
+from osmc.systems.double_integrator import DoubleIntegrator
+from osmc.vectorised import NotVectorisable, array_sat, array_sign, unit_sat, unit_sign, vectorised
+
+FIELDS = ("t", "x", "u", "d", "diagnostics")
+
+
+def _same(a, b) -> None:
+    for name in FIELDS:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert a.status == b.status and a.message == b.message
+    assert dict(a.metadata) == dict(b.metadata)
+
+
+def test_numpy_sin_cos_equal_libm_bit_for_bit():
+    # The premise of bit-identical ensembles: numpy's elementwise sin and cos give libm's
+    # values (where they do not, an ensemble differs from its solo runs by rounding only).
+    x = np.random.default_rng(0).uniform(-10.0, 10.0, 100_000)
+    for array_fn, float_fn in ((np.sin, math.sin), (np.cos, math.cos)):
+        assert np.array_equal(array_fn(x), np.array([float_fn(v) for v in x.tolist()]))
+
+
+def test_array_sat_and_sign_equal_the_float_branches():
+    v = np.array([-3.0, -1.0, -0.5, -0.0, 0.0, 0.25, 1.0, 7.0, np.inf, -np.inf, np.nan])
+    for array_fn, float_fn in ((array_sat, unit_sat), (array_sign, unit_sign)):
+        expected = np.array([float_fn(a) for a in v.tolist()])
+        assert np.array_equal(array_fn(v), expected, equal_nan=True)
+
+
+def test_vectorised_compiled_function_recompiles_its_source_over_arrays():
+    f = function("x", "2.5 * sin(x[0]) - x[1] * x[1]", sin=math.sin)
+    g = vectorised(f)
+    x0, x1 = np.linspace(-2.0, 2.0, 7), np.linspace(1.0, 3.0, 7)
+    assert np.array_equal(g((x0, x1)), [f((a, b)) for a, b in zip(x0, x1, strict=True)])
+    with pytest.raises(NotVectorisable, match=r"osmc\.compiled\.function"):
+        vectorised(lambda x: x)
+
+
+def _pendulum(approach: str = "hjb"):
+    plant = ch3.plant()
+    return plant, lambda: ch3.controller(approach, plant)
+
+
+def test_pendulum_hjb_ensemble_equals_each_solo_run_bit_for_bit():
+    plant, make = _pendulum()
+    x0s = [ch3.X0, (0.3, -1.0), (-1.2, 2.0), ch3.X0]
+    seeds = [0, 1, 2, 3]
+    ens = simulate_ensemble(
+        plant,
+        make(),
+        x0s,
+        duration=1.0,
+        control_dt=ch3.CONTROL_DT,
+        disturbances=[ch3.disturbance(s, plant) for s in seeds],
+        method="rk4",
+        metadata=[{"seed": s} for s in seeds],
+    )
+    assert len(ens) == 4
+    for x0, seed, r in zip(x0s, seeds, ens, strict=True):
+        solo = simulate(
+            plant,
+            make(),
+            x0,
+            duration=1.0,
+            control_dt=ch3.CONTROL_DT,
+            disturbance=ch3.disturbance(seed, plant),
+            method="rk4",
+            metadata={"seed": seed},
+        )
+        _same(r, solo)
+    # different seeds really are different cases
+    assert not np.array_equal(ens[0].x, ens[3].x)
+
+
+@pytest.mark.parametrize("name", ["optimal", "smc", "osmc"])
+def test_double_integrator_ensembles_equal_solo_runs_bit_for_bit(name):
+    # the exact (matrix exponential) stepper on arrays, and three laws: u = -K x, the
+    # static-surface SMC and the OSMC with its surface rate
+    plant = DoubleIntegrator()
+
+    def make():
+        return ch2.controllers()[name]
+
+    noise = [ch2.noise(s) for s in (0, 1, 2)]
+    x0s = [ch2.X0] * 3
+    ens = simulate_ensemble(
+        plant, make(), x0s, duration=0.5, control_dt=ch2.CONTROL_DT, disturbances=noise
+    )
+    for seed, r in enumerate(ens):
+        solo = simulate(
+            plant,
+            make(),
+            ch2.X0,
+            duration=0.5,
+            control_dt=ch2.CONTROL_DT,
+            disturbance=ch2.noise(seed),
+        )
+        _same(r, solo)
+
+
+def test_a_diverging_case_is_cut_where_simulate_stops_it_and_spares_the_others():
+    plant = DoubleIntegrator()
+    law = LinearStateFeedback([[-1.0, -1.0]])  # positive feedback: x grows like e^{1.6 t}
+    x0s = [(1.0, 0.0), (0.0, 0.0), (-2.0, 0.5)]
+    ens = simulate_ensemble(plant, law, x0s, duration=5.0, control_dt=0.01, divergence_bound=20.0)
+    for x0, r in zip(x0s, ens, strict=True):
+        try:
+            solo = simulate(plant, law, x0, duration=5.0, control_dt=0.01, divergence_bound=20.0)
+        except RolloutError as err:
+            solo = err.rollout
+        _same(r, solo)
+    assert [r.status for r in ens] == [Status.DIVERGED, Status.COMPLETED, Status.DIVERGED]
+    assert ens[0].n_intervals < 500 and ens[1].n_intervals == 500
+    assert np.all(ens[1].x == 0.0)
+
+
+def test_what_has_no_array_form_is_refused_by_name():
+    plant, make = _pendulum()
+    problem = ch3.problem(plant)
+    clf = nonlinear_sliding_mode(problem, SontagSurfaceRate(osmc_clf(problem, ch3.H, ch3.P33)))
+    kw = dict(duration=0.1, control_dt=ch3.CONTROL_DT)
+    with pytest.raises(NotVectorisable, match="sontag"):
+        simulate_ensemble(plant, clf, [ch3.X0], **kw)
+    with pytest.raises(NotVectorisable, match="scipy"):
+        simulate_ensemble(plant, make(), [ch3.X0], method="scipy", **kw)
+    feedback = FunctionDisturbance(lambda t, x: (0.1 * x[0],), "state feedback")
+    object.__setattr__(feedback, "state_dependent", True)
+    with pytest.raises(NotVectorisable, match="state-dependent"):
+        simulate_ensemble(plant, make(), [ch3.X0], disturbances=[feedback], **kw)
+
+
+def test_bad_ensemble_arguments_name_the_parameter():
+    plant, make = _pendulum()
+    kw = dict(duration=0.1, control_dt=ch3.CONTROL_DT)
+    with pytest.raises(ValueError, match=r"x0s must have shape \(N >= 1, 2\).*\(3,\)"):
+        simulate_ensemble(plant, make(), [1.0, 2.0, 3.0], **kw)
+    with pytest.raises(ValueError, match=r"x0s\[1\] must be finite"):
+        simulate_ensemble(plant, make(), [ch3.X0, (np.nan, 0.0)], **kw)
+    with pytest.raises(ValueError, match="disturbances must have one entry per case \\(2\\)"):
+        simulate_ensemble(plant, make(), [ch3.X0, ch3.X0], disturbances=[None], **kw)
+    with pytest.raises(ValueError, match=r"duration=0\.1005"):
+        simulate_ensemble(plant, make(), [ch3.X0], duration=0.1005, control_dt=ch3.CONTROL_DT)
+
+
+def test_noise_schedule_array_equals_the_schedule():
+    noise = BandLimitedNoise(sample_time=0.01, std=0.2, bound=0.3, seed=5)
+    times = (0.001 * np.arange(2500)).tolist()
+    rows = BandLimitedNoise(sample_time=0.01, std=0.2, bound=0.3, seed=5).schedule(times)
+    assert np.array_equal(noise.schedule_array(times), np.array(rows))
+    assert noise.schedule_array([]).shape == (0, 1)
+    # and calls after it still give the same samples
+    assert noise(1.234, ()) == rows[1234]
