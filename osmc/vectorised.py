@@ -21,7 +21,10 @@ What has an array form:
   copy whose hot-path parts are array forms. A law written in plain arithmetic on ``x[i]``
   (``LinearStateFeedback``) returns itself or a copy; one with branches on values routes
   them through an elementwise function (``SlidingModeControl``'s saturation);
-- numbers, ``None``, and the functions of :data:`ARRAY_FUNCTIONS`.
+- numbers, ``None``, the functions of :data:`ARRAY_FUNCTIONS`, and a float function with
+  branches that names its elementwise counterpart with :func:`has_array_form` (the
+  counterpart takes every branch with ``numpy.where`` and the same float operations:
+  tested bit for bit against the float function).
 
 Anything else raises :class:`NotVectorisable`, and the caller runs its cases one by one.
 """
@@ -42,18 +45,27 @@ __all__ = [
     "NotVectorisable",
     "array_sat",
     "array_sign",
+    "has_array_form",
     "unit_sat",
+    "unit_sign",
     "vectorised",
 ]
+
+_ARRAY_FORM = "__osmc_array_form__"
 
 
 class NotVectorisable(TypeError):
     """The object has no array form (its cases must run one at a time)."""
 
 
-def unit_sat(v: float) -> float:
-    """sat(v) = v clipped to [-1, 1] on a float (NaN stays NaN)."""
-    return 1.0 if v > 1.0 else (-1.0 if v < -1.0 else v)
+def has_array_form(array_fn: Callable[..., Any]):
+    """Decorator: the decorated float function's array form is ``array_fn``."""
+
+    def mark(fn):
+        setattr(fn, _ARRAY_FORM, array_fn)
+        return fn
+
+    return mark
 
 
 def array_sat(v: np.ndarray) -> np.ndarray:
@@ -61,14 +73,21 @@ def array_sat(v: np.ndarray) -> np.ndarray:
     return np.where(v > 1.0, 1.0, np.where(v < -1.0, -1.0, v))
 
 
-def unit_sign(v: float) -> float:
-    """sign(v) in {-1, 0, 1} on a float (NaN gives 0, as the comparisons do)."""
-    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+@has_array_form(array_sat)
+def unit_sat(v: float) -> float:
+    """sat(v) = v clipped to [-1, 1] on a float (NaN stays NaN)."""
+    return 1.0 if v > 1.0 else (-1.0 if v < -1.0 else v)
 
 
 def array_sign(v: np.ndarray) -> np.ndarray:
     """:func:`unit_sign` elementwise, with the same comparisons."""
     return np.where(v > 0.0, 1.0, np.where(v < 0.0, -1.0, 0.0))
+
+
+@has_array_form(array_sign)
+def unit_sign(v: float) -> float:
+    """sign(v) in {-1, 0, 1} on a float (NaN gives 0, as the comparisons do)."""
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
 ARRAY_FUNCTIONS: dict[Callable[..., Any], Callable[..., Any]] = {
@@ -81,8 +100,6 @@ ARRAY_FUNCTIONS: dict[Callable[..., Any], Callable[..., Any]] = {
     math.atan: np.arctan,
     math.atan2: np.arctan2,
     abs: np.abs,
-    unit_sat: array_sat,
-    unit_sign: array_sign,
 }
 """Float functions and their elementwise array counterparts."""
 
@@ -98,6 +115,9 @@ def vectorised(obj: Any) -> Any:
     if mapped is not None:
         return mapped
     if isinstance(obj, FunctionType):
+        form = getattr(obj, _ARRAY_FORM, None)
+        if form is not None:
+            return form
         source = getattr(obj, SOURCE, None)
         if source is None:
             raise NotVectorisable(

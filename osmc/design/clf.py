@@ -33,6 +33,7 @@ import numpy as np
 
 from osmc.design.checks import as_matrix
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
+from osmc.vectorised import has_array_form
 
 __all__ = [
     "ClfDesign",
@@ -84,6 +85,16 @@ class ClfDesign:
         return float(g @ self.A @ z), float(g @ self.B[:, 0])
 
 
+def sontag_formula_array(a: np.ndarray, b: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """:func:`sontag_formula` elementwise (its array form, :mod:`osmc.vectorised`): every
+    branch computed with the same float operations, the value chosen by the same tests."""
+    r = np.sqrt(a * a + q * b * b)
+    denom = r - a
+    negative = np.where(denom > 0.0, -q * b / denom, 0.0)
+    return np.where(b == 0.0, 0.0, np.where(a > 0.0, -(a + r) / b, negative))
+
+
+@has_array_form(sontag_formula_array)
 def sontag_formula(a: float, b: float, q: float) -> float:
     """Sontag's universal formula for scalar input: -(a + sqrt(a^2 + q b^2)) / b, 0 at b = 0.
 

@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from osmc.compiled import function
-from osmc.controllers.nonlinear_surface import SontagSurfaceRate, nonlinear_sliding_mode
 from osmc.controllers.state_feedback import LinearStateFeedback
-from osmc.design.clf import osmc_clf
+from osmc.design.clf import sontag_formula
 from osmc.disturbances import BandLimitedNoise, FunctionDisturbance
 from osmc.ensemble import simulate_ensemble
 from osmc.published import ch2_double_integrator as ch2
@@ -132,13 +131,31 @@ def test_a_diverging_case_is_cut_where_simulate_stops_it_and_spares_the_others()
     assert np.all(ens[1].x == 0.0)
 
 
+def test_sontag_formula_array_form_takes_the_same_branches_bit_for_bit():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=2000), rng.normal(size=2000)
+    a[:100], b[100:200], b[200:300] = -(a[:100] ** 2), 0.0, 1e-300  # every branch, and near 0
+    q = rng.uniform(0.0, 5.0, 2000)
+    q[300:400] = 0.0  # the negative branch's denominator 0 at a < 0, q b^2 = 0
+    expected = [sontag_formula(*v) for v in zip(a.tolist(), b.tolist(), q.tolist(), strict=True)]
+    with np.errstate(all="ignore"):
+        assert np.array_equal(vectorised(sontag_formula)(a, b, q), expected)
+
+
+def test_pendulum_clf_ensemble_equals_solo_runs_bit_for_bit():
+    plant, make = _pendulum("clf")
+    kw = dict(duration=0.5, control_dt=ch3.CONTROL_DT, method="rk4")
+    noise = [ch3.disturbance(s, plant) for s in (0, 1)]
+    ens = simulate_ensemble(plant, make(), [ch3.X0, (0.1, 0.5)], disturbances=noise, **kw)
+    for x0, seed, r in zip([ch3.X0, (0.1, 0.5)], (0, 1), ens, strict=True):
+        _same(r, simulate(plant, make(), x0, disturbance=ch3.disturbance(seed, plant), **kw))
+
+
 def test_what_has_no_array_form_is_refused_by_name():
     plant, make = _pendulum()
-    problem = ch3.problem(plant)
-    clf = nonlinear_sliding_mode(problem, SontagSurfaceRate(osmc_clf(problem, ch3.H, ch3.P33)))
     kw = dict(duration=0.1, control_dt=ch3.CONTROL_DT)
-    with pytest.raises(NotVectorisable, match="sontag"):
-        simulate_ensemble(plant, clf, [ch3.X0], **kw)
+    with pytest.raises(NotVectorisable, match="SdreSurfaceRate"):
+        simulate_ensemble(plant, _pendulum("sdre")[1](), [ch3.X0], **kw)
     with pytest.raises(NotVectorisable, match="scipy"):
         simulate_ensemble(plant, make(), [ch3.X0], method="scipy", **kw)
     feedback = FunctionDisturbance(lambda t, x: (0.1 * x[0],), "state feedback")

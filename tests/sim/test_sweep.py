@@ -194,14 +194,15 @@ def _summary(rollout):
 
 
 # Ensemble groups (hjb x 4 seeds, two initial states; osmc x 2), a scenario without an array
-# form (clf: Sontag's formula), a lone analytic case, and MuJoCo cases between them.
+# form (sdre: the Riccati solution's branches), a lone analytic case, and MuJoCo cases
+# between them.
 MIXED = [
     *(CaseSpec("inverted-pendulum/hjb", "analytic", seed=s, duration=0.5) for s in range(3)),
-    CaseSpec("inverted-pendulum/clf", "analytic", seed=1, duration=0.5),
+    CaseSpec("inverted-pendulum/sdre", "analytic", seed=1, duration=0.5),
     CaseSpec("inverted-pendulum/hjb", "mujoco", seed=2, duration=0.5),
     CaseSpec("inverted-pendulum/hjb", "analytic", seed=7, x0=(0.2, -1.0), duration=0.5),
     CaseSpec("double-integrator/osmc", "analytic", seed=5, duration=0.5),
-    CaseSpec("inverted-pendulum/clf", "analytic", seed=2, duration=0.5),
+    CaseSpec("inverted-pendulum/sdre", "analytic", seed=2, duration=0.5),
     CaseSpec("double-integrator/osmc", "analytic", seed=6, duration=0.5),
     CaseSpec("tora/corrected", "analytic", x0=TORA_X0, duration=0.5),
 ]
@@ -218,11 +219,11 @@ def test_ensembles_give_the_one_at_a_time_metrics_bit_for_bit(monkeypatch):
     )
     together = run_sweep(MIXED, Evaluate(_summary), executor="serial")
     assert _key(together) == _key(alone) and all(r.ok for r in together)
-    # hjb (4 cases) and osmc (2) ran as ensembles; clf tried and fell back to one at a time
+    # hjb (4 cases) and osmc (2) ran as ensembles; sdre tried and fell back to one at a time
     assert sorted(calls) == [
         "double-integrator/osmc",
-        "inverted-pendulum/clf",
         "inverted-pendulum/hjb",
+        "inverted-pendulum/sdre",
     ]
     monkeypatch.undo()
     pooled = run_sweep(MIXED, Evaluate(_summary), executor="process", workers=2)
