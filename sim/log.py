@@ -108,6 +108,7 @@ __all__ = [
     "LogError",
     "LogWarning",
     "LogWriter",
+    "git_commit",
     "integration_state",
     "scene_files",
     "uses_constraint_solver",
@@ -727,7 +728,8 @@ def scene_files(scene: str | Path) -> dict[str, bytes]:
 
 
 @functools.cache
-def _git_commit() -> str | None:
+def git_commit() -> str | None:
+    """The checkout's HEAD commit, or None outside a git checkout (cached per process)."""
     try:
         proc = subprocess.run(
             ["git", "rev-parse", "HEAD"],
@@ -1066,7 +1068,7 @@ class LogWriter:
             "units": self.units or REDUCED_UNITS,
             "transform_rate": self.transform_rate,
             "versions": dict(_versions()),
-            "git_commit": _git_commit(),
+            "git_commit": git_commit(),
             **{str(k): v for k, v in self.extra_metadata.items()},
         }
 

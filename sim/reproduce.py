@@ -281,14 +281,14 @@ def _versions() -> dict[str, str]:
     import mujoco
     import scipy
 
-    from sim.log import _git_commit
+    from sim.log import git_commit
 
     return {
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "git_commit": _git_commit() or "",
+        "git_commit": git_commit() or "",
     }
 
 
