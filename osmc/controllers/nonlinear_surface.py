@@ -20,6 +20,7 @@ boundary layer where (3.6) would use eta s.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -29,6 +30,7 @@ from osmc.design.clf import ClfDesign, sontag_formula
 from osmc.design.hjb_series import HjbSeriesDesign
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 from osmc.design.sdre import SdreDesign, chain2_riccati, sdre_rate
+from osmc.vectorised import NotVectorisable, vectorised
 
 __all__ = [
     "ChainSurfaceDrift",
@@ -139,17 +141,28 @@ class SdreSurfaceRate:
         self.solver = solver
         self.fbar = _fbar(design.problem)
         self.factor = design.problem.plant.drift_factor
+        self.riccati = chain2_riccati
         Q = design.Q
         self.q = (float(Q[0, 0]), float(Q[0, 1]), float(Q[1, 1])) if design.n == 2 else None
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
         if self.solver == "closed-form":
             k1, k2 = self.factor(x)
-            _, p12, p22 = chain2_riccati(k1, k2, *self.q)
+            _, p12, p22 = self.riccati(k1, k2, *self.q)
             # v* = -[B'Pi + N'] z with Pi = blkdiag(Pi_2, 0), B = [0, -1, 1]:
             # B'Pi z = -(p12 x1 + p22 x2) and N'z = (C_hat + W) z = fbar(z).
             return p12 * x[0] + p22 * x[1] - self.fbar(x, phi)
         return sdre_rate(self.design, x, phi)
+
+    def vectorised(self) -> SdreSurfaceRate:
+        """The closed form over arrays of cases (:mod:`osmc.vectorised`); the numerical
+        solver has none."""
+        if self.solver != "closed-form":
+            raise NotVectorisable("the SDRE's numerical (care) solver has no array form")
+        twin = copy.copy(self)
+        twin.factor, twin.riccati = vectorised(self.factor), vectorised(self.riccati)
+        twin.fbar = vectorised(self.fbar)
+        return twin
 
 
 def nonlinear_sliding_mode(problem: NonlinearOsmcProblem, surface_rate) -> SlidingModeControl:

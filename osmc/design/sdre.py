@@ -51,6 +51,7 @@ import scipy.linalg
 from osmc.design.checks import check_positive_semidefinite
 from osmc.design.lqr import riccati_residual
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
+from osmc.vectorised import has_array_form
 
 __all__ = [
     "SdreDesign",
@@ -176,6 +177,23 @@ def sdre_residual(A, B, Q, N, Pi) -> np.ndarray:
     return riccati_residual(A, B, Q, 1.0, Pi, N)
 
 
+def chain2_riccati_array(k1, k2, q11, q12, q22) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`chain2_riccati` elementwise (its array form, :mod:`osmc.vectorised`): the same
+    operations; the check refuses the whole array when one element fails it."""
+    r1 = k1 * k1 + q11
+    if not np.all(r1 > 0.0):
+        bad = int(np.argmin(np.asarray(r1 > 0.0)))
+        raise ValueError(
+            f"no stabilising SDRE solution: k1={np.broadcast_to(k1, np.shape(r1))[bad]!r} "
+            f"with q11={q11!r} (case {bad})"
+        )
+    p12 = k1 + np.sqrt(r1)
+    p22 = k2 + np.sqrt(k2 * k2 + 2.0 * p12 + q22)
+    p11 = p12 * p22 - k2 * p12 - k1 * p22 - q12
+    return p11, p12, p22
+
+
+@has_array_form(chain2_riccati_array)
 def chain2_riccati(
     k1: float, k2: float, q11: float, q12: float, q22: float
 ) -> tuple[float, float, float]:

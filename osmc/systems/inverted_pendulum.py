@@ -36,6 +36,7 @@ import numpy as np
 from osmc.design.polynomial import Polynomial
 from osmc.disturbances import BandLimitedNoise
 from osmc.systems.base import ContinuousPlant
+from osmc.vectorised import has_array_form, vectorised
 
 __all__ = [
     "InvertedPendulum",
@@ -81,6 +82,20 @@ class PendulumParameters:
         return self.beta / self.J
 
 
+def sin_ratio_array(x: np.ndarray) -> np.ndarray:
+    """:func:`sin_ratio` elementwise, with the same branch test and operations."""
+    with np.errstate(invalid="ignore", divide="ignore"):  # x = 0 takes the series
+        return np.where(np.abs(x) < 1e-4, 1.0 - x * x / 6.0, np.sin(x) / x)
+
+
+@has_array_form(sin_ratio_array)
+def sin_ratio(x: float) -> float:
+    """sin(x)/x, 1 at x = 0: by its series 1 - x^2/6 for |x| < 1e-4 (relative error below
+    1e-17 there)."""
+    x = float(x)
+    return 1.0 - x * x / 6.0 if abs(x) < 1e-4 else math.sin(x) / x
+
+
 @dataclass(frozen=True)
 class InvertedPendulum(ContinuousPlant):
     """x1' = x2, x2' = a sin x1 - b x2 + u + xi (3.71); x1 = 0 is upright.
@@ -93,8 +108,9 @@ class InvertedPendulum(ContinuousPlant):
     # a = m g l / J and b = beta / J as Python floats (the hot path reads them).
     _a: float = field(init=False, repr=False, compare=False)
     _b: float = field(init=False, repr=False, compare=False)
-    # sin of the drift: math.sin, numpy.sin in the array form (``vectorised``).
+    # sin of the drift and sin(x)/x of its factor; their array forms in ``vectorised``.
     _sin: Callable[[float], float] = field(init=False, repr=False, compare=False)
+    _sin_ratio: Callable[[float], float] = field(init=False, repr=False, compare=False)
 
     state_names = ("x1", "x2")
     input_names = ("u",)
@@ -106,12 +122,14 @@ class InvertedPendulum(ContinuousPlant):
         object.__setattr__(self, "_a", float(self.params.a))
         object.__setattr__(self, "_b", float(self.params.b))
         object.__setattr__(self, "_sin", math.sin)
+        object.__setattr__(self, "_sin_ratio", sin_ratio)
 
     def vectorised(self) -> InvertedPendulum:
         """The same model over arrays of cases (:mod:`osmc.vectorised`): ``drift`` and
         ``rates`` then take states whose components are arrays."""
         twin = copy.copy(self)
         object.__setattr__(twin, "_sin", np.sin)
+        object.__setattr__(twin, "_sin_ratio", vectorised(sin_ratio))
         return twin
 
     # ------------------------------------------------------------------ model
@@ -152,10 +170,7 @@ class InvertedPendulum(ContinuousPlant):
     def drift_factor(self, x: Sequence[float]) -> tuple[float, float]:
         """K(x) with f(x) = K(x) x (3.64, 3.101): [a sinc(x1/pi), -b], where
         sinc(a) = sin(pi a)/(pi a), sinc(0) = 1 (3.102), i.e. a sin(x1)/x1."""
-        x1 = float(x[0])
-        # sin(x1)/x1 by its series near 0 (relative error < 1e-17 for |x1| < 1e-4).
-        s = 1.0 - x1 * x1 / 6.0 if abs(x1) < 1e-4 else math.sin(x1) / x1
-        return (self._a * s, -self._b)
+        return (self._a * self._sin_ratio(x[0]), -self._b)
 
     # --------------------------------------------------------------- units
     def torque(self, u: float) -> float:

@@ -171,7 +171,7 @@ def _sweeps_section(sweeps: Mapping[str, Any]) -> list[str]:
         "scheduled (serial, a process pool or a Dask cluster give them bit for bit). The "
         "analytic cases of one scenario run together as a lockstep ensemble (the law and the "
         "reduced model evaluated over arrays of cases, `osmc.ensemble`), each case bit for "
-        "bit its own run; SDRE cases run one at a time.",
+        "bit its own run.",
         "",
     ]
     for name, s in sweeps.items():

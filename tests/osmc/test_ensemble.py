@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from osmc.compiled import function
+from osmc.controllers.nonlinear_surface import SdreSurfaceRate
+from osmc.controllers.sliding_mode import SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.design.clf import sontag_formula
 from osmc.disturbances import BandLimitedNoise, FunctionDisturbance
@@ -17,6 +19,7 @@ from osmc.published import ch3_inverted_pendulum as ch3
 from osmc.rollout import RolloutError, Status
 from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
+from osmc.systems.inverted_pendulum import sin_ratio
 from osmc.vectorised import NotVectorisable, array_sat, array_sign, unit_sat, unit_sign, vectorised
 
 FIELDS = ("t", "x", "u", "d", "diagnostics")
@@ -142,20 +145,37 @@ def test_sontag_formula_array_form_takes_the_same_branches_bit_for_bit():
         assert np.array_equal(vectorised(sontag_formula)(a, b, q), expected)
 
 
-def test_pendulum_clf_ensemble_equals_solo_runs_bit_for_bit():
-    plant, make = _pendulum("clf")
+@pytest.mark.parametrize("approach", ["clf", "sdre"])
+def test_pendulum_clf_and_sdre_ensembles_equal_solo_runs_bit_for_bit(approach):
+    # Sontag's formula, the SDRE's closed-form Riccati solution and sin(x1)/x1 (its series
+    # branch at x1 = 0 exactly: the second case starts there) over arrays
+    plant, make = _pendulum(approach)
     kw = dict(duration=0.5, control_dt=ch3.CONTROL_DT, method="rk4")
-    noise = [ch3.disturbance(s, plant) for s in (0, 1)]
-    ens = simulate_ensemble(plant, make(), [ch3.X0, (0.1, 0.5)], disturbances=noise, **kw)
-    for x0, seed, r in zip([ch3.X0, (0.1, 0.5)], (0, 1), ens, strict=True):
+    x0s = [ch3.X0, (0.0, 0.5), (-0.4, 0.0)]
+    noise = [ch3.disturbance(s, plant) for s in (0, 1, 2)]
+    ens = simulate_ensemble(plant, make(), x0s, disturbances=noise, **kw)
+    for x0, seed, r in zip(x0s, (0, 1, 2), ens, strict=True):
         _same(r, simulate(plant, make(), x0, disturbance=ch3.disturbance(seed, plant), **kw))
+
+
+def test_sin_ratio_array_form_equals_the_float_function():
+    x = np.concatenate([np.linspace(-3e-4, 3e-4, 601), np.linspace(-4.0, 4.0, 801), [0.0]])
+    assert np.array_equal(vectorised(sin_ratio)(x), [sin_ratio(v) for v in x.tolist()])
 
 
 def test_what_has_no_array_form_is_refused_by_name():
     plant, make = _pendulum()
     kw = dict(duration=0.1, control_dt=ch3.CONTROL_DT)
-    with pytest.raises(NotVectorisable, match="SdreSurfaceRate"):
-        simulate_ensemble(plant, _pendulum("sdre")[1](), [ch3.X0], **kw)
+    numerical = SlidingModeControl(
+        C=[ch3.C1, 1.0],
+        CB=1.0,
+        drift=plant.drift,
+        M=ch3.M,
+        epsilon=ch3.EPSILON,
+        surface_rate=SdreSurfaceRate(ch3.designs(plant)[2], solver="care"),
+    )
+    with pytest.raises(NotVectorisable, match="care"):
+        simulate_ensemble(plant, numerical, [ch3.X0], **kw)
     with pytest.raises(NotVectorisable, match="scipy"):
         simulate_ensemble(plant, make(), [ch3.X0], method="scipy", **kw)
     feedback = FunctionDisturbance(lambda t, x: (0.1 * x[0],), "state feedback")

@@ -34,7 +34,7 @@ CASES = [
     CaseSpec("double-integrator/smc", "mujoco", seed=4, perturbation={"mass": 0.7}, duration=0.5),
     CaseSpec("double-integrator/osmc", "analytic", seed=5, duration=0.5),
     CaseSpec("tora/corrected", "mujoco", x0=TORA_X0, duration=0.5),
-    CaseSpec("tora/corrected", "analytic", x0=TORA_X0, duration=0.5),
+    CaseSpec("inverted-pendulum/sdre", "analytic", seed=3, duration=0.5),
 ]
 FAILING = CaseSpec("quadrotor/nonnegative-thrust", "mujoco", duration=7.0)
 
@@ -194,17 +194,16 @@ def _summary(rollout):
 
 
 # Ensemble groups (hjb x 4 seeds, two initial states; osmc x 2), a scenario without an array
-# form (sdre: the Riccati solution's branches), a lone analytic case, and MuJoCo cases
-# between them.
+# form (tora: the cascade law), a lone analytic case, and a MuJoCo case between them.
 MIXED = [
     *(CaseSpec("inverted-pendulum/hjb", "analytic", seed=s, duration=0.5) for s in range(3)),
-    CaseSpec("inverted-pendulum/sdre", "analytic", seed=1, duration=0.5),
+    CaseSpec("tora/corrected", "analytic", duration=0.5),
     CaseSpec("inverted-pendulum/hjb", "mujoco", seed=2, duration=0.5),
     CaseSpec("inverted-pendulum/hjb", "analytic", seed=7, x0=(0.2, -1.0), duration=0.5),
     CaseSpec("double-integrator/osmc", "analytic", seed=5, duration=0.5),
-    CaseSpec("inverted-pendulum/sdre", "analytic", seed=2, duration=0.5),
+    CaseSpec("tora/corrected", "analytic", x0=(0.2, 0.0, -0.5, 0.0), duration=0.5),
     CaseSpec("double-integrator/osmc", "analytic", seed=6, duration=0.5),
-    CaseSpec("tora/corrected", "analytic", x0=TORA_X0, duration=0.5),
+    CaseSpec("inverted-pendulum/sdre", "analytic", seed=3, duration=0.5),
 ]
 
 
@@ -219,12 +218,8 @@ def test_ensembles_give_the_one_at_a_time_metrics_bit_for_bit(monkeypatch):
     )
     together = run_sweep(MIXED, Evaluate(_summary), executor="serial")
     assert _key(together) == _key(alone) and all(r.ok for r in together)
-    # hjb (4 cases) and osmc (2) ran as ensembles; sdre tried and fell back to one at a time
-    assert sorted(calls) == [
-        "double-integrator/osmc",
-        "inverted-pendulum/hjb",
-        "inverted-pendulum/sdre",
-    ]
+    # hjb (4 cases) and osmc (2) ran as ensembles; tora tried and fell back to one at a time
+    assert sorted(calls) == ["double-integrator/osmc", "inverted-pendulum/hjb", "tora/corrected"]
     monkeypatch.undo()
     pooled = run_sweep(MIXED, Evaluate(_summary), executor="process", workers=2)
     assert _key(pooled) == _key(alone)
