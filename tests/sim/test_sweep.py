@@ -95,7 +95,11 @@ def test_dask_local_cluster_is_bit_identical(serial):
     ) as cluster:
         address = cluster.scheduler_address.removeprefix("tcp://")
         results = run_sweep(CASES, observables, executor=f"dask://{address}", chunksize=2)
+        # and cases that run as ensembles (test_ensembles_give_the_one_at_a_time_metrics...)
+        ensembles = run_sweep(MIXED, Evaluate(_summary), executor=f"dask://{address}")
     assert _key(results) == _key(serial)
+    alone = run_sweep(MIXED, partial(evaluate, metrics=_summary), executor="serial")
+    assert _key(ensembles) == _key(alone)
 
 
 def test_a_failing_case_keeps_its_status_and_partial_metrics():
