@@ -42,14 +42,22 @@ class Status(StrEnum):
 
 def stack_rows(rows: Sequence[Sequence[float]], width: int) -> np.ndarray:
     """A (len(rows), width) float array from rows of Python floats, as the backends record
-    them: through one flat iterator (two to three times faster than ``np.array(rows)``,
-    which must discover the nesting). Rows of another width raise ValueError."""
+    them: through one flat iterator of known length (two to three times faster than
+    ``np.array(rows)``, which must discover the nesting). Rows of another width raise
+    ValueError."""
     n = len(rows)
     if width == 0:
         return np.empty((n, 0))
-    flat = np.fromiter(itertools.chain.from_iterable(rows), dtype=float)
-    if flat.shape[0] != n * width:
-        raise ValueError(f"rows must all have {width} values; got {flat.shape[0]} in {n} rows")
+    values = itertools.chain.from_iterable(rows)
+    try:
+        flat = np.fromiter(values, dtype=float, count=n * width)
+    except ValueError:
+        flat = None  # too few values, or one that is not a number
+    if flat is None or next(values, None) is not None:
+        total = sum(len(row) for row in rows)
+        if total != n * width:
+            raise ValueError(f"rows must all have {width} values; got {total} in {n} rows")
+        flat = np.fromiter(itertools.chain.from_iterable(rows), dtype=float)  # raises its own
     return flat.reshape(n, width)
 
 

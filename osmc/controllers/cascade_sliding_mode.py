@@ -104,97 +104,10 @@ class CascadeSlidingModeLaw:
         self.lam = float(design.lam)
         self.epsilon = float(design.epsilon)
         # One or two controls: the same law unrolled, several times cheaper than the n x n
-        # list code and equal to it bit for bit (the same products summed in the same order).
-        self.fn = {1: self._scalar, 2: self._pair}.get(self.n, self.__call__)
-
-    def _scalar(self, x: Sequence[float]):
-        form = self.form
-        x1, x2, x4 = x[0], x[1], x[3]
-        (f1,), ((J1,), (J2,), (J3,), (J4,)), b, (extra,) = form.evaluate(x, self.case)
-        e4 = J1[0] * x2 + J2[0] * f1 + J3[0] * x4
-        if self.case == 1:
-            c1, c2, c3 = self.c
-            s = c1 * x1 + c2 * x2 + c3 * f1 + e4
-            drift = c1 * x2 + c2 * f1 + c3 * e4 + extra  # e4_drift
-            J = J3[0]
-            e_sq = (x1**2 + x2**2 + f1**2) if self.M_E != 0.0 else 0.0
-        else:
-            c1, c2 = self.c
-            s = c1 * x1 + c2 * x2 + f1
-            drift = c1 * x2 + c2 * f1 + e4 + J4[0] * extra  # f2
-            J = J4[0]
-            e_sq = (x1**2 + x2**2) if self.M_E != 0.0 else 0.0
-        Jb = J * b[0][0]
-        if Jb == 0.0:
-            raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
-        M = self.M_const
-        if self.M_E != 0.0:
-            M += self.M_E * math.sqrt(e_sq)
-        if self.M_xi != 0.0:
-            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
-        eps = self.epsilon
-        if eps > 0.0:  # boundary_layer(s, eps), inlined
-            sw = s / eps
-            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
-        else:  # sign(s), inlined
-            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-        u_eq = -drift / Jb
-        u_sw = -(M * sw + self.lam * s) / Jb
-        return (u_eq + u_sw,), (s,), (u_eq,), (u_sw,), M
-
-    def _pair(self, x: Sequence[float]):
-        form = self.form
-        x1a, x1b, x2a, x2b, x4a, x4b = x[0], x[1], x[2], x[3], x[6], x[7]
-        (fa, fb), (J1, J2, J3, J4), b, extra = form.evaluate(x, self.case)
-        e4a = (J1[0][0] * x2a + J2[0][0] * fa + J3[0][0] * x4a) + (
-            J1[0][1] * x2b + J2[0][1] * fb + J3[0][1] * x4b
-        )
-        e4b = (J1[1][0] * x2a + J2[1][0] * fa + J3[1][0] * x4a) + (
-            J1[1][1] * x2b + J2[1][1] * fb + J3[1][1] * x4b
-        )
-        if self.case == 1:
-            c1, c2, c3 = self.c
-            sa = c1 * x1a + c2 * x2a + c3 * fa + e4a
-            sb = c1 * x1b + c2 * x2b + c3 * fb + e4b
-            da, db = extra  # e4_drift
-            drift_a = c1 * x2a + c2 * fa + c3 * e4a + da
-            drift_b = c1 * x2b + c2 * fb + c3 * e4b + db
-            J = J3
-            e_sq = (
-                ((x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)) if self.M_E != 0.0 else 0.0
-            )
-        else:
-            c1, c2 = self.c
-            sa = c1 * x1a + c2 * x2a + fa
-            sb = c1 * x1b + c2 * x2b + fb
-            f2a, f2b = extra  # f2
-            drift_a = c1 * x2a + c2 * fa + e4a + (J4[0][0] * f2a + J4[0][1] * f2b)
-            drift_b = c1 * x2b + c2 * fb + e4b + (J4[1][0] * f2a + J4[1][1] * f2b)
-            J = J4
-            e_sq = ((x1a**2 + x2a**2) + (x1b**2 + x2b**2)) if self.M_E != 0.0 else 0.0
-        (b00, b01), (b10, b11) = b
-        (j00, j01), (j10, j11) = J
-        a, bb = j00 * b00 + j01 * b10, j00 * b01 + j01 * b11  # Jb = [[a, bb], [c, dd]]
-        c, dd = j10 * b00 + j11 * b10, j10 * b01 + j11 * b11
-        M = self.M_const
-        if self.M_E != 0.0:
-            M += self.M_E * math.sqrt(e_sq)
-        if self.M_xi != 0.0:
-            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
-        eps, lam = self.epsilon, self.lam
-        if eps > 0.0:
-            swa, swb = boundary_layer(sa, eps), boundary_layer(sb, eps)
-        else:
-            swa, swb = sign(sa), sign(sb)
-        # solve_small's 2 x 2 closed form, inlined for both right-hand sides.
-        det = a * dd - bb * c
-        if det == 0.0:
-            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
-        ya, yb = -drift_a, -drift_b
-        eq_a, eq_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
-        ya, yb = -(M * swa + lam * sa), -(M * swb + lam * sb)
-        sw_a, sw_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
-        return (eq_a + sw_a, eq_b + sw_b), (sa, sb), (eq_a, eq_b), (sw_a, sw_b), M
+        # list code and equal to it bit for bit (the same products summed in the same order;
+        # only a zero may differ in sign, where the list code's sum() starts from the integer
+        # 0), as a closure over the constants (no attribute lookups per call).
+        self.fn = {1: _scalar_law, 2: _pair_law}.get(self.n, lambda law: law.__call__)(self)
 
     def __call__(
         self, x: Sequence[float]
@@ -232,6 +145,115 @@ class CascadeSlidingModeLaw:
         u_sw = solve_small(Jb, [-(M * sw[i] + self.lam * s[i]) for i in r])
         u = tuple(u_eq[i] + u_sw[i] for i in r)
         return u, tuple(s), u_eq, u_sw, M
+
+
+def _scalar_law(law: CascadeSlidingModeLaw):
+    """``law.fn`` for one control: the law unrolled for n = 1."""
+    evaluate, xi = law.form.evaluate, law.form.xi
+    case, case1 = law.case, law.case == 1
+    c1, c2 = law.c[0], law.c[1]
+    c3 = law.c[2] if case1 else 0.0
+    M_const, M_E, M_xi, lam, eps = law.M_const, law.M_E, law.M_xi, law.lam, law.epsilon
+    with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
+    sqrt = math.sqrt
+
+    def scalar(x: Sequence[float]):
+        x1, x2, _, x4 = x
+        f1, J1, J2, J3, J4, b, extra = evaluate(x, case)
+        e4 = J1 * x2 + J2 * f1 + J3 * x4
+        if case1:
+            s = c1 * x1 + c2 * x2 + c3 * f1 + e4
+            drift = c1 * x2 + c2 * f1 + c3 * e4 + extra  # e4_drift
+            Jb = J3 * b
+            e_sq = (x1**2 + x2**2 + f1**2) if with_E else 0.0
+        else:
+            s = c1 * x1 + c2 * x2 + f1
+            drift = c1 * x2 + c2 * f1 + e4 + J4 * extra  # f2
+            Jb = J4 * b
+            e_sq = (x1**2 + x2**2) if with_E else 0.0
+        if Jb == 0.0:
+            raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
+        M = M_const
+        if with_E:
+            M += M_E * sqrt(e_sq)
+        if with_xi:
+            M += M_xi * sqrt(sum(v * v for v in xi(x)))
+        if layer:  # boundary_layer(s, eps), inlined
+            sw = s / eps
+            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
+        else:  # sign(s), inlined
+            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+        u_eq = -drift / Jb
+        u_sw = -(M * sw + lam * s) / Jb
+        return (u_eq + u_sw,), (s,), (u_eq,), (u_sw,), M
+
+    return scalar
+
+
+def _pair_law(law: CascadeSlidingModeLaw):
+    """``law.fn`` for two controls: the law unrolled for n = 2, 2 x 2 solves in closed form."""
+    evaluate, xi = law.form.evaluate, law.form.xi
+    case, case1 = law.case, law.case == 1
+    c1, c2 = law.c[0], law.c[1]
+    c3 = law.c[2] if case1 else 0.0
+    M_const, M_E, M_xi, lam, eps = law.M_const, law.M_E, law.M_xi, law.lam, law.epsilon
+    with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
+    sqrt = math.sqrt
+
+    def pair(x: Sequence[float]):
+        x1a, x1b, x2a, x2b, _, _, x4a, x4b = x
+        # fmt: off
+        (
+            fa, fb,                  # f1
+            p00, p01, p10, p11,      # J1
+            q00, q01, q10, q11,      # J2
+            r00, r01, r10, r11,      # J3
+            s00, s01, s10, s11,      # J4
+            b00, b01, b10, b11,      # b
+            ea, eb,                  # e4_drift (Case 1) or f2 (Case 2)
+        ) = evaluate(x, case)
+        # fmt: on
+        e4a = (p00 * x2a + q00 * fa + r00 * x4a) + (p01 * x2b + q01 * fb + r01 * x4b)
+        e4b = (p10 * x2a + q10 * fa + r10 * x4a) + (p11 * x2b + q11 * fb + r11 * x4b)
+        if case1:
+            sa = c1 * x1a + c2 * x2a + c3 * fa + e4a
+            sb = c1 * x1b + c2 * x2b + c3 * fb + e4b
+            drift_a = c1 * x2a + c2 * fa + c3 * e4a + ea  # e4_drift
+            drift_b = c1 * x2b + c2 * fb + c3 * e4b + eb
+            j00, j01, j10, j11 = r00, r01, r10, r11  # J = J3
+            e_sq = ((x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)) if with_E else 0.0
+        else:
+            sa = c1 * x1a + c2 * x2a + fa
+            sb = c1 * x1b + c2 * x2b + fb
+            j00, j01, j10, j11 = s00, s01, s10, s11  # J = J4; (ea, eb) = f2
+            drift_a = c1 * x2a + c2 * fa + e4a + (j00 * ea + j01 * eb)
+            drift_b = c1 * x2b + c2 * fb + e4b + (j10 * ea + j11 * eb)
+            e_sq = ((x1a**2 + x2a**2) + (x1b**2 + x2b**2)) if with_E else 0.0
+        a, bb = j00 * b00 + j01 * b10, j00 * b01 + j01 * b11  # Jb = [[a, bb], [c, dd]]
+        c, dd = j10 * b00 + j11 * b10, j10 * b01 + j11 * b11
+        M = M_const
+        if with_E:
+            M += M_E * sqrt(e_sq)
+        if with_xi:
+            M += M_xi * sqrt(sum(v * v for v in xi(x)))
+        if layer:  # boundary_layer(s, eps), inlined
+            swa, swb = sa / eps, sb / eps
+            swa = 1.0 if swa > 1.0 else (-1.0 if swa < -1.0 else swa)
+            swb = 1.0 if swb > 1.0 else (-1.0 if swb < -1.0 else swb)
+        else:  # sign(s), inlined
+            swa = 1.0 if sa > 0.0 else (-1.0 if sa < 0.0 else 0.0)
+            swb = 1.0 if sb > 0.0 else (-1.0 if sb < 0.0 else 0.0)
+        # solve_small's 2 x 2 closed form, inlined for both right-hand sides.
+        det = a * dd - bb * c
+        if det == 0.0:
+            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
+        ya, yb = -drift_a, -drift_b
+        eq_a, eq_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
+        ya, yb = -(M * swa + lam * sa), -(M * swb + lam * sb)
+        sw_a, sw_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
+        return (eq_a + sw_a, eq_b + sw_b), (sa, sb), (eq_a, eq_b), (sw_a, sw_b), M
+
+    return pair
 
 
 class CascadeSlidingModeControl(Controller):

@@ -25,7 +25,7 @@ from typing import Protocol
 
 from osmc.controllers.base import Controller
 from osmc.design.chained_form import ChainedFormSmcDesign
-from osmc.signals import odd_power_function, real_power_function, sign
+from osmc.signals import odd_power_function, real_power_function
 
 __all__ = ["ChainedFormSlidingModeControl", "ChainedTransform", "InChainedCoordinates"]
 
@@ -83,9 +83,10 @@ class ChainedFormSlidingModeControl(Controller):
             raise ValueError(f"time went back from {self._t_prev!r} s to {t!r} s; call reset")
         self._t_prev = t
         x1, x2, x3, x4 = x
-        if self.stage == 1 and t >= self.t0 + self._t_stage - _TIME_TOL:
-            self.stage = 2
-        if self.stage == 1:
+        stage = self.stage
+        if stage == 1 and t >= self.t0 + self._t_stage - _TIME_TOL:
+            stage = self.stage = 2
+        if stage == 1:
             while t >= self.t_last_switch + self._delta - _TIME_TOL:
                 self.phase += 1
                 self.t_last_switch = self.t0 + self.phase * self._delta
@@ -108,10 +109,11 @@ class ChainedFormSlidingModeControl(Controller):
                 -c1 * r1 * ((r1 - 1.0) * x4_r1m2 * x3 * x3 + x4_r1m1 * x2)
                 - sigma * c2 * r2 * s1_r2m1 * ds1
             )
-            u2 = u2_eq - sigma * self._m * sign(s2)
+            # sign(s2), inlined
+            u2 = u2_eq - sigma * self._m * (1.0 if s2 > 0.0 else (-1.0 if s2 < 0.0 else 0.0))
         else:
             u2_eq = u2 = 0.0
-        return (u1, u2), (float(self.stage), sigma, s1, s2, u1, u2, u2_eq)
+        return (u1, u2), (1.0 if stage == 1 else 2.0, sigma, s1, s2, u1, u2, u2_eq)
 
 
 class ChainedTransform(Protocol):
@@ -137,10 +139,14 @@ class InChainedCoordinates(Controller):
         self.input_names = tuple(transform.plant_input_names)
         self.diagnostic_names = law.diagnostic_names
         self.control_dt = law.control_dt
+        # Hot path: the bound methods, looked up once.
+        self._law = law.__call__
+        self._to_chained = transform.to_chained
+        self._input_from_chained = transform.input_from_chained
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         self.law.reset(self.transform.to_chained(x0), t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        u, diag = self.law(t, self.transform.to_chained(x))
-        return self.transform.input_from_chained(x, u), diag
+        u, diag = self._law(t, self._to_chained(x))
+        return self._input_from_chained(x, u), diag

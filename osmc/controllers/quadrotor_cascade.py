@@ -94,9 +94,15 @@ class QuadrotorCascadeControl(Controller):
         )
         self.yaw_reference = float(yaw.reference)
         self.cascade = CascadeSlidingModeLaw(design.cascade, design.form)
-        self._cascade = self.cascade.fn
         unmix = np.linalg.inv(design.params.mixer())
         self._unmix = tuple(tuple(float(v) for v in row) for row in unmix)
+        # Hot path: the three laws' calls as bound methods (calling an object goes through
+        # its type's __call__ slot, a bound method does not) and the inverse of 5.21 as 16
+        # floats, looked up once.
+        self._thrust = self.thrust.__call__
+        self._yaw = self.yaw.__call__
+        self._cascade = self.cascade.fn
+        self._unmix_flat = tuple(v for row in self._unmix for v in row)
 
     def _yaw_state(self, x: Sequence[float]) -> tuple[float, float]:
         return (x[_PHI] - self.yaw_reference, x[_PHI_DOT])
@@ -109,18 +115,39 @@ class QuadrotorCascadeControl(Controller):
         self.yaw.reset(self._yaw_state(x0), t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        (u1,), thrust_diag = self.thrust(t, x)
-        (u4,), yaw_diag = self.yaw(t, (x[_PHI] - self.yaw_reference, x[_PHI_DOT]))  # _yaw_state
-        xc = to_cascade(x, u1)
-        (u2, u3), s, u_eq, u_sw, M = self._cascade(xc)
-        u = (u1, u2, u3, u4)
-        w1, w2, w3, w4 = self._unmix
-        forces = (
-            w1[0] * u1 + w1[1] * u2 + w1[2] * u3 + w1[3] * u4,
-            w2[0] * u1 + w2[1] * u2 + w2[2] * u3 + w2[3] * u4,
-            w3[0] * u1 + w3[1] * u2 + w3[2] * u3 + w3[3] * u4,
-            w4[0] * u1 + w4[1] * u2 + w4[2] * u3 + w4[3] * u4,
+        (u1,), (u1_d, u1_dot, z_int, thrust_int) = self._thrust(t, x)
+        # _yaw_state; SlidingModeControl diagnostics: (s, phi, phi_dot, u_eq, u_sw), u_sw
+        # holding -k s too.
+        (u4,), (s_phi, _, _, u4_eq, u4_sw) = self._yaw(
+            t, (x[_PHI] - self.yaw_reference, x[_PHI_DOT])
         )
-        # SlidingModeControl diagnostics: (s, phi, phi_dot, u_eq, u_sw); u_sw holds -k s too.
-        yaw_out = (yaw_diag[0], yaw_diag[3], yaw_diag[4])
-        return u, (*thrust_diag, *yaw_out, *xc[:4], *s, *u_eq, *u_sw, M, *forces)
+        xc = to_cascade(x, u1)
+        (u2, u3), (s1, s2), (u_eq1, u_eq2), (u_sw1, u_sw2), M = self._cascade(xc)
+        x1_1, x1_2, x2_1, x2_2, _, _, _, _ = xc
+        w10, w11, w12, w13, w20, w21, w22, w23, w30, w31, w32, w33, w40, w41, w42, w43 = (
+            self._unmix_flat
+        )
+        return (u1, u2, u3, u4), (
+            u1_d,
+            u1_dot,
+            z_int,
+            thrust_int,
+            s_phi,
+            u4_eq,
+            u4_sw,
+            x1_1,
+            x1_2,
+            x2_1,
+            x2_2,
+            s1,
+            s2,
+            u_eq1,
+            u_eq2,
+            u_sw1,
+            u_sw2,
+            M,
+            w10 * u1 + w11 * u2 + w12 * u3 + w13 * u4,  # F1..F4: the inverse of 5.21
+            w20 * u1 + w21 * u2 + w22 * u3 + w23 * u4,
+            w30 * u1 + w31 * u2 + w32 * u3 + w33 * u4,
+            w40 * u1 + w41 * u2 + w42 * u3 + w43 * u4,
+        )

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from osmc.compiled import function
 from osmc.controllers.base import Controller
 from osmc.design.checks import check_positive
-from osmc.signals import sat
 
 __all__ = ["RateBoundedPid", "RateBoundedPidDesign", "rate_bounded_pid_design"]
 
@@ -155,21 +155,27 @@ class RateBoundedPid(Controller):
         self._output_error_prev = 0.0
         self._tracking_error_prev = 0.0
         self._u_dot_prev = 0.0
+        # Eq. 5.24 as one compiled expression (osmc.compiled: the gains written exactly, the
+        # terms summed in the order written here), divided by gain(x) where there is one.
+        kp, ki, kd, r, ff = (
+            float(v) for v in (self.kp, self.ki, self.kd, self.reference, self.feedforward)
+        )
+        pid = (
+            f"{kp!r} * ({r!r} - x[{self.output_index}]) + {ki!r} * i"
+            f" - {kd!r} * x[{self.rate_index}] + {ff!r}"
+        )
+        self._desired = (
+            function("x, i", pid, "<eq. 5.24>")
+            if input_gain is None
+            else function("x, i", f"({pid}) / gain(x)", "<eq. 5.24>", gain=input_gain)
+        )
 
     def desired(self, x: Sequence[float], output_error_integral: float) -> float:
         """u_d of eq. 5.24 for state x and the given ∫(r - y) dt."""
-        pid = (
-            self.kp * (self.reference - x[self.output_index])
-            + self.ki * output_error_integral
-            - self.kd * x[self.rate_index]
-            + self.feedforward
-        )
-        if self.input_gain is None:
-            return pid
-        gain = self.input_gain(x)
-        if gain == 0.0:
-            raise ValueError(f"input_gain(x) vanished at x={list(x)}")
-        return pid / gain
+        try:
+            return self._desired(x, output_error_integral)
+        except ZeroDivisionError:
+            raise ValueError(f"input_gain(x) vanished at x={list(x)}") from None
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != self.n_states:
@@ -184,22 +190,21 @@ class RateBoundedPid(Controller):
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         h = t - self._t_prev
-        self.output_error_integral += h * self._output_error_prev
-        self.tracking_error_integral += h * self._tracking_error_prev
-        self.u += h * self._u_dot_prev
-        output_error = self.reference - x[self.output_index]
-        u_d = self.desired(x, self.output_error_integral)
-        tracking_error = u_d - self.u
-        u_dot = self.rate_bound * sat(
-            (self.k0 * self.tracking_error_integral + self.k1 * tracking_error) / self.epsilon
+        oei = self.output_error_integral = self.output_error_integral + h * self._output_error_prev
+        tei = self.tracking_error_integral = (
+            self.tracking_error_integral + h * self._tracking_error_prev
         )
+        u = self.u = self.u + h * self._u_dot_prev
+        output_error = self.reference - x[self.output_index]
+        try:
+            u_d = self._desired(x, oei)  # desired(x, oei)
+        except ZeroDivisionError:
+            raise ValueError(f"input_gain(x) vanished at x={list(x)}") from None
+        tracking_error = u_d - u
+        y = (self.k0 * tei + self.k1 * tracking_error) / self.epsilon
+        u_dot = self.rate_bound * (1.0 if y > 1.0 else (-1.0 if y < -1.0 else y))  # sat, inlined
         self._t_prev = t
         self._output_error_prev = output_error
         self._tracking_error_prev = tracking_error
         self._u_dot_prev = u_dot
-        return (self.u,), (
-            u_d,
-            u_dot,
-            self.output_error_integral,
-            self.tracking_error_integral,
-        )
+        return (u,), (u_d, u_dot, oei, tei)

@@ -146,15 +146,17 @@ class CascadeForm(ABC):
         del x
         return None
 
-    def evaluate(self, x: Sequence[float], case: int):
-        """(f1, (J1, J2, J3, J4), b, e4_drift (Case 1) or f2 (Case 2)) at ``x``: what the law
-        needs, in one call. Forms may override it to share work between the terms (the
-        same sines and cosines); it must equal the individual methods (tested per form)."""
+    def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
+        """What the law needs at ``x``, in one call and one flat tuple of 2n + 5n^2 floats:
+        f1 (n), then J1, J2, J3, J4 and b (n x n each, row by row), then e4_drift (Case 1)
+        or f2 (Case 2) (n); the law unpacks it in one step. Forms may override it to share
+        work between the terms (the same sines and cosines); it must equal the individual
+        methods (tested per form)."""
+        matrices = (*self.jacobians(x), self.b(x))
         return (
-            self.f1(x),
-            self.jacobians(x),
-            self.b(x),
-            self.e4_drift(x) if case == 1 else self.f2(x),
+            *self.f1(x),
+            *(v for matrix in matrices for row in matrix for v in row),
+            *(self.e4_drift(x) if case == 1 else self.f2(x)),
         )
 
     def xi(self, x: Sequence[float]) -> Vector:

@@ -122,7 +122,8 @@ class DubinsCarChainedTransform:
     def to_chained(self, state: Sequence[float]) -> tuple[float, float, float, float]:
         """(x, y, theta, phi) -> (x1, x2, x3, x4)."""
         x, y, theta, phi = state
-        self._check(theta, phi)
+        if not (-_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI):
+            self._check(theta, phi)  # raises, naming the singularity
         sec = 1.0 / math.cos(theta)
         return (x, sec**3 * math.tan(phi) / self.parameters.wheelbase, math.tan(theta), y)
 
@@ -136,7 +137,8 @@ class DubinsCarChainedTransform:
     def input_from_chained(self, state: Sequence[float], u: Sequence[float]) -> tuple[float, float]:
         """(u1, u2) of eq. 5.35 -> (v1, v2) of eq. 5.36 at ``state`` (l. 6750-6756)."""
         _, _, theta, phi = state
-        self._check(theta, phi)
+        if not (-_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI):
+            self._check(theta, phi)  # raises, naming the singularity
         u1, u2 = u
         l = self.parameters.wheelbase  # the dissertation's symbol
         c, s = math.cos(theta), math.sin(theta)

@@ -136,6 +136,9 @@ STATE_NAMES = (
     "phi_dot",
 )
 
+_HALF_PI = 0.5 * math.pi
+_cos, _sin, _isfinite = math.cos, math.sin, math.isfinite  # bound once for the hot path
+
 
 @dataclass(frozen=True)
 class QuadrotorParameters:
@@ -289,6 +292,8 @@ class Quadrotor(ContinuousPlant):
     def domain_violation(self, x: np.ndarray) -> str | None:
         """Outside (theta, psi) in (-pi/2, pi/2)^2 the Euler angles and the cascade form
         (det df1/dx3 = cos theta cos^2 psi > 0, l. 6526) are singular."""
+        if -_HALF_PI < x[3] < _HALF_PI and -_HALF_PI < x[4] < _HALF_PI:
+            return None  # inside the chart (the common case, without a float or abs)
         theta, psi = float(x[3]), float(x[4])
         if abs(theta) >= 0.5 * math.pi:
             return f"|theta| = {abs(theta):.6g} rad >= pi/2 (Euler-angle singularity)"
@@ -321,22 +326,22 @@ def to_cascade(state: Sequence[float], u1: float) -> tuple[float, ...]:
     ``u1`` (m/s^2, nonzero) is the thrust in T = u1 T^(phi) (the rate-bounded thrust of eq.
     5.25 in the closed loop).
     """
-    if len(state) != 12:
-        raise ValueError(f"state must have 12 components, got {len(state)}")
-    if not (u1 != 0.0 and math.isfinite(u1)):
+    try:
+        px, py, _, theta, psi, yaw, vx, vy, _, theta_dot, psi_dot, _ = state
+    except ValueError:
+        raise ValueError(f"state must have 12 components, got {len(state)}") from None
+    if not (u1 != 0.0 and _isfinite(u1)):
         _check_thrust(u1)  # raises, naming the value
-    yaw = state[5]
-    c, sn = math.cos(yaw), math.sin(yaw)  # _reflection(yaw)
-    px, py, vx, vy = state[0], state[1], state[6], state[7]
+    c, sn = _cos(yaw), _sin(yaw)  # _reflection(yaw)
     return (
         (c * px + sn * py) / u1,
         (sn * px - c * py) / u1,
         (c * vx + sn * vy) / u1,
         (sn * vx - c * vy) / u1,
-        state[3],
-        state[4],
-        state[9],
-        state[10],
+        theta,
+        psi,
+        theta_dot,
+        psi_dot,
     )
 
 
@@ -483,21 +488,26 @@ class QuadrotorCascadeForm(CascadeForm):
         row1 = -sp * wp * wp
         return (row0, row1)
 
-    def evaluate(self, x: Sequence[float], case: int):
-        """f1, the Jacobians, b and e4_drift (Case 1) from one set of sines and cosines."""
+    def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
+        """f1, the Jacobians, b and e4_drift (Case 1) from one set of sines and cosines (flat:
+        f1, J1, J2, J3, J4, b row by row, e4_drift)."""
         if case != 1:
             return super().evaluate(x, case)
-        ct, st = math.cos(x[4]), math.sin(x[4])
-        cp, sp = math.cos(x[5]), math.sin(x[5])
-        wt, wp = x[6], x[7]
-        zero = ((0.0, 0.0), (0.0, 0.0))
+        _, _, _, _, theta, psi, wt, wp = x
+        ct, st = _cos(theta), _sin(theta)
+        cp, sp = _cos(psi), _sin(psi)
         row0 = (-st * cp * wt - ct * sp * wp) * wt + (-ct * sp * wt - st * cp * wp) * wp
+        # fmt: off
         return (
-            (st * cp, sp),
-            (zero, zero, ((ct * cp, -st * sp), (0.0, cp)), zero),
-            ((1.0, 0.0), (0.0, 1.0)),
-            (row0, -sp * wp * wp),
+            st * cp, sp,                    # f1
+            0.0, 0.0, 0.0, 0.0,             # J1
+            0.0, 0.0, 0.0, 0.0,             # J2
+            ct * cp, -st * sp, 0.0, cp,     # J3
+            0.0, 0.0, 0.0, 0.0,             # J4
+            1.0, 0.0, 0.0, 1.0,             # b
+            row0, -sp * wp * wp,            # e4_drift
         )
+        # fmt: on
 
     def known_disturbance(self, x: Sequence[float]):
         D = self._drag_xy

@@ -201,15 +201,17 @@ class ToraCascadeForm(CascadeForm):
         # e4' = -f1 - eps sin x3 x4^2 (+ eps (cos x3 - kappa) u).
         return (-self.f1(x)[0] - self.eps * math.sin(x[2]) * x[3] * x[3],)
 
-    def evaluate(self, x: Sequence[float], case: int):
-        """f1, the Jacobians, b and e4_drift (Case 1) from one sine and cosine of x3."""
+    def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
+        """f1, the Jacobians, b and e4_drift (Case 1) from one sine and cosine of x3 (flat:
+        f1, J1, J2, J3, J4, b, e4_drift)."""
         if case != 1:
             return super().evaluate(x, case)
         eps = self.eps
-        s3 = math.sin(x[2])
-        f1 = -x[0] + eps * s3 - self.kappa * eps * x[2]
-        jacobians = ((-1.0,),), ((0.0,),), ((eps * (math.cos(x[2]) - self.kappa),),), ((0.0,),)
-        return (f1,), jacobians, ((1.0,),), (-f1 - eps * s3 * x[3] * x[3],)
+        x3 = x[2]
+        s3 = math.sin(x3)
+        f1 = -x[0] + eps * s3 - self.kappa * eps * x3
+        J3 = eps * (math.cos(x3) - self.kappa)
+        return (f1, -1.0, 0.0, J3, 0.0, 1.0, -f1 - eps * s3 * x[3] * x[3])
 
     def known_disturbance(self, x: Sequence[float]):
         return (0.0,), (self.kappa * self.eps * x[2],), (0.0,)

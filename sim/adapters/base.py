@@ -12,7 +12,8 @@ maps:
   disturbance (reduced-model units) -> ``qfrc_applied`` (a generalised force);
   ``writer(data)`` returns the same map as a one-argument-pair function bound to ``data``
   (the backend's hot loop calls it; adapters override it with the views of ``data`` cached,
-  since every ``data.ctrl`` attribute lookup builds a new numpy view, ~0.2 us);
+  since every ``data.ctrl`` attribute lookup builds a new numpy view, ~0.2 us, and held as
+  memoryviews, whose item assignment costs half a numpy one);
 - ``before_step(data)``: only where ``has_step_forces`` is true, called before every
   physics step for forces that depend on the state within a control period (tire forces,
   aerodynamic drag not expressible as MuJoCo damping);

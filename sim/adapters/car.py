@@ -206,15 +206,14 @@ class CarAdapter(Adapter):
         return DubinsCar(DubinsCarParameters(wheelbase=wheel_geometry(model)["wheelbase"]))
 
     def state_from(self, qpos, qvel) -> list[float]:
+        # qpos is a list of floats on the hot path, a numpy array elsewhere (made a list
+        # first, so that the state is Python floats).
+        if type(qpos) is not list:
+            qpos = [float(v) for v in qpos]
         a = self._q
-        w, qx, qy, qz = (
-            float(qpos[a + 3]),
-            float(qpos[a + 4]),
-            float(qpos[a + 5]),
-            float(qpos[a + 6]),
-        )
+        w, qx, qy, qz = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
         theta = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        return [float(qpos[a]), float(qpos[a + 1]), theta, float(qpos[self._q_steer])]
+        return [qpos[a], qpos[a + 1], theta, qpos[self._q_steer]]
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         a = self._q
@@ -268,7 +267,7 @@ class CarAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl = data.ctrl
+        ctrl = memoryview(data.ctrl)  # an item assignment costs half a numpy one
         drive, angle, rate_act = self._drive, self._steer_angle, self._steer_rate
         per_v1 = self._ctrl_per_v1
 

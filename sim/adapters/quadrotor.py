@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from math import asin, atan2, cos, sin
 
 import mujoco
 import numpy as np
@@ -45,12 +46,7 @@ from osmc.systems.quadrotor import (
     QuadrotorParameters,
     inputs_to_rotor_forces,
 )
-from osmc.systems.quadrotor_rigid_body import (
-    body_rates_to_euler_rates,
-    euler_from_quaternion,
-    euler_rates_to_body_rates,
-    quaternion_from_euler,
-)
+from osmc.systems.quadrotor_rigid_body import euler_rates_to_body_rates, quaternion_from_euler
 from sim.adapters.base import Adapter
 
 __all__ = ["BODY", "DRAG_ACTUATORS", "JOINT", "ROTORS", "QuadrotorAdapter"]
@@ -82,6 +78,10 @@ class QuadrotorAdapter(Adapter):
         )
         self._q = int(joint.qposadr[0])
         self._v = int(joint.dofadr[0])
+        _check(
+            model.nq == 7 and model.nv == 6 and self._q == 0 and self._v == 0,
+            f"joint {JOINT!r} must be the only joint (qpos and qvel are its 7 and 6 values)",
+        )
         self._act = tuple(int(model.actuator(name).id) for name in ROTORS)
         nominal_params = self.reduced_plant(nominal if nominal is not None else model).params
         self.nominal_params = nominal_params
@@ -220,23 +220,35 @@ class QuadrotorAdapter(Adapter):
 
     # ------------------------------------------------------------------ state maps
     def state_from(self, qpos, qvel) -> list[float]:
-        q, v = self._q, self._v
-        theta, psi, phi = euler_from_quaternion(
-            (qpos[q + 3], qpos[q + 4], qpos[q + 5], qpos[q + 6])
-        )
-        rates = body_rates_to_euler_rates(theta, psi, qvel[v + 3], qvel[v + 4], qvel[v + 5])
-        # float(): qpos/qvel are lists of floats on the hot path, numpy arrays elsewhere.
+        # The formulas of euler_from_quaternion and body_rates_to_euler_rates, inlined (the
+        # hot path: two calls and their tuples cost as much as the arithmetic); tested equal
+        # to them bit for bit. qpos/qvel are lists of floats on the hot path, numpy arrays
+        # elsewhere (made lists first, so that the state is Python floats); the free joint is
+        # the model's only joint (qpos = its 7 values, qvel = its 6).
+        if type(qpos) is not list:
+            qpos, qvel = [float(v) for v in qpos], [float(v) for v in qvel]
+        px, py, pz, w, x, y, z = qpos
+        vx, vy, vz, p, qr, r = qvel
+        n2 = w * w + x * x + y * y + z * z
+        s = 2.0 * (w * y - x * z) / n2
+        theta = asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+        psi = atan2(2.0 * (y * z + w * x), n2 - 2.0 * (x * x + y * y))
+        phi = atan2(2.0 * (x * y + w * z), n2 - 2.0 * (y * y + z * z))
+        cp, sp = cos(psi), sin(psi)
+        phi_dot = (sp * qr + cp * r) / cos(theta)
         return [
-            float(qpos[q]),
-            float(qpos[q + 1]),
-            float(qpos[q + 2]),
+            px,
+            py,
+            pz,
             theta,
             psi,
             phi,
-            float(qvel[v]),
-            float(qvel[v + 1]),
-            float(qvel[v + 2]),
-            *rates,
+            vx,
+            vy,
+            vz,
+            cp * qr - sp * r,
+            p + sin(theta) * phi_dot,
+            phi_dot,
         ]
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
@@ -281,28 +293,33 @@ class QuadrotorAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl, qfrc = data.ctrl, data.qfrc_applied
+        # memoryviews of MjData's arrays: an item assignment costs half a numpy one.
+        ctrl, qfrc = memoryview(data.ctrl), memoryview(data.qfrc_applied)
         (a1, a2, a3, a4), (k1, k2, k3, k4) = self._act, self._ctrl_per_newton
-        unmix = self._unmix
+        (
+            (w10, w11, w12, w13),
+            (w20, w21, w22, w23),
+            (w30, w31, w32, w33),
+            (w40, w41, w42, w43),
+        ) = self._unmix
         v = self._v
         dofs = tuple(
             (v + i, gain, j)
             for i, (gain, j) in enumerate(zip(self._dist_gain, self._dist_index, strict=True))
         )
-
-        last_d: list = [None]
+        last_d = None
 
         def write(u: Sequence[float], d: Sequence[float]) -> None:
+            nonlocal last_d
             u1, u2, u3, u4 = u
-            w1, w2, w3, w4 = unmix
-            ctrl[a1] = k1 * (w1[0] * u1 + w1[1] * u2 + w1[2] * u3 + w1[3] * u4)
-            ctrl[a2] = k2 * (w2[0] * u1 + w2[1] * u2 + w2[2] * u3 + w2[3] * u4)
-            ctrl[a3] = k3 * (w3[0] * u1 + w3[1] * u2 + w3[2] * u3 + w3[3] * u4)
-            ctrl[a4] = k4 * (w4[0] * u1 + w4[1] * u2 + w4[2] * u3 + w4[3] * u4)
+            ctrl[a1] = k1 * (w10 * u1 + w11 * u2 + w12 * u3 + w13 * u4)
+            ctrl[a2] = k2 * (w20 * u1 + w21 * u2 + w22 * u3 + w23 * u4)
+            ctrl[a3] = k3 * (w30 * u1 + w31 * u2 + w32 * u3 + w33 * u4)
+            ctrl[a4] = k4 * (w40 * u1 + w41 * u2 + w42 * u3 + w43 * u4)
             # A held disturbance sample is the same tuple object from period to period (the
             # schedule's): its forces are already in qfrc_applied.
-            if d is not last_d[0]:
-                last_d[0] = d
+            if d is not last_d:
+                last_d = d
                 for dof, gain, j in dofs:
                     qfrc[dof] = gain * d[j]
 

@@ -69,7 +69,8 @@ class ToraAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl, qfrc = data.ctrl, data.qfrc_applied
+        # memoryviews of MjData's arrays: an item assignment costs half a numpy one.
+        ctrl, qfrc = memoryview(data.ctrl), memoryview(data.qfrc_applied)
         act, per_v, (slide, hinge) = self._act, self._ctrl_per_v, self._v
 
         def write(u: Sequence[float], d: Sequence[float]) -> None:

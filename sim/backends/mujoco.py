@@ -13,18 +13,26 @@ reset the state and carry on) stop the run at once with a RolloutError naming th
 state, holding everything recorded up to the step before.
 
 Hot path (measured on a 2-core machine, against ~10 us for one RK4 ``mj_step`` of a
-one-joint model): qpos and qvel are recorded as ``tolist()`` of MjData's views, 0.3 us a
-step against 1.1 us for an ``mj_getState`` row; the adapter's ``writer`` holds MjData's
-views (each ``data.ctrl`` lookup builds a numpy view, 0.2 us); the warning counters are
-read as one live view (0.2 us against 0.8 us for four struct properties); a disturbance
-that ignores the state is read from its schedule; the MjData is reused per model and
-thread (a new one costs 0.65 ms, reset costs 5 us). The rest of a step is the law.
+one-joint model): qpos, qvel, ctrl (and act, qacc_warmstart) are recorded by appending
+their bytes, read through a byte memoryview of MjData's array, to a flat ``array('d')``
+(0.1 us a row of any width, against 0.4-0.9 us for a ``tolist`` row and its share of the
+final stacking, 1.1 us for an ``mj_getState`` row); the state is read once a period as
+two ``tolist()`` of memoryviews; the law is called as a bound method (calling the object
+goes through its type's ``__call__`` slot, 0.1 us more); the adapter's ``writer`` holds
+memoryviews of MjData's arrays (each ``data.ctrl`` lookup builds a numpy view, 0.2 us, and
+a memoryview item assignment costs half a numpy one); the warning counters are read as one
+live view (0.15 us against 0.8 us for four struct properties); a disturbance that ignores
+the state is read from its schedule; the MjData is reused per model and thread (a new one
+costs 0.65 ms, reset costs 5 us). The rest of a step is the law.
 """
 
 from __future__ import annotations
 
 import threading
+from array import array
 from collections.abc import Callable, Mapping, Sequence
+from itertools import repeat
+from operator import is_
 from typing import Any
 
 import mujoco
@@ -69,6 +77,13 @@ def uses_constraint_solver(model: mujoco.MjModel) -> bool:
 
 
 _DATA = threading.local()
+
+
+def _rows(buf: array, n: int, width: int) -> np.ndarray:
+    """The first ``n`` rows of ``width`` floats recorded in ``buf``, as a new (n, width) array."""
+    if n * width == 0:
+        return np.zeros((n, width))
+    return np.frombuffer(buf, dtype=float, count=n * width).reshape(n, width).copy()
 
 
 def _fresh_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -141,17 +156,17 @@ def simulate(
     n_phys = n_ctrl * n_sub
     n_u, n_d, n_g = len(input_names), len(disturbance_names), len(controller.diagnostic_names)
     nq, nv = model.nq, model.nv
-    # Recording into Python lists (a ``tolist`` of MjData's qpos/qvel views and an append
-    # cost ~0.3 us a step, against ~1.1 us for an mj_getState row); arrays are made once, in
-    # ``finish``. qpos/qvel: one row per physics step (N+1); the rest once per control period.
-    q_rec: list[list[float]] = []
-    v_rec: list[list[float]] = []
+    # MjData's arrays are recorded as their bytes appended to flat ``array('d')`` buffers,
+    # read through a byte memoryview of each (0.1 us a row whatever its width, against
+    # 0.4-0.9 us for a ``tolist`` row stacked by ``stack_rows``); the law's tuples as a list
+    # of rows. Arrays are made once, in ``finish``. qpos/qvel (and act): one row per physics
+    # step (N+1); the rest once per control period.
+    q_rec, v_rec, c_rec = array("d"), array("d"), array("d")
+    a_rec = array("d")  # act after every physics step (models with activations)
+    w_rec = array("d")  # qacc_warmstart at each control instant (constraints)
     u_rec: list[Sequence[float]] = []
     d_rec: list[Sequence[float]] = []
     g_rec: list[Sequence[float]] = []
-    c_rec: list[list[float]] = []
-    a_rec: list[list[float]] = []  # act after every physics step (models with activations)
-    w_rec: list[list[float]] = []  # qacc_warmstart at each control instant (constraints)
     record_act, record_warm = model.na > 0, uses_constraint_solver(model)
     meta = {
         "backend": "mujoco",
@@ -166,36 +181,46 @@ def simulate(
     data.time = t0
     adapter.set_state(data, x0.tolist())
     mujoco.mj_forward(model, data)
-    # The warning counters as one live numpy view: its tolist (0.2 us) against the four
-    # struct properties (0.8 us); a change in a non-fatal counter only moves the baseline.
-    warning_counts = data.warning.number
-    warn_tolist = warning_counts.tolist
+    # The warning counters as one live view: its tolist (0.15 us) against the four struct
+    # properties (0.8 us); a change in a non-fatal counter only moves the baseline.
+    warn_tolist = memoryview(data.warning.number).tolist
     warned = warn_tolist()
-    qpos_view, qvel_view, ctrl_view = data.qpos, data.qvel, data.ctrl
-    q_last, v_last = qpos_view.tolist(), qvel_view.tolist()
-    q_rec.append(q_last)
-    v_rec.append(v_last)
-    act_tolist, warm_tolist = data.act.tolist, data.qacc_warmstart.tolist
+    qpos_view, qvel_view = memoryview(data.qpos), memoryview(data.qvel)
+    q_bytes, v_bytes = qpos_view.cast("B"), qvel_view.cast("B")
+    c_bytes = memoryview(data.ctrl).cast("B")
+    act_bytes, warm_bytes = (
+        memoryview(data.act).cast("B"),
+        memoryview(data.qacc_warmstart).cast("B"),
+    )
+    q_rec.frombytes(q_bytes)
+    v_rec.frombytes(v_bytes)
     if record_act:
-        a_rec.append(act_tolist())
+        a_rec.frombytes(act_bytes)
     state_from = adapter.state_from
     write = adapter.writer(data)
-    controller.reset(state_from(q_last, v_last), t0)
+    # The state is read from MjData's live views (a ``tolist`` each, Python floats).
+    q_tolist, v_tolist = qpos_view.tolist, qvel_view.tolist
+    controller.reset(state_from(q_tolist(), v_tolist()), t0)
 
     def finish(n_done_phys: int, status: Status, message: str) -> Rollout:
         k_done = -(-n_done_phys // n_sub)  # control periods touched
         idx = np.arange(n_done_phys) // n_sub
-        qp = stack_rows(q_rec[: n_done_phys + 1], nq)
-        qv = stack_rows(v_rec[: n_done_phys + 1], nv)
+        qp = _rows(q_rec, n_done_phys + 1, nq)
+        qv = _rows(v_rec, n_done_phys + 1, nv)
         lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
         limited = model.actuator_ctrllimited.astype(bool)
-        applied = stack_rows(c_rec[:k_done], model.nu)
+        applied = _rows(c_rec, k_done, model.nu)
         if n_sub > 1:
             applied = applied[idx]
         applied[:, limited] = np.clip(applied[:, limited], lo[limited], hi[limited])
 
         def per_period(rows: list, width: int) -> np.ndarray:
-            out = stack_rows(rows[:k_done], width)
+            rows = rows[:k_done]
+            if rows and all(map(is_, rows, repeat(rows[0]))):
+                # One tuple held throughout (a zero or constant disturbance's schedule).
+                out = np.repeat(stack_rows(rows[:1], width), len(rows), axis=0)
+            else:
+                out = stack_rows(rows, width)
             return out[idx] if n_sub > 1 else out
 
         return Rollout(
@@ -216,17 +241,20 @@ def simulate(
                 "qvel": qv,
                 "ctrl_applied": applied,
                 "control_index": idx.astype(float),
-                **({"act": stack_rows(a_rec[: n_done_phys + 1], model.na)} if record_act else {}),
-                **({"qacc_warmstart": stack_rows(w_rec[:k_done], nv)} if record_warm else {}),
+                **({"act": _rows(a_rec, n_done_phys + 1, model.na)} if record_act else {}),
+                **({"qacc_warmstart": _rows(w_rec, k_done, nv)} if record_warm else {}),
             },
         )
 
+    # The law's call as a bound method: calling the controller object itself goes through its
+    # type's __call__ slot (~0.1 us more a period).
+    control = controller.__call__
     step_forces = adapter.has_step_forces
     before_step = adapter.before_step
     step = mujoco.mj_step
-    q_append, v_append = q_rec.append, v_rec.append
-    u_append, d_append, g_append, c_append = u_rec.append, d_rec.append, g_rec.append, c_rec.append
-    q_tolist, v_tolist, c_tolist = qpos_view.tolist, qvel_view.tolist, ctrl_view.tolist
+    q_add, v_add, c_add = q_rec.frombytes, v_rec.frombytes, c_rec.frombytes
+    a_add, w_add = a_rec.frombytes, w_rec.frombytes
+    u_append, d_append, g_append = u_rec.append, d_rec.append, g_rec.append
     substeps = range(n_sub)
     # A disturbance that ignores the state is read from its schedule (one list lookup).
     schedule = (
@@ -241,7 +269,7 @@ def simulate(
             tk = t0 + k * control_dt
             if progress is not None and not k % 1000:
                 progress(k / n_ctrl)
-            x = state_from(q_last, v_last)
+            x = state_from(q_tolist(), v_tolist())
             if domain_violation is not None:
                 why = domain_violation(x)
                 if why is not None:
@@ -250,7 +278,7 @@ def simulate(
                     )
                     raise RolloutError(why, finish(i, Status.DOMAIN, why), tk, np.array(x))
             try:
-                u, diag = controller(tk, x)
+                u, diag = control(tk, x)
                 d = disturbance(tk, x) if schedule is None else schedule[k]
             except Exception as exc:
                 why = f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
@@ -259,25 +287,23 @@ def simulate(
             d_append(d)
             g_append(diag)
             if record_warm:
-                w_rec.append(warm_tolist())
+                w_add(warm_bytes)
             write(u, d)
-            c_append(c_tolist())
+            c_add(c_bytes)
             if simple:
                 step(model, data)
-                q_last, v_last = q_tolist(), v_tolist()
-                q_append(q_last)
-                v_append(v_last)
+                q_add(q_bytes)
+                v_add(v_bytes)
                 i += 1
             else:
                 for _ in substeps:
                     if step_forces:
                         before_step(data)
                     step(model, data)
-                    q_last, v_last = q_tolist(), v_tolist()
-                    q_append(q_last)
-                    v_append(v_last)
+                    q_add(q_bytes)
+                    v_add(v_bytes)
                     if record_act:
-                        a_rec.append(act_tolist())
+                        a_add(act_bytes)
                     i += 1
             # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and zeroes a bad
             # ctrl) and counts a warning: the counters are the complete divergence test.
@@ -293,9 +319,11 @@ def simulate(
                 # Keep only the control periods before the failing one.
                 raise RolloutError(why, finish(k * n_sub, Status.DIVERGED, why), tk, np.array(x))
     except KeyboardInterrupt:
-        done = (min(i, len(q_rec) - 1) // n_sub) * n_sub  # whole control periods only
+        done = (min(i, len(q_rec) // nq - 1) // n_sub) * n_sub  # whole control periods only
         why = f"interrupted at t={t0 + done * timestep:.6g} s"
-        x_last = state_from(q_rec[done], v_rec[done])
+        x_last = state_from(
+            q_rec[done * nq : (done + 1) * nq].tolist(), v_rec[done * nv : (done + 1) * nv].tolist()
+        )
         raise RolloutError(
             why, finish(done, Status.INTERRUPTED, why), t0 + done * timestep, np.array(x_last)
         ) from None

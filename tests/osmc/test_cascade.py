@@ -140,6 +140,30 @@ class Stacked(CascadeForm):
         )
 
 
+class Stacked2(CascadeForm):
+    """n = 2, Case 2: two Undisturbed2 blocks coupled through a full b."""
+
+    n = 2
+    B = ((1.0, 0.4), (-0.3, 1.2))
+
+    def f1(self, x):
+        return tuple(0.2 * x[i] + math.sin(x[4 + i]) + x[6 + i] for i in range(2))
+
+    def f2(self, x):
+        return (-x[6], -x[7])
+
+    def b(self, x):
+        return self.B
+
+    def jacobians(self, x):
+        z = ((0.0, 0.0), (0.0, 0.0))
+        J3 = ((math.cos(x[4]), 0.0), (0.0, math.cos(x[5])))
+        return ((0.2, 0.0), (0.0, 0.2)), z, J3, ((1.0, 0.0), (0.0, 1.0))
+
+    def known_disturbance(self, x):
+        return (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
+
+
 class CascadePlant(ContinuousPlant):
     """The cascade form 5.2 itself as a plant (known disturbances included)."""
 
@@ -272,6 +296,82 @@ def test_law_gives_the_reaching_law_of_eq_5_8(form, c):
         sdot /= 2 * h
         expected = -M * np.sign(s) - 2.0 * np.array(s)
         assert sdot == pytest.approx(expected, rel=1e-6, abs=1e-6)
+
+
+def _unrolled_cases():
+    from osmc.design.quadrotor_cascade import TABLE_5_4, quadrotor_cascade_design
+    from osmc.published import ch5_quadrotor, ch5_tora
+    from osmc.systems.quadrotor import QuadrotorParameters
+    from osmc.systems.tora import ToraParameters
+
+    bounds = DisturbanceBounds(d2=0.5)
+    cases = []
+    for eps in (0.0, 0.05):
+        cases += [
+            (
+                Undisturbed1(),
+                cascade_smc_design(
+                    Undisturbed1(), (6, 11, 6), lam=2.0, rho=1.0, M=3.0, epsilon=eps
+                ),
+            ),
+            (
+                Undisturbed1(),
+                cascade_smc_design(
+                    Undisturbed1(), (6, 11, 6), lam=1.0, rho=0.5, M=None, bounds=bounds, epsilon=eps
+                ),
+            ),
+            (
+                Undisturbed2(),
+                cascade_smc_design(
+                    Undisturbed2(), (2, 3), lam=1.0, rho=1.0, M=None, bounds=bounds, epsilon=eps
+                ),
+            ),
+            (
+                Stacked(),
+                cascade_smc_design(Stacked(), (6, 11, 6), lam=2.0, rho=1.0, M=3.0, epsilon=eps),
+            ),
+            (
+                Stacked2(),
+                cascade_smc_design(
+                    Stacked2(), (2, 3), lam=1.0, rho=1.0, M=None, bounds=bounds, epsilon=eps
+                ),
+            ),
+        ]
+        quad = quadrotor_cascade_design(
+            QuadrotorParameters(),
+            TABLE_5_4,
+            ch5_quadrotor.X0,
+            state_dependent_gain=True,
+            switching_epsilon=eps,
+        )
+        cases.append((quad.form, quad.cascade))
+    for variant in ch5_tora.VARIANTS:
+        tora = ch5_tora.design(variant, ToraParameters())
+        cases.append((ch5_tora._form(ToraParameters()), tora))
+    return cases
+
+
+def test_unrolled_law_equals_the_list_code_bit_for_bit():
+    # law.fn (the law unrolled for n = 1 and 2, the hot path of both backends) against the
+    # generic n x n list code of law(x), for both cases, constant and state-dependent M
+    # (with the ||xi|| term: the quadrotor's), sign and boundary layer: the same floats, bit
+    # for bit, except that a zero may differ in sign (the list code's sum() starts from the
+    # integer 0, which makes a sum of -0.0 terms +0.0).
+    rng = np.random.default_rng(11)
+    for form, design in _unrolled_cases():
+        law = CascadeSlidingModeLaw(design, form)
+        assert law.fn is not law.__call__
+        n = 4 * form.n
+        points = [rng.uniform(-1.2, 1.2, n).tolist() for _ in range(40)]
+        points += [[0.0] * n, [-0.0] * n, [0.0, -0.0] * (n // 2)]
+        for x in points:
+            u, s, u_eq, u_sw, M = law.fn(x)
+            expected = law(x)
+            got = (*u, *s, *u_eq, *u_sw, M)
+            want = tuple(float(v) for v in (*expected[0], *expected[1], *expected[2]))
+            want += (*expected[3], expected[4])
+            assert got == want, (form, x)
+            assert [v.hex() for v in got if v != 0.0] == [v.hex() for v in want if v != 0.0]
 
 
 def test_case1_closed_loop_reaches_then_follows_the_nominal_sliding_dynamics():

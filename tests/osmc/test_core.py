@@ -11,7 +11,7 @@ from osmc.controllers.base import Controller
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.disturbances import BandLimitedNoise, FunctionDisturbance
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
-from osmc.rollout import Rollout, RolloutError, Status
+from osmc.rollout import Rollout, RolloutError, Status, stack_rows
 from osmc.signals import boundary_layer, odd_power, sat, sign
 from osmc.simulate import simulate, zoh_matrices
 from osmc.systems.base import ContinuousPlant
@@ -83,6 +83,21 @@ def test_rollout_validates_shapes_and_time():
         _tiny_rollout(t=[0.0, 0.2, 0.1])
     with pytest.raises(ValueError, match="u must have shape"):
         _tiny_rollout(u=[[0.0]])
+
+
+def test_stack_rows_values_and_width_errors():
+    rows = [(1.0, -0.0), [2.5, 3], (np.float64(4.0), -5.0)]
+    out = stack_rows(rows, 2)
+    assert out.shape == (3, 2) and out.dtype == float
+    assert [v.hex() for v in out.ravel().tolist()] == [
+        v.hex() for v in (1.0, -0.0, 2.5, 3.0, 4.0, -5.0)
+    ]
+    assert stack_rows([], 3).shape == (0, 3) and stack_rows([(), ()], 0).shape == (2, 0)
+    for bad in ([(1.0, 2.0), (3.0,)], [(1.0, 2.0), (3.0, 4.0, 5.0)]):
+        with pytest.raises(ValueError, match="rows must all have 2 values"):
+            stack_rows(bad, 2)
+    with pytest.raises(ValueError, match="could not convert"):
+        stack_rows([(1.0, "a")], 2)
 
 
 def test_rollout_save_load_round_trip(tmp_path):

@@ -346,6 +346,30 @@ def test_thrust_tracking_inside_the_band_follows_the_linear_rate_loop():
     assert np.max(np.abs(np.array(e) - exact)) <= h * 250.0 * delta / (2 * math.e)
 
 
+def test_thrust_law_is_eq_5_24_bit_for_bit_and_refuses_a_vanishing_gain():
+    # The law's u_d (one compiled expression) is 5.24 as written, in the same order.
+    law = _thrust_law()
+    rng = np.random.default_rng(RNG_SEED + 9)
+    for _ in range(50):
+        x = rng.uniform(-1.0, 1.0, 12).tolist()
+        i = float(rng.uniform(-1.0, 1.0))
+        pid = 1.0 * (3.0 - x[2]) + 0.1 * i - 1.0 * x[8] + 9.8
+        assert law.desired(x, i).hex() == (pid / (math.cos(x[3]) * math.cos(x[4]))).hex()
+    x = [0.0] * 12
+    flat = RateBoundedPid(
+        law.design, output_index=2, rate_index=8, n_states=12, input_gain=lambda x: 0.0
+    )
+    with pytest.raises(ValueError, match="vanished"):
+        flat.reset(x, 0.0)
+    with pytest.raises(ValueError, match="vanished"):
+        flat.desired(x, 0.0)
+    flat.u = 0.0
+    with pytest.raises(ValueError, match="vanished"):
+        flat(0.001, x)
+    free = RateBoundedPid(law.design, output_index=2, rate_index=8, n_states=12)
+    assert free.desired(x, 0.5) == 1.0 * (3.0 - 0.0) + 0.1 * 0.5 - 1.0 * 0.0 + 9.8
+
+
 def test_rate_loop_poles_and_design_checks():
     d = rate_bounded_pid_design(kp=1.0, ki=0.1, kd=1.0, rate_bound=5.0, k0=1.0, k1=5.0, epsilon=0.1)
     disc = math.sqrt(250.0**2 - 4 * 50.0)
@@ -595,7 +619,7 @@ def test_leaving_the_euler_chart_stops_with_time_state_and_partial_rollout():
 
 def test_cascade_form_fused_evaluation_equals_its_terms():
     # evaluate(x, case) shares the sines and cosines; it must equal f1, the Jacobians, b
-    # and e4_drift (Case 1) / f2 (Case 2) bit for bit.
+    # and e4_drift (Case 1) / f2 (Case 2), flattened in that order, bit for bit.
     from osmc.published.ch5_tora import _form as tora_form
     from osmc.systems.tora import ToraParameters
 
@@ -605,5 +629,8 @@ def test_cascade_form_fused_evaluation_equals_its_terms():
             x = rng.uniform(-1.2, 1.2, size=4 * form.n).tolist()
             for case in (1, 2):
                 extra = form.e4_drift(x) if case == 1 else form.f2(x)
-                expected = (form.f1(x), form.jacobians(x), form.b(x), extra)
-                assert form.evaluate(x, case) == expected
+                matrices = (*form.jacobians(x), form.b(x))
+                expected = (*form.f1(x), *(v for m in matrices for row in m for v in row), *extra)
+                got = form.evaluate(x, case)
+                assert len(got) == 2 * form.n + 5 * form.n**2
+                assert [v.hex() for v in got] == [float(v).hex() for v in expected]

@@ -271,6 +271,27 @@ def test_adapter_round_trip(model, adapter):
         adapter.set_state(d, [0.0, 0.0, 0.0, 1.6, *[0.0] * 8])
 
 
+def test_state_from_is_the_euler_maps_bit_for_bit(adapter):
+    # state_from inlines euler_from_quaternion and body_rates_to_euler_rates (the hot path):
+    # the same floats, for lists (the backend's rows) and numpy arrays alike, un-normalised
+    # quaternions and the chart's edge included.
+    rng = np.random.default_rng(SEED + 1)
+    quats = [rng.normal(size=4) for _ in range(300)]
+    quats += [np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.5, 0.5, 0.5, -0.5])]
+    for quat in quats:
+        qpos = np.concatenate([rng.normal(size=3), quat])
+        qvel = rng.normal(size=6)
+        theta, psi, phi = euler_from_quaternion(qpos[3:].tolist())
+        rates = body_rates_to_euler_rates(theta, psi, *qvel[3:].tolist())
+        expected = [*qpos[:3].tolist(), theta, psi, phi, *qvel[:3].tolist(), *rates]
+        for got in (
+            adapter.state_from(qpos.tolist(), qvel.tolist()),
+            adapter.state_from(qpos, qvel),
+        ):
+            assert all(type(v) is float for v in got)
+            assert [v.hex() for v in got] == [v.hex() for v in expected]
+
+
 # ------------------------------------------------------------------------- derivative level
 def test_mujoco_qacc_matches_the_rigid_body_model(model, adapter):
     # Newton-Euler with w x I w, thrust along body z, the rotor moments, drag on world
