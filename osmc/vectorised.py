@@ -8,8 +8,9 @@ the array form of a law, a plant or one of their parts, *from the same code*: in
 form every state component ``x[i]`` is a numpy array over the cases, and each operation of
 the law is applied elementwise in the order the float code applies it. ``+ - * /`` on
 float64 arrays round exactly as on Python floats, so an ensemble reproduces the case-by-case
-runs bit for bit wherever numpy's transcendental functions equal libm's (``sin`` and
-``cos`` do on this machine; ``tests/osmc/test_vectorised.py`` checks them).
+runs bit for bit: :data:`ARRAY_FUNCTIONS` holds only the numpy functions that give libm's
+values (``tests/osmc/test_ensemble.py`` checks every entry; ``numpy.tanh`` differs from
+``math.tanh`` in the last bit for a quarter of its arguments here, so it is not one).
 
 What has an array form:
 
@@ -96,12 +97,11 @@ ARRAY_FUNCTIONS: dict[Callable[..., Any], Callable[..., Any]] = {
     math.tan: np.tan,
     math.sqrt: np.sqrt,
     math.exp: np.exp,
-    math.tanh: np.tanh,
     math.atan: np.arctan,
     math.atan2: np.arctan2,
     abs: np.abs,
 }
-"""Float functions and their elementwise array counterparts."""
+"""Float functions and their elementwise array counterparts, equal bit for bit (tested)."""
 
 
 def vectorised(obj: Any) -> Any:

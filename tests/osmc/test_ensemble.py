@@ -20,7 +20,15 @@ from osmc.rollout import RolloutError, Status
 from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
 from osmc.systems.inverted_pendulum import sin_ratio
-from osmc.vectorised import NotVectorisable, array_sat, array_sign, unit_sat, unit_sign, vectorised
+from osmc.vectorised import (
+    ARRAY_FUNCTIONS,
+    NotVectorisable,
+    array_sat,
+    array_sign,
+    unit_sat,
+    unit_sign,
+    vectorised,
+)
 
 FIELDS = ("t", "x", "u", "d", "diagnostics")
 
@@ -32,12 +40,21 @@ def _same(a, b) -> None:
     assert dict(a.metadata) == dict(b.metadata)
 
 
-def test_numpy_sin_cos_equal_libm_bit_for_bit():
-    # The premise of bit-identical ensembles: numpy's elementwise sin and cos give libm's
-    # values (where they do not, an ensemble differs from its solo runs by rounding only).
-    x = np.random.default_rng(0).uniform(-10.0, 10.0, 100_000)
-    for array_fn, float_fn in ((np.sin, math.sin), (np.cos, math.cos)):
-        assert np.array_equal(array_fn(x), np.array([float_fn(v) for v in x.tolist()]))
+@pytest.mark.parametrize("float_fn", list(ARRAY_FUNCTIONS), ids=lambda f: f.__name__)
+def test_every_array_function_equals_its_float_function_bit_for_bit(float_fn):
+    # The premise of bit-identical ensembles: each numpy function an array form may use
+    # gives libm's value (math.tanh is left out: numpy's differs in the last bit)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-10.0, 10.0, 50_000), rng.uniform(-10.0, 10.0, 50_000)
+    if float_fn is math.sqrt:
+        x = np.abs(x)
+    if float_fn is math.atan2:
+        expected = [float_fn(a, b) for a, b in zip(x.tolist(), y.tolist(), strict=True)]
+        assert np.array_equal(ARRAY_FUNCTIONS[float_fn](x, y), expected)
+    else:
+        expected = [float_fn(a) for a in x.tolist()]
+        assert np.array_equal(ARRAY_FUNCTIONS[float_fn](x), expected)
+    assert vectorised(float_fn) is ARRAY_FUNCTIONS[float_fn]
 
 
 def test_array_sat_and_sign_equal_the_float_branches():
