@@ -147,13 +147,30 @@ class CascadeSlidingModeLaw:
         return u, tuple(s), u_eq, u_sw, M
 
 
+def _constants(law: CascadeSlidingModeLaw) -> tuple:
+    """What the unrolled laws bind once: the form's evaluate and xi, the case, c1..c3 (c3 = 0
+    in Case 2) and the gains M_const, M_E, M_xi, lambda, epsilon."""
+    case1 = law.case == 1
+    c3 = law.c[2] if case1 else 0.0
+    return (
+        law.form.evaluate,
+        law.form.xi,
+        law.case,
+        case1,
+        law.c[0],
+        law.c[1],
+        c3,
+        law.M_const,
+        law.M_E,
+        law.M_xi,
+        law.lam,
+        law.epsilon,
+    )
+
+
 def _scalar_law(law: CascadeSlidingModeLaw):
     """``law.fn`` for one control: the law unrolled for n = 1."""
-    evaluate, xi = law.form.evaluate, law.form.xi
-    case, case1 = law.case, law.case == 1
-    c1, c2 = law.c[0], law.c[1]
-    c3 = law.c[2] if case1 else 0.0
-    M_const, M_E, M_xi, lam, eps = law.M_const, law.M_E, law.M_xi, law.lam, law.epsilon
+    evaluate, xi, case, case1, c1, c2, c3, M_const, M_E, M_xi, lam, eps = _constants(law)
     with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
     sqrt = math.sqrt
 
@@ -192,11 +209,7 @@ def _scalar_law(law: CascadeSlidingModeLaw):
 
 def _pair_law(law: CascadeSlidingModeLaw):
     """``law.fn`` for two controls: the law unrolled for n = 2, 2 x 2 solves in closed form."""
-    evaluate, xi = law.form.evaluate, law.form.xi
-    case, case1 = law.case, law.case == 1
-    c1, c2 = law.c[0], law.c[1]
-    c3 = law.c[2] if case1 else 0.0
-    M_const, M_E, M_xi, lam, eps = law.M_const, law.M_E, law.M_xi, law.lam, law.epsilon
+    evaluate, xi, case, case1, c1, c2, c3, M_const, M_E, M_xi, lam, eps = _constants(law)
     with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
     sqrt = math.sqrt
 
