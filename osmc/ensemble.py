@@ -166,7 +166,11 @@ def simulate_ensemble(
     bad = ~(np.abs(X[1 : done + 1]) <= divergence_bound).all(axis=1)  # (done, N)
     first_bad = np.where(bad.any(axis=0), bad.argmax(axis=0) + 1, -1)
     # Case-major copies, so that each rollout's arrays are contiguous slices.
-    X, U, D, G = (np.ascontiguousarray(a.transpose(2, 0, 1)) for a in (X, U, D, G))
+    # One at a time, so that each original is freed before the next copy is made.
+    X = np.ascontiguousarray(X.transpose(2, 0, 1))
+    U = np.ascontiguousarray(U.transpose(2, 0, 1))
+    D = np.ascontiguousarray(D.transpose(2, 0, 1))
+    G = np.ascontiguousarray(G.transpose(2, 0, 1))
     t_arr = np.array(t_rec)
     rollouts = []
     for i in range(N):

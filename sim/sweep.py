@@ -32,7 +32,7 @@ Cases that differ only in their seed and initial state (one scenario, perturbati
 duration on the analytic backend) run together as lockstep ensembles when ``fn`` is an
 :class:`Evaluate` (``fn.many``, see :mod:`osmc.ensemble`): the same metrics, bit for bit,
 at a fraction of the cost (a 10 s pendulum case: 0.17 s alone, about 10 ms in an ensemble
-of a few hundred). Such cases then travel in a few large chunks (two per worker) instead.
+of a few hundred). Such cases then travel in one large chunk per worker instead.
 
 A case that stops early (:class:`~osmc.rollout.RolloutError`: divergence, a MuJoCo
 warning, a left validity domain) gives its status and message and the metrics of the
@@ -89,7 +89,8 @@ EXECUTOR_FORMS = (
 DASK_SCHEME = "dask://"
 _TASKS_PER_WORKER = 4  # chunks per worker: load balance against per-task overhead
 _MAX_CHUNK = 16  # cases: a chunk of 16 pendulum cases is ~5 s, a task's overhead ~1-50 ms
-_ENSEMBLE_TASKS = 2  # tasks per worker for cases that run as ensembles
+_ENSEMBLE_TASKS = 1  # tasks per worker for cases that run as ensembles (homogeneous cases:
+# balance needs no more, and each ensemble's per-period fixed cost is paid once per worker)
 _PREPARED_CACHE_SIZE = 32
 
 
@@ -502,7 +503,7 @@ def run_sweep(
 def _tasks(cases: Sequence[Any], fn: Any, n_workers: int, chunksize: int | None) -> list[list[int]]:
     """The case indices of each task. With ``chunksize``: runs of that many cases. Else
     about four tasks per worker of at most 16 cases; but when ``fn`` runs ensembles
-    (``fn.many``), the cases that can share one go in two large tasks per worker, grouped
+    (``fn.many``), the cases that can share one go in one large task per worker, grouped
     by what they share."""
 
     def runs(indices: list[int], size: int) -> list[list[int]]:

@@ -14,8 +14,11 @@ from sim.runner import Prepared
 
 __all__ = ["ensemble_size", "run", "run_ensemble"]
 
-ENSEMBLE_BYTES = 256 * 2**20
-"""Memory an ensemble records into at most (its arrays of every sample, signal and case)."""
+ENSEMBLE_BYTES = 384 * 2**20
+"""Memory an ensemble records into at most (its arrays of every sample, signal and case).
+The rollouts made from them are copies, so a process peaks at about 2.4 times this (0.94 GB
+for 559 pendulum cases of 10 s): 384 MiB holds a 1000-case 10 s pendulum sweep's half on
+each of 2 workers in one ensemble (a period's fixed cost, ~0.2 ms, then paid once)."""
 
 
 def _metadata(prepared: Prepared, seed: int) -> dict:

@@ -229,12 +229,12 @@ def test_ensembles_give_the_one_at_a_time_metrics_bit_for_bit(monkeypatch):
     assert _key(pooled) == _key(alone)
 
 
-def test_cases_that_can_share_an_ensemble_travel_in_two_tasks_per_worker():
+def test_cases_that_can_share_an_ensemble_travel_in_one_task_per_worker():
     cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(100)]
     cases += [CaseSpec("inverted-pendulum/hjb", "mujoco", seed=s) for s in range(40)]
     tasks = _tasks(cases, Evaluate(_summary), n_workers=2, chunksize=None)
     sizes = [len(t) for t in tasks]
-    assert sizes[:4] == [25, 25, 25, 25]  # the analytic cases: 2 tasks x 2 workers
-    assert sizes[4:] == [5] * 8  # the MuJoCo cases: 4 tasks per worker, as before
+    assert sizes[:2] == [50, 50]  # the analytic cases: one task per worker
+    assert sizes[2:] == [5] * 8  # the MuJoCo cases: 4 tasks per worker, as before
     assert sorted(i for t in tasks for i in t) == list(range(140))
     assert [len(t) for t in _tasks(cases, observables, 2, None)] == [16] * 8 + [12]
