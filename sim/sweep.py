@@ -209,18 +209,14 @@ def _prepared(scenario: str, perturbation: tuple[tuple[str, float], ...]) -> Pre
     return p
 
 
-def _checked_x0(p: Prepared, spec: CaseSpec) -> None:
-    n = len(p.case.x0)
-    if spec.x0 is not None and len(spec.x0) != n:
-        raise ValueError(f"x0 of {spec.scenario} has {n} states, got {len(spec.x0)}")
-
-
 def run_spec(spec: CaseSpec) -> Rollout:
     """The rollout of one case; raises RolloutError (holding the partial rollout) when the
     run stops early."""
     p = _prepared(spec.scenario, spec.perturbation)
-    _checked_x0(p, spec)
     if spec.x0 is not None:
+        n = len(p.case.x0)
+        if len(spec.x0) != n:
+            raise ValueError(f"x0 of {spec.scenario} has {n} states, got {len(spec.x0)}")
         p = dataclasses.replace(p, case=dataclasses.replace(p.case, x0=spec.x0))
     return run(p, spec.backend, seed=spec.seed, duration=spec.duration)
 
@@ -278,9 +274,7 @@ def evaluate_many(
     for (scenario, perturbation, duration), members in groups.items():
         if len(members) < 2:
             continue
-        p = _prepared(scenario, perturbation)
-        for i in members:
-            _checked_x0(p, specs[i])
+        p = _prepared(scenario, perturbation)  # run_ensemble checks each x0's length
         duration = p.case.duration if duration is None else duration
         size = ensemble_size(p, duration)
         for start in range(0, len(members), size):

@@ -238,3 +238,11 @@ def test_cases_that_can_share_an_ensemble_travel_in_one_task_per_worker():
     assert sizes[2:] == [5] * 8  # the MuJoCo cases: 4 tasks per worker, as before
     assert sorted(i for t in tasks for i in t) == list(range(140))
     assert [len(t) for t in _tasks(cases, observables, 2, None)] == [16] * 8 + [12]
+
+
+def test_a_wrong_initial_state_length_is_refused_alone_or_in_an_ensemble():
+    bad = CaseSpec("inverted-pendulum/hjb", "analytic", x0=(1.0, 2.0, 3.0), duration=0.1)
+    good = CaseSpec("inverted-pendulum/hjb", "analytic", duration=0.1)
+    for cases in ([bad], [good, bad]):
+        with pytest.raises(ValueError, match="x0 of inverted-pendulum/hjb has 2 states, got 3"):
+            run_sweep(cases, Evaluate(_summary), executor="serial")
