@@ -70,9 +70,10 @@ def run_ensemble(
 ) -> list[Rollout]:
     """The rollouts of ``run(prepared, seed=s, duration=duration)`` for every seed (and
     initial state, ``None`` for the scenario's), simulated together
-    (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts, bit for bit where numpy's
-    sin and cos equal libm's). A case that stops early has its status and message instead
-    of raising. Raises NotVectorisable when the scenario's law or plant has no array form."""
+    (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts bit for bit, its array
+    forms using only numpy functions that give libm's values). A case that stops early has
+    its status and message instead of raising. Raises NotVectorisable when the scenario's
+    law or plant has no array form."""
     case = prepared.case
     x0s = [None] * len(seeds) if x0s is None else list(x0s)
     if len(x0s) != len(seeds):
