@@ -6,9 +6,10 @@ is :func:`osmc.simulate.simulate` with every state component an array over the c
 law and the plant are the same code in their array forms (:mod:`osmc.vectorised`), the
 steppers are the same functions, and the time grid, the held controls and the
 disturbance samples are the same. Each case's rollout therefore equals the rollout
-``simulate`` gives for that case alone, bit for bit (the array forms use only numpy
-functions that give libm's values: ``tests/osmc/test_ensemble.py``), while a control period
-costs about what one case's period costs, for all N cases.
+``simulate`` gives for that case alone, bit for bit, on any CPU (the array forms use IEEE
+arithmetic and libm's own transcendental functions, never numpy's SIMD ones:
+:mod:`osmc.libm`, ``tests/osmc/test_ensemble.py``), while a control period costs about what
+one case's period costs, for all N cases.
 
 Early stops are per case. The arrays run on (the operations are elementwise, so a case that
 diverges cannot disturb another); afterwards each case's rollout is cut where ``simulate``

@@ -7,10 +7,13 @@ values cost about the same dozen microseconds for all N together. :func:`vectori
 the array form of a law, a plant or one of their parts, *from the same code*: in the array
 form every state component ``x[i]`` is a numpy array over the cases, and each operation of
 the law is applied elementwise in the order the float code applies it. ``+ - * /`` on
-float64 arrays round exactly as on Python floats, so an ensemble reproduces the case-by-case
-runs bit for bit: :data:`ARRAY_FUNCTIONS` holds only the numpy functions that give libm's
-values (``tests/osmc/test_ensemble.py`` checks every entry; ``numpy.tanh`` differs from
-``math.tanh`` in the last bit for a quarter of its arguments here, so it is not one).
+float64 arrays round exactly as on Python floats (IEEE 754 arithmetic, correctly rounded, on
+every CPU), and so do ``numpy.sqrt`` and ``numpy.abs``; the transcendental functions are the
+C library's own over arrays (:mod:`osmc.libm`), never numpy's, whose SIMD kernels differ
+from libm by CPU. So an ensemble reproduces the case-by-case runs bit for bit on any
+machine: :func:`array_functions` maps each float function to its array form
+(``tests/osmc/test_ensemble.py`` checks every entry on the machine that runs it). A float
+function not in that map (``math.tanh``, ``math.log``) has no array form.
 
 What has an array form:
 
@@ -22,7 +25,7 @@ What has an array form:
   copy whose hot-path parts are array forms. A law written in plain arithmetic on ``x[i]``
   (``LinearStateFeedback``) returns itself or a copy; one with branches on values routes
   them through an elementwise function (``SlidingModeControl``'s saturation);
-- numbers, ``None``, the functions of :data:`ARRAY_FUNCTIONS`, and a float function with
+- numbers, ``None``, the functions of :func:`array_functions`, and a float function with
   branches that names its elementwise counterpart with :func:`has_array_form` (the
   counterpart takes every branch with ``numpy.where`` and the same float operations:
   tested bit for bit against the float function).
@@ -32,6 +35,7 @@ Anything else raises :class:`NotVectorisable`, and the caller runs its cases one
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from types import FunctionType, MethodType
@@ -42,8 +46,8 @@ import numpy as np
 from osmc.compiled import SOURCE, function
 
 __all__ = [
-    "ARRAY_FUNCTIONS",
     "NotVectorisable",
+    "array_functions",
     "array_sat",
     "array_sign",
     "has_array_form",
@@ -91,17 +95,15 @@ def unit_sign(v: float) -> float:
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
-ARRAY_FUNCTIONS: dict[Callable[..., Any], Callable[..., Any]] = {
-    math.sin: np.sin,
-    math.cos: np.cos,
-    math.tan: np.tan,
-    math.sqrt: np.sqrt,
-    math.exp: np.exp,
-    math.atan: np.arctan,
-    math.atan2: np.arctan2,
-    abs: np.abs,
-}
-"""Float functions and their elementwise array counterparts, equal bit for bit (tested)."""
+@functools.cache
+def array_functions() -> dict[Callable[..., Any], Callable[..., Any]]:
+    """Float functions and their elementwise array forms, equal bit for bit on every CPU:
+    ``sqrt`` and ``abs`` are exact in IEEE arithmetic (numpy's are), the transcendental ones
+    are libm's own through :mod:`osmc.libm` (imported here, on first use: numba's import
+    costs about half a second)."""
+    from osmc import libm
+
+    return {**libm.FUNCTIONS, math.sqrt: np.sqrt, abs: np.abs}
 
 
 def vectorised(obj: Any) -> Any:
@@ -109,7 +111,7 @@ def vectorised(obj: Any) -> Any:
     if obj is None or isinstance(obj, (bool, int, float, str)):
         return obj
     try:
-        mapped = ARRAY_FUNCTIONS.get(obj)
+        mapped = array_functions().get(obj)
     except TypeError:  # unhashable
         mapped = None
     if mapped is not None:

@@ -83,9 +83,11 @@ class PendulumParameters:
 
 
 def sin_ratio_array(x: np.ndarray) -> np.ndarray:
-    """:func:`sin_ratio` elementwise, with the same branch test and operations."""
+    """:func:`sin_ratio` elementwise, with the same branch test and operations (libm's sin:
+    :mod:`osmc.libm`)."""
+    sin = vectorised(math.sin)
     with np.errstate(invalid="ignore", divide="ignore"):  # x = 0 takes the series
-        return np.where(np.abs(x) < 1e-4, 1.0 - x * x / 6.0, np.sin(x) / x)
+        return np.where(np.abs(x) < 1e-4, 1.0 - x * x / 6.0, sin(x) / x)
 
 
 @has_array_form(sin_ratio_array)
@@ -128,7 +130,7 @@ class InvertedPendulum(ContinuousPlant):
         """The same model over arrays of cases (:mod:`osmc.vectorised`): ``drift`` and
         ``rates`` then take states whose components are arrays."""
         twin = copy.copy(self)
-        object.__setattr__(twin, "_sin", np.sin)
+        object.__setattr__(twin, "_sin", vectorised(math.sin))
         object.__setattr__(twin, "_sin_ratio", vectorised(sin_ratio))
         return twin
 

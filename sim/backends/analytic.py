@@ -70,8 +70,8 @@ def run_ensemble(
 ) -> list[Rollout]:
     """The rollouts of ``run(prepared, seed=s, duration=duration)`` for every seed (and
     initial state, ``None`` for the scenario's), simulated together
-    (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts bit for bit, its array
-    forms using only numpy functions that give libm's values). A case that stops early has
+    (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts bit for bit on any CPU, its
+    array forms using IEEE arithmetic and libm's functions, :mod:`osmc.libm`). A case that stops early has
     its status and message instead of raising. Raises NotVectorisable when the scenario's
     law or plant has no array form."""
     case = prepared.case

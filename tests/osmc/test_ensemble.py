@@ -21,8 +21,8 @@ from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
 from osmc.systems.inverted_pendulum import sin_ratio
 from osmc.vectorised import (
-    ARRAY_FUNCTIONS,
     NotVectorisable,
+    array_functions,
     array_sat,
     array_sign,
     unit_sat,
@@ -40,21 +40,33 @@ def _same(a, b) -> None:
     assert dict(a.metadata) == dict(b.metadata)
 
 
-@pytest.mark.parametrize("float_fn", list(ARRAY_FUNCTIONS), ids=lambda f: f.__name__)
+@pytest.mark.parametrize("float_fn", list(array_functions()), ids=lambda f: f.__name__)
 def test_every_array_function_equals_its_float_function_bit_for_bit(float_fn):
-    # The premise of bit-identical ensembles: each numpy function an array form may use
-    # gives libm's value (math.tanh is left out: numpy's differs in the last bit)
+    # The premise of bit-identical ensembles, checked on the machine that runs the suite:
+    # each array form gives exactly the float function's value (osmc.libm: libm's own).
+    # Arguments over [-10, 10] (where the laws' angles live) and log-uniform magnitudes
+    # from 1e-300 to 1e300 of both signs (argument reduction, overflow, underflow).
     rng = np.random.default_rng(0)
-    x, y = rng.uniform(-10.0, 10.0, 50_000), rng.uniform(-10.0, 10.0, 50_000)
+    wide = np.sign(rng.uniform(-1.0, 1.0, 20_000)) * 10.0 ** rng.uniform(-300.0, 300.0, 20_000)
+    x = np.concatenate([rng.uniform(-10.0, 10.0, 50_000), wide])
+    y = np.concatenate([rng.uniform(-10.0, 10.0, 50_000), wide[::-1]])
     if float_fn is math.sqrt:
         x = np.abs(x)
-    if float_fn is math.atan2:
-        expected = [float_fn(a, b) for a, b in zip(x.tolist(), y.tolist(), strict=True)]
-        assert np.array_equal(ARRAY_FUNCTIONS[float_fn](x, y), expected)
-    else:
-        expected = [float_fn(a) for a in x.tolist()]
-        assert np.array_equal(ARRAY_FUNCTIONS[float_fn](x), expected)
-    assert vectorised(float_fn) is ARRAY_FUNCTIONS[float_fn]
+    array_fn = array_functions()[float_fn]
+    with np.errstate(over="ignore"):  # exp of a large argument is inf in both forms
+        if float_fn is math.atan2:
+            expected = [float_fn(a, b) for a, b in zip(x.tolist(), y.tolist(), strict=True)]
+            got = array_fn(x, y)
+        else:
+            expected = []
+            for a in x.tolist():
+                try:
+                    expected.append(float_fn(a))
+                except OverflowError:  # math.exp raises where the C function returns inf
+                    expected.append(math.inf)
+            got = array_fn(x)
+    assert np.array_equal(got, expected)
+    assert vectorised(float_fn) is array_fn
 
 
 def test_array_sat_and_sign_equal_the_float_branches():
@@ -107,6 +119,55 @@ def test_pendulum_hjb_ensemble_equals_each_solo_run_bit_for_bit():
         _same(r, solo)
     # different seeds really are different cases
     assert not np.array_equal(ens[0].x, ens[3].x)
+
+
+_NUMPY_TRANSCENDENTALS = ("sin", "cos", "tan", "exp", "arctan", "arctan2", "tanh", "log")
+
+
+@pytest.mark.parametrize("approach", ["hjb", "clf", "sdre"])
+def test_pendulum_ensembles_do_not_depend_on_numpys_transcendental_functions(
+    approach, monkeypatch
+):
+    # numpy's SIMD kernels differ from libm by CPU. Stand in for another CPU: every numpy
+    # transcendental function returns one ulp above its value. The ensembles must not
+    # notice (they call libm through osmc.libm), so each case still equals its solo run.
+    plant, make = _pendulum(approach)
+    x0s, seeds = [ch3.X0, (0.3, -1.0)], [0, 1]
+    solos = [
+        simulate(
+            plant,
+            make(),
+            x0,
+            duration=0.3,
+            control_dt=ch3.CONTROL_DT,
+            disturbance=ch3.disturbance(seed, plant),
+            method="rk4",
+        )
+        for x0, seed in zip(x0s, seeds, strict=True)
+    ]
+    # numba reads numpy's ufuncs when it loads a kernel: load them before the stand-in.
+    x = np.zeros(2)
+    for float_fn, array_fn in array_functions().items():
+        array_fn(x, x) if float_fn is math.atan2 else array_fn(x)
+    for name in _NUMPY_TRANSCENDENTALS:
+        true_fn = getattr(np, name)
+
+        def off_by_one_ulp(*args, _fn=true_fn, **kwargs):
+            return np.nextafter(_fn(*args, **kwargs), np.inf)
+
+        monkeypatch.setattr(np, name, off_by_one_ulp)
+    assert np.sin(0.5) != math.sin(0.5)  # the stand-in is in place
+    ens = simulate_ensemble(
+        plant,
+        make(),
+        x0s,
+        duration=0.3,
+        control_dt=ch3.CONTROL_DT,
+        disturbances=[ch3.disturbance(s, plant) for s in seeds],
+        method="rk4",
+    )
+    for r, solo in zip(ens, solos, strict=True):
+        _same(r, solo)
 
 
 @pytest.mark.parametrize("name", ["optimal", "smc", "osmc"])
