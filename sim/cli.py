@@ -22,7 +22,39 @@ from typing import IO, Any
 
 __all__ = ["Progress", "build_parser", "main"]
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+
+def _version_line() -> str:
+    """``osmc 0.1.0 (git <commit>) mujoco 4.0.1``: what a bug report needs to name the code.
+
+    The commit is read only when ``sim`` is imported from a checkout: an installed wheel
+    has none, and asking git from inside site-packages would name whatever repository the
+    virtualenv happens to sit in."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    import mujoco
+
+    from sim.log import git_commit
+    from sim.models import checkout_root
+
+    try:
+        osmc = version("osmc")
+    except PackageNotFoundError:  # a checkout on sys.path that was never installed
+        osmc = "unknown"
+    commit = git_commit() if checkout_root() is not None else None
+    return f"osmc {osmc} (git {commit or 'unknown'}) mujoco {mujoco.__version__}"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: unlike argparse's own version action, whose text is fixed when the
+    parser is built (before every command), this imports mujoco and runs git only when
+    asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(_version_line())
+        parser.exit()
 
 
 class Progress:
@@ -201,13 +233,61 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{time.perf_counter() - start:6.1f} s] {step}", file=sys.stderr, flush=True)
 
-    summary = reproduce(
-        Path(args.out), quick=args.quick, executor=executor, steps=args.steps, progress=say
+    if args.full and not args.verify:
+        print(
+            "osmc-sim reproduce: --full goes with --verify (a plain run is full unless --quick)",
+            file=sys.stderr,
+        )
+        return 2
+    if not args.verify:
+        out = Path(args.out or "results")
+        summary = reproduce(
+            out, quick=args.quick, executor=executor, steps=args.steps, progress=say
+        )
+        if not args.quiet:
+            for step, seconds in summary["timings"].items():
+                print(f"{step:12s} {seconds:7.1f} s")
+            print(f"wrote {out / 'summary.json'} and {out / 'README.md'}")
+        return 0
+    return _verify(args, executor, say)
+
+
+def _verify(args: argparse.Namespace, executor: str | None, say) -> int:
+    """``reproduce --verify``: recompute (quick unless --full) and compare with the
+    committed summary (sim.verify); exit 1 with a table when anything is out of tolerance."""
+    import json
+    import tempfile
+
+    from sim.reproduce import reproduce
+    from sim.verify import format_findings, verify
+
+    against = Path(args.against)
+    try:
+        committed = json.loads(against.read_text())
+        if not isinstance(committed, dict) or committed.get("quick") is not False:
+            raise ValueError('not a full run\'s summary.json (expected "quick": false)')
+    except (OSError, ValueError) as exc:
+        print(f"osmc-sim reproduce: --against {against}: {exc}", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory(prefix="osmc-verify-") as scratch:
+        out = Path(args.out) if args.out else Path(scratch)
+        summary = reproduce(
+            out, quick=not args.full, executor=executor, steps=args.steps, progress=say
+        )
+        findings = verify(summary, committed)
+    mode = "full" if args.full else "quick"
+    steps = ", ".join(
+        s for s in summary if s in committed and s not in ("quick", "versions", "timings")
     )
+    if findings:
+        print(format_findings(findings))
+        print(f"reproduce --verify ({mode}: {steps}) against {against}: FAILED")
+        return 1
     if not args.quiet:
-        for step, seconds in summary["timings"].items():
-            print(f"{step:12s} {seconds:7.1f} s")
-        print(f"wrote {Path(args.out) / 'summary.json'} and {Path(args.out) / 'README.md'}")
+        print(
+            f"reproduce --verify ({mode}: {steps}) against {against}: every quantity "
+            "within its tolerance (sim/verify.py states each)"
+        )
     return 0
 
 
@@ -518,6 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n  python -m sim published            # recompute every printed "
         "number\n  python -m sim published --only ch2_double_integrator",
     )
+    parser.add_argument(
+        "--version", action=_VersionAction, help="print the osmc, git and mujoco versions"
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser(
         "published",
@@ -525,7 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="example:\n  python -m sim published --out results",
     )
-    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument("--out", default="results", help="output folder (default: ./results)")
     p.add_argument("--only", nargs="+", metavar="MODULE", help="only these osmc.published modules")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_published)
@@ -659,10 +742,27 @@ def build_parser() -> argparse.ArgumentParser:
         "  python -m sim reproduce                 # everything (~15 min on 2 cores)\n"
         "  python -m sim reproduce --quick         # numbers only, fewer realisations (~2 min)\n"
         "  python -m sim reproduce --out /tmp/r --steps published twins\n"
+        "  python -m sim reproduce --verify        # quick run against results/summary.json\n"
+        "  python -m sim reproduce --verify --full # everything against it\n"
         "  python -m sim reproduce --executor dask://scheduler:8786",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument(
+        "--out",
+        help="output folder (default: ./results; with --verify a temporary folder)",
+    )
+    p.add_argument(
+        "--verify",
+        action="store_true",
+        help="recompute (quick unless --full) and compare with --against, a tolerance per "
+        "kind of quantity (sim/verify.py); exit 1 with a table when any is out of it",
+    )
+    p.add_argument("--full", action="store_true", help="with --verify: the full run")
+    p.add_argument(
+        "--against",
+        default="results/summary.json",
+        help="with --verify: the committed summary (default: ./results/summary.json)",
+    )
     p.add_argument(
         "--quick",
         action="store_true",
@@ -685,7 +785,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="example:\n  python -m sim robustness --seeds 10 --workers 2",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--out", default=str(REPO_ROOT / "results"), help="output folder")
+    p.add_argument("--out", default="results", help="output folder (default: ./results)")
     p.add_argument("--seeds", type=int, default=10, help="noise realisations per case")
     p.add_argument("--workers", type=int, default=2, help="processes (fork)")
     p.add_argument("--scenarios", nargs="+", help="scenario names (default: all swept)")

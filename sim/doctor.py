@@ -13,7 +13,15 @@
 - ``python``, ``mujoco``, ``dm_control``, ``numpy``, ``scipy``, ``mcap``, ``mediapy``,
   ``imageio-ffmpeg``, ``matplotlib``: installed versions (package metadata, no import),
   checked against the pins of ``pyproject.toml`` where one matters;
-- ``writable results/``, ``writable cwd``: whether a file can be created there.
+- ``writable results/``, ``writable cwd``: whether a file can be created there;
+- ``numpy SIMD``: the SIMD levels numpy dispatches to here (``NPY_DISABLE_CPU_FEATURES``
+  shown when set), ``BLAS``: the BLAS library, its version and the core type its kernels
+  were chosen for (``OPENBLAS_CORETYPE`` shown when set): these decide the last bits of a
+  computed number, so two machines differ there (``sim.verify`` states the tolerances);
+- ``libm arrays``: :mod:`osmc.libm` (the ensembles' sin, cos, tan, exp, atan, atan2) gives
+  ``math``'s values here, checked on 10,000 arguments, and how many of them numpy's own
+  functions get wrong on this CPU (informative: nothing uses them for that);
+- ``models``: the MJCF folder in use and that every model in it compiles.
 
 The ``gl.<backend>`` entries carry ``"optional": True``: one working backend is enough (the
 ``gl`` entry says whether the one chosen here works). ``python -m sim.doctor`` prints the
@@ -34,7 +42,14 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["BACKENDS", "doctor", "format_report", "probe_gl_backend"]
+__all__ = [
+    "BACKENDS",
+    "doctor",
+    "format_report",
+    "probe_gl_backend",
+    "simd_levels",
+    "widest_simd",
+]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("egl", "osmesa", "glfw")
@@ -267,6 +282,118 @@ def _check_writable(label: str, folder: Path) -> dict[str, Any]:
     return _entry(True, value=f"{folder}{note}")
 
 
+def simd_levels() -> dict[str, list[str]]:
+    """numpy's SIMD levels here: ``baseline`` (compiled in), ``found`` and ``not_found``
+    (of the dispatch targets), as ``numpy.show_runtime`` prints them."""
+    from numpy._core import _multiarray_umath as umath
+
+    features = umath.__cpu_features__
+    dispatch = list(umath.__cpu_dispatch__)
+    return {
+        "baseline": list(umath.__cpu_baseline__),
+        "found": [f for f in dispatch if features.get(f)],
+        "not_found": [f for f in dispatch if not features.get(f)],
+    }
+
+
+def widest_simd() -> str | None:
+    """The widest SIMD level numpy dispatches to on this machine (the last found dispatch
+    target, e.g. ``X86_V3`` with AVX2, ``X86_V4`` or ``AVX512_ICL`` with AVX-512), None when
+    it runs its baseline only: what CI switches off with ``NPY_DISABLE_CPU_FEATURES``."""
+    found = simd_levels()["found"]
+    return found[-1] if found else None
+
+
+def _check_numerics() -> dict[str, dict[str, Any]]:
+    import math
+
+    import numpy as np
+
+    out = {}
+    levels = simd_levels()
+    disabled = os.environ.get("NPY_DISABLE_CPU_FEATURES", "")
+    out["numpy SIMD"] = _entry(
+        True,
+        value=f"baseline {' '.join(levels['baseline']) or '-'}; dispatch "
+        f"{' '.join(levels['found']) or 'none'}"
+        + (f"; NPY_DISABLE_CPU_FEATURES={disabled!r}" if disabled else ""),
+    )
+    try:
+        from threadpoolctl import threadpool_info
+
+        blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    except Exception as exc:  # a broken threadpoolctl must not break the doctor
+        blas, why = [], f"{type(exc).__name__}: {exc}"
+    else:
+        why = "threadpoolctl finds no BLAS library loaded by numpy"
+    core = os.environ.get("OPENBLAS_CORETYPE", "")
+    pinned = f"; OPENBLAS_CORETYPE={core!r}" if core else ""
+    if blas:
+        b = blas[0]
+        out["BLAS"] = _entry(
+            True,
+            value=f"{b.get('internal_api')} {b.get('version')}, core "
+            f"{b.get('architecture', '?')}, {b.get('num_threads')} threads{pinned}",
+        )
+    else:
+        out["BLAS"] = _entry(True, value=f"unknown ({why}){pinned}")
+    try:
+        from osmc import libm
+
+        x = np.random.default_rng(0).uniform(-10.0, 10.0, 10_000)
+        bad = {}
+        numpy_bad = {}
+        for fn, array_fn in libm.FUNCTIONS.items():
+            args = (x, x[::-1]) if fn is math.atan2 else (x,)
+            expected = np.array([fn(*a) for a in zip(*(v.tolist() for v in args), strict=True)])
+            bad[fn.__name__] = int(np.sum(array_fn(*args) != expected))
+            np_fn = getattr(
+                np, {"atan": "arctan", "atan2": "arctan2"}.get(fn.__name__, fn.__name__)
+            )
+            numpy_bad[fn.__name__] = int(np.sum(np_fn(*args) != expected))
+    except Exception as exc:
+        out["libm arrays"] = _entry(
+            False,
+            problem=f"osmc.libm does not run: {type(exc).__name__}: {exc}",
+            hint="reinstall: .venv/bin/pip install -e '.[dev]' (numba is a dependency)",
+        )
+    else:
+        wrong = {k: v for k, v in bad.items() if v}
+        differ = ", ".join(f"{k} {v}" for k, v in numpy_bad.items() if v) or "none"
+        out["libm arrays"] = _entry(
+            not wrong,
+            value=f"{libm.BACKEND}: equal to math on 10,000 arguments; numpy's own differ "
+            f"from libm here: {differ}",
+            problem=f"osmc.libm differs from math: {wrong}" if wrong else "",
+            hint="ensembles would not equal solo runs; run sweeps with executor='serial' "
+            "case by case and report this machine"
+            if wrong
+            else "",
+        )
+    return out
+
+
+def _check_models() -> dict[str, Any]:
+    try:
+        from sim.models import load_model, model_stems, models_dir
+
+        folder = models_dir()
+        stems = model_stems()
+        for stem in stems:
+            load_model(stem)
+            load_model(stem, scene=True)
+    except Exception as exc:
+        return _entry(
+            False,
+            problem=f"{type(exc).__name__}: {exc}",
+            hint="reinstall the package (the models ship inside it), or point "
+            "OSMC_MODELS_DIR at a models/ folder",
+        )
+    if not stems:
+        return _entry(False, value=str(folder), problem="no <stem>/<stem>.xml in the folder")
+    return _entry(True, value=f"{folder}: {', '.join(stems)} (each compiles, with its scene)")
+
+
 def doctor() -> dict[str, dict[str, Any]]:
     """Probe the environment (see the module docstring); never raises for a broken one."""
     report: dict[str, dict[str, Any]] = {}
@@ -276,8 +403,11 @@ def doctor() -> dict[str, dict[str, Any]]:
         import_future = pool.submit(_run_probe, _IMPORT_PROBE, env, str(REPO_ROOT))
         report.update(_check_packages())
         report["ffmpeg"] = _check_ffmpeg()
-        report["writable results/"] = _check_writable("results", REPO_ROOT / "results")
+        # ./results: where the commands write by default (relative to cwd, as --out is).
+        report["writable results/"] = _check_writable("results", Path.cwd() / "results")
         report["writable cwd"] = _check_writable("cwd", Path.cwd())
+        report.update(_check_numerics())
+        report["models"] = _check_models()
         gl = {b: f.result() for b, f in gl_futures.items()}
         imported, why = import_future.result()
     for b in BACKENDS:

@@ -138,7 +138,6 @@ MARK = "\x00" + "\x01" * (_HEADER_SIZE - 1)  # room for a record header, see _Mc
 _ZSTD_LEVEL = 2  # measured on these logs: 30 % faster than the default 3, and smaller
 _SLICE = 4096  # messages packed between chunk-size checks
 _STATUSES = tuple(s.value for s in Status)
-_REPO = Path(__file__).resolve().parent.parent
 
 
 class LogError(Exception):
@@ -729,11 +728,19 @@ def scene_files(scene: str | Path) -> dict[str, bytes]:
 
 @functools.cache
 def git_commit() -> str | None:
-    """The checkout's HEAD commit, or None outside a git checkout (cached per process)."""
+    """The checkout's HEAD commit, or None outside a git checkout (cached per process).
+
+    Asked only where ``sim`` is imported from a checkout (:func:`sim.models.checkout_root`):
+    from an installed wheel, git would name whatever repository the virtualenv sits in."""
+    from sim.models import checkout_root
+
+    root = checkout_root()
+    if root is None:
+        return None
     try:
         proc = subprocess.run(
             ["git", "rev-parse", "HEAD"],
-            cwd=_REPO,
+            cwd=root,
             capture_output=True,
             text=True,
             timeout=10,

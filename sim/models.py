@@ -1,9 +1,13 @@
 """Loading the MJCF twins in ``models/<stem>/`` by stem, with errors that name the file.
 
-The folder is the repository's ``models/`` (:data:`MODELS_DIR`) unless the environment
-variable ``OSMC_MODELS_DIR`` (:data:`MODELS_DIR_ENV`) names another one; it is read at
-every call, so a test or a user can point it elsewhere (an empty folder proves that a
-replay reads no model from disk: every load then fails, naming the folder).
+The models live in the repository's top-level ``models/``; a wheel carries a copy of that
+folder as the package data ``sim/mjcf/`` (pyproject maps ``sim.mjcf`` onto ``models``), so
+an install outside the checkout finds them too. :data:`MODELS_DIR` is the default folder
+actually used: the checkout's ``models/`` when this module sits in a checkout (an editable
+install, the tests), else the packaged copy. The environment variable ``OSMC_MODELS_DIR``
+(:data:`MODELS_DIR_ENV`) names another folder instead; it is read at every call, so a test
+or a user can point it elsewhere (an empty folder proves that a replay reads no model from
+disk: every load then fails, naming the folder).
 """
 
 from __future__ import annotations
@@ -13,17 +17,53 @@ from pathlib import Path
 
 import mujoco
 
-__all__ = ["MODELS_DIR", "MODELS_DIR_ENV", "load_model", "model_path", "model_stems", "models_dir"]
+__all__ = [
+    "MODELS_DIR",
+    "MODELS_DIR_ENV",
+    "PACKAGED_MODELS_DIR",
+    "checkout_root",
+    "load_model",
+    "model_path",
+    "model_stems",
+    "models_dir",
+]
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+_PACKAGE = Path(__file__).resolve().parent
+PACKAGED_MODELS_DIR = _PACKAGE / "mjcf"
+"""Where a wheel puts the models (``sim/mjcf/<stem>/<stem>.xml``)."""
+
+
+def checkout_root() -> Path | None:
+    """The repository root when ``sim`` is imported from a checkout (it holds
+    ``pyproject.toml`` and ``models/`` next to ``sim/``), else None (an installed wheel:
+    the folder above ``sim/`` is ``site-packages``, whose ``models`` would be nobody's)."""
+    root = _PACKAGE.parent
+    if (root / "pyproject.toml").is_file() and (root / "models").is_dir():
+        return root
+    return None
+
+
+def _default_models_dir() -> Path:
+    # A checkout's own models/ wins, so edits to them apply without reinstalling.
+    root = checkout_root()
+    return root / "models" if root is not None else PACKAGED_MODELS_DIR
+
+
+MODELS_DIR = _default_models_dir()
 MODELS_DIR_ENV = "OSMC_MODELS_DIR"
 
 
 def models_dir() -> Path:
     """The folder models are loaded from: ``$OSMC_MODELS_DIR`` when set (and not empty),
-    else :data:`MODELS_DIR`. Raises KeyError when the folder named does not exist."""
+    else :data:`MODELS_DIR`. Raises KeyError when the folder named does not exist, naming
+    it (an install without its package data would otherwise fail deep inside a load)."""
     override = os.environ.get(MODELS_DIR_ENV, "").strip()
     if not override:
+        if not MODELS_DIR.is_dir():
+            raise KeyError(
+                f"the models folder {MODELS_DIR} does not exist (expected <stem>/<stem>.xml "
+                f"in it); reinstall osmc or set {MODELS_DIR_ENV} to a folder of models"
+            )
         return MODELS_DIR
     folder = Path(override).expanduser()
     if not folder.is_dir():

@@ -21,7 +21,9 @@ then ``summary.json`` (every number the report shows) and ``README.md``.
 numbers, the twin comparisons at the scenarios' full durations) and shrinks what is
 expensive and statistical: fewer realisations (a prefix of the same seeds, so each quick
 realisation equals the full run's), coarser robustness grids, shorter study horizons and
-clips. ``tests/sim/test_reproduce.py`` checks a quick run against the committed summary.
+clips. ``--verify`` (:mod:`sim.verify`) checks a fresh run, quick or full, against the
+committed summary with a tolerance per kind of quantity; ``tests/sim/test_reproduce.py``
+runs it.
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ from sim.study import json_ready
 
 __all__ = ["RESULTS", "STEPS", "reproduce"]
 
+# The committed results of a checkout (what ``--verify`` compares against from the
+# repository root); outputs go to the folder given, by default ``results`` in the cwd.
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 STEPS = (
     "published",
@@ -293,19 +297,18 @@ def _versions() -> dict[str, str]:
 
 
 def reproduce(
-    out: str | Path = RESULTS,
+    out: str | Path = "results",
     *,
     quick: bool = False,
     executor: Any = None,
     steps: Iterable[str] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Regenerate ``out`` (default ``results/``); returns the summary (also written as
-    ``summary.json``). ``steps`` runs a subset of :data:`STEPS`, which updates those steps in
-    an existing ``summary.json`` of the same mode (and the README, once every step is
-    there). ``executor`` goes to the sweeps
-    (:func:`sim.sweep.run_sweep`: None for a local process pool, ``"serial"``, or
-    ``"dask://host:port"``)."""
+    """Regenerate ``out`` (default ``results/`` in the current folder); returns the summary
+    (also written as ``summary.json``). ``steps`` runs a subset of :data:`STEPS`, which
+    updates those steps in an existing ``summary.json`` of the same mode (and the README,
+    once every step is there). ``executor`` goes to the sweeps (:func:`sim.sweep.run_sweep`:
+    None for a local process pool, ``"serial"``, or ``"dask://host:port"``)."""
     out = Path(out)
     chosen = list(STEPS) if steps is None else list(dict.fromkeys(steps))
     unknown = [s for s in chosen if s not in STEPS]

@@ -71,9 +71,9 @@ def run_ensemble(
     """The rollouts of ``run(prepared, seed=s, duration=duration)`` for every seed (and
     initial state, ``None`` for the scenario's), simulated together
     (:func:`osmc.ensemble.simulate_ensemble`: the same rollouts bit for bit on any CPU, its
-    array forms using IEEE arithmetic and libm's functions, :mod:`osmc.libm`). A case that stops early has
-    its status and message instead of raising. Raises NotVectorisable when the scenario's
-    law or plant has no array form."""
+    array forms using IEEE arithmetic and libm's functions, :mod:`osmc.libm`). A case that
+    stops early has its status and message instead of raising. Raises NotVectorisable when
+    the scenario's law or plant has no array form."""
     case = prepared.case
     x0s = [None] * len(seeds) if x0s is None else list(x0s)
     if len(x0s) != len(seeds):

@@ -30,6 +30,8 @@ from osmc.vectorised import (
     vectorised,
 )
 
+pytestmark = pytest.mark.numerics
+
 FIELDS = ("t", "x", "u", "d", "diagnostics")
 
 
@@ -125,9 +127,7 @@ _NUMPY_TRANSCENDENTALS = ("sin", "cos", "tan", "exp", "arctan", "arctan2", "tanh
 
 
 @pytest.mark.parametrize("approach", ["hjb", "clf", "sdre"])
-def test_pendulum_ensembles_do_not_depend_on_numpys_transcendental_functions(
-    approach, monkeypatch
-):
+def test_pendulum_ensembles_do_not_depend_on_numpys_transcendental_functions(approach, monkeypatch):
     # numpy's SIMD kernels differ from libm by CPU. Stand in for another CPU: every numpy
     # transcendental function returns one ulp above its value. The ensembles must not
     # notice (they call libm through osmc.libm), so each case still equals its solo run.

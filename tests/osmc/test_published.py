@@ -10,6 +10,8 @@ import pytest
 
 from osmc.published import STATUSES, Entry, collect, judge_printed, printed_tolerance
 
+pytestmark = pytest.mark.numerics
+
 COMMITTED = Path(__file__).resolve().parents[2] / "results" / "published.json"
 
 

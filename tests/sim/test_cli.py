@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 CLI = (sys.executable, "-m", "sim")
 
@@ -18,6 +20,8 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_published_writes_json_and_markdown(tmp_path):
     proc = _run("published", "--only", "ch2_double_integrator", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -27,11 +31,14 @@ def test_published_writes_json_and_markdown(tmp_path):
     assert "| `eq2.54.k1` |" in (tmp_path / "published.md").read_text()
 
 
+@pytest.mark.subprocess
 def test_bad_usage_exits_2():
     assert _run("published", "--only", "nope").returncode == 2
     assert _run("no-such-command").returncode == 2
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
 def test_run_both_backends_json_and_exit_codes():
     proc = _run("run", "tora/published", "--duration", "0.5", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -45,6 +52,7 @@ def test_run_both_backends_json_and_exit_codes():
     assert _run("run", "tora/published", "--perturb", "mass=-1").returncode == 2
 
 
+@pytest.mark.subprocess
 def test_run_that_leaves_the_domain_exits_1():
     proc = _run(
         "run", "quadrotor/nonnegative-thrust", "--duration", "7", "--backend", "analytic", "--json"
@@ -54,6 +62,9 @@ def test_run_that_leaves_the_domain_exits_1():
     assert info["status"] == "left-domain" and 6.0 < info["t_end"] < 7.0
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
+@pytest.mark.video
 def test_run_log_video_then_replay_from_the_log_alone(tmp_path):
     log, video = tmp_path / "run.mcap", tmp_path / "run.mp4"
     proc = _run(
@@ -228,6 +239,7 @@ def test_progress_draws_only_on_a_terminal_and_at_most_every_interval():
     assert Progress(stream=_Tty(), enabled=False).enabled is False  # --quiet
 
 
+@pytest.mark.subprocess
 def test_the_cli_draws_progress_on_a_terminal_stderr_and_not_with_quiet():
     import os
     import pty
@@ -259,6 +271,9 @@ def test_the_cli_draws_progress_on_a_terminal_stderr_and_not_with_quiet():
     assert outs[1] == ""
 
 
+@pytest.mark.slow
+@pytest.mark.subprocess
+@pytest.mark.video
 def test_compare_two_logs_and_render(tmp_path):
     import json
     import math

@@ -17,6 +17,8 @@ from sim.replay import model_from_log, open_log
 from sim.scenarios import all_scenarios
 from tests.sim.test_log import published, schema_errors
 
+pytestmark = [pytest.mark.slow, pytest.mark.subprocess, pytest.mark.video]
+
 ROOT = Path(__file__).resolve().parents[2]
 FPS = 10  # frames per simulated second (kept low: software rendering)
 REPLAY = (sys.executable, "-m", "sim", "replay", "run.mcap", "--summary", "--check")

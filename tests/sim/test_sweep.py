@@ -24,6 +24,8 @@ from sim.sweep import (
     run_sweep,
 )
 
+pytestmark = pytest.mark.numerics
+
 # Short, cheap, and varied: both backends, a seeded noise, a perturbation, an initial-state
 # override and a failure (the fixed-pitch quadrotor is lost at about 6.5 s: left-domain).
 TORA_X0 = (0.5, 0.0, 1.0, 0.0)

@@ -34,6 +34,8 @@ from sim.models import load_model
 from sim.runner import prepare, run
 from sim.video import FrameRenderer, VideoError, gl_backend_in_use, render_rollout, render_video
 
+pytestmark = pytest.mark.video
+
 out, tmp = {}, Path(sys.argv[1])
 out["backend"] = gl_backend_in_use()
 
