@@ -40,6 +40,7 @@ from collections.abc import Sequence
 
 from osmc.controllers.base import Controller
 from osmc.design.cascade import CascadeForm, CascadeSMCDesign, CascadeTransformation
+from osmc.design.checks import EPS
 from osmc.signals import boundary_layer, sign
 
 __all__ = [
@@ -50,10 +51,25 @@ __all__ = [
 ]
 
 
+# Singular to working precision, not exactly singular (the matrix J b is computed, so an
+# exactly singular one comes out with a determinant or a pivot of rounding size):
+# - 2 x 2: |a d - b c| <= DET_RTOL (|a d| + |b c|). fl(fl(a d) - fl(b c)) is off by at most
+#   2u (|a d| + |b c|) (u = eps / 2), and entries that are two-term sums (J b, each off by
+#   gamma_2 ~ 2u relatively) move a d and b c by 4u more: 6u = 3 eps, rounded up to
+#   DET_RTOL = 4 eps.
+# - n x n (n >= 3): a pivot |m_kk| <= n eps max |a_ij|: partial pivoting is backward stable,
+#   A + dA with |dA| <= gamma_3n rho max |a_ij| (Higham, Theorem 9.5; the growth rho is
+#   modest in practice), so a smaller pivot is rounding.
+# (1 x 1: a single product has no cancellation, fl(x y) = x y (1 + d), so an entry is zero
+# to working precision only when it is exactly zero, and the exact test is the conditioned
+# one.)
+DET_RTOL = 4.0 * EPS
+
+
 def solve_small(A: Sequence[Sequence[float]], y: Sequence[float]) -> tuple[float, ...]:
     """Solve A z = y for a small n x n matrix of Python floats (Gaussian elimination with
     partial pivoting; closed forms for n = 1 and 2). Raises ZeroDivisionError when A is
-    singular."""
+    singular to working precision (``DET_RTOL`` above)."""
     n = len(y)
     if n == 1:
         return (y[0] / A[0][0],)
@@ -61,14 +77,22 @@ def solve_small(A: Sequence[Sequence[float]], y: Sequence[float]) -> tuple[float
         a, b = A[0]
         c, d = A[1]
         det = a * d - b * c
-        if det == 0.0:
-            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
+        bound = DET_RTOL * (abs(a * d) + abs(b * c))
+        if abs(det) <= bound:
+            raise ZeroDivisionError(
+                f"singular 2 x 2 matrix in the cascade law: det = {det!r}, expected "
+                f"|det| > {bound:.3g} (4 eps (|a d| + |b c|))"
+            )
         return ((d * y[0] - b * y[1]) / det, (a * y[1] - c * y[0]) / det)
     M = [[float(v) for v in row] + [float(y[i])] for i, row in enumerate(A)]
+    pivot_tol = n * EPS * max(abs(float(v)) for row in A for v in row)
     for k in range(n):
         p = max(range(k, n), key=lambda i: abs(M[i][k]))
-        if M[p][k] == 0.0:
-            raise ZeroDivisionError("singular matrix in the cascade law")
+        if abs(M[p][k]) <= pivot_tol:
+            raise ZeroDivisionError(
+                f"singular matrix in the cascade law: pivot {M[p][k]!r} at step {k}, expected "
+                f"|pivot| > {pivot_tol:.3g} (n eps max |a_ij|)"
+            )
         M[k], M[p] = M[p], M[k]
         for i in range(k + 1, n):
             f = M[i][k] / M[k][k]
@@ -188,7 +212,7 @@ def _scalar_law(law: CascadeSlidingModeLaw):
             drift = c1 * x2 + c2 * f1 + e4 + J4 * extra  # f2
             Jb = J4 * b
             e_sq = (x1**2 + x2**2) if with_E else 0.0
-        if Jb == 0.0:
+        if Jb == 0.0:  # exact: a single product has no cancellation (DET_RTOL above)
             raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
         M = M_const
         if with_E:
@@ -211,7 +235,7 @@ def _pair_law(law: CascadeSlidingModeLaw):
     """``law.fn`` for two controls: the law unrolled for n = 2, 2 x 2 solves in closed form."""
     evaluate, xi, case, case1, c1, c2, c3, M_const, M_E, M_xi, lam, eps = _constants(law)
     with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
-    sqrt = math.sqrt
+    sqrt, det_rtol = math.sqrt, DET_RTOL
 
     def pair(x: Sequence[float]):
         x1a, x1b, x2a, x2b, _, _, x4a, x4b = x
@@ -258,8 +282,12 @@ def _pair_law(law: CascadeSlidingModeLaw):
             swb = 1.0 if sb > 0.0 else (-1.0 if sb < 0.0 else 0.0)
         # solve_small's 2 x 2 closed form, inlined for both right-hand sides.
         det = a * dd - bb * c
-        if det == 0.0:
-            raise ZeroDivisionError("singular 2 x 2 matrix in the cascade law")
+        bound = det_rtol * (abs(a * dd) + abs(bb * c))  # solve_small's test
+        if abs(det) <= bound:
+            raise ZeroDivisionError(
+                f"singular 2 x 2 matrix in the cascade law: det = {det!r}, expected "
+                f"|det| > {bound:.3g} (4 eps (|a d| + |b c|))"
+            )
         ya, yb = -drift_a, -drift_b
         eq_a, eq_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
         ya, yb = -(M * swa + lam * sa), -(M * swb + lam * sb)

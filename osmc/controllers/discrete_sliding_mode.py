@@ -36,6 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from osmc.controllers.base import Controller
+from osmc.design.checks import check_nonzero_product
 from osmc.signals import sign
 
 __all__ = ["ReachingLawDiscreteSMC", "SwitchedGainDiscreteSMC"]
@@ -67,9 +68,14 @@ def _surface_data(F, G, C, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     n = F.shape[0]
     G_col = np.asarray(_row("G", G, n)).reshape(n, 1)
     C_row = np.asarray(_row("C", C, n)).reshape(1, n)
-    CG = float((C_row @ G_col)[0, 0])
-    if CG == 0.0:
-        raise ValueError(f"C G must be nonzero, got C={C_row.ravel().tolist()}")
+    # Zero to working precision, not exactly zero: |CG| <= n eps ||C|| ||G|| (checks.py).
+    CG = check_nonzero_product(
+        "C G",
+        (C_row @ G_col)[0, 0],
+        C_row,
+        G_col,
+        detail=f" for C={C_row.ravel().tolist()}, G={G_col.ravel().tolist()}",
+    )
     if not 0.0 < r < 1.0:
         raise ValueError(f"r must satisfy 0 < r < 1, got {r!r}")
     return F, G_col, C_row, CG

@@ -87,6 +87,8 @@ class SlidingModeControl(Controller):
         linear_gain: float = 0.0,
         input_name: str = "u",
     ) -> None:
+        # An input (the designs refuse a C B that is zero to working precision,
+        # osmc.design.checks.check_nonzero_product); the exact test guards 1 / CB.
         if CB == 0.0:
             raise ValueError("CB must be nonzero (the surface must see the input), got 0")
         if not M > 0.0:

@@ -70,7 +70,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from osmc.design.checks import check_positive
+from osmc.design.checks import EPS, check_positive, is_hurwitz, numerical_rank
 
 __all__ = [
     "CascadeForm",
@@ -428,12 +428,21 @@ def surface_rows(form: CascadeForm, c: Sequence[float], case: int) -> np.ndarray
 def zero_dynamics_eigenvalues(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
     """Eigenvalues of the dynamics of x' = A x + B u restricted to S x = 0 by the equivalent
     control u = -(S B)^-1 S A x (the linear sliding dynamics). Needs S B invertible."""
-    SB = S @ B
-    if abs(np.linalg.det(SB)) < 1e-12:
-        raise ValueError(f"S B is singular ({SB.tolist()}): s does not have relative degree 1")
+    return np.linalg.eigvals(_zero_dynamics_matrix(A, B, S))
+
+
+def _zero_dynamics_matrix(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """N' (A - B (S B)^-1 S A) N, N an orthonormal basis of the null space of S."""
+    SB = np.atleast_2d(S @ B)
+    rank = numerical_rank(SB)  # numpy's matrix_rank tolerance, S.max() max(shape) eps
+    if rank < SB.shape[0]:
+        raise ValueError(
+            f"S B must be invertible, got S B = {SB.tolist()} of numerical rank {rank} < "
+            f"{SB.shape[0]}: s does not have relative degree 1"
+        )
     A_eq = A - B @ np.linalg.solve(SB, S @ A)
     N = scipy.linalg.null_space(S)
-    return np.linalg.eigvals(N.T @ A_eq @ N)
+    return N.T @ A_eq @ N
 
 
 def _detect_case(form: CascadeForm, points: np.ndarray, tol: float) -> tuple[int, float]:
@@ -467,8 +476,10 @@ def _assumption3(form: CascadeForm, case: int, x3_box: np.ndarray | None, tol: f
     if case == 2:
         _, _, J3, J4 = (_mat(J, n, "J") for J in form.jacobians(zero.tolist()))
         # On f1(0, 0, x3, x4) = 0: x4 = -J4^-1 J3 x3 to first order, and x3' = x4.
-        worst = float(np.max(np.linalg.eigvals(-np.linalg.solve(J4, J3)).real))
-        if not worst < 0.0:
+        A3 = -np.linalg.solve(J4, J3)
+        lam3 = np.linalg.eigvals(A3)
+        worst = float(np.max(lam3.real))
+        if not is_hurwitz(A3, lam3):  # Re lambda < -n eps ||A3||_F (checks.py)
             raise ValueError(
                 "Assumption 3 fails: on f1(0, 0, x3, x4) = 0 the dynamics x3' = x4 = "
                 f"-J4^-1 J3 x3 are not asymptotically stable (max Re eigenvalue {worst!r})"
@@ -483,9 +494,12 @@ def _assumption3(form: CascadeForm, case: int, x3_box: np.ndarray | None, tol: f
     axes = [np.linspace(-w, w, 400 if n == 1 else 41) for w in x3_box]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
     worst = math.inf
+    # The grid's origin (x3 = 0 up to the rounding of linspace, |x3_i| <= 2 eps w_i) is
+    # skipped: there the quotient is 0 / 0.
+    origin = (2.0 * EPS * float(np.linalg.norm(x3_box))) ** 2
     for x3 in grid:
         r2 = float(x3 @ x3)
-        if r2 < 1e-24:
+        if r2 <= origin:
             continue
         x = np.concatenate([np.zeros(2 * n), x3, np.zeros(n)])
         g = np.linalg.solve(J3_0, _vec(form.f1(x.tolist()), n, "f1"))
@@ -594,7 +608,7 @@ def cascade_smc_design(
     # The nominal sliding dynamics (5.10 / 5.16).
     A_n = sliding_matrix(c_arr, n)
     eig = np.linalg.eigvals(A_n)
-    nominal_ok = bool(np.all(eig.real < 0.0))
+    nominal_ok = is_hurwitz(A_n, eig)  # Re lambda < -n eps ||A_n||_F (checks.py)
     if sliding_check == "nominal" and not nominal_ok:
         raise ValueError(
             f"c={c_arr.tolist()} does not make the sliding matrix A_n{case} Hurwitz: "
@@ -610,8 +624,9 @@ def cascade_smc_design(
     actual, actual_ok = None, None
     if form.known_disturbance(zero.tolist()) is not None:
         A, B = linearised_cascade(form)
-        actual = zero_dynamics_eigenvalues(A, B, surface_rows(form, c_arr, case))
-        actual_ok = bool(np.all(actual.real < 0.0))
+        Z = _zero_dynamics_matrix(A, B, surface_rows(form, c_arr, case))
+        actual = np.linalg.eigvals(Z)
+        actual_ok = is_hurwitz(Z, actual)  # Re lambda < -n eps ||Z||_F (checks.py)
     if sliding_check == "actual":
         if actual is None:
             raise ValueError(
@@ -713,6 +728,6 @@ def surface_for_sliding_poles(form: CascadeForm, poles: Sequence[complex]) -> tu
     Amat = np.column_stack([numerator(r) for r in rows] + [-target])
     sol, *_ = np.linalg.lstsq(Amat, -N0, rcond=None)
     resid = float(np.max(np.abs(Amat @ sol + N0)))
-    if np.linalg.matrix_rank(Amat) < 4 or resid > 1e-8 * max(1.0, float(np.max(np.abs(N0)))):
+    if numerical_rank(Amat) < 4 or resid > 1e-8 * max(1.0, float(np.max(np.abs(N0)))):
         raise ValueError(f"no surface c places the sliding poles at {poles.tolist()}")
     return tuple(float(v) for v in sol[:3])

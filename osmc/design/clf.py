@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.design.checks import as_matrix
+from osmc.design.checks import as_matrix, definiteness_tolerance
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 from osmc.vectorised import has_array_form
 
@@ -102,6 +102,9 @@ def sontag_formula(a: float, b: float, q: float) -> float:
     -q b / (sqrt(a^2 + q b^2) - a) is used, which is continuous at b = 0 (3.100's two cases
     meet there when a < 0). Plain floats (the law's hot path).
     """
+    # b == 0 exactly is a division guard, not a decision: for a < 0 (a CLF's a wherever
+    # b = 0, z != 0) the value is continuous through b = 0, |v| <= q |b| / (2 |a|), so a b of
+    # rounding size gives a v of rounding size on either side of the test.
     if b == 0.0:
         return 0.0
     r = math.sqrt(a * a + q * b * b)
@@ -182,14 +185,22 @@ def continuous_lyapunov_residual(A, H, P) -> np.ndarray:
     return P @ A + A.T @ P + H.T @ H
 
 
+# Definiteness of P0 + p E and of its leading block, decided to the accuracy P0 is computed
+# with: lyapunov_family accepts the least-squares P0 at a relative residual of 1e-9, so an
+# eigenvalue below 1e-9 max |lambda| is not resolved (it is rounding, of either sign: H = C
+# gives a singular leading block whose smallest eigenvalue comes out as +-3e-16).
+P_DEFINITE_RTOL = 1e-9
+
+
 def _corner_threshold(M0: np.ndarray, name: str) -> float:
     """The p with M0 + p e_N e_N' > 0 exactly when p > threshold (Schur complement)."""
     top = M0[:-1, :-1]
-    lo = float(np.min(np.linalg.eigvalsh(top)))
-    if not lo > 0.0:
+    lam = np.linalg.eigvalsh(top)
+    lo, tol = float(np.min(lam)), definiteness_tolerance(lam, rtol=P_DEFINITE_RTOL)
+    if not lo > tol:
         raise ValueError(
             f"no corner entry makes {name} positive definite: its leading block has the "
-            f"eigenvalue {lo!r}"
+            f"eigenvalue {lo!r}, expected > {tol:.3g} ({P_DEFINITE_RTOL:g} max |lambda|)"
         )
     r = M0[:-1, -1]
     return float(r @ np.linalg.solve(top, r) - M0[-1, -1])
@@ -212,6 +223,17 @@ def clf_design(A, B, C, H, p_free: float) -> ClfDesign:
     if not math.isfinite(p_free):
         raise ValueError(f"p_free must be finite, got {p_free!r}")
     P0, E = lyapunov_family(A, H)
+    P = P0 + p_free * E
+    # Independence first: a dependent {B'P, H, C} (H = C, say) makes the leading blocks of
+    # P0 and P0 + C'C/2 singular as well, and the rank test on the rows decides it with a
+    # margin (rows equal bit for bit) where the definiteness tests below see rounding.
+    rows = np.vstack([B.T @ P, H, C])
+    sv = np.linalg.svd(rows, compute_uv=False)
+    if sv.shape[0] < 3 or sv[-1] <= 1e-9 * sv[0]:
+        raise ValueError(
+            f"B'P, H and C must be linearly independent (Theorem 3.4); singular values "
+            f"{sv.tolist()}"
+        )
     CC = 0.5 * C.T @ C
     p_min = _corner_threshold(P0, "P")
     p_min_cal = _corner_threshold(P0 + CC, "P + C'C/2")
@@ -220,16 +242,13 @@ def clf_design(A, B, C, H, p_free: float) -> ClfDesign:
             f"p_free must be >= {p_min!r} for P to be positive semidefinite (Theorem 3.4; "
             f"> {p_min!r} for P > 0, eq. 3.96), got {p_free!r}"
         )
-    P = P0 + p_free * E
     P_cal = P + CC
-    if not float(np.min(np.linalg.eigvalsh(P_cal))) > 0.0:
-        raise ValueError(f"P + C'C/2 must be positive definite (Theorem 3.4), p_free={p_free!r}")
-    rows = np.vstack([B.T @ P, H, C])
-    sv = np.linalg.svd(rows, compute_uv=False)
-    if sv.shape[0] < 3 or sv[-1] <= 1e-9 * sv[0]:
+    lam_cal = np.linalg.eigvalsh(P_cal)
+    tol_cal = definiteness_tolerance(lam_cal, rtol=P_DEFINITE_RTOL)
+    if not float(np.min(lam_cal)) > tol_cal:
         raise ValueError(
-            f"B'P, H and C must be linearly independent (Theorem 3.4); singular values "
-            f"{sv.tolist()}"
+            f"P + C'C/2 must be positive definite (Theorem 3.4), p_free={p_free!r}: its "
+            f"smallest eigenvalue is {float(np.min(lam_cal))!r}, expected > {tol_cal:.3g}"
         )
     return ClfDesign(
         A=A,

@@ -35,7 +35,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from osmc.design.checks import as_matrix, check_positive_semidefinite, check_stabilizable
+from osmc.design.checks import (
+    as_matrix,
+    check_positive_semidefinite,
+    check_stabilizable,
+    is_hurwitz,
+)
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 from osmc.design.polynomial import Polynomial, monomials
 
@@ -181,7 +186,7 @@ def hjb_series(A, B, fbar: Polynomial, L: Polynomial, order: int) -> HjbSeriesDe
         raise ValueError(f"the Riccati equation (3.87) has no stabilising solution: {exc}") from exc
     P_bar = 0.5 * (P_bar + P_bar.T)
     A_hat = A_bar - B @ B.T @ P_bar
-    if not np.all(np.linalg.eigvals(A_hat).real < 0.0):
+    if not is_hurwitz(A_hat):  # Re lambda < -n eps ||A_hat||_F (checks.py)
         raise ValueError(
             f"the Riccati solution is not stabilising: eig(A_hat) = {np.linalg.eigvals(A_hat)}"
         )

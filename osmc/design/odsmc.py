@@ -55,9 +55,11 @@ import scipy.linalg
 from osmc.design.checks import (
     as_matrix,
     check_controllable,
+    check_nonzero_product,
     check_positive,
     check_positive_definite,
     check_positive_semidefinite,
+    is_schur,
 )
 from osmc.simulate import zoh_matrices
 from osmc.systems.base import LinearPlant
@@ -148,9 +150,11 @@ def discrete_lyapunov_solution(Psi, *, transposed: bool = False) -> np.ndarray:
 def theorem_4_8_bound(P, G) -> float:
     """sqrt(1 / |G'PG|), the disturbance bound of Theorem 4.8 (eq. 4.90)."""
     G = np.asarray(G, dtype=float).reshape(-1, 1)
-    gpg = float((G.T @ np.asarray(P, dtype=float) @ G)[0, 0])
-    if gpg == 0.0:
-        raise ValueError("G'PG must be nonzero (P > 0 and G != 0)")
+    P = np.asarray(P, dtype=float)
+    # Zero to working precision: |G'PG| <= 2n eps ||G||^2 ||P||_F (checks.py).
+    gpg = check_nonzero_product(
+        "G'PG", (G.T @ P @ G)[0, 0], G.T, P, G, detail=" (expected P > 0 and G != 0)"
+    )
     return float(np.sqrt(1.0 / abs(gpg)))
 
 
@@ -284,9 +288,14 @@ def odsmc_rate_bounded(
     R = check_positive("R", R)
     C = as_matrix("C", np.asarray(C, dtype=float).reshape(1, -1), (1, n))
     Q = check_positive_semidefinite("Q", as_matrix("Q", Q, (n, n)))
-    CG = float((C @ G)[0, 0])
-    if CG == 0.0:
-        raise ValueError(f"C G must be nonzero, got C={C.ravel().tolist()} (C G = 0)")
+    # Zero to working precision, not exactly zero: |CG| <= n eps ||C|| ||G|| (checks.py).
+    CG = check_nonzero_product(
+        "C G",
+        (C @ G)[0, 0],
+        C,
+        G,
+        detail=f" for C={C.ravel().tolist()}, G={G.ravel().tolist()}",
+    )
     if not epsilon > abs(CG) * delta_d:
         raise ValueError(
             f"epsilon must exceed |CG| delta_d = {abs(CG) * delta_d!r} (Theorem 4.1), "
@@ -317,7 +326,9 @@ def odsmc_rate_bounded(
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(G_bar.T @ P @ G_bar + R_bar, G_bar.T @ P @ F_bar + H.T)
     E = np.linalg.eigvals(F_bar - G_bar @ K)
-    if not np.max(np.abs(E)) < 1.0:
+    # Clearly inside the unit circle: phi's mode sits at 1 when Q leaves it unobserved, and
+    # |lambda| < 1 - n eps ||F_bar - G_bar K||_F refuses it whatever its last bits (checks.py).
+    if not is_schur(F_bar - G_bar @ K, E):
         raise ValueError(
             f"the optimal surface does not stabilise (F_bar - G_bar K): eigenvalues {E.tolist()}"
             f" (Q={Q.tolist()} leaves an unstable mode unobserved)"
@@ -436,8 +447,10 @@ def odsmc_state_dependent(F, G, Q, *, r: float, M: float, q: float) -> StateDepe
     C_star = np.hstack([K, [[1.0]]]) @ N
     CG = float((C_star @ G)[0, 0])
     Psi = F - G @ (C_star @ F) / CG
-    rho = float(np.max(np.abs(np.linalg.eigvals(Psi))))
-    if not rho < 1.0:  # Corollary 4.6 guarantees it; a failure means a numerical problem
+    lam_Psi = np.linalg.eigvals(Psi)
+    rho = float(np.max(np.abs(lam_Psi)))
+    # Corollary 4.6 guarantees it; a failure means a numerical problem (checks.is_schur).
+    if not is_schur(Psi, lam_Psi):
         raise ValueError(f"Psi is not stable (spectral radius {rho!r}); Corollary 4.6 fails")
     P = discrete_lyapunov_solution(Psi)  # Psi'P Psi - P = -I
     return StateDependentOdsmc(

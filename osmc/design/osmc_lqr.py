@@ -57,9 +57,11 @@ import scipy.optimize
 
 from osmc.design.checks import (
     as_matrix,
+    check_nonzero_product,
     check_positive,
     check_positive_semidefinite,
     check_stabilizable,
+    is_hurwitz,
 )
 from osmc.design.lqr import riccati_residual
 from osmc.design.sliding_surface import AugmentedSystem, augmented_system
@@ -89,12 +91,14 @@ def _plant(A, B, C) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     C = np.asarray(C, dtype=float).reshape(-1)
     if C.shape != (n,) or not np.all(np.isfinite(C)):
         raise ValueError(f"C must be a finite vector of length {n}, got {C.tolist()}")
-    CB = float(C @ B[:, 0])
-    if CB == 0.0:
-        raise ValueError(
-            f"C B must be nonzero (the surface must see the input), got C={C.tolist()} "
-            f"with B={B[:, 0].tolist()}"
-        )
+    # Zero to working precision, not exactly zero: |CB| <= n eps ||C|| ||B|| (checks.py).
+    CB = check_nonzero_product(
+        "C B",
+        C @ B[:, 0],
+        C,
+        B[:, 0],
+        detail=f" (the surface must see the input) for C={C.tolist()}, B={B[:, 0].tolist()}",
+    )
     return A, B, C, CB
 
 
@@ -216,7 +220,8 @@ def osmc_lqr(
     P = 0.5 * (P + P.T)
     K_bar = np.linalg.solve(aug.R_bar, aug.B_bar.T @ P + aug.N_bar.T)
     E = np.linalg.eigvals(aug.A_bar - aug.B_bar @ K_bar)
-    if not np.all(E.real < 0.0):
+    # Clearly stable: Re lambda < -n eps ||A_cl||_F (checks.is_hurwitz), not Re lambda < 0.
+    if not is_hurwitz(aug.A_bar - aug.B_bar @ K_bar, E):
         raise ValueError(f"the Riccati solution is not stabilizing: closed-loop eigenvalues {E}")
     residual = riccati_residual(aug.A_bar, aug.B_bar, aug.Q_bar, aug.R_bar, P, N=aug.N_bar)
     return OsmcLqrDesign(
@@ -276,7 +281,7 @@ def closed_loop_matrix(A, B, C, *, M: float, epsilon: float, k) -> tuple[np.ndar
 
 def _check_hurwitz(A_cl: np.ndarray) -> None:
     lam = np.linalg.eigvals(A_cl)
-    if not np.all(lam.real < 0.0):
+    if not is_hurwitz(A_cl, lam):  # Re lambda < -n eps ||A_cl||_F (checks.py)
         raise ValueError(f"the closed loop is not asymptotically stable: eigenvalues {lam}")
 
 
@@ -336,7 +341,7 @@ def expected_state_cost(
     n = A.shape[0]
     Q = check_positive_semidefinite("Q", as_matrix("Q", Q, (n, n)))
     A_cl, E = closed_loop_matrix(A, B, C, M=M, epsilon=epsilon, k=k)
-    if not np.all(np.linalg.eigvals(A_cl).real < 0.0):
+    if not is_hurwitz(A_cl):  # Re lambda < -n eps ||A_cl||_F (checks.py)
         return math.inf
     Q_w = np.zeros((n + 1, n + 1))
     Q_w[:n, :n] = Q

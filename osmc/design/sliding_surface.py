@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.design.checks import as_matrix, check_positive
+from osmc.design.checks import as_matrix, check_nonzero_product, check_positive
 
 __all__ = ["AugmentedSystem", "augmented_system"]
 
@@ -63,9 +63,10 @@ def augmented_system(A, B, C, M: float, epsilon: float, Q=None, R: float = 1.0) 
     check_positive("M", M)
     check_positive("epsilon", epsilon)
     check_positive("R", R)
-    CB = float((C @ B)[0, 0])
-    if CB == 0.0:
-        raise ValueError(f"C B must be nonzero, got C={C.tolist()} with B={B.ravel().tolist()}")
+    # Zero to working precision, not exactly zero: |CB| <= n eps ||C|| ||B|| (checks.py).
+    CB = check_nonzero_product(
+        "C B", (C @ B)[0, 0], C, B, detail=f" for C={C.tolist()}, B={B.ravel().tolist()}"
+    )
     Q = np.zeros((n, n)) if Q is None else as_matrix("Q", Q, (n, n))
     g = M / epsilon
     C_hat = np.hstack([C @ A + g * C, [[g]]])

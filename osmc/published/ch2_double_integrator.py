@@ -55,6 +55,7 @@ import numpy as np
 from osmc.controllers.base import Controller
 from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
+from osmc.design.checks import hurwitz_tolerance
 from osmc.design.lqr import LqrDesign, lqr
 from osmc.design.osmc_lqr import (
     OsmcLqrDesign,
@@ -401,6 +402,8 @@ def _table_2_1() -> list[Entry]:
     terms = ("x1", "x2", "phi")
     A_text, _ = closed_loop_matrix(A, B, OSMC_C, M=OSMC_M, epsilon=EPSILON, k=k_text)
     lam_text = float(np.max(np.linalg.eigvals(A_text).real))
+    # Unstable beyond rounding: Re lambda > n eps ||A||_F (checks.hurwitz_tolerance).
+    unstable_text = lam_text > hurwitz_tolerance(A_text)
     for i, p in enumerate(printed_k):
         ok_value = judge_printed(p, k[i])
         ok_magnitude = judge_printed(p.lstrip("-"), abs(k[i]))
@@ -408,12 +411,12 @@ def _table_2_1() -> list[Entry]:
             status, why = "match", "agrees to the printed digits"
         elif ok_magnitude:
             # Evidence: in eq. 2.26's convention the printed triple destabilises the loop.
-            status = "thesis-error" if lam_text > 0.0 else "mismatch"
+            status = "thesis-error" if unstable_text else "mismatch"
             why = (
                 "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
                 "are those of phĩ = -phi (see table2.1.k.negated_phi); read in eq. 2.26's own "
                 f"convention the printed triple gives u = {_linear_form(-row_text, terms)}, "
-                + ("an unstable" if lam_text > 0.0 else "a stable")
+                + ("an unstable" if unstable_text else "a stable")
                 + f" loop (largest eigenvalue real part {lam_text:+.4g})"
             )
         else:

@@ -42,6 +42,7 @@ from osmc.controllers.nonlinear_surface import (
     nonlinear_sliding_mode,
 )
 from osmc.controllers.sliding_mode import SlidingModeControl
+from osmc.design.checks import definiteness_tolerance
 from osmc.design.clf import ClfDesign, osmc_clf
 from osmc.design.hjb_series import HjbSeriesDesign, osmc_hjb_series
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_problem
@@ -417,11 +418,14 @@ def _design_entries() -> list[Entry]:
     # text's own rounded entries (l. 3959) give by the same Schur complement.
     p33_printed = "1.9302"
     p33_test = 0.5 * (float(p33_printed) + clf.p_free_min)
-    lo_at_test = float(np.min(np.linalg.eigvalsh(P + (p33_test - clf.p_free) * _corner(P))))
+    lam_at_test = np.linalg.eigvalsh(P + (p33_test - clf.p_free) * _corner(P))
+    lo_at_test = float(np.min(lam_at_test))
+    # Negative beyond rounding: below -n eps max |lambda| (checks.definiteness_tolerance).
+    indefinite = lo_at_test < -definiteness_tolerance(lam_at_test)
     p11, p12, p13, p22, p23 = (float(v) for v in printed_P[:5])
     r_text = np.array([p13, p23])
     p33_min_text = float(r_text @ np.linalg.solve(np.array([[p11, p12], [p12, p22]]), r_text))
-    wrong = float(p33_printed) < p33_test < clf.p_free_min and lo_at_test < 0.0
+    wrong = float(p33_printed) < p33_test < clf.p_free_min and indefinite
     out.append(
         _scalar(
             "eq3.96.p33_min",
@@ -433,7 +437,7 @@ def _design_entries() -> list[Entry]:
             off_status="thesis-error" if wrong else "mismatch",
             evidence=f"at p33 = {p33_test:.6f} > {p33_printed} P has the eigenvalue "
             f"{lo_at_test:.2e}"
-            + (" < 0" if lo_at_test < 0.0 else "")
+            + (" < 0" if indefinite else "")
             + f"; the rounded entries of l. 3959 give {p33_min_text:.4f}, not "
             f"{p33_printed}",
         )

@@ -700,7 +700,7 @@ def _moment_factor_interval(
     (empty when lo > hi), via w = 1/C > 0."""
     w_lo, w_hi = 0.0, math.inf
     for ai, bi, (lo, hi) in zip(a, b, bounds, strict=True):
-        if bi == 0.0:
+        if bi == 0.0:  # exact: b_i = +-u4 I_yaw / (4 C_m), a product, is 0 only for u4 = 0
             if not lo <= ai <= hi:
                 return math.inf, 0.0
             continue

@@ -49,6 +49,7 @@ from osmc.design.cascade import (
     error_variables,
     surface_for_sliding_poles,
 )
+from osmc.design.checks import is_hurwitz
 from osmc.metrics import final_value
 from osmc.published import Entry, judge_interval, judge_printed
 from osmc.rollout import Rollout, RolloutError
@@ -303,7 +304,7 @@ def _design_entries() -> list[Entry]:
             source="Table 5.2, l. 6196-6200",
         )
     )
-    hurwitz = bool(np.all(pub.eigenvalues.real < 0))
+    hurwitz = is_hurwitz(pub.A_n, pub.eigenvalues)  # Re < -n eps ||A_n||_F (checks.py)
     max_re = float(np.max(pub.eigenvalues.real))
     out.append(
         Entry(

@@ -466,6 +466,25 @@ def test_solve_small_matches_numpy():
         solve_small([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0])
 
 
+def test_solve_small_refuses_matrices_singular_to_working_precision():
+    # 2 x 2: det = 8.9e-16 (one ulp of 4 on d) against the bound 4 eps (|a d| + |b c|) = 7e-15.
+    with pytest.raises(ZeroDivisionError, match="singular 2 x 2 matrix"):
+        solve_small([[1.0, 2.0], [2.0, 4.0 + 2.0**-50]], [1.0, 1.0])
+    z = solve_small([[1.0, 2.0], [2.0, 4.0 + 4e-8]], [1.0, 1.0])  # det 4e-8: clearly regular
+    assert np.array(z) == pytest.approx(
+        np.linalg.solve([[1.0, 2.0], [2.0, 4.0 + 4e-8]], [1.0, 1.0]), rel=1e-6
+    )  # rel 1e-6: cond = 6e8 amplifies the rounding of two different eliminations
+    # 3 x 3: rows in arithmetic progression are singular in exact arithmetic; elimination
+    # leaves a last pivot of 1e-16 (the exact test solved it, to (-2.5, 4, -1.5)), below the
+    # bound n eps max |a_ij| = 6e-15.
+    for A in (
+        [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]],
+        [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6], [0.7, 0.8, 0.9]],
+    ):
+        with pytest.raises(ZeroDivisionError, match="singular matrix in the cascade law: pivot"):
+            solve_small(A, [1.0, 1.0, 1.0])
+
+
 # ------------------------------------------------------------------------- bad input
 class _F1NotZero(Undisturbed1):
     def f1(self, x):

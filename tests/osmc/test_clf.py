@@ -10,6 +10,7 @@ import pytest
 
 from osmc.controllers.nonlinear_surface import SontagSurfaceRate
 from osmc.design.clf import (
+    _corner_threshold,
     clf_design,
     continuous_lyapunov_residual,
     lyapunov_family,
@@ -125,8 +126,11 @@ def test_clf_refuses_bad_input():
         osmc_clf(problem, [1.0, 0.0, 0.0], P33)  # H u0 != 0 with u0 = (1, 0, -1)
     with pytest.raises(ValueError, match="positive semidefinite"):
         osmc_clf(problem, H_3_95, 1.0)
+    # H = C: the rows H and C are equal bit for bit, so the rank test fires on every machine;
+    # it runs before the definiteness tests, to which H = C is a singular leading block of P0
+    # (an eigenvalue that is rounding, +-3e-16).
     with pytest.raises(ValueError, match="linearly independent"):
-        osmc_clf(problem, [1.0, 1.0, 1.0], P33)  # H = C
+        osmc_clf(problem, [1.0, 1.0, 1.0], P33)
     with pytest.raises(ValueError, match="distinct eigenvalues"):
         osmc_clf(_problem(c1=50.0), H_3_95, P33)  # c1 = eta = 50 (l. 3150)
     with pytest.raises(ValueError, match="exactly one eigenvalue at 0"):
@@ -137,3 +141,19 @@ def test_clf_refuses_bad_input():
         nonlinear_osmc_problem(
             InvertedPendulum(), c=[1.0], M=4.0, epsilon=0.1, Q=np.eye(2), xi_bound=5.0
         )
+
+
+@pytest.mark.parametrize("noise", [-3.3e-16, 0.0, 3.7e-16])
+def test_singular_leading_block_is_refused_whatever_the_rounding(noise):
+    # H = C gives P0 = [[.01, .01, .01], [.01, .01, .01], [.01, .01, 0]] (lyapunov_family):
+    # its leading block is singular in exact arithmetic, and its smallest eigenvalue comes
+    # out as rounding of either sign. Shifted by +-3e-16 along the null direction (the
+    # values two machines gave), the block is refused the same way.
+    P0, _ = lyapunov_family(_problem().A, [1.0, 1.0, 1.0])
+    np.testing.assert_allclose(P0, [[0.01] * 3, [0.01] * 3, [0.01, 0.01, 0.0]], atol=1e-15)
+    w = np.array([1.0, -1.0, 0.0]) / math.sqrt(2.0)
+    with pytest.raises(ValueError, match="no corner entry makes P positive definite"):
+        _corner_threshold(P0 + noise * np.outer(w, w), "P")
+    # A clearly definite block (the design's P0, smallest eigenvalue 0.088) passes.
+    P0_design, _ = lyapunov_family(_problem().A, H_3_95)
+    assert _corner_threshold(P0_design, "P") == pytest.approx(P0_design[0, 0], rel=1e-9)

@@ -319,7 +319,7 @@ def test_dynamic_surface_stays_in_boundary_layer_under_bounded_noise():
         DoubleIntegrator(), law, [3.0, 0.0], duration=5.0, control_dt=1e-3, disturbance=noise
     )
     s = r.signal("s")
-    assert s[0] == 0.0
+    assert s[0] == 0.0  # exact: phi(0) is minus the same C x(0) that s adds to it
     assert np.max(np.abs(s)) < 0.1
 
 

@@ -94,8 +94,12 @@ def test_discrete_laws_refuse_nonpositive_period(T):
 
 def test_discrete_laws_refuse_bad_gains_and_x0():
     d = table_4_1_design(1)
-    with pytest.raises(ValueError, match="C G must be nonzero"):
-        ReachingLawDiscreteSMC(F=d.F, G=d.G, C=[1.0, -0.025], r=0.5, epsilon=0.6, T=0.05)
+    g = np.asarray(d.G, dtype=float).ravel()
+    # C orthogonal to the stored G (C G = 0 exactly, up to an ulp of g0 g1 in floats), and the
+    # printed C = [1, -0.025] (1.0e-19 off zero, 1/200 of the bound 2 eps ||C|| ||G||).
+    for C in ([g[1], -g[0]], [1.0, -0.025]):
+        with pytest.raises(ValueError, match="C G must be nonzero"):
+            ReachingLawDiscreteSMC(F=d.F, G=d.G, C=C, r=0.5, epsilon=0.6, T=0.05)
     with pytest.raises(ValueError, match="r must satisfy 0 < r < 1"):
         SwitchedGainDiscreteSMC(F=F_4_87, G=G_4_87, C=[3.7, 1.0], r=-0.5, M=0.1, T=0.1)
     with pytest.raises(ValueError, match="K must have 3 entries"):
@@ -113,7 +117,7 @@ def test_switching_function_obeys_eq_4_16(i):
     d = table_4_1_design(i)
     ro = fig_4_1_to_4_9_rollout(i)
     s, dist = ro.signal("s"), ro.signal("xi")
-    assert s[0] == 0.0  # phi_0 = -C x_0
+    assert s[0] == 0.0  # phi_0 = -C x_0: exact, minus the same Python dot product s adds
     assert s[1] == pytest.approx(d.CG * dist[0], abs=1e-14)
     pred = d.r * s[1:-1] - d.epsilon * d.T * np.sign(s[1:-1]) + d.CG * np.diff(dist)[:-1]
     np.testing.assert_allclose(s[2:], pred, rtol=0, atol=1e-12)

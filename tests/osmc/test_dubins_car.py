@@ -348,6 +348,7 @@ def test_in_chained_coordinates_applies_the_input_change():
     wrapped.reset(x, 0.0)
     u, diag = law(0.0, z)
     v, diag_w = wrapped(0.0, x)
+    # Bits: the wrapper calls the same law and the same transformation (same code path).
     assert v == TRANSFORM.input_from_chained(x, u) and diag_w == diag
     assert wrapped.input_names == ("v1", "v2")
 
@@ -383,6 +384,7 @@ def test_published_failure_does_not_depend_on_period_or_dead_zone(dt, eps):
 
 def test_floors_leave_the_published_run_unchanged(published_run):
     floored = ch5.example_rollout(ch5.published_design(control_dt=ch5.CONTROL_DT))
+    # Bits: floors that never bind leave the same code path (same machine, same run).
     assert np.array_equal(floored.x, published_run.x)
 
 

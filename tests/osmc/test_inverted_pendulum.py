@@ -63,7 +63,7 @@ def test_disturbance_is_band_limited_torque_noise_in_xi_units():
     d = noise.values(200_000)[:, 0] * 0.01
     assert np.max(np.abs(d)) <= 0.05
     assert np.std(d) == pytest.approx(0.0125, rel=0.01)  # std 0.0125 N m before clipping
-    assert ch3.disturbance(0)(3.0, [0, 0]) == noise(3.0, [0, 0])
+    assert ch3.disturbance(0)(3.0, [0, 0]) == noise(3.0, [0, 0])  # bits: same seed, same draws
 
 
 # --------------------------------------------------------- transformed problem
@@ -77,7 +77,9 @@ def test_transformed_problem_is_eqs_3_76_to_3_79():
     assert pr.fbar(z) == pytest.approx(fbar, rel=1e-14)
     assert pr.L(z) == pytest.approx(0.3**2 + 10 * 0.2**2)  # 3.79 (printed "x1 + 10 x2^2")
     fs = pr.fbar_series(3)
-    assert fs.homogeneous(1) == Polynomial.linear([60.0, 41.0, 50.0])  # (3.80)
+    # (3.80); rel 1e-14: sums of products of the plant's parameters (through a BLAS product).
+    expected = dict(Polynomial.linear([60.0, 41.0, 50.0]).terms)
+    assert dict(fs.homogeneous(1).terms) == pytest.approx(expected, rel=1e-14)
 
 
 def test_augmented_dynamics_are_linear_inside_the_layer():
@@ -111,7 +113,7 @@ def test_sliding_mode_law_is_eq_3_75():
         assert u == pytest.approx(expected, rel=1e-12, abs=1e-12)
         assert diag[0] == pytest.approx(s)
     law.reset([1.0, 0.5])
-    assert law.phi == -1.5  # phi(0) = -c1 x1(0) - x2(0) (3.23)
+    assert law.phi == -1.5  # phi(0) = -c1 x1(0) - x2(0) (3.23); exact: -1.0 - 0.5
 
 
 def test_hjb_plant_input_is_the_series_optimal_feedback():
@@ -162,7 +164,7 @@ def test_boundary_layer_is_invariant_under_the_noise_for_every_approach():
     for approach in ch3.APPROACHES:
         r = ch3.rollout(approach, duration=4.0)
         s = r.signal("s")
-        assert s[0] == 0.0
+        assert s[0] == 0.0  # exact: phi(0) is minus the same C x(0) that s adds to it
         assert np.max(np.abs(s)) < ch3.EPSILON
 
 

@@ -27,6 +27,7 @@ from osmc.systems.lane_change import (
 # ------------------------------------------------------------------------- tire law
 def test_slip_gain_is_the_printed_piecewise_law():
     # eq. 2.87: lambda on [0, 4], 0.125 lambda + 3.5 on (4, 8), 4.5 from 8 (continuous).
+    # Exact: at these points every operation has a dyadic result (no rounding anywhere).
     assert [slip_gain(v) for v in (0.0, 2.0, 4.0, 6.0, 8.0, 20.0)] == [
         0.0,
         2.0,
@@ -40,7 +41,7 @@ def test_slip_gain_is_the_printed_piecewise_law():
 
 def test_load_gain_is_the_printed_law_and_jumps_at_4000_newton():
     # eq. 2.88 as printed: 0.5 w up to 4000 N, 0.05 w + 600 above: 2000 N drops to 800 N.
-    assert load_gain(3000.0) == 1500.0
+    assert load_gain(3000.0) == 1500.0  # exact: 0.5 w
     assert load_gain(4000.0) == 2000.0
     assert load_gain(4000.0 + 1e-9) == pytest.approx(800.0, abs=1e-9)
     assert load_gain(7164.0) == pytest.approx(958.2, abs=1e-12)

@@ -49,7 +49,9 @@ def test_zoh_of_double_integrator_is_the_closed_form(T):
     F, G, Gd = sampled_pair(DoubleIntegrator(), T)
     np.testing.assert_allclose(F, [[1.0, T], [0.0, 1.0]], rtol=0, atol=1e-15)
     np.testing.assert_allclose(G.ravel(), [T**2 / 2, T], rtol=1e-14, atol=0)
-    np.testing.assert_array_equal(G, Gd)  # the disturbance is matched
+    # The disturbance is matched: G and G_d are two equal columns of one expm, which the BLAS
+    # kernels may round differently (rel 1e-14: a few roundings of the Pade products).
+    np.testing.assert_allclose(Gd, G, rtol=1e-14, atol=0)
 
 
 @pytest.mark.parametrize(
@@ -177,8 +179,15 @@ def test_rate_bounded_design_refuses_bad_input(over, match):
 
 def test_rate_bounded_design_refuses_zero_cg_and_uncontrollable_pair():
     F, G, _, kw = _design_kwargs()
+    g = np.asarray(G, dtype=float).ravel()
+    # C orthogonal to the stored G: C G = g1 g0 - g0 g1 = 0 in exact arithmetic, and at most
+    # an ulp of g0 g1 (1e-20) in floats, far below the bound n eps ||C|| ||G|| = 1.1e-18.
     with pytest.raises(ValueError, match="C G must be nonzero"):
-        odsmc_rate_bounded(F, G, [1.0, -0.025], **kw)  # C G = 0.00125 - 0.00125 = 0
+        odsmc_rate_bounded(F, G, [g[1], -g[0]], **kw)
+    # The printed numbers: C G = 0.00125 - 0.025 * 0.05 is 1.0e-19 off zero from the decimal
+    # rounding of 0.025, 0.05 and G, 1/200 of the bound 2 eps ||C|| ||G|| = 2.2e-17.
+    with pytest.raises(ValueError, match="C G must be nonzero"):
+        odsmc_rate_bounded(F, G, [1.0, -0.025], **kw)
     with pytest.raises(ValueError, match="\\(F, G\\) is not controllable"):
         odsmc_rate_bounded(np.eye(2), [1.0, 0.0], [1.0, 1.0], **kw)
 
@@ -245,9 +254,10 @@ def test_discrete_lyapunov_solution_solves_either_equation():
     d = state_dependent_design()
     for transposed in (False, True):
         P = discrete_lyapunov_solution(d.Psi, transposed=transposed)
-        np.testing.assert_array_equal(P, P.T)
+        np.testing.assert_array_equal(P, P.T)  # bits: 0.5 (P + P') is symmetric exactly
         res = discrete_lyapunov_residual(d.Psi, P, transposed=transposed)
         assert np.max(np.abs(res)) < 1e-12 * np.max(np.abs(P))
+    # Bits: the design stores this very call's result (same code path, same machine).
     np.testing.assert_array_equal(discrete_lyapunov_solution(d.Psi), d.P)
     # the transposed solution is MATLAB's dlyap(Psi, I)
     P_t = scipy.linalg.solve_discrete_lyapunov(d.Psi, np.eye(2))
@@ -261,7 +271,8 @@ def test_vertex_spectral_radius_is_the_worst_box_vertex():
             np.max(np.abs(np.linalg.eigvals(d.Psi + d.G @ (q * np.array([v])))))
             for v in itertools.product((-1.0, 1.0), repeat=2)
         ]
-        assert vertex_spectral_radius(d.Psi, d.G, q) == max(radii)
+        # rel 1e-12: the same eigenvalues of the same matrices, by another call to LAPACK.
+        assert vertex_spectral_radius(d.Psi, d.G, q) == pytest.approx(max(radii), rel=1e-12)
     assert vertex_spectral_radius(d.Psi, d.G, 0.0) < 1.0
 
 

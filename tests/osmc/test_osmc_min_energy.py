@@ -124,6 +124,7 @@ def test_taylor_table_equals_the_matrix_exponential_form():
 def test_surface_rate_callable_is_the_design_and_freezes_after_t_f():
     design = _lane_change_design()
     rate = MinEnergySurfaceRate(design)
+    # Bits: the same Horner sum over the same table in Python floats (the same code path).
     assert rate(0.0, [0.0, 0.0], 0.0) == design.surface_rate_taylor(0.0)
     for t in (0.3, 1.7, 2.999):
         assert rate(t, [9.0, -9.0], 4.0) == design.surface_rate_taylor(t)  # open loop

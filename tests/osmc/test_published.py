@@ -3,26 +3,22 @@
 from __future__ import annotations
 
 import json
-import math
+from collections import Counter
 from pathlib import Path
 
 import pytest
 
 from osmc.published import STATUSES, Entry, collect, judge_printed, printed_tolerance
+from sim.verify import format_findings, verify
 
 pytestmark = pytest.mark.numerics
 
 COMMITTED = Path(__file__).resolve().parents[2] / "results" / "published.json"
 
 
-def _close(a, b) -> bool:
-    """Equal structure; numbers equal to 1e-7 relative (the file keeps 10 significant
-    digits, and BLAS/LAPACK builds differ in the last few bits of a Riccati solve)."""
-    if isinstance(a, list) and isinstance(b, list):
-        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, int | float) and isinstance(b, int | float):
-        return math.isclose(a, b, rel_tol=1e-7, abs_tol=1e-9)
-    return a == b
+def _summary(entries: list[dict]) -> dict:
+    counts = dict(Counter(e["status"] for e in entries))
+    return {"quick": False, "published": {"entries": entries, "counts": counts}}
 
 
 @pytest.fixture(scope="module")
@@ -31,12 +27,15 @@ def regenerated():
 
 
 def test_regenerated_table_equals_committed(regenerated):
+    # sim.verify's rules: every status exactly, every number to rounding (rel 1e-9 + abs
+    # 1e-11, derived there: the file keeps 10 significant digits, and BLAS/LAPACK builds
+    # differ in the last few bits of a Riccati solve).
     committed = json.loads(COMMITTED.read_text())["entries"]
     assert [e["key"] for e in regenerated] == [e["key"] for e in committed]
+    findings = verify(_summary(regenerated), _summary(committed))
+    assert findings == [], format_findings(findings)
     for new, old in zip(regenerated, committed, strict=True):
-        assert new["status"] == old["status"], new["key"]
-        assert _close(new["ours"], old["ours"]), (new["key"], new["ours"], old["ours"])
-        assert new["printed"] == old["printed"], new["key"]
+        assert new["printed"] == old["printed"], new["key"]  # typed, not computed
 
 
 def test_every_entry_has_status_reason_and_source(regenerated):

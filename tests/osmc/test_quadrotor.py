@@ -354,6 +354,7 @@ def test_thrust_law_is_eq_5_24_bit_for_bit_and_refuses_a_vanishing_gain():
         x = rng.uniform(-1.0, 1.0, 12).tolist()
         i = float(rng.uniform(-1.0, 1.0))
         pid = 1.0 * (3.0 - x[2]) + 0.1 * i - 1.0 * x[8] + 9.8
+        # Bits: the compiled law is this expression, in this order, with the same math.cos.
         assert law.desired(x, i).hex() == (pid / (math.cos(x[3]) * math.cos(x[4]))).hex()
     x = [0.0] * 12
     flat = RateBoundedPid(
@@ -367,6 +368,7 @@ def test_thrust_law_is_eq_5_24_bit_for_bit_and_refuses_a_vanishing_gain():
     with pytest.raises(ValueError, match="vanished"):
         flat(0.001, x)
     free = RateBoundedPid(law.design, output_index=2, rate_index=8, n_states=12)
+    # Bits: the compiled law is this expression, its terms in this order, in Python floats.
     assert free.desired(x, 0.5) == 1.0 * (3.0 - 0.0) + 0.1 * 0.5 - 1.0 * 0.0 + 9.8
 
 

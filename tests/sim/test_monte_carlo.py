@@ -102,7 +102,8 @@ def test_convergence_error_is_the_worst_scaled_deviation_over_the_last_window():
     conv = mc.Convergence(states=("b", "a"), target=(1.0, 0.0), tolerance=(0.1, 0.05))
     # Over [2, 3] s: |b - 1| / 0.1 = 0.3, |a| / 0.05 = 0.4 (the 5.0 before 1.9 s is out).
     assert conv.error(_rollout(t, x)) == pytest.approx(0.4, rel=1e-12)
-    assert mc.Convergence(("a",), (0.0,), (0.05,), window=1.2).error(_rollout(t, x)) == 100.0
+    conv = mc.Convergence(("a",), (0.0,), (0.05,), window=1.2)
+    assert conv.error(_rollout(t, x)) == pytest.approx(100.0, rel=1e-12)  # 5.0 / 0.05 in floats
 
 
 def test_robustness_map_grid_and_fractions():

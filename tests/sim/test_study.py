@@ -158,7 +158,7 @@ def test_ladder_of_one_system_is_json_ready_with_a_table():
     assert list(rows) == ["reduced", "rigid", "limits", "contact", "mismatch"]
     assert "skipped" in rows["contact"]
     assert rows["rigid"]["vs_reduced"]["max"] < 1e-9
-    assert rows["limits"]["vs_previous"]["max"] == 0.0
+    assert rows["limits"]["vs_previous"]["max"] == 0.0  # bits: limits that never bind, same path
     # Mass and inertia x1.15 leave m g l / J but not beta / J or 1 / J: a visible difference.
     assert rows["mismatch"]["vs_previous"]["max"] > 1e-3
     assert rows["mismatch"]["observables"]["I_3_73"] != rows["limits"]["observables"]["I_3_73"]
