@@ -41,9 +41,12 @@ its last digits; a verdict must not. :func:`verify` compares with these toleranc
     over all of them: within 4 full-run standard deviations (a 2-sample mean has sd
     sigma/sqrt 2: 4 sigma is 5.7 of its own sd, a chance below 1e-7 under normality).
 
-Free text (reasons, tables rendered to markdown, titles) is not compared: it quotes the
-numbers above, formatted. Timings, versions, file sizes and the git commit differ by
-nature and are not compared either.
+Free text written for a reader (reasons, tables rendered to markdown, titles) is not
+compared: it quotes the numbers above, formatted. A status message inside a compared
+structure (``the state left the domain at t=6.467 s: x=[...]``) is: its words exactly, each
+number it quotes by the kind's tolerance plus half a unit of the digit it is printed to.
+Timings, versions, file sizes and the git commit differ by nature and are not compared
+either.
 
 A quick run is checked as a sample of the full one: its published numbers and twin
 comparisons are computed identically; its noise realisations are the full run's first
@@ -54,6 +57,7 @@ its study horizons are shorter (orders within 0.3, ladder statuses equal).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -137,8 +141,37 @@ def _compare(path: str, ours: Any, theirs: Any, kind: str) -> Iterator[Finding]:
             yield Finding(f"{path} (length)", len(ours), len(theirs), "verdict: exact")
         for i, (a, b) in enumerate(zip(ours, theirs, strict=False)):
             yield from _compare(f"{path}[{i}]", a, b, kind)
+    elif isinstance(ours, str) and isinstance(theirs, str) and ours != theirs:
+        if not _same_text(ours, theirs, tol):
+            quotes = _NUMBER.search(ours) or _NUMBER.search(theirs)
+            rule = f"text exact, its numbers {kind}: {tol.describe()}" if quotes else ""
+            yield Finding(path, ours, theirs, rule or "verdict: exact")
     elif ours != theirs:
         yield Finding(path, ours, theirs, "verdict: exact")
+
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+
+
+def _last_digit(token: str) -> float:
+    """Half a unit of the last digit ``token`` prints (``6.467`` -> 5e-4, ``1e-10`` -> 5e-11)."""
+    mantissa, _, exponent = token.lower().partition("e")
+    decimals = len(mantissa.partition(".")[2])
+    return 0.5 * 10.0 ** (int(exponent or 0) - decimals)
+
+
+def _same_text(a: str, b: str, tol: Tolerance) -> bool:
+    """A message that quotes numbers (``diverged at t=6.467 s: x=[...]``): the words equal,
+    each number within ``tol`` plus half a unit of the last digit it is printed to."""
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return False
+    na, nb = _NUMBER.findall(a), _NUMBER.findall(b)
+    return all(
+        Tolerance(tol.kind, tol.rel, tol.abs + max(_last_digit(x), _last_digit(y))).holds(
+            float(x), float(y)
+        )
+        for x, y in zip(na, nb, strict=True)
+    )
 
 
 def _same_names(path: str, ours: Mapping, theirs: Mapping) -> Iterator[Finding]:

@@ -141,3 +141,15 @@ def test_tolerances_are_stated_for_every_kind():
     assert not TOLERANCES["number"].holds(1.0, 1.0 + 2e-9)
     assert TOLERANCES["number"].holds(float("nan"), float("nan"))
     assert not TOLERANCES["number"].holds(float("inf"), 1e308)
+
+
+def test_a_message_compares_its_words_exactly_and_its_numbers_by_tolerance(edited, committed):
+    backend = edited["twins"]["quadrotor/nonnegative-thrust"]["comparison"]["backends"]["mujoco"]
+    message = backend["message"]
+    assert "t=6.467 s" in message and "x=[5.906636579155521," in message
+    backend["message"] = message.replace("x=[5.906636579155521,", "x=[5.906636579155522,")
+    assert verify(edited, committed) == []  # the last digit of a repr: rounding
+    backend["message"] = message.replace("t=6.467 s", "t=6.468 s")  # a sample later
+    assert [f.path.rsplit(".", 1)[-1] for f in verify(edited, committed)] == ["message"]
+    backend["message"] = message.replace("left", "right")
+    assert [f.path.rsplit(".", 1)[-1] for f in verify(edited, committed)] == ["message"]
