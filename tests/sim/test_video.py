@@ -22,6 +22,8 @@ import pytest
 from sim.doctor import doctor, probe_gl_backend
 from sim.video import frame_indices, frame_times
 
+pytestmark = pytest.mark.video
+
 ROOT = Path(__file__).resolve().parents[2]
 FPS, DURATION = 30, 2.0
 
@@ -33,8 +35,6 @@ import numpy as np
 from sim.models import load_model
 from sim.runner import prepare, run
 from sim.video import FrameRenderer, VideoError, gl_backend_in_use, render_rollout, render_video
-
-pytestmark = pytest.mark.video
 
 out, tmp = {}, Path(sys.argv[1])
 out["backend"] = gl_backend_in_use()
