@@ -47,18 +47,23 @@ def _numba_kernels():
 
     @numba.njit(cache=True, nogil=True)
     def unary(code, x, out):
-        for i in range(x.size):
-            v = x[i]
-            if code == 0:
-                out[i] = math.sin(v)
-            elif code == 1:
-                out[i] = math.cos(v)
-            elif code == 2:
-                out[i] = math.tan(v)
-            elif code == 3:
-                out[i] = math.exp(v)
-            else:
-                out[i] = math.atan(v)
+        # One loop per function (a branch per element costs a third more than the call).
+        n = x.size
+        if code == 0:
+            for i in range(n):
+                out[i] = math.sin(x[i])
+        elif code == 1:
+            for i in range(n):
+                out[i] = math.cos(x[i])
+        elif code == 2:
+            for i in range(n):
+                out[i] = math.tan(x[i])
+        elif code == 3:
+            for i in range(n):
+                out[i] = math.exp(x[i])
+        else:
+            for i in range(n):
+                out[i] = math.atan(x[i])
 
     @numba.njit(cache=True, nogil=True)
     def binary(y, x, out):

@@ -68,6 +68,7 @@ def _expected(rollout, signal: str, transform: str) -> tuple[np.ndarray, np.ndar
     return t, y
 
 
+@pytest.mark.slow
 def test_every_figure_renders_a_non_trivial_png(rendered):
     assert len(rendered) == len(FIGURES) >= 40
     for fig_id, (fig, _, path) in rendered.items():
@@ -80,6 +81,7 @@ def test_every_figure_renders_a_non_trivial_png(rendered):
         assert float(np.std(img[..., :3])) > 0.05, fig_id  # not a blank canvas
 
 
+@pytest.mark.slow
 def test_every_plotted_line_is_its_rollouts_signal(rendered):
     n_lines = 0
     for fig_id, (fig, rollouts, _) in rendered.items():
@@ -102,6 +104,7 @@ def test_every_plotted_line_is_its_rollouts_signal(rendered):
     assert n_lines > 150
 
 
+@pytest.mark.slow
 def test_a_mujoco_line_differs_from_the_reduced_one_only_where_the_twin_is_not_exact(rendered):
     fig, rollouts, _ = rendered["fig3.3"]  # the pendulum: an exact twin
     a, m = (ln.get_ydata() for ln in fig.axes[0].lines[:2])
@@ -112,6 +115,7 @@ def test_a_mujoco_line_differs_from_the_reduced_one_only_where_the_twin_is_not_e
     assert abs(x_a[-1] - x_m[-1]) > 1e-4
 
 
+@pytest.mark.slow
 def test_every_axis_label_has_a_unit(rendered):
     for fig_id, (fig, _, _) in rendered.items():
         for ax in fig.axes:
@@ -120,6 +124,7 @@ def test_every_axis_label_has_a_unit(rendered):
         assert UNIT.search(fig.axes[-1].get_xlabel()), fig_id
 
 
+@pytest.mark.slow
 def test_the_time_axis_is_the_runs_span(rendered):
     for fig_id, (fig, _, _) in rendered.items():
         spec = FIGURES[fig_id]

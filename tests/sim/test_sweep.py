@@ -86,6 +86,7 @@ def test_a_given_executor_is_used_and_left_open(serial):
         assert ex.submit(lambda: 1).result() == 1  # still open
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_is_bit_identical(serial):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(
