@@ -81,15 +81,20 @@ class FunctionDisturbance(Disturbance):
         return tuple(float(v) for v in self.fn(t, x))
 
 
+DISTRIBUTIONS = ("gaussian", "uniform")  # of BandLimitedNoise's samples
+
+
 @dataclass
 class BandLimitedNoise(Disturbance):
-    """Band-limited white noise: a zero-order-held sequence of independent Gaussian samples.
+    """Band-limited white noise: a zero-order-held sequence of independent samples.
 
     The model of Simulink's Band-Limited White Noise block, which the dissertation's
     §2.5.3 and §3.6 figures look like: every ``sample_time`` seconds a new sample
     ``std * N(0, 1)``, clipped to [-bound, bound] (the text only says the magnitude stays
     below the bound). Its power spectral density below 1/(2 sample_time) Hz is
     ``std**2 * sample_time`` (the intensity of the white noise it approximates).
+    ``distribution="uniform"`` draws ``std * sqrt(3) * U(-1, 1)`` instead (the same
+    variance, magnitude at most ``sqrt(3) std``), then clips the same way.
 
     Args:
         sample_time: hold time of each sample, s (> 0).
@@ -98,6 +103,7 @@ class BandLimitedNoise(Disturbance):
         seed: the realisation's seed (an int: realisation k of a study uses seed k).
         n_channels: independent channels, each its own stream of the same generator.
         t0: the time of sample index 0, s.
+        distribution: ``gaussian`` (default) or ``uniform``.
     """
 
     sample_time: float
@@ -106,6 +112,7 @@ class BandLimitedNoise(Disturbance):
     seed: int
     n_channels: int = 1
     t0: float = 0.0
+    distribution: str = "gaussian"
     _values: np.ndarray = field(init=False, repr=False)
     _rows: list[tuple[float, ...]] = field(init=False, repr=False)
     _rng: np.random.Generator = field(init=False, repr=False)
@@ -119,6 +126,10 @@ class BandLimitedNoise(Disturbance):
             raise ValueError(f"bound must be > 0, got {self.bound!r}")
         if not isinstance(self.seed, int | np.integer):
             raise ValueError(f"seed must be an int, got {self.seed!r}")
+        if self.distribution not in DISTRIBUTIONS:
+            raise ValueError(
+                f"distribution must be one of {DISTRIBUTIONS}, got {self.distribution!r}"
+            )
         self._rng = np.random.default_rng(int(self.seed))
         self._values = np.empty((0, self.n_channels))
         self._rows = []
@@ -135,8 +146,12 @@ class BandLimitedNoise(Disturbance):
     def values(self, n: int) -> np.ndarray:
         """The first ``n`` held samples, shape (n, n_channels)."""
         if n > self._values.shape[0]:
-            extra = self._rng.standard_normal((n - self._values.shape[0], self.n_channels))
-            extra = np.clip(self.std * extra, -self.bound, self.bound)
+            shape = (n - self._values.shape[0], self.n_channels)
+            if self.distribution == "uniform":
+                extra = (self.std * math.sqrt(3.0)) * self._rng.uniform(-1.0, 1.0, shape)
+            else:
+                extra = self.std * self._rng.standard_normal(shape)
+            extra = np.clip(extra, -self.bound, self.bound)
             self._values = np.concatenate([self._values, extra])
         return self._values[:n]
 

@@ -21,7 +21,8 @@ __all__ = [
 
 
 def sign(s: float) -> float:
-    """Signum: -1.0, 0.0 or 1.0 (``sign(0) == 0``, as in the dissertation's sgn)."""
+    """Signum: -1.0, 0.0 or 1.0 (``sign(0) == 0``, as the dissertation's sgn of eq. 1.3;
+    its eq. 2.5 has sgn(0) = 1, the reading of the ``.reading.sign0_is_1`` rows)."""
     if s > 0.0:
         return 1.0
     if s < 0.0:

@@ -4,6 +4,8 @@ tables, and ``summary.json``) from nothing but the code and the models.
 Steps, in order (each timed; the summary keeps the wall times):
 
 1. ``published``: every number of ``osmc.published`` recomputed (``published.json``/``.md``);
+   ``noise``: the identification of Tables 2.2-2.3's noise (``noise/``,
+   ``osmc.published.ch2_noise``);
    ``quickstart``: the README's quick start, command for command (``quickstart/``);
 2. ``figures``: our version of every data figure of Chapters 2-5 (``figures/``);
 3. ``twins``: every scenario on both backends, overlaid and compared (``twins/``);
@@ -47,6 +49,7 @@ __all__ = ["RESULTS", "STEPS", "reproduce"]
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 STEPS = (
     "published",
+    "noise",
     "quickstart",
     "figures",
     "twins",
@@ -113,6 +116,13 @@ def _published(out: Path) -> dict[str, Any]:
     write_table(entries, out)
     rows = [e.as_dict() for e in entries]
     return {"counts": dict(Counter(e["status"] for e in rows)), "entries": rows}
+
+
+def _noise(out: Path) -> dict[str, Any]:
+    from sim.report.noise import noise_identification
+
+    shutil.rmtree(out / "noise", ignore_errors=True)
+    return noise_identification(out)
 
 
 def _quickstart(out: Path) -> dict[str, Any]:
@@ -323,6 +333,7 @@ def reproduce(
     t_all = time.perf_counter()
     runners: dict[str, Callable[[], Any]] = {
         "published": lambda: _published(out),
+        "noise": lambda: _noise(out),
         "quickstart": lambda: _quickstart(out),
         "figures": lambda: _figures(out, quick, cache),
         "twins": lambda: _twins(out, quick, cache),

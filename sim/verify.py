@@ -9,18 +9,17 @@ its last digits; a verdict must not. :func:`verify` compares with these toleranc
 ``verdict``
     statuses, booleans, names, counts, the set of keys: exactly.
 ``number``
-    every deterministic number (the published numbers, the twin comparisons, the ladder's
-    observables, the noise-driven costs of fixed seeds): ``|a - b| <= 1e-9 max(|a|, |b|) +
-    1e-11``. Derivation: the same code and the same inputs (the noise samples are PCG64
-    bits through numpy's ziggurat, the same on every platform); only last-bit rounding
-    differs, 1e-16 relative per operation, accumulated over at most 50,000 steps and
-    amplified by the conditioning of the solves (Riccati, eigen: condition numbers below
-    1e3 here) to below 1e-11 relative; the published numbers are stored to 10 significant
-    digits (5e-11 relative). 1e-9 leaves a factor 20 over the storage rounding. The
-    absolute floor is for quantities that are round-off themselves (an exact twin's
-    difference, measured <= 4e-12; a residual; the difference of two equal curves,
-    2.2e-13 on one CPU and 2.2e-14 on another): two such values agree when both are below
-    1e-11.
+    every deterministic number (the published numbers, the noise identification, the twin
+    comparisons, the ladder's observables, the noise-driven costs of fixed seeds): ``|a - b|
+    <= 1e-9 max(|a|, |b|) + 1e-11``. Derivation: the same code and the same inputs (the
+    noise samples are PCG64 bits through numpy's ziggurat, the same on every platform); only
+    last-bit rounding differs, 1e-16 relative per operation, accumulated over at most 50,000
+    steps and amplified by the conditioning of the solves (Riccati, eigen: condition numbers
+    below 1e3 here) to below 1e-11 relative; the published numbers are stored to 10
+    significant digits (5e-11 relative). 1e-9 leaves a factor 20 over the storage rounding.
+    The absolute floor is for quantities that are round-off themselves (an exact twin's
+    difference, measured <= 4e-12; a residual; the difference of two equal curves, 2.2e-13
+    on one CPU and 2.2e-14 on another): two such values agree when both are below 1e-11.
 ``map-cell``
     a robustness-map cell's convergence error (the largest |x - target| / tolerance over
     the last second of a 40-50 s MuJoCo run of a switching law): relative 1e-2. The law's
@@ -180,6 +179,11 @@ def _same_names(path: str, ours: Mapping, theirs: Mapping) -> Iterator[Finding]:
         yield Finding(f"{path} (missing)", "absent", missing, "verdict: exact")
     if extra:
         yield Finding(f"{path} (not committed)", extra, "absent", "verdict: exact")
+
+
+def _without_text(step: Mapping) -> dict:
+    """A step's numbers without what it wrote for a reader (markdown) or as a file name."""
+    return {k: v for k, v in step.items() if k not in ("table_markdown", "plot")}
 
 
 def _published(ours: dict, theirs: dict) -> Iterator[Finding]:
@@ -354,6 +358,7 @@ def verify(ours: Mapping[str, Any], committed: Mapping[str, Any]) -> list[Findin
         raise ValueError(f"ours must be a summary (quick true or false), got {ours.get('quick')!r}")
     checks = {
         "published": lambda a, b: _published(a, b),
+        "noise": lambda a, b: _compare("noise", _without_text(a), _without_text(b), "number"),
         "twins": lambda a, b: _twins(a, b),
         "ladder": lambda a, b: _ladder(a, b, quick),
         "timestep": lambda a, b: _orders(a, b, quick),

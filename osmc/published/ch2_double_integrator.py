@@ -20,6 +20,9 @@ Decisions where the text is silent (each tested in tests/osmc/test_double_integr
 
 - control_dt = 1 ms with the exact zero-order-hold method; the OSMC's phi is advanced by
   :class:`~osmc.controllers.sliding_mode.SlidingModeControl` (forward Euler per period).
+  The text's laws are continuous-time: every figure row is also computed with the laws
+  evaluated without a hold (:mod:`osmc.continuous`; the ``.reading.continuous`` rows), and
+  ``sec2.5.3.control_period`` gives the hold's largest trajectory difference and its order.
 - The noise (l. 1965-1970: "band-limited white noise ... maximum magnitude less than 15",
   ten realisations): :class:`~osmc.disturbances.BandLimitedNoise` with sample time
   0.01 s and intensity (two-sided PSD) 0.1, i.e. std sqrt(0.1 / 0.01) = 3.16, clipped at
@@ -33,9 +36,12 @@ Decisions where the text is silent (each tested in tests/osmc/test_double_integr
   0..9) and fills Fig. 2.2's ±15 axis, as the text says; 0.005 s would already exceed 15
   (std 4.5 over 4000 samples). The clipping is then inactive and only guarantees the
   stated bound. The price: the SMC's loop (bandwidth 150 rad/s) sees the held noise's
-  spectral roll-off, so its I2 is 0.111, not the white-noise 0.165; a noise white up to
-  150 rad/s with W = 0.1 would need a sample time of ~2 ms and break |xi| < 15. No
-  choice reproduces both I2 columns and the bound at once.
+  spectral roll-off, so its I2 is 0.111, not the white-noise 0.165. The identification
+  (:mod:`osmc.published.ch2_noise`) finds the held noise that reproduces both printed mean
+  I2s: a hold time of 2.5 ms (1.5-3.5 ms within one standard error) and W = 0.103; an
+  unclipped Gaussian of that variance breaks |xi| < 15, a Gaussian clipped at 15 or a
+  uniform one on [-11.1, 11.1] keeps it. Its Table 2.2/2.3 rows stand beside these
+  (``..._fitted_<distribution>``); the rows here keep the 0.01 s noise above.
 - Tables 2.2-2.3 are computed for the three controllers and the corrected OSMC variant
   (``osmc_on_surface``, :func:`osmc.design.osmc_lqr.on_surface_rate_gains`) on the same
   realisations, each with :func:`osmc.simulate.simulate` (exact ZOH at 1 ms).
@@ -52,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from osmc.continuous import convergence_order, simulate_continuous, trajectory_difference
 from osmc.controllers.base import Controller
 from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
@@ -69,8 +76,16 @@ from osmc.design.osmc_lqr import (
     stationary_cost_rate,
 )
 from osmc.disturbances import BandLimitedNoise
+from osmc.ensemble import simulate_ensemble
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
-from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
+from osmc.published import (
+    Entry,
+    error_class,
+    judge_interval,
+    judge_printed,
+    printed_tolerance,
+    reading_entry,
+)
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
@@ -194,11 +209,41 @@ def _smc_cb() -> float:
     return float(np.asarray(SMC_C) @ B[:, 0])
 
 
+@dataclass(frozen=True)
+class NoiseModel:
+    """A held noise: ``distribution`` (``gaussian``, clipped at ``bound``, or ``uniform``),
+    hold time (s) and sample standard deviation before clipping."""
+
+    distribution: str
+    sample_time: float
+    std: float
+    bound: float = NOISE_BOUND
+
+    def realisation(self, seed: int) -> BandLimitedNoise:
+        return BandLimitedNoise(
+            sample_time=self.sample_time,
+            std=self.std,
+            bound=self.bound,
+            seed=int(seed),
+            distribution=self.distribution,
+        )
+
+    def describe(self) -> str:
+        clip = f", clipped at {self.bound:g}" if math.isfinite(self.bound) else ""
+        return (
+            f"{self.distribution} samples held {self.sample_time * 1e3:g} ms, std "
+            f"{self.std:.4g}{clip} (W = {self.std**2 * self.sample_time:.4g})"
+        )
+
+
+NOISE = NoiseModel("gaussian", NOISE_SAMPLE_TIME, NOISE_STD)
+"""The noise of our Tables 2.2-2.3 rows (module docstring; osmc.published.ch2_noise
+identifies the one that reproduces both printed mean I2s)."""
+
+
 def noise(seed: int) -> BandLimitedNoise:
     """Realisation ``seed + 1`` of the band-limited white noise (module docstring)."""
-    return BandLimitedNoise(
-        sample_time=NOISE_SAMPLE_TIME, std=NOISE_STD, bound=NOISE_BOUND, seed=int(seed)
-    )
+    return NOISE.realisation(seed)
 
 
 # ------------------------------------------------------------------ cost study
@@ -228,31 +273,27 @@ class CostStudy:
 
 
 @functools.cache
-def cost_study() -> CostStudy:
+def cost_study(model: NoiseModel = NOISE) -> CostStudy:
+    """Tables 2.2-2.3 under ``model`` (default: :data:`NOISE`), seeds 0..9."""
     plant = DoubleIntegrator()
-    I1: dict[str, list[float]] = {name: [] for name in CONTROLLERS}
-    I2: dict[str, list[float]] = {name: [] for name in CONTROLLERS}
-    noise_max: list[float] = []
+    I1: dict[str, list[float]] = {}
+    I2: dict[str, list[float]] = {}
     figure: dict[str, Rollout] = {}
-    for seed in SEEDS:
-        laws = controllers()
-        runs = [
-            simulate(
-                plant,
-                laws[n],
-                X0,
-                duration=DURATION,
-                control_dt=CONTROL_DT,
-                disturbance=noise(seed),
-            )
-            for n in CONTROLLERS
-        ]
-        noise_max.append(float(np.max(np.abs(runs[0].d))))
-        for name, r in zip(CONTROLLERS, runs, strict=True):
-            I1[name].append(i1(r))
-            I2[name].append(i2(r))
-            if seed == SEEDS[0]:
-                figure[name] = r
+    # Each controller over the ten realisations as one lockstep ensemble: every rollout
+    # equals its solo simulate() run bit for bit (osmc.ensemble), in a tenth of the time.
+    for name, law in controllers().items():
+        runs = simulate_ensemble(
+            plant,
+            law,
+            [X0] * len(SEEDS),
+            duration=DURATION,
+            control_dt=CONTROL_DT,
+            disturbances=[model.realisation(seed) for seed in SEEDS],
+        )
+        I1[name] = [i1(r) for r in runs]
+        I2[name] = [i2(r) for r in runs]
+        figure[name] = runs[0]
+    noise_max = [float(np.max(np.abs(r.d))) for r in runs]
     laws = controllers()
     free = [
         simulate(plant, laws[n], X0, duration=DURATION, control_dt=CONTROL_DT) for n in CONTROLLERS
@@ -366,7 +407,7 @@ def _table_2_1() -> list[Entry]:
     if judge_printed("18.6", search.M):
         status_M = "match"
     elif search.at_bound and flat:
-        status_M = "thesis-error"  # the stated procedure cannot single out any finite M
+        status_M = error_class("18.6", search.M)  # no stated criterion singles out an M
     else:
         status_M = "mismatch"
     out.append(
@@ -390,6 +431,12 @@ def _table_2_1() -> list[Entry]:
                 "so no stated criterion singles out 18.6 (independent of the noise intensity, "
                 "which only scales E[I]). Adding R u^2 to the criterion makes every M a fixed "
                 f"point ({search_u.message}). 18.6 is kept as the design input of k1..k3"
+                + (
+                    "; thesis-error (procedure cannot give it): the stated search cannot "
+                    "return 18.6, nor any other interior M"
+                    if status_M == "thesis-error"
+                    else ""
+                )
             ),
             source=src,
         )
@@ -411,9 +458,17 @@ def _table_2_1() -> list[Entry]:
             status, why = "match", "agrees to the printed digits"
         elif ok_magnitude:
             # Evidence: in eq. 2.26's convention the printed triple destabilises the loop.
-            status = "thesis-error" if unstable_text else "mismatch"
+            status = (
+                error_class(p, k[i], conventions=[lambda v: -v]) if unstable_text else "mismatch"
+            )
             why = (
-                "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
+                (
+                    "convention: the printed k are for -phi (s = Cx - phi, the form of eq. "
+                    "2.28, whose dx_n carries -(M/eps) x_n + (M/eps) x_(n+1)); "
+                    if status == "convention"
+                    else ""
+                )
+                + "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
                 "are those of phĩ = -phi (see table2.1.k.negated_phi); read in eq. 2.26's own "
                 f"convention the printed triple gives u = {_linear_form(-row_text, terms)}, "
                 + ("an unstable" if unstable_text else "a stable")
@@ -506,6 +561,9 @@ def _tables() -> list[Entry]:
                 )
             )
             status, why = _judge_mean(fn, name, mean, sem, printed_mean[name], bound, free_i1)
+            why = f"noise: {NOISE.describe()} (module docstring); " + why
+            if fn == "I2" and name in ("optimal", "smc"):
+                why += "; " + _identified_noise()
             if fn == "I2":
                 white = white_noise_i2(name)
                 implied = float(printed_mean[name]) / white_noise_i2(name, 1.0)
@@ -532,6 +590,20 @@ def _tables() -> list[Entry]:
     return out
 
 
+def _identified_noise() -> str:
+    """One clause on the identified noise (osmc.published.ch2_noise, imported here: it
+    builds on this module)."""
+    from osmc.published import ch2_noise
+
+    b = ch2_noise.identify().best
+    return (
+        f"the noise identification (table2.3.noise.fit) finds held noise of "
+        f"{b.hold_time * 1e3:.3g} ms and W = {b.intensity:.4g} reproducing both printed mean "
+        f"I2s ({b.z_optimal:+.2f} and {b.z_smc:+.2f} standard errors), its Table 2.2/2.3 rows "
+        "beside these (keys ending fitted_<distribution>)"
+    )
+
+
 def _judge_mean(
     fn: str,
     name: str,
@@ -540,13 +612,17 @@ def _judge_mean(
     printed: str,
     bound: float,
     free_i1: dict[str, float],
+    study: CostStudy | None = None,
+    noise_label: str = "our noise model",
 ) -> tuple[str, str]:
     """Status and reason of a Table 2.2/2.3 mean; ``bound`` is the minimum noise-free I1
-    over [0, 20] s of any control, ``free_i1`` our noise-free I1 per controller."""
+    over [0, 20] s of any control, ``free_i1`` our noise-free I1 per controller, ``study``
+    the realisations the mean comes from (default: :func:`cost_study` under :data:`NOISE`)
+    and ``noise_label`` how the reason names their noise."""
     p = float(printed)
     z = abs(mean - p) / sem
     noise_model = (
-        f"{z:.1f} standard errors from the printed mean under our noise model; the value "
+        f"{z:.1f} standard errors from the printed mean under {noise_label}; the value "
         "scales with the noise intensity and (for the SMC) its spectrum near 150 rad/s"
     )
     if fn == "I1" and name in ("optimal", "osmc"):
@@ -577,7 +653,7 @@ def _judge_mean(
             )
         )
     if name == "osmc":
-        study = cost_study()
+        study = study or cost_study()
         opt = float(np.mean(study.I2["optimal"]))
         p_opt = _TABLE_2_3_MEAN["optimal"]
         same_i2 = _relative_gap(study.I2["osmc"], study.I2["optimal"])
@@ -653,7 +729,7 @@ def _claims() -> list[Entry]:
     if abs(ratio_i1 - printed_r1) <= tol_r1:
         status_r1 = "match"
     elif same_i1 < 1e-9 and inside and abs(printed_r1 - 1.0) > tol_r1:
-        status_r1 = "thesis-error"
+        status_r1 = "thesis-error"  # a ratio of two printed means: no digits of its own
     else:
         status_r1 = "not-reproducible"
     out.append(
@@ -670,6 +746,12 @@ def _claims() -> list[Entry]:
                 f"{max(study.noise_max):.3g} < M = {OSMC_M:g}); the claim holds, but the "
                 "printed difference cannot: the OSMC of (2.20)/(2.26) with the Table 2.1 "
                 "gains is the optimal control's loop inside the boundary layer"
+                + (
+                    "; thesis-error (same loop): the two printed means of one loop differ "
+                    "beyond their digits"
+                    if status_r1 == "thesis-error"
+                    else ""
+                )
             ),
             source=src1,
         )
@@ -679,7 +761,7 @@ def _claims() -> list[Entry]:
     if judge_printed(printed_r2, ratio_i2):
         status_r2 = "match"
     elif same_i2 < 1e-6 and inside:
-        status_r2 = "thesis-error"
+        status_r2 = error_class(printed_r2, ratio_i2)
     else:
         status_r2 = "not-reproducible"
     out.append(
@@ -694,6 +776,11 @@ def _claims() -> list[Entry]:
                 f"{same_i2:.1e} relative); the OSMC of (2.20)/(2.26) with these gains is "
                 f"u = -K_lqr x for |s| <= eps, and |xi| < {NOISE_BOUND:g} < M = {OSMC_M:g} "
                 f"keeps |s| < eps (Theorem 2.1; ours: max |xi| {max(study.noise_max):.3g})"
+                + (
+                    "; thesis-error (same loop): the ratio of one loop's I2 to itself is 1"
+                    if status_r2 == "thesis-error"
+                    else ""
+                )
             ),
             source=src2,
         )
@@ -744,9 +831,11 @@ _NEAR_FROM = 6.0  # s, "After 6 seconds, when x1 is around the origin" (l. 2022)
 _MUCH_LARGER = 0.5
 
 
-def _figures() -> list[Entry]:
+def _figures(fig: dict[str, Rollout] | None = None) -> list[Entry]:
+    """The figure rows, from the seed-0 rollouts ``fig`` (default: the cost study's, the 1 ms
+    hold; :func:`_control_period` passes the continuous-time evaluation)."""
     study = cost_study()
-    fig = study.figure
+    fig = study.figure if fig is None else fig
     out = []
     axis = "the extracted text holds the axis tick labels only"
     names = {"optimal": "fig2.3", "smc": "fig2.4", "osmc": "fig2.5"}
@@ -895,7 +984,8 @@ def _figures() -> list[Entry]:
                     f"both curves are the same for any threshold in ({ratios['smc']:.3g}, "
                     f"{ratios['osmc']:.3g}]"
                     + (
-                        f"; the OSMC loop is the LQR loop inside the layer (x1 curves equal to "
+                        "; thesis-error (same loop): the OSMC loop is the LQR loop inside "
+                        f"the layer (x1 curves equal to "
                         f"{same_x1:.1e} relative)"
                         if not ok and fail == "thesis-error"
                         else ""
@@ -942,5 +1032,136 @@ def _fig(
     )
 
 
+# ------------------------------------------------------- sensitivity: control period
+# The continuous-time evaluation (osmc.continuous): RK4 steps of 1 ms with the law at
+# every stage (its own error, at the kinks of sat, is below 3e-5, against 3e-3 for the 1 ms
+# hold and 2e-3 for the 0.5 ms hold; tested). The hold periods of the
+# convergence fit each divide the noise's 10 ms hold and lie in the asymptotic range (5 ms
+# does not, for the pendulum's CLF law); the fit runs over the first 5 s, which hold the
+# 1 ms hold's largest difference over the run (tested).
+CONTINUOUS_DT = 1e-3  # s
+HOLD_PERIODS = (2e-3, 1e-3, 5e-4)  # s
+FIT_WINDOW = 5.0  # s
+# Resolution of the figures' x readings: a quarter tick of Fig. 2.6's x1 axis (0.5) and of
+# Figs 2.3-2.5's x2 axis (5).
+_X_RESOLUTION = (0.25 * _FIG_2_6_TICK, 0.25 * _X2_TICK)
+_CONTINUOUS = (
+    "the law evaluated at every RK4 stage, no hold (osmc.continuous, "
+    f"{CONTINUOUS_DT * 1e3:g} ms steps)"
+)
+_HOLD = f"u held {CONTROL_DT * 1e3:g} ms, phi advanced by forward Euler (exact ZOH)"
+_CONTINUOUS_TEXT = (
+    "§2.5.3's laws are continuous-time (2.54, 2.55 at l. 1944-1948 on the plant 2.52, "
+    "l. 1916, in the chapter on continuous-time systems, l. 1027-1032) and the text names "
+    "no control period"
+)
+_NOT_TRAJECTORY = ("fig2.2.noise_max",)  # the noise alone: no run's period changes it
+
+
+@functools.cache
+def continuous_figure_runs() -> dict[str, Rollout]:
+    """The seed-0 runs of Figs 2.3-2.6 with the laws evaluated in continuous time."""
+    laws = controllers()
+    return {
+        name: simulate_continuous(
+            DoubleIntegrator(),
+            laws[name],
+            X0,
+            duration=DURATION,
+            record_dt=CONTROL_DT,
+            integration_dt=CONTINUOUS_DT,
+            disturbance=noise(SEEDS[0]),
+        )
+        for name in _PUBLISHED
+    }
+
+
+@functools.cache
+def hold_convergence() -> dict[float, float]:
+    """Per hold period of HOLD_PERIODS: the largest |x_hold - x_cont| over the three laws
+    on [0, FIT_WINDOW] s."""
+    cont = continuous_figure_runs()
+    out = {}
+    for dt in HOLD_PERIODS:
+        laws = controllers()
+        runs = [
+            simulate(
+                DoubleIntegrator(),
+                laws[name],
+                X0,
+                duration=FIT_WINDOW,
+                control_dt=dt,
+                disturbance=noise(SEEDS[0]),
+            )
+            for name in _PUBLISHED
+        ]
+        out[dt] = max(
+            trajectory_difference(r, cont[n])[0] for r, n in zip(runs, _PUBLISHED, strict=True)
+        )
+    return out
+
+
+def _control_period() -> list[Entry]:
+    """Figs 2.3-2.6 under the continuous-time evaluation (one reading row per figure row)
+    and the summary row: the 1 ms hold's largest trajectory difference and its order."""
+    base = [e for e in _figures() if e.key not in _NOT_TRAJECTORY]
+    cont = continuous_figure_runs()
+    alt = {e.key: e for e in _figures(cont)}
+    out = []
+    for e in base:
+        a = alt[e.key]
+        numeric = all(isinstance(v, float) for v in (e.ours, a.ours))
+        out.append(
+            reading_entry(
+                e,
+                "continuous",
+                a,
+                reading=_CONTINUOUS,
+                base_name="hold_1ms",
+                base_reading=_HOLD,
+                supported="continuous",
+                evidence=_CONTINUOUS_TEXT,
+                detail=f"|difference| {abs(a.ours - e.ours):.2g}" if numeric else "",
+            )
+        )
+    hold = cost_study().figure
+    diffs = {n: trajectory_difference(hold[n], cont[n]) for n in _PUBLISHED}
+    worst = max(diffs, key=lambda n: diffs[n][0])
+    d_max, j, t_max = diffs[worst]
+    per_state = [
+        max(float(np.max(np.abs(hold[n].x[:, i] - cont[n].x[:, i]))) for n in _PUBLISHED)
+        for i in range(2)
+    ]
+    ok = all(d <= r for d, r in zip(per_state, _X_RESOLUTION, strict=True))
+    fit = hold_convergence()
+    order = convergence_order(fit)
+    flips = sum(alt[e.key].status != e.status for e in base)
+    out.append(
+        Entry(
+            key="sec2.5.3.control_period",
+            printed=None,
+            ours=[d_max, order],
+            status="match" if ok else "mismatch",
+            reason=(
+                f"[largest |x_hold - x_cont|, its order in the period]: the "
+                f"{CONTROL_DT * 1e3:g} ms hold against the continuous-time evaluation of "
+                f"§2.5.3's laws ({_CONTINUOUS}) differs by at most {d_max:.2g} "
+                f"({DoubleIntegrator.state_names[j]} of the {worst} run at t = {t_max:.3g} s; "
+                f"max over the runs: x1 {per_state[0]:.2g}, x2 {per_state[1]:.2g}), judged "
+                f"against the figures' resolution (a quarter tick: x1 {_X_RESOLUTION[0]:g} of "
+                f"Fig. 2.6, x2 {_X_RESOLUTION[1]:g} of Figs 2.3-2.5): "
+                + ("below it" if ok else "above it")
+                + f"; it converges with order {order:.2f} in the period (fit over "
+                + ", ".join(f"{dt * 1e3:g} ms: {fit[dt]:.2g}" for dt in HOLD_PERIODS)
+                + f", on [0, {FIT_WINDOW:g}] s); {flips} of the {len(base)} figure rows change "
+                "verdict (their .reading.continuous rows); Tables 2.2-2.3 are not rerun (40 "
+                "runs); the text supports continuous: " + _CONTINUOUS_TEXT
+            ),
+            source="§2.5.3, l. 1916-1948; Figs 2.3-2.6",
+        )
+    )
+    return out
+
+
 def entries() -> list[Entry]:
-    return _eq_2_54() + _table_2_1() + _tables() + _claims() + _figures()
+    return _eq_2_54() + _table_2_1() + _tables() + _claims() + _figures() + _control_period()

@@ -262,9 +262,14 @@ def _tire_scale_axle_load(runs: LaneChangeRuns) -> Entry:
     if lit.joint_interval is None:
         status = "thesis-error"
         verdict = (
-            f"no single C_r reproduces both: {evidence} are disjoint; the printed law and the "
-            "printed coefficients disagree"
-            + (" (the per-tire reading reconciles them)" if runs.fit.joint_interval else "")
+            f"no single C_r reproduces both: {evidence} are disjoint; thesis-error "
+            "(self-inconsistent data): the printed law and the printed coefficients disagree"
+            + (
+                " (the per-tire reading reconciles them, a load convention the text uses "
+                "nowhere: eqs 2.90/2.92 give the axle loads)"
+                if runs.fit.joint_interval
+                else ""
+            )
         )
     else:
         status = "not-reproducible"
@@ -326,7 +331,8 @@ def _fundamental_matrix(runs: LaneChangeRuns) -> list[Entry]:
             f"lane change with M/epsilon = {M_OVER_EPS_COMPUTABLE:g}; rank at numpy's default "
             f"tolerance sigma_1 {sv.shape[0]} eps = {rank_tol:.2g})"
             + (
-                ", for every C, M, epsilon: s = Cx + phi obeys s' = -(M/epsilon) s whatever v "
+                ", for every C, M, epsilon; thesis-error (singular formula): s = Cx + phi "
+                "obeys s' = -(M/epsilon) s whatever v "
                 f"is ([C, 1] Bbar = {w_b:.1g}), so (Abar, Bbar) is uncontrollable. The "
                 "extremal v is still unique (rank-n pseudo-inverse, equal to the Gramian form); "
                 if singular

@@ -13,7 +13,9 @@ Decisions where the text is silent (documented, tested in tests/osmc/test_invert
   realisation's peak |d| and the peak |s| both fall in (0.04, 0.05], the ranges the axes of
   Figs 3.2, 3.5, 3.9 and 3.13 imply;
 - control period 1 ms (u, v held, phi advanced by forward Euler; eta h = 0.05); the text
-  simulates in continuous time;
+  simulates in continuous time: every figure row is also computed with the law evaluated
+  without a hold (:mod:`osmc.continuous`; the ``.reading.continuous`` rows), and
+  ``sec3.6.control_period`` gives the hold's largest trajectory difference and its order;
 - duration 20 s and x(0) = (pi/2, 0) from the figures' time axes and l. 3729.
 
 Figure readings: only the axis tick labels of the figures survive in the reference text. A
@@ -35,6 +37,7 @@ from functools import cache
 
 import numpy as np
 
+from osmc.continuous import convergence_order, simulate_continuous, trajectory_difference
 from osmc.controllers.nonlinear_surface import (
     HjbSeriesSurfaceRate,
     SdreSurfaceRate,
@@ -49,7 +52,18 @@ from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_prob
 from osmc.design.sdre import SdreDesign, osmc_sdre, sdre_matrices, sdre_rate
 from osmc.disturbances import BandLimitedNoise
 from osmc.metrics import settling_time
-from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
+from osmc.published import (
+    Entry,
+    RoundedIntermediate,
+    error_class,
+    explain,
+    judge_interval,
+    judge_printed,
+    most_serious_error,
+    printed_tolerance,
+    reading_entry,
+    rounding_rule,
+)
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.inverted_pendulum import InvertedPendulum, torque_noise
@@ -269,20 +283,29 @@ def _design_entries() -> list[Entry]:
             "stabilising solution of the Riccati equation (3.87), upper triangle",
         )
     )
-    out.append(_eq_3_88_P(hjb.P))
+    out.append(_eq_3_88_P(hjb.P, hjb.P_bar))
     J2, J3, J4, J5 = (hjb.term(k) for k in (2, 3, 4, 5))
     src = "eq. 3.89, l. 3809"
     out.append(_scalar("eq3.89.x1^2", "223.1263", _coef(J2, (2, 0, 0)), src, "J2 coef. of x1^2"))
+    x1x2 = _coef(J2, (1, 1, 0))
+    # Evidence: ours to the printed digits is one digit away (is_typo), and the text's own
+    # 3.88 and 3.94 print the right digits of the same number.
+    x1x2_class = "match" if judge_printed("40.0988", x1x2) else error_class("40.0988", x1x2)
     out.append(
         _scalar(
             "eq3.89.x1x2",
             "40.0988",
-            _coef(J2, (1, 1, 0)),
+            x1x2,
             "eq. 3.89, l. 3809 (repeated in 3.93)",
             "J2 coefficient of x1 x2 = 2 P_bar12",
-            off_status="thesis-error",
-            evidence="the text's own 3.88 prints P_bar12 = 20.0499 and P12 = 40.0998, and "
-            "3.94's 20.0499 x1 is half of 40.0998: 40.0988 is a typo",
+            off_status=x1x2_class if x1x2_class == "typo" else "mismatch",
+            evidence=(
+                f"typo: ours to the printed 4 decimals is {x1x2:.4f}, one digit away from "
+                "40.0988; the text's own 3.88 prints P_bar12 = 20.0499 and P12 = 40.0998, and "
+                "3.94's 20.0499 x1 is half of 40.0998"
+                if x1x2_class == "typo"
+                else ""
+            ),
         )
     )
     out.append(_scalar("eq3.89.x2^2", "2.2515", _coef(J2, (0, 2, 0)), src, "J2 coef. of x2^2"))
@@ -315,14 +338,19 @@ def _design_entries() -> list[Entry]:
         truncated = math.trunc(ours / printed_tolerance(printed) / 2.0)
         truncated *= 2.0 * printed_tolerance(printed)
         slip = others_ok and judge_printed(printed, truncated)
+        slip = slip and not judge_printed(printed, ours)
+        off = error_class(printed, ours) if slip else "mismatch"
+        if off not in ("rounding", "typo"):
+            off = "mismatch"
         evidence = (
             f"the order-4 equation is a nonsingular linear system (operator eigenvalues = sums "
             f"of 4 eigenvalues of A_hat) with the unique solution {ours:.7f}, which rounds to "
             f"{ours:.4f}; "
             + (
-                f"the other four J4 coefficients agree to every printed digit, so the printed "
-                f"{printed} is a last-digit slip (truncation to {truncated:.4f}, not rounding)"
-                if slip
+                f"{off} ({rounding_rule(printed, ours) or 'one digit'}): the other four J4 "
+                f"coefficients agree to every printed digit, so the printed {printed} is a "
+                f"last-digit slip (truncation to {truncated:.4f}, not rounding)"
+                if off != "mismatch"
                 else "differs beyond the printed digits"
             )
         )
@@ -333,7 +361,7 @@ def _design_entries() -> list[Entry]:
                 ours,
                 "eq. 3.91, l. 3813",
                 f"J4 coefficient of {name} from the order-4 equation (3.15)",
-                off_status="thesis-error" if slip else "mismatch",
+                off_status=off,
                 evidence=evidence,
             )
         )
@@ -380,14 +408,21 @@ def _design_entries() -> list[Entry]:
         a, b, _ = exps
         src_j4 = (a, b + 1, 0)
         evidence, off = "", "mismatch"
-        if src_j4 in j4_text:
+        if src_j4 in j4_text and not judge_printed(printed, ours):
             factor = 0.5 * (b + 1)
-            from_text = factor * float(j4_text[src_j4])
-            if judge_printed(printed, from_text):
-                off = "thesis-error"
+            via = RoundedIntermediate(
+                name=f"J4's {_mono_name(src_j4)} coefficient",
+                exact=_coef(J4, src_j4),
+                decimals=4,  # as 3.91 prints J4
+                derive=lambda v, f=factor: f * v,
+            )
+            cls = error_class(printed, ours, via=via)
+            if rounding_rule(printed, ours, via=via) == "rounded intermediate":
+                off = cls
                 evidence = (
-                    f"the printed value is the derivative of the 4-decimal J4 of 3.91 "
-                    f"({factor:g} x {j4_text[src_j4]} = {from_text:.6g}), not of J4 itself "
+                    f"rounding (rounded intermediate): the printed value is the derivative of "
+                    f"the 4-decimal J4 of 3.91 ({factor:g} x {via.rounded()} = "
+                    f"{via.value():.6g}; 3.91 prints {j4_text[src_j4]}), not of J4 itself "
                     f"({ours:.6f})"
                 )
         out.append(
@@ -426,6 +461,7 @@ def _design_entries() -> list[Entry]:
     r_text = np.array([p13, p23])
     p33_min_text = float(r_text @ np.linalg.solve(np.array([[p11, p12], [p12, p22]]), r_text))
     wrong = float(p33_printed) < p33_test < clf.p_free_min and indefinite
+    p33_class, p33_why = explain(p33_printed, clf.p_free_min) if wrong else ("mismatch", "")
     out.append(
         _scalar(
             "eq3.96.p33_min",
@@ -434,8 +470,13 @@ def _design_entries() -> list[Entry]:
             "eq. 3.96, l. 3965",
             f"P > 0 exactly when p33 > {clf.p_free_min:.6f} (Schur complement; rows 1 and 3 of "
             "P coincide at p33 = p11 since p13 = p11, p23 = p12)",
-            off_status="thesis-error" if wrong else "mismatch",
-            evidence=f"at p33 = {p33_test:.6f} > {p33_printed} P has the eigenvalue "
+            off_status=p33_class,
+            evidence=(
+                "thesis-error (bound not a certificate): "
+                if p33_class == "thesis-error"
+                else (f"{p33_why}; " if p33_why else "")
+            )
+            + f"at p33 = {p33_test:.6f} > {p33_printed} P has the eigenvalue "
             f"{lo_at_test:.2e}"
             + (" < 0" if indefinite else "")
             + f"; the rounded entries of l. 3959 give {p33_min_text:.4f}, not "
@@ -510,25 +551,36 @@ def _theorem_3_6(sdre: SdreDesign) -> Entry:
         f"at x = {x}, phi = {phi}, the factorisation of 3.101 gives v* = {v_text:.6f}, "
         f"K(x) + 3 [x2, -x1] gives v* = {v_other:.6f}; A - B N' changes with the "
         "factorisation while Q - N N' does not, so the SDRE (unlike the exact optimum) "
-        "depends on it",
+        "depends on it"
+        + ("" if same else "; thesis-error (false claim): a counterexample to Lemma 3.5"),
         source="Lemma 3.5 (l. 3473) and Theorem 3.6 (l. 3570-3617)",
     )
 
 
-def _eq_3_88_P(P: np.ndarray) -> Entry:
+def _eq_3_88_P(P: np.ndarray, P_bar: np.ndarray) -> Entry:
     """P = 2 P_bar (3.88, second matrix): printed as twice the *rounded* P_bar."""
     printed = ["446.2526", "40.0998", "0", "4.5030", "0", "0"]
     printed_bar = ["223.1263", "20.0499", "0", "2.2515", "0", "0"]
     ours = _upper(P)
+    bar = _upper(P_bar)
     off = [i for i, (p, o) in enumerate(zip(printed, ours, strict=True)) if not judge_printed(p, o)]
     doubled = all(abs(float(printed[i]) - 2.0 * float(printed_bar[i])) < 1e-9 for i in off)
+    # The class of each off entry: P_bar is the intermediate, printed to 4 decimals.
+    via = {
+        i: RoundedIntermediate(f"P_bar{_UPPER_NAMES[i][1:]}", bar[i], 4, lambda v: 2.0 * v)
+        for i in off
+    }
+    classes = {i: error_class(printed[i], ours[i], via=via[i]) for i in off}
+    cls = most_serious_error(classes.values()) if off else "match"
     if not off:
         status, tail = "match", "agrees to the printed digits"
-    elif doubled:
-        status = "thesis-error"
+    elif doubled and cls != "thesis-error":
+        status = cls
         tail = "; ".join(
-            f"{_UPPER_NAMES[i]}: printed {printed[i]} = 2 x {printed_bar[i]} (the rounded P_bar), "
-            f"while 2 P_bar = {ours[i]:.6f} rounds to {ours[i]:.4f}"
+            f"{_UPPER_NAMES[i]}: {classes[i]} ({rounding_rule(printed[i], ours[i], via=via[i])}):"
+            f" printed {printed[i]} = 2 x the 4-decimal {via[i].rounded()} ({via[i].name} as "
+            f"3.88 prints it: {printed_bar[i]}), while 2 P_bar = {ours[i]:.6f} rounds to "
+            f"{ours[i]:.4f}"
             for i in off
         )
     else:
@@ -589,8 +641,17 @@ def _figure(
     )
 
 
-def _figure_entries() -> list[Entry]:
-    runs = {k: rollout(k) for k in APPROACHES}
+@cache
+def _held_rollout(approach: str, *, seed: int | None = SEED, duration: float = DURATION) -> Rollout:
+    """:func:`rollout`, memoised: the figure rows and their sensitivity rows share the runs."""
+    return rollout(approach, seed=seed, duration=duration)
+
+
+def _figure_entries(run=_held_rollout) -> list[Entry]:
+    """The figure rows from the runs ``run(approach, seed=..., duration=...)`` gives
+    (default: :func:`rollout`'s, the 1 ms hold; :func:`_control_period` passes the
+    continuous-time evaluation)."""
+    runs = {k: run(k) for k in APPROACHES}
     out: list[Entry] = []
     d_max = max(abs(v) for v in runs["hjb"].signal("xi")) * plant().params.J
     out.append(
@@ -604,7 +665,7 @@ def _figure_entries() -> list[Entry]:
             noisy=True,
         )
     )
-    clf_free = rollout("clf", seed=None, duration=3.0)
+    clf_free = run("clf", seed=None, duration=3.0)
     for k in APPROACHES:
         r = runs[k]
         f1, f2, f3, f4 = _FIGS[k]
@@ -624,16 +685,32 @@ def _figure_entries() -> list[Entry]:
         )
         q = 0.25 * _X1_TICK
         ts = settling_time(t, x1, band=q)
+        # No reading: the axes bound a settling time only by the plotted window, and the
+        # text states none. Ours (the band is our choice) is not-reproducible while x1
+        # settles within the run; if it did not, the figure (which ends at the equilibrium,
+        # x1_final) would contradict it: a mismatch.
+        settles = math.isfinite(ts)
+        other_bands = {b: settling_time(t, x1, band=b) for b in (0.5 * q, 2.0 * q)}
         out.append(
             Entry(
                 key=f"fig3.{f1}.x1_settling",
                 printed=None,
                 ours=ts,
-                status=judge_interval(ts, 0.0, DURATION),
-                reason=f"time (s) after which |x1| <= {q:g} rad (a quarter tick): the figure's "
-                "curve is not in the reference text (only its axis ticks), so the only "
-                f"reading is that x1 settles inside the plotted [0, {DURATION:g}] s; ours is "
-                "reported to compare the three approaches",
+                status="not-reproducible" if settles else "mismatch",
+                reason=f"time (s) after which |x1| <= {q:g} rad (a quarter tick; the band is "
+                "ours, the text gives none), reported to compare the three approaches; no "
+                "reading: the figure's curve is not in the reference text (only its axis "
+                f"ticks, x1 -0.2..1.6 rad and t 0..{DURATION:g} s), which bound a settling "
+                f"time only by the plotted [0, {DURATION:g}] s, and §3.6 states none; ours "
+                "depends on the band ("
+                + ", ".join(f"{v:.4g} s at {b:g} rad" for b, v in other_bands.items())
+                + ") and on the noise model"
+                + (
+                    ""
+                    if settles
+                    else "; x1 does not settle within the run, while the figure "
+                    "ends at the equilibrium"
+                ),
                 source=f"Fig. 3.{f1} ({sec})",
                 unit="s",
             )
@@ -786,5 +863,133 @@ def _figure_entries() -> list[Entry]:
     return out
 
 
+# ------------------------------------------------------- sensitivity: control period
+# The continuous-time evaluation (osmc.continuous): RK4 steps of 1 ms with the law at
+# every stage (its own error, at the kinks of sat, is below 3e-5, against 4e-3 for the 1 ms
+# hold and 2e-3 for the 0.5 ms hold; tested). The hold periods of the
+# convergence fit each divide the noise's 10 ms hold and lie in the asymptotic range (5 ms
+# does not, for the pendulum's CLF law); the fit runs over the first 5 s, which hold the
+# 1 ms hold's largest difference over the run (tested).
+CONTINUOUS_DT = 1e-3  # s
+HOLD_PERIODS = (2e-3, 1e-3, 5e-4)  # s
+FIT_WINDOW = 5.0  # s
+# Resolution of the figures' x readings: a quarter tick of the x1 axes (0.2 rad) and of the
+# finest x2 axis (Fig. 3.4's 0.1 rad/s).
+_X_RESOLUTION = (0.25 * _X1_TICK, 0.25 * 0.1)
+_CONTINUOUS = (
+    "the law evaluated at every RK4 stage, no hold (osmc.continuous, "
+    f"{CONTINUOUS_DT * 1e3:g} ms steps)"
+)
+_HOLD = f"u held {CONTROL_DT * 1e3:g} ms, phi advanced by forward Euler (RK4, 1 ms)"
+_CONTINUOUS_TEXT = (
+    "§3.6's law 3.75 (l. 3740, with phi-dot) is continuous-time, as is the plant 3.1 "
+    "(l. 2723-2725), and the text names no control period (its only sampling periods are "
+    "Chapter 4's discrete-time designs, l. 4311-4317)"
+)
+_NOT_TRAJECTORY = ("fig3.2.d_max",)  # the noise alone: no run's period changes it
+
+
+@cache
+def continuous_rollout(
+    approach: str, *, seed: int | None = SEED, duration: float = DURATION
+) -> Rollout:
+    """:func:`rollout` with the law evaluated in continuous time (no hold)."""
+    return simulate_continuous(
+        plant(),
+        controller(approach),
+        X0,
+        duration=duration,
+        record_dt=CONTROL_DT,
+        integration_dt=CONTINUOUS_DT,
+        disturbance=None if seed is None else disturbance(seed),
+        metadata={"scenario": f"sec3.6 {approach} continuous", "seed": seed},
+    )
+
+
+@cache
+def hold_convergence() -> dict[float, float]:
+    """Per hold period of HOLD_PERIODS: the largest |x_hold - x_cont| over the three
+    approaches on [0, FIT_WINDOW] s."""
+    out = {}
+    for dt in HOLD_PERIODS:
+        worst = 0.0
+        for k in APPROACHES:
+            r = simulate(
+                plant(),
+                controller(k),
+                X0,
+                duration=FIT_WINDOW,
+                control_dt=dt,
+                disturbance=disturbance(SEED),
+            )
+            worst = max(worst, trajectory_difference(r, continuous_rollout(k))[0])
+        out[dt] = worst
+    return out
+
+
+def _control_period() -> list[Entry]:
+    """Figs 3.3-3.15 under the continuous-time evaluation (one reading row per figure row)
+    and the summary row: the 1 ms hold's largest trajectory difference and its order."""
+    base = [e for e in _figure_entries() if e.key not in _NOT_TRAJECTORY]
+    alt = {e.key: e for e in _figure_entries(continuous_rollout)}
+    out = []
+    for e in base:
+        a = alt[e.key]
+        numeric = all(isinstance(v, float) and math.isfinite(v) for v in (e.ours, a.ours))
+        out.append(
+            reading_entry(
+                e,
+                "continuous",
+                a,
+                reading=_CONTINUOUS,
+                base_name="hold_1ms",
+                base_reading=_HOLD,
+                supported="continuous",
+                evidence=_CONTINUOUS_TEXT,
+                detail=f"|difference| {abs(a.ours - e.ours):.2g}" if numeric else "",
+            )
+        )
+    held = {k: _held_rollout(k) for k in APPROACHES}
+    diffs = {k: trajectory_difference(held[k], continuous_rollout(k)) for k in APPROACHES}
+    worst = max(diffs, key=lambda k: diffs[k][0])
+    d_max, j, t_max = diffs[worst]
+    per_state = [
+        max(
+            float(np.max(np.abs(held[k].x[:, i] - continuous_rollout(k).x[:, i])))
+            for k in APPROACHES
+        )
+        for i in range(2)
+    ]
+    ok = all(d <= r for d, r in zip(per_state, _X_RESOLUTION, strict=True))
+    fit = hold_convergence()
+    order = convergence_order(fit)
+    flips = sum(alt[e.key].status != e.status for e in base)
+    out.append(
+        Entry(
+            key="sec3.6.control_period",
+            printed=None,
+            ours=[d_max, order],
+            status="match" if ok else "mismatch",
+            reason=(
+                f"[largest |x_hold - x_cont|, its order in the period]: the "
+                f"{CONTROL_DT * 1e3:g} ms hold against the continuous-time evaluation of §3.6's "
+                f"laws ({_CONTINUOUS}) differs by at most {d_max:.2g} "
+                f"({plant().state_names[j]} of the {worst} run at t = {t_max:.3g} s; max over "
+                f"the runs: x1 {per_state[0]:.2g}, x2 {per_state[1]:.2g}), judged against the "
+                f"figures' resolution (a quarter tick: x1 {_X_RESOLUTION[0]:g} rad, x2 "
+                f"{_X_RESOLUTION[1]:g} rad/s of Fig. 3.4): "
+                + ("below it" if ok else "above it")
+                + f"; it converges with order {order:.2f} in the period (fit over "
+                + ", ".join(f"{dt * 1e3:g} ms: {fit[dt]:.2g}" for dt in HOLD_PERIODS)
+                + f", on [0, {FIT_WINDOW:g}] s); {flips} of the {len(base)} figure rows change "
+                "verdict (their .reading.continuous rows); the text supports continuous: "
+                + _CONTINUOUS_TEXT
+            ),
+            source="§3.6, l. 3729-3745; Figs 3.3-3.15",
+        )
+    )
+    return out
+
+
 def entries() -> list[Entry]:
-    return _design_entries() + _figure_entries()
+    return _design_entries() + _figure_entries() + _control_period()

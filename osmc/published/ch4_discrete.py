@@ -39,7 +39,15 @@ from osmc.design.odsmc import (
     vertex_spectral_radius,
 )
 from osmc.disturbances import FunctionDisturbance, ZeroDisturbance
-from osmc.published import Entry, judge_interval, judge_printed, printed_tolerance
+from osmc.published import (
+    Entry,
+    explain,
+    judge_interval,
+    judge_printed,
+    most_serious_error,
+    printed_tolerance,
+    reading_entry,
+)
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.discrete_second_order import DiscreteSecondOrder, LinearStateDisturbance
@@ -361,9 +369,10 @@ def _invariance_evidence() -> str:
         return ""
     k = inv["scale"]
     return (
-        f"thesis-error: Controller 2 is Controller 1 with C and eps scaled by {k:g}, under "
-        f"which 4.15 with the optimal surface (4.31) is invariant (same x and u, s times {k:g}; "
-        f"our two rollouts agree to relative {worst:.1e} <= {_INVARIANCE_RTOL:g}), so this "
+        f"thesis-error (same loop): Controller 2 is Controller 1 with C and eps scaled by {k:g}, "
+        "under which 4.15 with the optimal surface (4.31) is invariant (same x and u, s "
+        f"times {k:g}; our two rollouts agree to relative {worst:.1e} <= {_INVARIANCE_RTOL:g}), "
+        "so this "
         "figure must repeat Controller 1's"
     )
 
@@ -392,11 +401,13 @@ def _s_min_note(d: RateBoundedOdsmc, fig: int) -> str:
     )
 
 
-def _figs_4_1_to_4_9() -> list[Entry]:
+def _figs_4_1_to_4_9(rollout=fig_4_1_to_4_9_rollout) -> list[Entry]:
+    """The rows of Figs 4.1-4.9 from the runs ``rollout(i)`` of controllers i = 1-3
+    (default: the published law; :func:`_sign_at_zero` passes sign(0) = 1)."""
     out = []
     for i, (fx, fs, fu) in FIGS_BY_CONTROLLER.items():
         d = table_4_1_design(i)
-        ro = fig_4_1_to_4_9_rollout(i)
+        ro = rollout(i)
         obs = _observables(ro)
         evidence = _invariance_evidence() if i == 2 else ""
         x0 = ", ".join(f"{v:g}" for v in X0_4_35)
@@ -499,10 +510,16 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
     P_t = discrete_lyapunov_solution(d.Psi, transposed=True)  # Psi P Psi' - P = -I
     p_ok = judge_printed(_flat(P_4_89), d.P.ravel())
     t_ok = judge_printed(_flat(P_4_89), P_t.ravel())
+    # The class of the printed P: the most serious over its entries that do not round.
+    p_explained = [
+        explain(p, o)
+        for p, o in zip(_flat(P_4_89), d.P.ravel(), strict=True)
+        if not judge_printed(p, o)
+    ]
     if p_ok:
         p_status = "match"
     elif res["stated"] > res["stated_rounding"]:
-        p_status = "thesis-error"
+        p_status = most_serious_error(c for c, _ in p_explained)
     else:
         p_status = "mismatch"
     out.append(
@@ -523,6 +540,12 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
                     "so it solves the wrong equation"
                     if res["transposed"] <= res["transposed_rounding"]
                     else "so it solves neither"
+                )
+                + (
+                    "; thesis-error (wrong equation solved): the printed P is not a solution of "
+                    "the stated equation, and no entry is a rounding slip or a typo of ours"
+                    if p_status == "thesis-error"
+                    else "".join(f"; {why}" for c, why in p_explained if c == p_status)
                 )
             ),
             source="eq. 4.89, l. 5485",
@@ -546,11 +569,11 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
     b_t_ok = judge_printed(Q_BOUND_4_90, b_t)
     worst_q = vertex_spectral_radius(d.Psi, d.G, d.q_bound)
     if judge_printed(Q_BOUND_4_90, d.q_bound):
-        b_status = "match"
+        b_status, b_why = "match", ""
     elif p_status == "thesis-error" and b_t_ok:
-        b_status = "thesis-error"
+        b_status, b_why = explain(Q_BOUND_4_90, d.q_bound)
     else:
-        b_status = "mismatch"
+        b_status, b_why = "mismatch", ""
     out.append(
         Entry(
             key="eq4.90.bound",
@@ -573,6 +596,13 @@ def _eqs_4_87_to_4_90() -> list[Entry]:
                     "2 x'Psi'PG d)"
                     if worst_q > 1.0
                     else " <= 1"
+                )
+                + (
+                    "; thesis-error (wrong equation solved): the printed bound comes from the "
+                    "P of the transposed equation"
+                    + ("; bound not a certificate" if worst_q > 1.0 else "")
+                    if b_status == "thesis-error"
+                    else (f"; {b_why}" if b_why else "")
                 )
             ),
             source="eq. 4.90, l. 5493",
@@ -744,11 +774,82 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     return out
 
 
+# ---------------------------------------------------------- sensitivity: sign(0)
+# s_0 = C x_0 + phi_0 = 0 exactly (phi_0 = -C x_0), so the first control of 4.15 holds
+# sign(0). The text defines sgn twice: 1.3 gives sgn(0) = 0 (l. 469), 2.5 gives sgn(s) = 1
+# for s >= 0 (l. 1177-1180); 4.15 writes sign, defined by neither. The base rows take 0
+# (osmc.signals.sign); the reading sign0_is_1 takes 2.5's value.
+_SIGN0_TEXT = (
+    "sgn(0) = 0 by 1.3 (l. 469), sgn(0) = 1 by 2.5 (l. 1177-1180), and 4.15 (l. 4454) writes "
+    "sign, defined by neither"
+)
+
+
+class _SignAtZero(ReachingLawDiscreteSMC):
+    """Eq. 4.15 with sign(0) = ``sign0`` (the base law has sign(0) = 0): where s_k == 0 the
+    switching term -eps T sign(s_k) / CG gets the value ``sign0`` instead of 0."""
+
+    sign0 = 1.0
+
+    def __call__(self, t: float, x) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        (u,), (s, phi, d_hat, u_sw) = super().__call__(t, x)
+        if s == 0.0:
+            du = -self.inv_CG * self.eps_T * self.sign0
+            u, u_sw = u + du, u_sw + du
+            self.u_prev = u  # the u the plant receives, for 4.14 at the next sample
+        return (u,), (s, phi, d_hat, u_sw)
+
+
+@cache
+def sign0_is_1_rollout(i: int) -> Rollout:
+    """:func:`fig_4_1_to_4_9_rollout` with sign(0) = 1 in 4.15 (eq. 2.5's sgn)."""
+    design = table_4_1_design(i)
+    return simulate(
+        DoubleIntegrator(),
+        _SignAtZero.from_design(design),
+        X0_4_35,
+        duration=DURATION_FIGS_4_1_TO_4_9,
+        control_dt=design.T,
+        disturbance=disturbance_4_38(),
+        method="exact",
+        metadata={"scenario": f"Table 4.1 controller {i}, sign(0) = 1"},
+    )
+
+
+def _sign_at_zero() -> list[Entry]:
+    """Fig. 4.8's rows, and every other row of Figs 4.1-4.9 whose verdict sign(0) changes,
+    under sign(0) = 1."""
+    base = _figs_4_1_to_4_9()
+    alt = {e.key: e for e in _figs_4_1_to_4_9(sign0_is_1_rollout)}
+    out = []
+    for e in base:
+        a = alt[e.key]
+        if not (e.key.startswith("fig4.8.") or a.status != e.status):
+            continue
+        i = next(c for c, figs in FIGS_BY_CONTROLLER.items() if int(e.key.split(".")[1]) in figs)
+        s0 = fig_4_1_to_4_9_rollout(i).signal("s")[0]
+        out.append(
+            reading_entry(
+                e,
+                "sign0_is_1",
+                a,
+                reading=f"sign(0) = 1 in 4.15 (eq. 2.5's sgn), at s_0 = {s0:g}",
+                base_name="sign0_is_0",
+                base_reading="sign(0) = 0 (eq. 1.3's sgn, MATLAB's sign)",
+                supported="both",
+                evidence=_SIGN0_TEXT,
+                detail=f"|difference| {abs(a.ours - e.ours):.2g}",
+            )
+        )
+    return out
+
+
 def entries() -> list[Entry]:
     return (
         _sampled_pairs()
         + _table_4_1()
         + _figs_4_1_to_4_9()
+        + _sign_at_zero()
         + _eqs_4_87_to_4_90()
         + (_figs_4_10_to_4_12())
     )

@@ -197,6 +197,8 @@ def entries() -> list[Entry]:
     # figure showing the converged run is not the printed design's.
     premise_fails = t_c > delta
     claim_fail = "thesis-error" if premise_fails else "mismatch"
+    # The substantive kind a thesis-error row of the converged-run claim names.
+    diverges = "thesis-error (does not converge): "
     evidence = (
         f"the ideal sliding motion with u1 = {sigma0:g} needs {t_c:.4g} s "
         + (">" if premise_fails else "<=")
@@ -242,6 +244,11 @@ def entries() -> list[Entry]:
                 "formulas below 5.40) takes "
                 + ("longer than" if premise_fails else "no longer than")
                 + f" Delta = {delta:g} s from x(0)"
+                + (
+                    "; thesis-error (premise fails): stage 1 cannot converge within Delta"
+                    if premise_fails
+                    else ""
+                )
             ),
             source="remark after eq. 5.46, l. 6905-6909; Table 5.5",
             unit="s",
@@ -259,31 +266,40 @@ def entries() -> list[Entry]:
                 reason=(
                     f"{name}(8 s); reading: stabilised to 0 (the text's claim), "
                     f"{tolerance(unit)}; "
-                    + ("agrees" if status == "figure-only" else "does not converge: " + evidence)
+                    + (
+                        "agrees"
+                        if status == "figure-only"
+                        else (diverges if status == "thesis-error" else "does not converge: ")
+                        + evidence
+                    )
                 ),
                 source=src_fig11,
                 unit=unit,
             )
         )
+    norm_status = judge_interval(norm, 0.0, band, fail_status=claim_fail)
     out.append(
         Entry(
             key="fig5.11.final_norm",
             printed=0.0,
             ours=norm,
-            status=judge_interval(norm, 0.0, band, fail_status=claim_fail),
+            status=norm_status,
             reason=f"|(x, y, theta, phi)(8 s)|; reading 0 (the claim), {tolerance('')}; "
+            + (diverges if norm_status == "thesis-error" else "")
             + evidence,
             source=src_fig11,
         )
     )
     end_xy = [float(final[0]), float(final[1])]
+    end_status = judge_interval(math.hypot(*end_xy), 0.0, band, fail_status=claim_fail)
     out.append(
         Entry(
             key="fig5.13.end_xy",
             printed=[0.0, 0.0],
             ours=end_xy,
-            status=judge_interval(math.hypot(*end_xy), 0.0, band, fail_status=claim_fail),
+            status=end_status,
             reason=f"end of the x-y path at 8 s; reading: the origin, {tolerance('m')}; "
+            + (diverges if end_status == "thesis-error" else "")
             + evidence,
             source="Fig. 5.13, l. 7010-7026",
             unit="m",
@@ -311,7 +327,13 @@ def entries() -> list[Entry]:
                 f"at v1(T) = -k x1(T)/cos theta(T) = -k x1(0) = {v1_claim:g} when theta(T) = 0 "
                 f"(stage 1 converged); ours: theta(T) = {theta_t:.4g} rad, x1(T) = {x1_t:.4g}, "
                 f"min v1 = {v1_min:.4g} m/s: "
-                + ("agrees" if v1_status == "figure-only" else "disagrees, as " + evidence)
+                + (
+                    "agrees"
+                    if v1_status == "figure-only"
+                    else "disagrees"
+                    + ("; " + diverges if v1_status == "thesis-error" else ", as ")
+                    + evidence
+                )
             ),
             source="Fig. 5.12, l. 6988-7007",
             unit="m/s",
@@ -360,8 +382,8 @@ def entries() -> list[Entry]:
                     if s_status == "figure-only"
                     else "leaves the axis"
                     + (
-                        ": s(0) alone does, so the figure cannot show the printed law from the "
-                        "printed x(0)"
+                        ": s(0) alone does; thesis-error (self-inconsistent data): the figure "
+                        "cannot show the printed law from the printed x(0)"
                         if s0_outside
                         else ""
                     )

@@ -14,7 +14,9 @@ outside a reading, the entry is a mismatch and says why.
 Choices: control period 1 ms (the sign laws chatter with an amplitude set by it, so force
 peaks depend on it; positions and angles do not, see the tests), RK4 with 1 ms substeps,
 initial velocities zero (Table 5.3 lists positions and angles only), C = 1 m
-(:mod:`osmc.systems.quadrotor`).
+(:mod:`osmc.systems.quadrotor`). Fig. 5.8's rows are also computed under the reading
+sat10 (``.reading.sat10``): Table 5.4's mu = 10, which no equation uses, taken as the
+boundary layer sat(mu s) of the cascade law.
 """
 
 from __future__ import annotations
@@ -30,9 +32,10 @@ from osmc.design.quadrotor_cascade import (
     TABLE_5_4,
     QuadrotorCascadeDesign,
     quadrotor_cascade_design,
+    required_switching_gain,
 )
 from osmc.metrics import settling_time
-from osmc.published import Entry, judge_interval
+from osmc.published import Entry, judge_interval, reading_entry
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
@@ -156,6 +159,25 @@ def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, f
     s = np.column_stack([rollout.signal("s1"), rollout.signal("s2")])
     obs["s_max_after_1s"] = float(np.max(np.abs(s[tc >= 1.0])))
     obs["s_phi_max_after_1s"] = float(np.max(np.abs(rollout.signal("s_phi")[tc >= 1.0])))
+    # The text's M(x) of 5.6 along the run (every 10th control sample, with the held u1):
+    # its maximum, and the first time from which the printed constant M meets it to the end
+    # (nan when it fails at the end).
+    data, every = design.data, 10
+    needed = np.array(
+        [
+            required_switching_gain(
+                design.bounds, data.c, data.rho, to_cascade(X[k].tolist(), float(u1[k]))
+            )
+            for k in range(0, len(tc), every)
+        ]
+    )
+    short = needed > data.M
+    obs["gain_needed_max"] = float(np.max(needed))
+    if short[-1]:
+        obs["gain_met_from"] = float("nan")
+    else:
+        late = np.nonzero(short)[0]
+        obs["gain_met_from"] = float(tc[::every][late[-1] + 1] if late.size else tc[0])
     return obs
 
 
@@ -217,22 +239,36 @@ def _design_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> li
     M_needed = design.initial_required_gain
     e1_limit = (data.M - data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
     e1_0, x4_0 = _initial_cascade_norms(obs["u1_0"])
-    gain_ok = data.M >= M_needed
     # Convergence: x and y end inside their 2 % settling bands (nan: they do not).
     settle_xy = (obs["x_settling"], obs["y_settling"])
     converges = all(math.isfinite(v) for v in settle_xy)
     outcome = (
         f"the loop converges anyway (x, y inside their 2 % bands from {settle_xy[0]:.2f} s, "
-        f"{settle_xy[1]:.2f} s), so M = {data.M:g} is not shown wrong"
+        f"{settle_xy[1]:.2f} s), so M = {data.M:g} is not shown wrong; the text does not say "
+        f"at which state it took the constant from the state-dependent 5.6, and ours (5.6 at "
+        "Table 5.3's initial state) is that choice"
         if converges
         else "and x, y do not settle within the run"
     )
+    # The judge: 5.6 makes M a function of the state, the table prints a constant. It is a
+    # 5.6 gain where it meets 5.6 along the whole run (match); where it falls short only
+    # until a time after which it holds, and the loop converges, the printed constant is
+    # not shown wrong and ours depends on where 5.6 is evaluated (not-reproducible);
+    # otherwise (it fails at the end, or the loop does not converge) a mismatch.
+    met_from = obs["gain_met_from"]
+    gain_ok = data.M >= max(M_needed, obs["gain_needed_max"])
+    if gain_ok:
+        m_status = "match"
+    elif converges and math.isfinite(met_from):
+        m_status = "not-reproducible"
+    else:
+        m_status = "mismatch"
     out = [
         Entry(
             key="table5.4.M",
             printed=data.M,
             ours=M_needed,
-            status="match" if gain_ok else "mismatch",
+            status=m_status,
             reason=(
                 "the switching gain 5.6 the text defines, (c1 d1 + c2 d2) ||E1|| + beta3 d4 "
                 f"||x4|| + rho with d1 = k/(g - eta) = {b.d1:.4f}, d2 = {b.d2:.4f} (5.32-5.33), "
@@ -240,9 +276,17 @@ def _design_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> li
                 f"{obs['u1_0']:g} m/s^2, ||x4|| = {x4_0:g}): the printed constant M = "
                 f"{data.M:g} meets it only for ||E1|| <= {e1_limit:.4f}, "
                 + (
-                    "which holds at t = 0"
+                    f"which holds along the run (5.6 at most {obs['gain_needed_max']:.4g})"
                     if gain_ok
-                    else "so the sufficient condition of Theorem 5.1 fails at t = 0; " + outcome
+                    else "so the sufficient condition of Theorem 5.1 fails at t = 0"
+                    + (
+                        f" and holds from t = {met_from:.3g} s to the end (5.6 along the run "
+                        f"peaks at {obs['gain_needed_max']:.4g} before)"
+                        if math.isfinite(met_from)
+                        else " and at the end of the run"
+                    )
+                    + "; "
+                    + outcome
                 )
                 + " (the state-dependent variant is tested)"
             ),
@@ -278,6 +322,11 @@ def _design_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> li
                 + f" gamma = {cd.gamma:.4f}, so the proof's condition (5.11) "
                 + ("holds" if cd.lyapunov_condition else "does not hold")
                 + " for the quadrotor"
+                + (
+                    ""
+                    if math.isclose(cd.lyapunov_margin, cd.lambda_left, rel_tol=1e-9)
+                    else "; thesis-error (false claim): the stated equality fails for A_n1"
+                )
             ),
             source="eq. 5.11, l. 5985-5995; Table 5.4",
         ),
@@ -746,6 +795,62 @@ def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
     ]
 
 
+# ---------------------------------------------------- sensitivity: the switching law
+# 5.6 and 5.28 print sign; Table 5.4 lists mu = 10, which no equation of §5.2.4 uses. The
+# reading sat10 takes it as the boundary layer of the cascade law, sign(s) -> sat(mu s)
+# (quadrotor_cascade_design's switching_epsilon = 1/mu); the yaw law keeps its sgn.
+_SAT10 = (
+    "sign(s) of the cascade law 5.6 replaced by sat(mu s) with Table 5.4's mu = 10 (boundary "
+    "layer 0.1; the yaw law 5.28 keeps sgn), held 1 ms"
+)
+_SIGN_1MS = "the printed sign of 5.6 and sgn of 5.28, held 1 ms (our period)"
+_SWITCHING_TEXT = (
+    "5.6 (l. 5921) and 5.28 (l. 6371) print sign and sgn, and Table 5.4's mu = 10 (l. 6518) "
+    "enters no equation of §5.2.4 (the text names no control period: 1 ms is ours)"
+)
+
+
+@functools.lru_cache(maxsize=1)
+def switching_law_run() -> tuple[QuadrotorCascadeDesign, Rollout]:
+    """The design and 50 s rollout of the reading sat10 (otherwise :func:`closed_loop`)."""
+    params = QuadrotorParameters()
+    design = quadrotor_cascade_design(params, TABLE_5_4, X0, switching_epsilon=1.0 / TABLE_5_4.mu)
+    rollout = simulate(
+        Quadrotor(params),
+        QuadrotorCascadeControl(design),
+        X0,
+        duration=DURATION,
+        control_dt=CONTROL_DT,
+        method="rk4",
+    )
+    return design, rollout
+
+
+def _switching_law(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
+    """Fig. 5.8's rows under sat10 (the rows whose reasons name the sign-law chatter, and
+    the rest of the figure); no other row of the run changes verdict under it (tested)."""
+    sat_design, sat_run = switching_law_run()
+    alt = {e.key: e for e in _fig_5_8(sat_design, observables(sat_design, sat_run))}
+    out = []
+    for e in _fig_5_8(design, obs):
+        a = alt[e.key]
+        numeric = all(isinstance(v, float) for v in (e.ours, a.ours))
+        out.append(
+            reading_entry(
+                e,
+                "sat10",
+                a,
+                reading=_SAT10,
+                base_name="sign_1ms",
+                base_reading=_SIGN_1MS,
+                supported="sign_1ms",
+                evidence=_SWITCHING_TEXT,
+                detail=f"|difference| {abs(a.ours - e.ours):.3g} N" if numeric else "",
+            )
+        )
+    return out
+
+
 def entries() -> list[Entry]:
     design, rollout = closed_loop()
     obs = observables(design, rollout)
@@ -755,4 +860,5 @@ def entries() -> list[Entry]:
         + _fig_5_6_and_5_7(design, obs)
         + _fig_5_8(design, obs)
         + _fig_5_9(design, obs)
+        + _switching_law(design, obs)
     )

@@ -314,7 +314,7 @@ def _design_entries() -> list[Entry]:
             status="match" if hurwitz else "thesis-error",
             reason="the text requires A_n1 Hurwitz (l. 5897); with the printed c its "
             f"eigenvalues [re, im] are {_roots_text(pub.eigenvalues)}: max Re = {max_re:.4g} "
-            + ("< 0, Hurwitz" if hurwitz else ">= 0, not Hurwitz"),
+            + ("< 0, Hurwitz" if hurwitz else ">= 0, not Hurwitz; thesis-error (unstable loop)"),
             source="l. 5895-5905, Table 5.2",
         )
     )
@@ -353,7 +353,8 @@ def _design_entries() -> list[Entry]:
             )
             + f", and {'above' if pub.lyapunov_condition else 'below'} gamma = "
             f"{pub.gamma:g}, so the proof's condition 5.11 "
-            + ("holds" if pub.lyapunov_condition else "fails"),
+            + ("holds" if pub.lyapunov_condition else "fails")
+            + ("" if margin_ok else "; thesis-error (false claim): the stated equality fails"),
             source="eq. 5.11, l. 5985-6001",
         )
     )
@@ -369,7 +370,8 @@ def _design_entries() -> list[Entry]:
             "true dynamics on s = 0 are the zero dynamics of 5.18, not E1' = A_n1 E1; "
             f"linearised at 0 their eigenvalues [re, im] are the roots of {_poly_text(act)}: "
             + (
-                f"unstable (max Re = {act_max:.4g} >= 0); the text claims stability"
+                f"thesis-error (unstable loop): max Re = {act_max:.4g} >= 0; the text claims "
+                "stability"
                 if not pub.actual_sliding_hurwitz
                 else f"stable (max Re = {act_max:.4g} < 0), as the text claims"
             ),
@@ -399,7 +401,7 @@ def _design_entries() -> list[Entry]:
             f"it, x4 does not enter) is {worst:.4g} "
             + ("<=" if d2_ok else ">")
             + f" {D2_BOUND}, so the claim "
-            + ("holds" if d2_ok else "fails")
+            + ("holds" if d2_ok else "fails (thesis-error, false claim)")
             + f" (the sharp value, approached as x -> 0, is {_local_d2_ratio(form):.4g})",
             source="l. 6166-6174",
         )
@@ -420,7 +422,7 @@ def _design_entries() -> list[Entry]:
             f"{DF1DX3_BOUND_FACTOR:g} eps = {j3_bound:g}; ours: the max over x3 in "
             f"[0, {x3_grid[-1]:.4g}] ({len(x3_grid)} points) is {j3max:.6g}, at x3 = "
             f"{x3_grid[k3]:.4g}; judged as the non-strict '<=' (to 1e-12, rounding), which "
-            + ("holds" if j3_ok else "fails")
+            + ("holds" if j3_ok else "fails (thesis-error, false claim)")
             + (
                 "; the text's strict '<' fails at that x3"
                 if j3_ok and j3max >= j3_bound - 1e-12
@@ -454,7 +456,12 @@ def _design_entries() -> list[Entry]:
             + (">" if no_sliding else "<=")
             + f" |s(0)| = {sl['s0']:.3g} (s crosses 0 {sl['crossings']} times): "
             + ("no sliding mode is reached" if no_sliding else "s is attracted")
-            + " (criterion: thesis-error when M is below the text's gain and |s| grows)",
+            + " (criterion: thesis-error when M is below the text's gain and |s| grows)"
+            + (
+                "; thesis-error (premise fails): M is below the gain of the text's own 5.6"
+                if m_status == "thesis-error"
+                else ""
+            ),
             source="Table 5.2, eq. 5.6, l. 5925",
         )
     )
@@ -489,6 +496,11 @@ def _design_entries() -> list[Entry]:
                 f"{u:g} by {inverse_err:.1e})"
                 if abs(inverse_err) <= _INPUT_MAP_TOL
                 else "map is not the inverse map either"
+            )
+            + (
+                "; thesis-error (wrong equation solved): the printed map does not give x4' = u"
+                if map_status == "thesis-error"
+                else ""
             ),
             source="l. 6120-6124",
         )
@@ -508,7 +520,7 @@ def _figure_entries() -> list[Entry]:
     )
     diverge = ""
     if not pub.actual_sliding_hurwitz:
-        diverge = "The printed design cannot converge: " + unstable
+        diverge = "thesis-error (unstable loop): the printed design cannot converge: " + unstable
         if sl["s_late"] > sl["s0"]:
             diverge += f", and M = {TABLE_5_2['M']:g} reaches no sliding mode (table5.2.M)"
     # x1'' + x1 = eps sin x3 from x1(0) = X0[0], x2(0) = 0 gives x1(pi) <= -x1(0) + 2 eps,
@@ -525,7 +537,8 @@ def _figure_entries() -> list[Entry]:
         impossible = ""
         if z1_bound < z1_read - z1_tol and z1_pi <= z1_bound:
             impossible = (
-                f"From Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
+                "thesis-error (impossible for any control): "
+                f"from Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
                 f"{z1_bound:g} < {z1_read - z1_tol:g} (x1'' + x1 = eps sin x3; ours "
                 f"z1(pi) = {z1_pi:.4g}), so no response can stay above the lowest tick"
             )
@@ -603,7 +616,8 @@ def _figure_entries() -> list[Entry]:
             "not converge",
             "Fig. 5.3, eq. 5.6",
             evidence=(
-                "The true sliding dynamics of the printed c are unstable "
+                "thesis-error (unstable loop): the true sliding dynamics of the printed c are "
+                "unstable "
                 f"(max Re = {float(np.max(tg.actual_sliding_eigenvalues.real)):.4g} > 0, "
                 "sec5.2.3.actual_sliding.eigenvalues)."
                 if not tg.actual_sliding_hurwitz

@@ -2,8 +2,9 @@
 
 Every number in the text comes from the summary (itself written to ``summary.json``): this
 module formats, it computes nothing but the per-item verdict, which is the most serious
-status among the item's published entries (mismatch, then thesis-error, not-reproducible,
-figure-only, match).
+status among the item's published entries (mismatch, then the error classes thesis-error,
+typo, rounding, convention, then not-reproducible, figure-only, match), and, in the
+sensitivity subsections, how many verdicts another reading changes.
 """
 
 from __future__ import annotations
@@ -12,17 +13,33 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from osmc.published import ERROR_CLASSES, READING, parse_reading
 from sim.report.catalogue import CATALOGUE, Item
 
-__all__ = ["SEVERITY", "item_entries", "render", "verdict"]
+__all__ = ["SEVERITY", "item_entries", "render", "sensitivity_section", "verdict"]
 
-SEVERITY = ("mismatch", "thesis-error", "not-reproducible", "figure-only", "match")
+SEVERITY = (
+    "mismatch",
+    "thesis-error",
+    "typo",
+    "rounding",
+    "convention",
+    "not-reproducible",
+    "figure-only",
+    "match",
+)
 
 _STATUS_TEXT = {
     "match": "our number agrees with the printed one within half a unit of its last digit "
     "(or the stated tolerance)",
     "mismatch": "our number disagrees with the printed one and the text's own data explain neither",
-    "thesis-error": "the printed number is shown wrong (by its own equation or a residual)",
+    "thesis-error": "the printed number or claim is substantively wrong (wrong equation solved, "
+    "unstable loop, bound not a certificate, cost below the noise-free floor, ...)",
+    "typo": "the printed number is ours with one digit wrong or two adjacent digits swapped",
+    "rounding": "the printed number is a last-digit slip of ours (one unit off, or derived from "
+    "a rounded intermediate)",
+    "convention": "the printed number is ours under a sign or scaling convention the text uses "
+    "elsewhere",
     "not-reproducible": "the number depends on something the text does not give",
     "figure-only": "read off a figure; the reading tolerance is stated",
 }
@@ -35,8 +52,89 @@ def verdict(entries: Sequence[Mapping[str, Any]]) -> str | None:
 
 
 def item_entries(item_id: str, entries: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
-    """The published entries of a figure or table: keys ``<id>.<...>`` or ``<id>``."""
-    return [e for e in entries if e["key"] == item_id or e["key"].startswith(item_id + ".")]
+    """The published entries of a figure or table: keys ``<id>.<...>`` or ``<id>``, less
+    the sensitivity rows (``<key>.reading.<name>``: other readings of a choice the text
+    leaves open, which :func:`sensitivity_section` shows), so that an item's verdict is
+    that of the project's readings."""
+    return [
+        e
+        for e in entries
+        if (e["key"] == item_id or e["key"].startswith(item_id + ".")) and not _is_reading(e)
+    ]
+
+
+def _is_reading(entry: Mapping[str, Any]) -> bool:
+    return READING in entry["key"]
+
+
+def _chapter(key: str) -> int | None:
+    """The chapter a key belongs to: the number after its leading letters (``fig5.8.F1_max``,
+    ``thm3.1.hjb.s_bound``, ``sec2.5.3.control_period``)."""
+    head = key.split(".")[0].lstrip("abcdefghijklmnopqrstuvwxyz")
+    return int(head) if head.isdigit() else None
+
+
+def sensitivity_section(entries: Sequence[Mapping[str, Any]], chapter: int) -> list[str]:
+    """The chapter's "Sensitivity to choices the text leaves open" subsection: per choice
+    (a pair of readings), what each reading is, the reading the text supports with its
+    evidence, and per base row its verdict and ours under each reading (a changed verdict in
+    bold); then the chapter's summary rows (``*.control_period``). Empty when the chapter
+    has no sensitivity row."""
+    by_key = {e["key"]: e for e in entries}
+    groups: dict[tuple[str, str], list[tuple[dict[str, str], Mapping[str, Any]]]] = {}
+    for e in entries:
+        parts = parse_reading(e["key"], e["reason"])
+        if parts is None or _chapter(parts["base"]) != chapter:
+            continue
+        groups.setdefault((parts["reading"], parts["base_reading"]), []).append((parts, e))
+    summaries = [
+        e for e in entries if e["key"].endswith(".control_period") and _chapter(e["key"]) == chapter
+    ]
+    if not groups and not summaries:
+        return []
+    lines = [
+        f"### Sensitivity to choices the text leaves open (Chapter {chapter})",
+        "",
+        "Where a verdict may depend on a choice the text leaves open, the rows built from the "
+        "affected runs are recomputed under the other reading by the same code and judge "
+        "(keys `<base key>.reading.<name>`, in [published.md](published.md)); the base rows "
+        "above keep the project's reading.",
+        "",
+    ]
+    for (name, base_name), rows in groups.items():
+        first = rows[0][0]
+        changed = 0
+        table = [
+            f"| base row | verdict, {base_name} | verdict, {name} | ours, {base_name} | "
+            f"ours, {name} |",
+            "|---|---|---|---|---|",
+        ]
+        for parts, e in rows:
+            base = by_key.get(parts["base"])
+            base_status = base["status"] if base is not None else "-"
+            base_ours = base["ours"] if base is not None else None
+            flip = base is not None and base_status != e["status"]
+            changed += flip
+            unit = f" {e['unit']}" if e.get("unit") else ""
+            status = f"**{e['status']}**" if flip else e["status"]
+            table.append(
+                f"| `{parts['base']}` | {base_status} | {status} | {_num(base_ours)}{unit} | "
+                f"{_num(e['ours'])}{unit} |"
+            )
+        lines += [
+            f"**{name} vs {base_name}.** {name}: {_cell(first['what'])}; {base_name} (the base "
+            f"rows): {_cell(first['base_what'])}. The text supports **{first['supported']}**: "
+            f"{_cell(first['evidence'])}. Verdicts changed: {changed} of {len(rows)}.",
+            "",
+            *table,
+            "",
+        ]
+    for e in summaries:
+        lines += [
+            f"Summary `{e['key']}` ({e['status']}, ours {_num(e['ours'])}): {_cell(e['reason'])}",
+            "",
+        ]
+    return lines
 
 
 def _loose_chapter(key: str) -> int | None:
@@ -203,7 +301,11 @@ def render(summary: Mapping[str, Any]) -> str:
         "",
         f"Published numbers: {len(entries)} entries: "
         + ", ".join(f"{counts.get(s, 0)} {s}" for s in SEVERITY)
-        + ". The verdict of a figure or table is the most serious status among its entries; "
+        + ". Errors of the dissertation by class: "
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ERROR_CLASSES)
+        + f" ({sum(counts.get(s, 0) for s in ERROR_CLASSES)} in all; "
+        + "; ".join(f"{s}: {_STATUS_TEXT[s]}" for s in ERROR_CLASSES)
+        + "). The verdict of a figure or table is the most serious status among its entries; "
         "every entry's reason names its evidence. The full table, with the equations and "
         "sections that belong to no figure, is [published.md](published.md).",
         "",
@@ -211,7 +313,8 @@ def render(summary: Mapping[str, Any]) -> str:
         "dissertation's printed axis ranges dotted grey.",
         "",
         "Contents: [Chapter 2](#chapter-2) · [Chapter 3](#chapter-3) · [Chapter 4](#chapter-4) "
-        "· [Chapter 5](#chapter-5) · [MuJoCo twins](#the-mujoco-twins-against-the-reduced-models)"
+        "· [Chapter 5](#chapter-5) · [Noise of Tables 2.2-2.3](#noise-of-tables-22-23) · "
+        "[MuJoCo twins](#the-mujoco-twins-against-the-reduced-models)"
         " · [Fidelity ladder](#fidelity-ladder) · "
         "[Timestep and integrator study](#timestep-and-integrator-study) · "
         "[Monte-Carlo sweeps](#monte-carlo-sweeps) · "
@@ -223,7 +326,7 @@ def render(summary: Mapping[str, Any]) -> str:
         for item in CATALOGUE:
             if item.chapter == chapter:
                 lines += _item_section(item, entries, figures)
-        rest = [e for e in entries if _loose_chapter(e["key"]) == chapter]
+        rest = [e for e in entries if _loose_chapter(e["key"]) == chapter and not _is_reading(e)]
         if rest:
             lines += [
                 f"### Equations and sections of Chapter {chapter}",
@@ -233,6 +336,23 @@ def render(summary: Mapping[str, Any]) -> str:
                 *_entries_table(rest),
                 "",
             ]
+        lines += sensitivity_section(entries, chapter)
+    if "noise" in summary:
+        lines += [
+            "## Noise of Tables 2.2-2.3",
+            "",
+            "The text gives only 'band-limited white noise' with |xi| < 15 (l. 1965-1970) and "
+            "Fig. 2.2. Over the family of held noises (Gaussian, Gaussian clipped at 15, "
+            "uniform; hold times 0.1-100 ms; any intensity), the two printed mean I2s fix the "
+            "hold time (through their ratio: the SMC's fast loop sees the held noise's "
+            "spectral roll-off) and the intensity; the distribution then decides the bound "
+            "and the look of Fig. 2.2 (`osmc/published/ch2_noise.py`).",
+            "",
+            f"![noise family]({summary['noise']['plot']})",
+            "",
+            summary["noise"]["table_markdown"],
+            "",
+        ]
     lines += _twins_section(summary["twins"], summary.get("clips", {}))
     lines += [
         "## Fidelity ladder",

@@ -369,3 +369,64 @@ def test_published_entries_have_unique_keys_and_expected_verdicts():
     assert max(variants.values()) < -3.5
     band = got["fig4.2.s_band"]
     assert band.ours <= table_4_1_design(1).band
+
+
+# --------------------------------------------------------- sensitivity: sign(0)
+def test_sign_at_zero_rows_pin_the_verdicts_under_both_readings():
+    from osmc.published import ch4_discrete as ch4
+    from osmc.published import parse_reading
+
+    got = {e.key: e for e in entries()}
+    tail = ".reading.sign0_is_1"
+    assert sorted(k for k in got if ".reading." in k) == sorted(
+        k + tail for k in ("fig4.3.u_min", "fig4.8.s_max", "fig4.8.s_min", "fig4.8.s_band")
+    )
+    # s_0 = C x_0 + phi_0 = 0 exactly, so u_0 holds sign(0); then (4.16 with the
+    # unmeasured d_-1 = 0) s_1 = CG d_0 - eps T sign(0), d_0 = 1 (eq. 4.38 at t = 0).
+    d = table_4_1_design(3)
+    CG = float(np.ravel(d.C) @ np.ravel(d.G))
+    ro0, ro1 = fig_4_1_to_4_9_rollout(3), ch4.sign0_is_1_rollout(3)
+    assert ro0.signal("s")[0] == 0.0 == ro1.signal("s")[0]
+    assert ro0.signal("s")[1] == pytest.approx(CG, abs=1e-15)  # 0.01005
+    assert ro1.signal("s")[1] == pytest.approx(CG - d.epsilon * d.T, abs=1e-15)  # 0.00805
+    # Fig. 4.8: max s read as [0.010, 0.012]: inside only with sign(0) = 0.
+    base, alt = got["fig4.8.s_max"], got["fig4.8.s_max" + tail]
+    assert base.ours == pytest.approx(CG) and 0.010 <= base.ours <= 0.012
+    assert alt.ours == pytest.approx(CG - d.epsilon * d.T) and alt.ours < 0.010
+    assert (base.status, alt.status) == ("figure-only", "mismatch")
+    # Fig. 4.3: min u of controller 1 read as [-4.5, -4.0]: inside only with sign(0) = 0.
+    base, alt = got["fig4.3.u_min"], got["fig4.3.u_min" + tail]
+    assert -4.5 <= base.ours <= -4.0 < alt.ours
+    assert (base.status, alt.status) == ("figure-only", "mismatch")
+    # The rest of Fig. 4.8 does not see sign(0) (its extremes come after the first step).
+    for key, status in (("fig4.8.s_min", "mismatch"), ("fig4.8.s_band", "figure-only")):
+        assert got[key].status == got[key + tail].status == status
+        assert got[key + tail].ours == pytest.approx(got[key].ours, abs=1e-12)
+    # No other row of Figs 4.1-4.9 changes verdict under sign(0) = 1.
+    alt_rows = {e.key: e for e in ch4._figs_4_1_to_4_9(ch4.sign0_is_1_rollout)}
+    changed = sorted(k for k, e in alt_rows.items() if e.status != got[k].status)
+    assert changed == ["fig4.3.u_min", "fig4.8.s_max"]
+    parts = parse_reading("fig4.8.s_max" + tail, got["fig4.8.s_max" + tail].reason)
+    assert parts["base_reading"] == "sign0_is_0" and parts["supported"] == "both"
+    assert "l. 469" in parts["evidence"] and "l. 1177-1180" in parts["evidence"]
+
+
+def test_sign_at_zero_law_differs_from_4_15_only_at_s_zero():
+    from osmc.published.ch4_discrete import _SignAtZero
+
+    d = table_4_1_design(3)
+    base, alt = ReachingLawDiscreteSMC.from_design(d), _SignAtZero.from_design(d)
+    for law in (base, alt):
+        law.reset([1.0, 0.0])
+    (u0,), _ = base(0.0, [1.0, 0.0])
+    (u1,), _ = alt(0.0, [1.0, 0.0])
+    CG = float(np.ravel(d.C) @ np.ravel(d.G))
+    assert u1 - u0 == pytest.approx(-d.epsilon * d.T / CG)  # s_0 = 0: the sign(0) term
+    assert alt.u_prev == u1  # what 4.14 subtracts at the next sample
+    # At the next sample (s != 0) the laws agree but for 4.14's estimate, which sees the
+    # extra control as a disturbance of -CG (u1 - u0) and hands it back: u differs by it.
+    x = [0.9, -0.2]
+    (v0,), (s0, *_) = base(0.01, x)
+    (v1,), (s1, *_) = alt(0.01, x)
+    assert s0 == s1 != 0.0
+    assert v1 - v0 == pytest.approx(u1 - u0, rel=1e-9)

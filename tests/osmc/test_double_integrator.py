@@ -50,10 +50,12 @@ def test_table_2_1_entries_follow_the_stated_sign_convention(table):
     assert table["table2.1.k1"].ours == pytest.approx(10.0, rel=1e-9)
     assert table["table2.1.k2"].ours == pytest.approx(10.0 * math.sqrt(1.2) - 186.0, rel=1e-9)
     assert [table[f"table2.1.k{i}"].status for i in (1, 2, 3)] == [
-        "thesis-error",
-        "thesis-error",
+        "convention",
+        "convention",
         "match",
     ]
+    for i in (1, 2):
+        assert "convention: the printed k are for -phi" in table[f"table2.1.k{i}"].reason
     assert table["table2.1.c2"].status == "match"
 
 
@@ -80,7 +82,7 @@ def test_printed_k_in_eq_2_26_convention_is_unstable_as_the_reason_says(table):
     for key in ("table2.1.k1", "table2.1.k2"):
         reason = table[key].reason
         assert "u = 10 x1 - 361.0455 x2" in reason and f"{root:+.4g})" in reason
-        assert table[key].status == "thesis-error"
+        assert table[key].status == "convention"
 
 
 # ------------------------------------------------------------- the tables
@@ -337,3 +339,78 @@ def test_figure_readings_are_the_outermost_tick_intervals(table):
         assert e.status == "figure-only"
     # A reading outside its interval fails (the statuses are computed, not typed).
     assert di._fig("k", 0.0, 5.0, 5.5, "why", "src").status == "mismatch"
+
+
+# ------------------------------------------------- sensitivity: the control period
+# Figs 2.3-2.6 under the continuous-time evaluation of the laws (.reading.continuous rows):
+# per row, the interval it is judged by (the base row's reading), and the verdict under the
+# 1 ms hold (the base row) and under the continuous evaluation (the reading row).
+_FIG_READINGS = {
+    "fig2.3.x1_final": (-0.5, 0.5),
+    "fig2.3.x2_peak": (0.0, 5.0),
+    "fig2.3.u_peak": (20.0, 40.0),
+    "fig2.4.x1_final": (-0.5, 0.5),
+    "fig2.4.x2_peak": (0.0, 5.0),
+    "fig2.4.u_peak": (0.0, 20.0),
+    "fig2.4.s_bound": (0.0, di.EPSILON),  # Theorem 2.1: |s| < eps after reaching
+    "fig2.5.x1_final": (-0.5, 0.5),
+    "fig2.5.x2_peak": (0.0, 5.0),
+    "fig2.5.u_peak": (20.0, 40.0),
+    "fig2.5.s_bound": (0.0, di.EPSILON),
+    "fig2.6.optimal.x1_settling": (2.0, 6.0),
+    "fig2.6.smc.x1_settling": (0.0, 6.0),
+    "fig2.6.osmc.x1_settling": (2.0, 6.0),
+    "fig2.6.osmc_minus_optimal_x1_before_2s": (0.0, 0.125),
+}
+_FIG_VERDICTS = {
+    **{key: "figure-only" for key in _FIG_READINGS},
+    "fig2.4.s_bound": "match",
+    "fig2.5.s_bound": "match",
+    "fig2.6.smc_over_optimal_x1_spread_after_6s": "match",
+    "fig2.6.osmc_over_optimal_x1_spread_after_6s": "thesis-error",
+}
+
+
+def test_control_period_rows_pin_each_verdict_under_both_readings(table):
+    from osmc.published import parse_reading
+
+    readings = sorted(k for k in table if ".reading." in k)
+    assert readings == sorted(f"{k}.reading.continuous" for k in _FIG_VERDICTS)
+    cont = di.continuous_figure_runs()
+    recomputed = {e.key: e for e in di._figures(cont)}  # the base rows' code on these runs
+    for key, verdict in _FIG_VERDICTS.items():
+        base, alt = table[key], table[f"{key}.reading.continuous"]
+        assert base.status == verdict and alt.status == verdict, key
+        assert alt.ours == recomputed[key].ours and alt.printed == base.printed
+        if key in _FIG_READINGS:
+            lo, hi = _FIG_READINGS[key]
+            assert lo <= base.ours <= hi and lo <= alt.ours <= hi, key
+        parts = parse_reading(alt.key, alt.reason)
+        assert parts["base"] == key and parts["base_reading"] == "hold_1ms"
+        assert parts["supported"] == "continuous" and "l. 1944-1948" in parts["evidence"]
+    # The two spread claims: std of x1 on [6, 20] s, continuous evaluation.
+    late = di.r_mask(cont["optimal"], 6.0, di.DURATION)
+    std = {n: np.std(cont[n].signal("x1")[late]) for n in ("optimal", "smc", "osmc")}
+    assert std["smc"] / std["optimal"] < 0.5 < std["osmc"] / std["optimal"]
+    # The reaching SMC's u starts at -30 under both readings (u(0) is the same law at x0).
+    assert table["fig2.3.u_peak"].ours == pytest.approx(30.0)
+    assert table["fig2.3.u_peak.reading.continuous"].ours == pytest.approx(30.0)
+
+
+def test_control_period_summary_is_the_largest_difference_and_linear_in_the_period(table):
+    e = table["sec2.5.3.control_period"]
+    hold, cont = di.cost_study().figure, di.continuous_figure_runs()
+    names = ("optimal", "smc", "osmc")
+    diffs = {n: np.abs(hold[n].x - cont[n].x[:, :2]) for n in names}
+    largest = max(float(d.max()) for d in diffs.values())
+    assert e.ours[0] == pytest.approx(largest, rel=1e-12)
+    # millimetres of x2 in the first transient, far below a quarter tick of the figures
+    assert 1e-3 < largest < 0.01 and e.status == "match"
+    assert max(float(d[:, 0].max()) for d in diffs.values()) < 0.125  # Fig. 2.6's x1
+    # Order 1: halving the period halves the difference; the fitted slope is 1.
+    fit = di.hold_convergence()
+    assert fit[5e-4] / fit[1e-3] == pytest.approx(0.5, rel=0.02)
+    assert fit[1e-3] / fit[2e-3] == pytest.approx(0.5, rel=0.02)
+    assert e.ours[1] == pytest.approx(1.0, abs=0.03)
+    # The fit's window [0, 5] s holds the 1 ms hold's largest difference over the run.
+    assert fit[1e-3] == pytest.approx(largest, rel=1e-12)

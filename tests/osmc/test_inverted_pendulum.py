@@ -220,8 +220,11 @@ def test_published_figure_claims(published):
     for approach_fig in (3, 7, 11):
         e = published[f"fig3.{approach_fig}.x1_final"]
         assert e.status == "figure-only" and abs(e.ours) < 0.05  # a quarter of tick 0.2
+        # No reading (the axes bound a settling time only by the plotted window): ours,
+        # which depends on our band, is not-reproducible while x1 settles within the run.
         e = published[f"fig3.{approach_fig}.x1_settling"]
-        assert e.status == "figure-only" and 0.0 <= e.ours <= ch3.DURATION
+        assert e.status == "not-reproducible" and e.printed is None
+        assert 0.0 < e.ours < ch3.DURATION and "no reading" in e.reason
 
 
 def test_published_design_numbers(published):
@@ -242,13 +245,83 @@ def test_published_design_numbers(published):
     assert 1.9302 < p33 < clf.p_free_min and np.min(np.linalg.eigvalsh(P)) < 0.0
     reason = published["eq3.96.p33_min"].reason
     assert f"at p33 = {p33:.6f} > 1.9302" in reason and "give 1.9300, not 1.9302" in reason
-    for key in (
-        "eq3.88.P",
-        "eq3.89.x1x2",
-        "eq3.91.x1^4",
-        "eq3.94.x1x2^2",
-        "eq3.94.x2^3",
-        "eq3.96.p33_min",
-        "thm3.6.sdre_factorisation_free",
+    for key, status in (
+        ("eq3.88.P", "rounding"),  # 2 x the 4-decimal P_bar11
+        ("eq3.89.x1x2", "typo"),  # 40.0988 for 40.0998
+        ("eq3.91.x1^4", "rounding"),  # -22.3320 for -22.33209
+        ("eq3.94.x1x2^2", "rounding"),  # from the 4-decimal J4
+        ("eq3.94.x2^3", "rounding"),
+        ("eq3.96.p33_min", "thesis-error"),  # P indefinite above the printed bound
+        ("thm3.6.sdre_factorisation_free", "thesis-error"),  # a counterexample
     ):
-        assert published[key].status == "thesis-error", published[key].reason
+        assert published[key].status == status, published[key].reason
+        assert status in published[key].reason
+
+
+# ------------------------------------------------- sensitivity: the control period
+# Figs 3.3-3.15 under the continuous-time evaluation of the laws (.reading.continuous rows):
+# per row, the interval it is judged by and the verdict under the 1 ms hold (the base row)
+# and under the continuous evaluation (the reading row).
+def _ch3_readings():
+    rows = {}
+    x2 = {"hjb": ((-0.9, -0.8), (0.0, 0.1)), "clf": ((-1.2, -1.0), (0.0, 0.2))}
+    u = {"hjb": (-20.0, -15.0), "clf": (-40.0, -35.0), "sdre": (-25.0, -20.0)}
+    for k, (f1, f2, f3, f4) in ch3._FIGS.items():
+        x2_min, x2_max = x2.get(k, x2["hjb"])
+        # (interval, verdict, ours inside it), the same under both readings
+        rows[f"fig3.{f1}.x1_min"] = ((-0.2, 0.0), "figure-only", True)
+        # no reading: ours within the run (the band is ours)
+        rows[f"fig3.{f1}.x1_settling"] = ((0.0, ch3.DURATION), "not-reproducible", True)
+        rows[f"fig3.{f1}.x1_final"] = ((-0.05, 0.05), "figure-only", True)
+        # Fig. 3.8: the CLF transient itself passes -1.2
+        clf = k == "clf"
+        rows[f"fig3.{f2}.x2_min"] = (x2_min, "mismatch" if clf else "figure-only", not clf)
+        # Figs 3.4, 3.12: the noise-driven max x2 passes 0.1
+        rows[f"fig3.{f2}.x2_max"] = (x2_max, "figure-only" if clf else "not-reproducible", clf)
+        rows[f"fig3.{f3}.s_max"] = ((0.04, 0.05), "figure-only", True)
+        rows[f"thm3.1.{k}.s_bound"] = ((0.0, ch3.EPSILON), "match", True)
+        rows[f"fig3.{f4}.u_min"] = (u[k], "figure-only", True)
+    for claim in ("hjb_sdre_identical", "all_close", "clf_smaller_variation"):
+        rows[f"fig3.15.{claim}"] = (None, "match", True)
+    return rows
+
+
+def test_control_period_rows_pin_each_verdict_under_both_readings(published):
+    from osmc.published import parse_reading
+
+    rows = _ch3_readings()
+    readings = sorted(k for k in published if ".reading." in k)
+    assert readings == sorted(f"{k}.reading.continuous" for k in rows)
+    recomputed = {e.key: e for e in ch3._figure_entries(ch3.continuous_rollout)}
+    for key, (interval, verdict, inside) in rows.items():
+        base, alt = published[key], published[f"{key}.reading.continuous"]
+        assert base.status == verdict and alt.status == verdict, key
+        assert alt.ours == recomputed[key].ours
+        if interval is not None:
+            lo, hi = interval
+            for v in (base.ours, alt.ours):
+                assert (lo <= v <= hi) == inside, (key, v)
+        parts = parse_reading(alt.key, alt.reason)
+        assert parts["supported"] == "continuous" and "l. 3740" in parts["evidence"]
+    # Inside the layer s' = -(M/eps) s + xi for every surface rate: under the continuous
+    # evaluation the three s are one and the same signal (the held law only nearly so).
+    s = {k: ch3.continuous_rollout(k).signal("s") for k in ch3.APPROACHES}
+    assert np.max(np.abs(s["hjb"] - s["clf"])) < 1e-9
+    assert np.max(np.abs(s["hjb"] - s["sdre"])) < 1e-9
+
+
+def test_control_period_summary_is_the_largest_difference_and_linear_in_the_period(published):
+    e = published["sec3.6.control_period"]
+    diffs = {
+        k: np.abs(ch3.rollout(k).x - ch3.continuous_rollout(k).x[:, :2]) for k in ch3.APPROACHES
+    }
+    largest = max(float(d.max()) for d in diffs.values())
+    assert e.ours[0] == pytest.approx(largest, rel=1e-12)
+    # the CLF run's x2 in its first transient: milliradians per second, far below the
+    # figures' quarter tick (0.025 rad/s of Fig. 3.4's x2)
+    assert 1e-3 < largest < 0.025 and e.status == "match"
+    fit = ch3.hold_convergence()
+    assert fit[5e-4] / fit[1e-3] == pytest.approx(0.5, rel=0.02)
+    assert fit[1e-3] / fit[2e-3] == pytest.approx(0.5, rel=0.02)
+    assert e.ours[1] == pytest.approx(1.0, abs=0.03)
+    assert fit[1e-3] == pytest.approx(largest, rel=1e-12)  # the 5 s window holds the max

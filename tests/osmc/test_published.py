@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -70,3 +71,214 @@ def test_judge_interval_fails_outside_the_reading():
     assert judge_interval(-1.0, 0.0, 1.0, fail_status="thesis-error") == "thesis-error"
     with pytest.raises(ValueError, match="fail_status"):
         judge_interval(0.5, 0.0, 1.0, fail_status="figure-only")
+
+
+# ------------------------------------------------------------ the error classes
+def test_is_typo_one_digit_or_adjacent_transposition():
+    from osmc.published import is_typo, typo_kind
+
+    assert is_typo("40.0988", 40.0998)  # eq. 3.89: one digit
+    assert typo_kind("40.0988", 40.0997512422418) == "one digit"
+    assert typo_kind("40.0898", 40.0998) == "one digit"
+    assert typo_kind("40.9098", 40.0998) == "adjacent transposition"
+    assert not is_typo("40.0998", 40.0997512422418)  # rounds: a match, not a typo
+    assert not is_typo("40.1088", 40.0998)  # two digits
+    assert not is_typo("41.0899", 40.0998)  # two non-adjacent digits
+    assert not is_typo("-40.0998", 40.0998)  # a sign is a convention's business
+    assert not is_typo("400.998", 40.0998)  # a shifted point: another digit count
+    assert not is_typo("1.9302", 1.931568627450975)  # eq. 3.96: 1.9316, two digits
+
+
+def test_is_rounding_slip_rules():
+    from osmc.published import RoundedIntermediate, is_rounding_slip, rounding_rule
+
+    # J4's x1^4 (3.91): -22.3320 for -22.33209 (rounds to -22.3321): one unit.
+    assert rounding_rule("-22.3320", -22.33209) == "one unit"
+    assert rounding_rule("1.24", 1.2345) == "one unit"  # double rounding via 1.235
+    assert rounding_rule("1.2340", 1.23449) == "one decimal fewer"  # 1.234 padded
+    # 3.88: P11 = 2 x the 4-decimal P_bar11 = 2 x 223.1263, while 2 x 223.126256 = 446.2525.
+    via = RoundedIntermediate("P_bar11", 223.126256, 4, lambda v: 2.0 * v)
+    assert via.value() == pytest.approx(446.2526, abs=1e-12)
+    assert rounding_rule("446.2526", 446.252512, via=via) == "rounded intermediate"
+    # 3.94: 1.5 x the 4-decimal J4 -0.0407 = -0.06105, not 1.5 x -0.0406736 = -0.0610104.
+    j4 = RoundedIntermediate("J4 x1x2^3", -0.0610104 / 1.5, 4, lambda v: 1.5 * v)
+    assert is_rounding_slip("-0.0611", -0.0610104, via=j4)
+    assert not is_rounding_slip("-22.3321", -22.33209)  # rounds: a match
+    assert not is_rounding_slip("-22.3340", -22.33209)  # three units
+    assert not is_rounding_slip("40.0988", 40.0998)  # ten units: a typo, not a slip
+    assert not is_rounding_slip("1.9302", 1.931568627450975)  # fourteen units
+    with pytest.raises(ValueError, match="not the exact value"):
+        is_rounding_slip("446.2526", 446.3, via=via)  # derive(exact) must be the exact value
+
+
+def test_holds_under_a_convention():
+    from osmc.published import holds_under
+
+    assert holds_under("-10", 9.999999999999895, lambda v: -v)  # Table 2.1's k1 for -phi
+    assert holds_under(["-10", "175.0455"], [10.0, -175.04554], lambda v: [-x for x in v])
+    assert not holds_under("10", 9.999999999999895, lambda v: -v)  # already a match
+    assert not holds_under("-10", 9.4, lambda v: -v)  # -9.4 does not round to -10
+
+
+def test_error_class_order_and_explain():
+    from osmc.published import (
+        ERROR_CLASSES,
+        RoundedIntermediate,
+        error_class,
+        explain,
+        most_serious_error,
+    )
+
+    neg = [lambda v: -v]
+    assert error_class("-10", 10.0, conventions=neg) == "convention"
+    assert error_class("-22.3320", -22.33209) == "rounding"  # one digit too, but a slip first
+    assert error_class("40.0988", 40.0998) == "typo"
+    assert error_class("18.6", 1000.0) == "thesis-error"
+    assert error_class("0.1242", 0.8241102886429565) == "thesis-error"  # eq. 4.90
+    with pytest.raises(ValueError, match="a match"):
+        error_class("40.0998", 40.0998)
+    assert most_serious_error(["convention", "typo", "rounding"]) == "typo"
+    assert most_serious_error(["rounding", "thesis-error"]) == "thesis-error"
+    assert ERROR_CLASSES[0] == "thesis-error"
+    with pytest.raises(ValueError):
+        most_serious_error(["match"])
+    via = RoundedIntermediate("P_bar11", 223.126256, 4, lambda v: 2.0 * v)
+    cls, why = explain("446.2526", 446.252512, via=via)
+    assert cls == "rounding" and why.startswith("rounding (rounded intermediate)")
+    assert "P_bar11 rounded to 4 decimals (223.1263)" in why
+    assert explain("40.0988", 40.0998)[1].startswith("typo (one digit)")
+    cls, why = explain("-10", 10.0, conventions={"phi -> -phi": neg[0]})
+    assert cls == "convention" and "under phi -> -phi" in why
+    assert explain("18.6", 1000.0) == ("thesis-error", "thesis-error")
+
+
+def test_substantive_kind_phrases():
+    from osmc.published import SUBSTANTIVE_KINDS, substantive_kind
+
+    assert substantive_kind("...; thesis-error (unstable loop): max Re = 0.117") == (
+        "unstable loop"
+    )
+    assert substantive_kind("is below 492.95, the minimum of the noise-free I1 over") == (
+        "cost below the noise-free floor"
+    )
+    assert substantive_kind("differs beyond the printed digits") is None
+    assert {"wrong equation solved", "bound not a certificate"} <= set(SUBSTANTIVE_KINDS)
+
+
+def test_every_error_row_says_its_class(regenerated):
+    from osmc.published import ERROR_CLASSES, READING, substantive_kind
+
+    for e in regenerated:
+        if READING in e["key"]:
+            # A sensitivity row carries the status its base row's code computes under
+            # another reading; its reason has reading_entry's fixed form instead.
+            continue
+        if e["status"] == "thesis-error":
+            # A substantive error names its kind (osmc.published.SUBSTANTIVE_KINDS).
+            assert substantive_kind(e["reason"]) is not None, e["key"]
+        elif e["status"] in ERROR_CLASSES:
+            # The clause that justifies it starts with the class: 'rounding (one unit): ...'.
+            clause = re.compile(rf"\b{e['status']}( \([^)]*\))?: ")
+            assert clause.search(e["reason"]), e["key"]
+
+
+def test_the_error_classes_of_the_printed_slips(regenerated):
+    got = {e["key"]: e for e in regenerated}
+    for key, status, clause in (
+        ("table2.1.k1", "convention", "convention: the printed k are for -phi"),
+        ("table2.1.k2", "convention", "convention: the printed k are for -phi"),
+        ("eq3.88.P", "rounding", "2 x the 4-decimal 223.1263"),
+        ("eq3.89.x1x2", "typo", "typo: ours to the printed 4 decimals is 40.0998"),
+        ("eq3.91.x1^4", "rounding", "rounding (one unit)"),
+        ("eq3.94.x1x2^2", "rounding", "the 4-decimal J4 of 3.91 (1.5 x -0.0407 = -0.06105"),
+        ("eq3.94.x2^3", "rounding", "the 4-decimal J4 of 3.91 (2 x -0.0008 = -0.0016"),
+    ):
+        assert got[key]["status"] == status and clause in got[key]["reason"], got[key]
+
+
+def test_the_table_and_the_report_count_the_error_classes():
+    from osmc.published import ERROR_CLASSES
+    from sim.published import render_markdown
+    from sim.report.readme import _STATUS_TEXT, SEVERITY, verdict
+
+    assert set(SEVERITY) == set(STATUSES) == set(_STATUS_TEXT)
+    # After mismatch, the error classes from the most serious: thesis-error first.
+    assert SEVERITY[: 1 + len(ERROR_CLASSES)] == ("mismatch", *ERROR_CLASSES)
+    rows = [
+        Entry(key="a", printed=1.0, ours=1.0, status="match", reason="r", source="s"),
+        Entry(key="b", printed=1.0, ours=2.0, status="typo", reason="typo: r", source="s"),
+        Entry(key="c", printed=1.0, ours=2.0, status="rounding", reason="rounding: r", source="s"),
+    ]
+    md = render_markdown(rows)
+    assert "Errors of the dissertation by class: thesis-error 0, typo 1, rounding 1, " in md
+    assert "convention 0 (2 in all)." in md
+    for s in STATUSES:
+        assert f"- `{s}`: " in md
+    assert verdict([r.as_dict() for r in rows]) == "typo"
+
+
+# ------------------------------------------------------------ sensitivity rows
+def test_reading_entry_carries_the_recomputation_and_parses_back():
+    from osmc.published import parse_reading, reading_entry
+
+    base = Entry("fig9.1.x_max", 2.5, 3.2, "mismatch", "max x: read as (2, 3]", "Fig. 9.1", "m")
+    alt = Entry("fig9.1.x_max", 2.5, 2.9, "figure-only", "max x: read as (2, 3]", "Fig. 9.1", "m")
+    e = reading_entry(
+        base,
+        "sat10",
+        alt,
+        reading="sat(10 s); as printed elsewhere",
+        base_name="sign_1ms",
+        base_reading="sign, held 1 ms",
+        supported="sign_1ms",
+        evidence="5.6 prints sign (l. 5921)",
+        detail="|difference| 0.3",
+    )
+    assert e.key == "fig9.1.x_max.reading.sat10"
+    assert (e.printed, e.ours, e.status) == (2.5, 2.9, "figure-only")
+    assert (e.source, e.unit) == ("Fig. 9.1", "m")
+    assert "ours 2.9 (figure-only) vs 3.2 (mismatch) under the base reading" in e.reason
+    assert parse_reading(e.key, e.reason) == {
+        "base": "fig9.1.x_max",
+        "reading": "sat10",
+        "what": "sat(10 s); as printed elsewhere",
+        "base_reading": "sign_1ms",
+        "base_what": "sign, held 1 ms",
+        "supported": "sign_1ms",
+        "evidence": "5.6 prints sign (l. 5921)",
+    }
+    assert parse_reading(base.key, base.reason) is None
+    with pytest.raises(ValueError, match="fixed form"):
+        parse_reading(e.key, "a reason in another form")
+    with pytest.raises(ValueError, match="not a recomputation"):
+        reading_entry(
+            base, "x", Entry("other", 1, 1, "match", "r"), reading="", base_name="b",
+            base_reading="", supported="x", evidence="",
+        )  # fmt: skip
+    with pytest.raises(ValueError, match="lower-case token"):
+        reading_entry(
+            base, "Sat 10", alt, reading="", base_name="b", base_reading="", supported="b",
+            evidence="",
+        )  # fmt: skip
+
+
+def test_every_reading_row_has_its_base_and_the_fixed_form(regenerated):
+    from osmc.published import parse_reading
+
+    by_key = {e["key"]: e for e in regenerated}
+    readings = [e for e in regenerated if ".reading." in e["key"]]
+    names = Counter()
+    for e in readings:
+        parts = parse_reading(e["key"], e["reason"])
+        base = by_key[parts["base"]]  # the base row exists
+        assert e["printed"] == base["printed"] and e["source"] == base["source"]
+        assert parts["supported"] in (parts["reading"], parts["base_reading"], "both")
+        assert re.search(r"l\. \d", parts["evidence"]), e["key"]  # the line it cites
+        names[(parts["reading"], parts["base_reading"])] += 1
+    assert set(names) == {
+        ("continuous", "hold_1ms"),
+        ("sign0_is_1", "sign0_is_0"),
+        ("sat10", "sign_1ms"),
+    }
+    for key in ("sec2.5.3.control_period", "sec3.6.control_period"):
+        assert by_key[key]["status"] == "match", by_key[key]["reason"]

@@ -526,12 +526,13 @@ def test_published_entries(published_run):
     es = {e.key: e for e in ch5_quadrotor.entries()}
     assert len(es) == len(ch5_quadrotor.entries())
     # table5.4.M: the gain 5.6 needs at t = 0 exceeds the printed M (a sufficient condition
-    # fails), but the loop converges, so M = 5 is not shown wrong: a mismatch.
+    # fails until t = 1.84 s), but the loop converges, so M = 5 is not shown wrong; ours
+    # depends on where 5.6 is evaluated (the initial state): not-reproducible.
     m = es["table5.4.M"]
     assert m.printed == TABLE_5_4.M and m.ours == pytest.approx(design.initial_required_gain)
     assert m.ours > m.printed
     assert np.max(np.abs(r.x[-1, :2])) < 1e-4
-    assert m.status == "mismatch"
+    assert m.status == "not-reproducible"
     assert f"||E1|| = {math.sqrt(5.0) / 12.8:.4f}" in m.reason  # ||x1(0)|| = sqrt(5)/12.8
     assert es["fig5.6.z_max"].status == "mismatch"
     assert es["fig5.6.z_final"].status == "figure-only"
@@ -636,3 +637,98 @@ def test_cascade_form_fused_evaluation_equals_its_terms():
                 got = form.evaluate(x, case)
                 assert len(got) == 2 * form.n + 5 * form.n**2
                 assert [v.hex() for v in got] == [float(v).hex() for v in expected]
+
+
+# ------------------------------------------------------------ table5.4.M's evidence
+def test_table_M_meets_the_texts_gain_from_an_early_time_on(published_run):
+    """table5.4.M is not-reproducible: 5.6 (evaluated along the run with the held u1)
+    exceeds the printed M = 5 at t = 0 and until gain_met_from, below it from then on, and
+    the loop converges; the text does not say at which state it took the constant."""
+    design, r = published_run
+    obs = ch5_quadrotor.observables(design, r)
+    tc, u1 = r.t_control, r.signal("u1")
+
+    def needed(k: int) -> float:
+        return required_switching_gain(
+            design.bounds, TABLE_5_4.c, TABLE_5_4.rho, to_cascade(r.x[k].tolist(), float(u1[k]))
+        )
+
+    assert needed(0) == pytest.approx(design.initial_required_gain, rel=1e-12)
+    t_met = obs["gain_met_from"]
+    k_met = int(np.searchsorted(tc, t_met - 1e-9))
+    assert needed(k_met - 10) > TABLE_5_4.M >= max(needed(k) for k in range(k_met, len(tc), 97))
+    assert 0.0 < t_met < min(obs["x_settling"], obs["y_settling"])
+    assert obs["gain_needed_max"] > design.initial_required_gain > TABLE_5_4.M
+    m = {e.key: e for e in ch5_quadrotor._design_entries(design, obs)}["table5.4.M"]
+    assert m.status == "not-reproducible" and "not shown wrong" in m.reason
+    assert f"holds from t = {t_met:.3g} s" in m.reason
+    # The judge: with a constant at or above 5.6's maximum along the run it is a match, and
+    # a run that did not converge would make it a mismatch.
+    high = dict(obs, gain_needed_max=TABLE_5_4.M - 1.0)
+    lifted = dataclasses.replace(design, initial_required_gain=TABLE_5_4.M - 1.0)
+    assert {e.key: e for e in ch5_quadrotor._design_entries(lifted, high)}[
+        "table5.4.M"
+    ].status == "match"
+    stuck = dict(obs, x_settling=float("nan"))
+    assert {e.key: e for e in ch5_quadrotor._design_entries(design, stuck)}[
+        "table5.4.M"
+    ].status == "mismatch"
+
+
+# ------------------------------------------------ sensitivity: the switching law
+# Fig. 5.8's axis readings (lo, hi, which ends belong) and the rows inside them under sat10
+# (sat(mu s), mu = 10 of Table 5.4, in the cascade law); under the printed sign law at 1 ms
+# every one of them lies outside.
+_FIG_5_8_READINGS = {
+    "fig5.8.F1_max": (10.0, 20.0, "(]"),
+    "fig5.8.F1_min": (0.0, 10.0, "[)"),
+    "fig5.8.F2_max": (10.0, 20.0, "(]"),
+    "fig5.8.F2_min": (0.0, 10.0, "[)"),
+    "fig5.8.F3_max": (5.0, 10.0, "(]"),
+    "fig5.8.F3_min": (0.0, 5.0, "[)"),
+    "fig5.8.F4_max": (0.0, 10.0, "(]"),
+    "fig5.8.F4_min": (-10.0, 0.0, "[)"),
+    "fig5.8.F_min": (-10.0, 0.0, "[]"),
+}
+_INSIDE_UNDER_SAT10 = {"fig5.8.F1_max", "fig5.8.F2_max"}
+
+
+def _inside(v: float, lo: float, hi: float, kind: str) -> bool:
+    return (lo < v if kind[0] == "(" else lo <= v) and (v < hi if kind[1] == ")" else v <= hi)
+
+
+def test_switching_law_rows_pin_each_verdict_under_both_readings():
+    from osmc.published import parse_reading
+
+    es = {e.key: e for e in ch5_quadrotor.entries()}
+    tail = ".reading.sat10"
+    fig58 = [k for k in es if k.startswith("fig5.8.") and ".reading." not in k]
+    assert sorted(k for k in es if ".reading." in k) == sorted(k + tail for k in fig58)
+    sat_design, sat_run = ch5_quadrotor.switching_law_run()
+    assert sat_design.cascade.epsilon == pytest.approx(1.0 / TABLE_5_4.mu)  # 0.1
+    for key, (lo, hi, kind) in _FIG_5_8_READINGS.items():
+        base, alt = es[key], es[key + tail]
+        assert not _inside(base.ours, lo, hi, kind) and base.status == "mismatch", key
+        inside = key in _INSIDE_UNDER_SAT10
+        assert _inside(alt.ours, lo, hi, kind) == inside, (key, alt.ours)
+        assert alt.status == ("figure-only" if inside else "mismatch"), key
+    # sat10: F1 peaks at 17.2 N in the transient; F2's maximum is F2(0) = 19.57 N (u(0) is
+    # the same under both laws: s(0) = c1 x1(0) is far outside the layer).
+    assert es["fig5.8.F1_max" + tail].ours == pytest.approx(17.21, abs=0.01)
+    assert es["fig5.8.F2_max" + tail].ours == pytest.approx(es["fig5.8.F_t0"].ours[1])
+    assert es["fig5.8.F_t0" + tail].ours == pytest.approx(es["fig5.8.F_t0"].ours, abs=1e-12)
+    assert es["fig5.8.F_t0"].status == es["fig5.8.F_t0" + tail].status == "mismatch"
+    assert es["fig5.8.F_final_mean"].status == es["fig5.8.F_final_mean" + tail].status
+    assert es["fig5.8.F_final_mean" + tail].status == "figure-only"
+    # No row outside Fig. 5.8 changes verdict under sat10.
+    obs = ch5_quadrotor.observables(sat_design, sat_run)
+    others = (
+        ch5_quadrotor._design_entries(sat_design, obs)
+        + ch5_quadrotor._claim_entries(sat_design, obs)
+        + ch5_quadrotor._fig_5_6_and_5_7(sat_design, obs)
+        + ch5_quadrotor._fig_5_9(sat_design, obs)
+    )
+    assert [e.key for e in others if e.status != es[e.key].status] == []
+    parts = parse_reading("fig5.8.F1_max" + tail, es["fig5.8.F1_max" + tail].reason)
+    assert parts["base_reading"] == "sign_1ms" and parts["supported"] == "sign_1ms"
+    assert "l. 5921" in parts["evidence"] and "l. 6518" in parts["evidence"]
