@@ -458,6 +458,30 @@ def _brief(value: Value) -> str:
     return "[" + ", ".join(_brief(v) for v in value) + "]"
 
 
+def reading_entries(
+    base: Sequence[Entry],
+    alternatives: Sequence[Entry],
+    name: str,
+    *,
+    detail_format: str = ".2g",
+    unit: str = "",
+    **reading: str,
+) -> list[Entry]:
+    """:func:`reading_entry` for every row of ``base``, each against the row of the same key
+    in ``alternatives``; ``detail`` is ``|difference| <value><unit>`` where both values are
+    finite floats (``detail_format`` formats it). ``reading`` holds the keyword arguments
+    of :func:`reading_entry` (``reading``, ``base_name``, ``base_reading``, ``supported``,
+    ``evidence``)."""
+    alt = {e.key: e for e in alternatives}
+    out = []
+    for e in base:
+        a = alt[e.key]
+        numeric = all(isinstance(v, float) and math.isfinite(v) for v in (e.ours, a.ours))
+        diff = f"|difference| {abs(a.ours - e.ours):{detail_format}}{unit}" if numeric else ""
+        out.append(reading_entry(e, name, a, detail=diff, **reading))
+    return out
+
+
 def reading_entry(
     base: Entry,
     name: str,

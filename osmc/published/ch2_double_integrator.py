@@ -84,7 +84,7 @@ from osmc.published import (
     judge_interval,
     judge_printed,
     printed_tolerance,
-    reading_entry,
+    reading_entries,
 )
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
@@ -1107,23 +1107,16 @@ def _control_period() -> list[Entry]:
     base = [e for e in _figures() if e.key not in _NOT_TRAJECTORY]
     cont = continuous_figure_runs()
     alt = {e.key: e for e in _figures(cont)}
-    out = []
-    for e in base:
-        a = alt[e.key]
-        numeric = all(isinstance(v, float) for v in (e.ours, a.ours))
-        out.append(
-            reading_entry(
-                e,
-                "continuous",
-                a,
-                reading=_CONTINUOUS,
-                base_name="hold_1ms",
-                base_reading=_HOLD,
-                supported="continuous",
-                evidence=_CONTINUOUS_TEXT,
-                detail=f"|difference| {abs(a.ours - e.ours):.2g}" if numeric else "",
-            )
-        )
+    out = reading_entries(
+        base,
+        list(alt.values()),
+        "continuous",
+        reading=_CONTINUOUS,
+        base_name="hold_1ms",
+        base_reading=_HOLD,
+        supported="continuous",
+        evidence=_CONTINUOUS_TEXT,
+    )
     hold = cost_study().figure
     diffs = {n: trajectory_difference(hold[n], cont[n]) for n in _PUBLISHED}
     worst = max(diffs, key=lambda n: diffs[n][0])

@@ -61,7 +61,7 @@ from osmc.published import (
     judge_printed,
     most_serious_error,
     printed_tolerance,
-    reading_entry,
+    reading_entries,
     rounding_rule,
 )
 from osmc.rollout import Rollout
@@ -932,23 +932,16 @@ def _control_period() -> list[Entry]:
     and the summary row: the 1 ms hold's largest trajectory difference and its order."""
     base = [e for e in _figure_entries() if e.key not in _NOT_TRAJECTORY]
     alt = {e.key: e for e in _figure_entries(continuous_rollout)}
-    out = []
-    for e in base:
-        a = alt[e.key]
-        numeric = all(isinstance(v, float) and math.isfinite(v) for v in (e.ours, a.ours))
-        out.append(
-            reading_entry(
-                e,
-                "continuous",
-                a,
-                reading=_CONTINUOUS,
-                base_name="hold_1ms",
-                base_reading=_HOLD,
-                supported="continuous",
-                evidence=_CONTINUOUS_TEXT,
-                detail=f"|difference| {abs(a.ours - e.ours):.2g}" if numeric else "",
-            )
-        )
+    out = reading_entries(
+        base,
+        list(alt.values()),
+        "continuous",
+        reading=_CONTINUOUS,
+        base_name="hold_1ms",
+        base_reading=_HOLD,
+        supported="continuous",
+        evidence=_CONTINUOUS_TEXT,
+    )
     held = {k: _held_rollout(k) for k in APPROACHES}
     diffs = {k: trajectory_difference(held[k], continuous_rollout(k)) for k in APPROACHES}
     worst = max(diffs, key=lambda k: diffs[k][0])

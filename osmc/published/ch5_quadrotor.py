@@ -35,7 +35,7 @@ from osmc.design.quadrotor_cascade import (
     required_switching_gain,
 )
 from osmc.metrics import settling_time
-from osmc.published import Entry, judge_interval, reading_entry
+from osmc.published import Entry, judge_interval, reading_entries
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
@@ -830,25 +830,18 @@ def _switching_law(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
     """Fig. 5.8's rows under sat10 (the rows whose reasons name the sign-law chatter, and
     the rest of the figure); no other row of the run changes verdict under it (tested)."""
     sat_design, sat_run = switching_law_run()
-    alt = {e.key: e for e in _fig_5_8(sat_design, observables(sat_design, sat_run))}
-    out = []
-    for e in _fig_5_8(design, obs):
-        a = alt[e.key]
-        numeric = all(isinstance(v, float) for v in (e.ours, a.ours))
-        out.append(
-            reading_entry(
-                e,
-                "sat10",
-                a,
-                reading=_SAT10,
-                base_name="sign_1ms",
-                base_reading=_SIGN_1MS,
-                supported="sign_1ms",
-                evidence=_SWITCHING_TEXT,
-                detail=f"|difference| {abs(a.ours - e.ours):.3g} N" if numeric else "",
-            )
-        )
-    return out
+    return reading_entries(
+        _fig_5_8(design, obs),
+        _fig_5_8(sat_design, observables(sat_design, sat_run)),
+        "sat10",
+        detail_format=".3g",
+        unit=" N",
+        reading=_SAT10,
+        base_name="sign_1ms",
+        base_reading=_SIGN_1MS,
+        supported="sign_1ms",
+        evidence=_SWITCHING_TEXT,
+    )
 
 
 def entries() -> list[Entry]:
