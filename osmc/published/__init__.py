@@ -74,6 +74,8 @@ from dataclasses import dataclass
 from decimal import ROUND_HALF_UP, Decimal
 from typing import Any
 
+import numpy as np
+
 __all__ = [
     "ERROR_CLASSES",
     "READING",
@@ -83,6 +85,7 @@ __all__ = [
     "Entry",
     "RoundedIntermediate",
     "collect",
+    "control_period_entry",
     "error_class",
     "explain",
     "holds_under",
@@ -480,6 +483,64 @@ def reading_entries(
         diff = f"|difference| {abs(a.ours - e.ours):{detail_format}}{unit}" if numeric else ""
         out.append(reading_entry(e, name, a, detail=diff, **reading))
     return out
+
+
+def control_period_entry(
+    key: str,
+    *,
+    section: str,
+    pairs: Mapping[str, tuple[Any, Any]],
+    state_names: Sequence[str],
+    resolution: Sequence[float],
+    resolution_text: str,
+    control_dt: float,
+    fit: Mapping[float, float],
+    fit_window: float,
+    flips: int,
+    n_rows: int,
+    reading: str,
+    evidence: str,
+    source: str,
+    note: str = "",
+) -> Entry:
+    """The summary row of a control-period sensitivity: ``pairs`` maps each run's name to
+    its (held, continuous) rollouts; the largest state difference, judged against the
+    figures' ``resolution`` per state (``resolution_text`` says where it comes from), and
+    its order of convergence in the period from ``fit`` (period -> difference, over
+    [0, ``fit_window``] s). ``flips`` of the ``n_rows`` figure rows change verdict."""
+    from osmc.continuous import convergence_order, trajectory_difference
+
+    diffs = {n: trajectory_difference(h, c) for n, (h, c) in pairs.items()}
+    worst = max(diffs, key=lambda n: diffs[n][0])
+    d_max, j, t_max = diffs[worst]
+    per_state = [
+        max(float(np.max(np.abs(h.x[:, i] - c.x[:, i]))) for h, c in pairs.values())
+        for i in range(len(state_names))
+    ]
+    ok = all(d <= r for d, r in zip(per_state, resolution, strict=True))
+    order = convergence_order(dict(fit))
+    maxima = ", ".join(f"{n} {d:.2g}" for n, d in zip(state_names, per_state, strict=True))
+    return Entry(
+        key=key,
+        printed=None,
+        ours=[d_max, order],
+        status="match" if ok else "mismatch",
+        reason=(
+            f"[largest |x_hold - x_cont|, its order in the period]: the "
+            f"{control_dt * 1e3:g} ms hold against the continuous-time evaluation of "
+            f"{section}'s laws ({reading}) differs by at most {d_max:.2g} "
+            f"({state_names[j]} of the {worst} run at t = {t_max:.3g} s; max over the runs: "
+            f"{maxima}), judged against the figures' resolution (a quarter tick: "
+            f"{resolution_text}): "
+            + ("below it" if ok else "above it")
+            + f"; it converges with order {order:.2f} in the period (fit over "
+            + ", ".join(f"{dt * 1e3:g} ms: {v:.2g}" for dt, v in fit.items())
+            + f", on [0, {fit_window:g}] s); {flips} of the {n_rows} figure rows change "
+            f"verdict (their .reading.continuous rows); {note}the text supports continuous: "
+            + evidence
+        ),
+        source=source,
+    )
 
 
 def reading_entry(

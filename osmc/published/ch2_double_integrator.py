@@ -58,7 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.continuous import convergence_order, simulate_continuous, trajectory_difference
+from osmc.continuous import simulate_continuous, trajectory_difference
 from osmc.controllers.base import Controller
 from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
@@ -80,6 +80,7 @@ from osmc.ensemble import simulate_ensemble
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
 from osmc.published import (
     Entry,
+    control_period_entry,
     error_class,
     judge_interval,
     judge_printed,
@@ -1118,39 +1119,24 @@ def _control_period() -> list[Entry]:
         evidence=_CONTINUOUS_TEXT,
     )
     hold = cost_study().figure
-    diffs = {n: trajectory_difference(hold[n], cont[n]) for n in _PUBLISHED}
-    worst = max(diffs, key=lambda n: diffs[n][0])
-    d_max, j, t_max = diffs[worst]
-    per_state = [
-        max(float(np.max(np.abs(hold[n].x[:, i] - cont[n].x[:, i]))) for n in _PUBLISHED)
-        for i in range(2)
-    ]
-    ok = all(d <= r for d, r in zip(per_state, _X_RESOLUTION, strict=True))
-    fit = hold_convergence()
-    order = convergence_order(fit)
-    flips = sum(alt[e.key].status != e.status for e in base)
     out.append(
-        Entry(
-            key="sec2.5.3.control_period",
-            printed=None,
-            ours=[d_max, order],
-            status="match" if ok else "mismatch",
-            reason=(
-                f"[largest |x_hold - x_cont|, its order in the period]: the "
-                f"{CONTROL_DT * 1e3:g} ms hold against the continuous-time evaluation of "
-                f"§2.5.3's laws ({_CONTINUOUS}) differs by at most {d_max:.2g} "
-                f"({DoubleIntegrator.state_names[j]} of the {worst} run at t = {t_max:.3g} s; "
-                f"max over the runs: x1 {per_state[0]:.2g}, x2 {per_state[1]:.2g}), judged "
-                f"against the figures' resolution (a quarter tick: x1 {_X_RESOLUTION[0]:g} of "
-                f"Fig. 2.6, x2 {_X_RESOLUTION[1]:g} of Figs 2.3-2.5): "
-                + ("below it" if ok else "above it")
-                + f"; it converges with order {order:.2f} in the period (fit over "
-                + ", ".join(f"{dt * 1e3:g} ms: {fit[dt]:.2g}" for dt in HOLD_PERIODS)
-                + f", on [0, {FIT_WINDOW:g}] s); {flips} of the {len(base)} figure rows change "
-                "verdict (their .reading.continuous rows); Tables 2.2-2.3 are not rerun (40 "
-                "runs); the text supports continuous: " + _CONTINUOUS_TEXT
-            ),
+        control_period_entry(
+            "sec2.5.3.control_period",
+            section="§2.5.3",
+            pairs={n: (hold[n], cont[n]) for n in _PUBLISHED},
+            state_names=DoubleIntegrator.state_names,
+            resolution=_X_RESOLUTION,
+            resolution_text=f"x1 {_X_RESOLUTION[0]:g} of Fig. 2.6, x2 {_X_RESOLUTION[1]:g} of "
+            "Figs 2.3-2.5",
+            control_dt=CONTROL_DT,
+            fit=hold_convergence(),
+            fit_window=FIT_WINDOW,
+            flips=sum(alt[e.key].status != e.status for e in base),
+            n_rows=len(base),
+            reading=_CONTINUOUS,
+            evidence=_CONTINUOUS_TEXT,
             source="§2.5.3, l. 1916-1948; Figs 2.3-2.6",
+            note="Tables 2.2-2.3 are not rerun (40 runs); ",
         )
     )
     return out

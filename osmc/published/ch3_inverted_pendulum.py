@@ -37,7 +37,7 @@ from functools import cache
 
 import numpy as np
 
-from osmc.continuous import convergence_order, simulate_continuous, trajectory_difference
+from osmc.continuous import simulate_continuous, trajectory_difference
 from osmc.controllers.nonlinear_surface import (
     HjbSeriesSurfaceRate,
     SdreSurfaceRate,
@@ -55,6 +55,7 @@ from osmc.metrics import settling_time
 from osmc.published import (
     Entry,
     RoundedIntermediate,
+    control_period_entry,
     error_class,
     explain,
     judge_interval,
@@ -942,42 +943,22 @@ def _control_period() -> list[Entry]:
         supported="continuous",
         evidence=_CONTINUOUS_TEXT,
     )
-    held = {k: _held_rollout(k) for k in APPROACHES}
-    diffs = {k: trajectory_difference(held[k], continuous_rollout(k)) for k in APPROACHES}
-    worst = max(diffs, key=lambda k: diffs[k][0])
-    d_max, j, t_max = diffs[worst]
-    per_state = [
-        max(
-            float(np.max(np.abs(held[k].x[:, i] - continuous_rollout(k).x[:, i])))
-            for k in APPROACHES
-        )
-        for i in range(2)
-    ]
-    ok = all(d <= r for d, r in zip(per_state, _X_RESOLUTION, strict=True))
-    fit = hold_convergence()
-    order = convergence_order(fit)
-    flips = sum(alt[e.key].status != e.status for e in base)
     out.append(
-        Entry(
-            key="sec3.6.control_period",
-            printed=None,
-            ours=[d_max, order],
-            status="match" if ok else "mismatch",
-            reason=(
-                f"[largest |x_hold - x_cont|, its order in the period]: the "
-                f"{CONTROL_DT * 1e3:g} ms hold against the continuous-time evaluation of §3.6's "
-                f"laws ({_CONTINUOUS}) differs by at most {d_max:.2g} "
-                f"({plant().state_names[j]} of the {worst} run at t = {t_max:.3g} s; max over "
-                f"the runs: x1 {per_state[0]:.2g}, x2 {per_state[1]:.2g}), judged against the "
-                f"figures' resolution (a quarter tick: x1 {_X_RESOLUTION[0]:g} rad, x2 "
-                f"{_X_RESOLUTION[1]:g} rad/s of Fig. 3.4): "
-                + ("below it" if ok else "above it")
-                + f"; it converges with order {order:.2f} in the period (fit over "
-                + ", ".join(f"{dt * 1e3:g} ms: {fit[dt]:.2g}" for dt in HOLD_PERIODS)
-                + f", on [0, {FIT_WINDOW:g}] s); {flips} of the {len(base)} figure rows change "
-                "verdict (their .reading.continuous rows); the text supports continuous: "
-                + _CONTINUOUS_TEXT
-            ),
+        control_period_entry(
+            "sec3.6.control_period",
+            section="§3.6",
+            pairs={k: (_held_rollout(k), continuous_rollout(k)) for k in APPROACHES},
+            state_names=plant().state_names,
+            resolution=_X_RESOLUTION,
+            resolution_text=f"x1 {_X_RESOLUTION[0]:g} rad, x2 {_X_RESOLUTION[1]:g} rad/s of "
+            "Fig. 3.4",
+            control_dt=CONTROL_DT,
+            fit=hold_convergence(),
+            fit_window=FIT_WINDOW,
+            flips=sum(alt[e.key].status != e.status for e in base),
+            n_rows=len(base),
+            reading=_CONTINUOUS,
+            evidence=_CONTINUOUS_TEXT,
             source="§3.6, l. 3729-3745; Figs 3.3-3.15",
         )
     )
