@@ -317,7 +317,8 @@ def typo_kind(printed: str, ours: float) -> str | None:
     rounded to the printed decimals (halves away from zero) in exactly one digit,
     ``adjacent transposition`` when it differs by swapping two adjacent digits, else None;
     both need the same sign and the same number of digits (a sign is a convention's
-    business, a lost or extra digit is no typo of this kind)."""
+    business, a lost or extra digit is no typo of this kind), at least three significant
+    digits and the same leading digit."""
     if judge_printed(printed, ours):
         return None
     text = printed.strip()
@@ -329,7 +330,15 @@ def typo_kind(printed: str, ours: float) -> str | None:
     b = f"{abs(mine):f}".replace(".", "")
     if len(a) != len(b):
         return None
+    # A slip of the pen needs digits around it: the digits up to the first significant one
+    # and that one must agree (a 1-2 digit number, or a wrong leading digit, is another
+    # number, not a typo of ours).
+    lead = len(a) - len(a.lstrip("0"))
+    if len(a) - lead < 3:
+        return None
     diff = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x != y]
+    if diff and diff[0] <= lead:
+        return None
     if len(diff) == 1:
         return "one digit"
     swapped = (

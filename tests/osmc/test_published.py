@@ -282,3 +282,13 @@ def test_every_reading_row_has_its_base_and_the_fixed_form(regenerated):
     }
     for key in ("sec2.5.3.control_period", "sec3.6.control_period"):
         assert by_key[key]["status"] == "match", by_key[key]["reason"]
+
+
+def test_a_short_number_or_a_wrong_leading_digit_is_no_typo():
+    from osmc.published import is_typo
+
+    assert is_typo("40.0988", 40.0998)  # the printed slip of eq. 3.89
+    assert not is_typo("5", 6.0)  # a one-digit number is another number
+    assert not is_typo("12", 13.0)
+    assert not is_typo("480.1", 580.1)  # the leading digit: not a slip of the pen
+    assert is_typo("0.1562", 0.1582)  # zeros before the first significant digit are skipped
