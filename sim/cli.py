@@ -13,6 +13,7 @@ redraw: a hot loop calls it once per block (e.g. every 1000 control periods), no
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -177,24 +178,46 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     import json
 
     from sim.log import LogError
-    from sim.replay import compare_logs, open_log
+    from sim.replay import LogMismatch, compare_logs, open_log
 
+    if not (math.isfinite(args.threshold) and args.threshold >= 0.0):
+        print(
+            f"osmc-sim compare: --threshold {args.threshold!r}: expected a finite number >= 0",
+            file=sys.stderr,
+        )
+        return 2
     try:
-        out = compare_logs(open_log(args.a), open_log(args.b), topics=args.topics)
-    except (LogError, KeyError, OSError) as exc:
+        out = compare_logs(
+            open_log(args.a),
+            open_log(args.b),
+            topics=args.topics,
+            threshold=args.threshold,
+            force=args.force,
+        )
+    except (LogError, LogMismatch, KeyError, OSError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"osmc-sim compare: {message}", file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(out, indent=1, default=str))
     else:
+        n_fields = 0
         for topic, ch in out["channels"].items():
-            worst = max((f["max_abs"] for f in ch["fields"].values()), default=0.0)
-            print(f"{topic:28s} {ch['n_shared']:7d} shared  max |a - b| {worst:.3g}")
+            for name, f in ch["fields"].items():
+                n_fields += 1
+                print(
+                    f"{topic:26s} {name:14s} {f['n_shared']:7d} shared  max |a - b| "
+                    f"{f['max_abs']:.3g}  rms {f['rms']:.3g}"
+                )
         for side in ("only_in_a", "only_in_b"):
             if out[side]:
                 print(f"{side}: {', '.join(out[side])}")
-    return 0
+        print(
+            f"{len(out['exceeding'])} of {n_fields} fields differ by more than the threshold "
+            f"{out['threshold']:g}"
+            + (f": {', '.join(out['exceeding'])}" if out["exceeding"] else "")
+        )
+    return 1 if out["exceeding"] else 0
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
@@ -714,6 +737,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("a", help="an .mcap log")
     p.add_argument("b", help="another .mcap log")
     p.add_argument("--topics", nargs="+", help="channels to compare (default: every shared one)")
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=0.0,
+        help="exit 1 when any field's max |a - b| exceeds it (default: 0, any difference: "
+        "the same run gives the same log)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="compare logs of different scenarios or state layouts (the shared fields)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_compare)
 

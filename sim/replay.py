@@ -38,6 +38,7 @@ __all__ = [
     "ChannelData",
     "LogData",
     "LogError",
+    "LogMismatch",
     "LogWarning",
     "compare_logs",
     "model_from_log",
@@ -879,16 +880,48 @@ def _numeric_table(ch: ChannelData) -> tuple[list[str], np.ndarray]:
     return names, np.array(rows, dtype=float).reshape(len(rows), len(names))
 
 
-def compare_logs(a: LogData, b: LogData, *, topics: Sequence[str] | None = None) -> dict:
+class LogMismatch(ValueError):
+    """Two logs that do not compare like with like (other scenarios, other state layouts);
+    the message is one line naming both."""
+
+
+def compare_logs(
+    a: LogData,
+    b: LogData,
+    *,
+    topics: Sequence[str] | None = None,
+    threshold: float = 0.0,
+    force: bool = False,
+) -> dict:
     """Per channel and numeric field, max |a - b| and RMS over the log times the two logs
     share (exactly, in ns); topics only in one log are listed. ``topics`` limits the
-    comparison (default: every shared channel but /scene, /status, /compare/summary)."""
+    comparison (default: every shared channel but /scene, /status, /compare/summary).
+
+    ``exceeding`` lists the ``<topic>.<field>`` whose max |a - b| is above ``threshold``
+    (or NaN). Logs of different scenarios, or a shared channel whose fields differ, raise
+    LogMismatch unless ``force``: their numbers would compare unlike quantities."""
+    if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
+        raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
+    scenarios = (a.metadata.get("scenario"), b.metadata.get("scenario"))
+    if scenarios[0] != scenarios[1] and not force:
+        raise LogMismatch(
+            f"{a.path} is a log of {scenarios[0]!r}, {b.path} of {scenarios[1]!r}: different "
+            "scenarios (--force compares them anyway)"
+        )
     shared = [t for t in a.channels if t in b.channels and t not in _SKIP]
     if topics is not None:
         missing = [t for t in topics if t not in shared]
         if missing:
             raise KeyError(f"not in both logs: {', '.join(missing)}")
         shared = list(topics)
+    if not force:
+        for topic in shared:
+            fa, fb = _numeric_table(a[topic])[0], _numeric_table(b[topic])[0]
+            if fa != fb:
+                raise LogMismatch(
+                    f"{topic} has fields {', '.join(fa)} in {a.path} and {', '.join(fb)} in "
+                    f"{b.path}: different state layouts (--force compares the shared ones)"
+                )
     out: dict[str, Any] = {
         "a": str(a.path),
         "b": str(b.path),
@@ -897,6 +930,7 @@ def compare_logs(a: LogData, b: LogData, *, topics: Sequence[str] | None = None)
         "channels": {},
     }
     overall = 0.0
+    exceeding: list[str] = []
     for topic in shared:
         ca, cb = a[topic], b[topic]
         na, ta = _numeric_table(ca)
@@ -915,6 +949,8 @@ def compare_logs(a: LogData, b: LogData, *, topics: Sequence[str] | None = None)
             }
             if not math.isnan(mx):
                 overall = max(overall, mx)
+            if not mx <= threshold:  # NaN exceeds too
+                exceeding.append(f"{topic}.{name}")
         out["channels"][topic] = {
             "n_a": len(ca),
             "n_b": len(cb),
@@ -922,4 +958,6 @@ def compare_logs(a: LogData, b: LogData, *, topics: Sequence[str] | None = None)
             "fields": fields_out,
         }
     out["max_abs"] = overall
+    out["threshold"] = float(threshold)
+    out["exceeding"] = exceeding
     return out

@@ -299,11 +299,16 @@ def test_compare_two_logs_and_render(tmp_path):
             "--quiet",
         )
         assert run.returncode == 0, run.stderr
-    same = json.loads(cli("compare", str(a), str(a), "--json").stdout)
+    same_run = cli("compare", str(a), str(a), "--json")
+    assert same_run.returncode == 0  # nothing above the default threshold 0
+    same = json.loads(same_run.stdout)
     assert all(
         f["max_abs"] == 0.0 for ch in same["channels"].values() for f in ch["fields"].values()
     )
-    other = json.loads(cli("compare", str(a), str(b), "--json").stdout)
+    other_run = cli("compare", str(a), str(b), "--json")
+    assert other_run.returncode == 1  # another realisation: fields differ
+    other = json.loads(other_run.stdout)
+    assert "/mujoco/disturbance.xi" in other["exceeding"] and other["threshold"] == 0.0
     # Another noise realisation: the disturbances differ, by at most twice their bound.
     d = other["channels"]["/mujoco/disturbance"]["fields"]["xi"]["max_abs"]
     assert 0.0 < d <= 2 * 0.05 / 0.01  # |d| < 0.05 N m, J = 0.01 kg m^2 (Table 3.1)
@@ -316,3 +321,30 @@ def test_compare_two_logs_and_render(tmp_path):
     from PIL import Image
 
     assert Image.open(video).n_frames == math.ceil(0.5 * 6)  # duration x fps
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_compare_refuses_logs_of_other_scenarios_and_states_its_threshold(tmp_path):
+    def cli(*argv):
+        return subprocess.run([*CLI, *argv], capture_output=True, text=True, timeout=300)
+
+    pend, tora = tmp_path / "pendulum.mcap", tmp_path / "tora.mcap"
+    for name, path in (("inverted-pendulum/hjb", pend), ("tora/published", tora)):
+        made = cli("run", name, "--duration", "0.2", "--log", str(path), "--quiet")
+        assert made.returncode == 0, made.stderr
+    refused = cli("compare", str(pend), str(tora))
+    assert refused.returncode == 2
+    lines = refused.stderr.strip().splitlines()
+    assert len(lines) == 1 and "'inverted-pendulum/hjb'" in lines[0]
+    assert "'tora/published'" in lines[0] and "--force" in lines[0]
+    # With --force the fields of the same name are compared (the pendulum's hinge against
+    # the TORA platform's slide, both qpos[0]): they differ, exit 1.
+    forced = cli("compare", str(pend), str(tora), "--force")
+    assert forced.returncode == 1 and "/mujoco/qpos_qvel.qpos[0]" in forced.stdout
+    same = cli("compare", str(pend), str(pend))
+    assert same.returncode == 0
+    last = same.stdout.strip().splitlines()[-1]
+    assert last.startswith("0 of ") and last.endswith("the threshold 0")
+    bad = cli("compare", str(pend), str(pend), "--threshold", "-1")
+    assert bad.returncode == 2 and "--threshold -1.0: expected a finite number >= 0" in bad.stderr
