@@ -531,6 +531,11 @@ def _prepare(args: argparse.Namespace):
     overrides: dict[str, float | str] = {}
     if args.control_period is not None and "control_dt" in sc.parameters:
         overrides["control_dt"] = args.control_period
+    # --duration is the scenario's duration parameter, so that the log's metadata (case,
+    # parameters) records the run actually made.
+    duration = getattr(args, "duration", None)
+    if duration is not None and "duration" in sc.parameters:
+        overrides["duration"] = duration
     overrides.update(parse_assignments(args.set or ()))
     prepared = prepare(
         sc,
@@ -541,6 +546,8 @@ def _prepare(args: argparse.Namespace):
     )
     if args.control_period is not None and "control_dt" not in sc.parameters:
         prepared = replace(prepared, case=replace(prepared.case, control_dt=args.control_period))
+    if duration is not None and "duration" not in sc.parameters:
+        prepared = replace(prepared, case=replace(prepared.case, duration=duration))
     return prepared
 
 

@@ -348,3 +348,24 @@ def test_compare_refuses_logs_of_other_scenarios_and_states_its_threshold(tmp_pa
     assert last.startswith("0 of ") and last.endswith("the threshold 0")
     bad = cli("compare", str(pend), str(pend), "--threshold", "-1")
     assert bad.returncode == 2 and "--threshold -1.0: expected a finite number >= 0" in bad.stderr
+
+
+@pytest.mark.subprocess
+def test_run_duration_is_recorded_in_the_logs_metadata(tmp_path):
+    # The metadata holds the run made (--duration 0.3), not the scenario's default 20 s
+    # (verbatim copies of the typed value: compared exactly).
+    from sim.replay import open_log
+
+    log = tmp_path / "d.mcap"
+    made = subprocess.run(
+        [*CLI, "run", "inverted-pendulum/hjb", "--duration", "0.3", "--log", str(log), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert made.returncode == 0, made.stderr
+    md = open_log(log).metadata
+    assert md["case"]["duration"] == 0.3
+    assert md["parameters"]["duration"]["value"] == 0.3
+    assert md["parameters"]["duration"]["default"] == 20.0
+    assert md["model_metadata"]["parameters"]["duration"] == 0.3
