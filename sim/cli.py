@@ -58,13 +58,39 @@ class _VersionAction(argparse.Action):
         parser.exit()
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Epilogs as written, and every option's default in its help (where it has one and the
+    help does not already say it)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            not action.option_strings
+            or "default" in text
+            or action.default in (None, False, argparse.SUPPRESS)
+        ):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def capable_terminal(stream: IO[str]) -> bool:
+    """Whether ``stream`` is a terminal that understands the control sequences a progress
+    line redraws with (``\r`` and erase-line): a tty, with ``TERM`` set and not ``dumb``."""
+    import os
+
+    isatty = getattr(stream, "isatty", None)
+    term = os.environ.get("TERM", "")
+    return bool(isatty and isatty()) and term not in ("", "dumb")
+
+
 class Progress:
     """A one-line progress display on ``stream`` (default stderr) for a sequence of tasks.
 
     ``start(label)`` begins a task, ``progress(fraction)`` (``fraction`` in [0, 1]) redraws
     it at most every ``interval`` seconds, ``done()`` draws its end (100 %, elapsed time)
     and ends the line. Disabled (every call returns at once) unless ``enabled`` is true,
-    which by default it is exactly when ``stream`` is a terminal."""
+    which by default it is exactly when ``stream`` is a capable terminal
+    (:func:`capable_terminal`)."""
 
     def __init__(
         self,
@@ -77,8 +103,7 @@ class Progress:
     ) -> None:
         self.stream = sys.stderr if stream is None else stream
         if enabled is None:
-            isatty = getattr(self.stream, "isatty", None)
-            enabled = bool(isatty and isatty())
+            enabled = capable_terminal(self.stream)
         self.enabled = enabled
         self.interval, self.width, self.clock = float(interval), int(width), clock
         self.label, self._t0, self._last, self._fraction = "", 0.0, 0.0, None
@@ -315,12 +340,30 @@ def _verify(args: argparse.Namespace, executor: str | None, say) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
+    import functools
+
+    from sim.models import load_model
     from sim.scenarios import all_scenarios
 
-    for sc in all_scenarios():
+    scenarios = all_scenarios()
+    tags = sorted({t for sc in scenarios for t in sc.tags})
+    if args.tag and args.tag not in tags:
+        print(
+            f"osmc-sim list: --tag {args.tag!r}: no scenario has it; tags: {', '.join(tags)}",
+            file=sys.stderr,
+        )
+        return 2
+
+    @functools.cache
+    def cameras(stem: str) -> str:
+        m = load_model(stem, scene=True)
+        return ", ".join(m.camera(i).name for i in range(m.ncam)) or "none (the free camera)"
+
+    for sc in scenarios:
         if args.tag and args.tag not in sc.tags:
             continue
         print(f"{sc.name:40s} {' '.join(sc.tags)}\n    {sc.description}")
+        print(f"    cameras: {cameras(sc.model)}")
         if args.parameters:
             for name, p in sc.parameters.items():
                 setting = f"{name}={p.default:.10g}"
@@ -511,10 +554,10 @@ def _cmd_doctor(args: argparse.Namespace) -> int:
 
 def _add_video_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", help="a named camera of the scene (default: the free camera)")
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second")
     p.add_argument("--speedup", type=float, default=1.0, help="simulated s per video s")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--width", type=int, default=640, help="video width, pixels")
+    p.add_argument("--height", type=int, default=480, help="video height, pixels")
 
 
 def _prepare(args: argparse.Namespace):
@@ -624,7 +667,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="osmc-sim",
         description="Optimal sliding-mode control: recompute the dissertation's numbers and "
         "validate its controllers.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="examples:\n  python -m sim published            # recompute every printed "
         "number\n  python -m sim published --only ch2_double_integrator",
     )
@@ -635,7 +678,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "published",
         help="recompute every number the dissertation prints; write results/published.*",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="example:\n  python -m sim published --out results",
     )
     p.add_argument("--out", default="results", help="output folder (default: ./results)")
@@ -653,10 +696,15 @@ def build_parser() -> argparse.ArgumentParser:
         "  python -m sim run inverted-pendulum/hjb --log run.mcap --video run.mp4\n"
         "parameters: `python -m sim list --parameters` shows every scenario's names,\n"
         "defaults and units",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("scenario", help="a name from `python -m sim list`")
-    p.add_argument("--backend", choices=("mujoco", "analytic", "both"), default="both")
+    p.add_argument(
+        "--backend",
+        choices=("mujoco", "analytic", "both"),
+        default="both",
+        help="the MuJoCo twin, the reduced model, or both, compared",
+    )
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     p.add_argument("--seed", type=int, help="disturbance realisation (default: the scenario's)")
     p.add_argument(
@@ -695,7 +743,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n  python -m sim replay run.mcap --summary\n"
         "  python -m sim replay run.mcap --plot /mujoco/state x1 x2 --out x.png\n"
         "  python -m sim replay run.mcap --video replay.mp4 --check",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("log", help="an .mcap written by `run --log`")
     p.add_argument("--summary", action="store_true", help="scenario, how it ended, figures")
@@ -707,7 +755,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="replay through mj_forward and mj_step, bit for bit (exit 1 on a difference)",
     )
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print JSON for machines")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_video_options(p)
     p.set_defaults(func=_cmd_replay)
@@ -716,9 +764,9 @@ def build_parser() -> argparse.ArgumentParser:
         "doctor",
         help="OpenGL backend, ffmpeg, versions, write permissions",
         epilog="examples:\n  python -m sim doctor\n  python -m sim doctor --json",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print JSON for machines")
     p.set_defaults(func=_cmd_doctor)
 
     p = sub.add_parser(
@@ -726,7 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the scenarios with their tags and descriptions",
         epilog="examples:\n  python -m sim list --tag exact-twin\n"
         "  python -m sim list --tag chapter3 --parameters",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--tag", help="only scenarios with this tag")
     p.add_argument(
@@ -739,7 +787,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="compare two logs channel by channel (two backends, runs or versions)",
         epilog="examples:\n  python -m sim compare old.mcap new.mcap\n"
         "  python -m sim compare a.mcap b.mcap --topics /mujoco/state --json",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("a", help="an .mcap log")
     p.add_argument("b", help="another .mcap log")
@@ -756,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="compare logs of different scenarios or state layouts (the shared fields)",
     )
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print JSON for machines")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(
@@ -764,7 +812,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run a scenario and render its video (the reduced model as a ghost)",
         epilog="examples:\n  python -m sim render quadrotor/published quad.mp4 --camera chase\n"
         "  python -m sim render tora/corrected tora.gif --duration 5 --fps 15 --no-ghost",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("scenario", help="a name from `python -m sim list`")
     p.add_argument("out", help="the video file (.mp4 or .gif)")
@@ -787,7 +835,7 @@ def build_parser() -> argparse.ArgumentParser:
         "  python -m sim reproduce --verify        # quick run against results/summary.json\n"
         "  python -m sim reproduce --verify --full # everything against it\n"
         "  python -m sim reproduce --executor dask://scheduler:8786",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument(
         "--out",
@@ -825,7 +873,7 @@ def build_parser() -> argparse.ArgumentParser:
         "robustness",
         help="mass/inertia mismatch sweep in MuJoCo; write results/robustness.*",
         epilog="example:\n  python -m sim robustness --seeds 10 --workers 2",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--out", default="results", help="output folder (default: ./results)")
     p.add_argument("--seeds", type=int, default=10, help="noise realisations per case")

@@ -213,8 +213,10 @@ class _Tty(io.StringIO):
         return True
 
 
-def test_progress_draws_only_on_a_terminal_and_at_most_every_interval():
+def test_progress_draws_only_on_a_terminal_and_at_most_every_interval(monkeypatch):
     from sim.cli import Progress
+
+    monkeypatch.setenv("TERM", "xterm")  # a capable terminal (capable_terminal)
 
     quiet = io.StringIO()  # not a terminal
     p = Progress(stream=quiet)
@@ -253,6 +255,7 @@ def test_the_cli_draws_progress_on_a_terminal_stderr_and_not_with_quiet():
             stdout=subprocess.PIPE,
             stderr=slave,
             timeout=600,
+            env={**os.environ, "TERM": "xterm"},  # a capable terminal on the pty
         )
         os.close(slave)
         chunks = []
@@ -369,3 +372,42 @@ def test_run_duration_is_recorded_in_the_logs_metadata(tmp_path):
     assert md["parameters"]["duration"]["value"] == 0.3
     assert md["parameters"]["duration"]["default"] == 20.0
     assert md["model_metadata"]["parameters"]["duration"] == 0.3
+
+
+def test_list_names_each_scenarios_cameras_and_refuses_an_unknown_tag(capsys):
+    from sim.cli import main
+    from sim.models import load_model
+
+    assert main(["list", "--tag", "chapter3"]) == 0
+    out = capsys.readouterr().out
+    m = load_model("inverted_pendulum", scene=True)
+    names = ", ".join(m.camera(i).name for i in range(m.ncam))
+    assert m.ncam >= 1 and f"    cameras: {names}" in out
+    assert main(["list", "--tag", "nosuchtag"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'nosuchtag'" in err[0] and "chapter3" in err[0]
+
+
+def test_help_shows_every_default(capsys):
+    from sim.cli import main
+
+    for command, shown in (
+        ("run", ("(default: both)", "(default: 1e-06)", "(default: 30.0)", "(default: 640)")),
+        ("robustness", ("(default: ./results)", "(default: 10)")),
+        ("compare", ("(default: 0",)),
+    ):
+        assert main([command, "--help"]) == 0  # argparse's exit 0, returned by main
+        text = " ".join(capsys.readouterr().out.split())
+        for s in shown:
+            assert s in text, (command, s)
+
+
+def test_progress_draws_only_on_a_capable_terminal(monkeypatch):
+    from sim.cli import capable_terminal
+
+    monkeypatch.setenv("TERM", "xterm-256color")
+    assert capable_terminal(_Tty()) and not capable_terminal(io.StringIO())
+    monkeypatch.setenv("TERM", "dumb")
+    assert not capable_terminal(_Tty())
+    monkeypatch.delenv("TERM")
+    assert not capable_terminal(_Tty())
