@@ -597,7 +597,7 @@ def _prepare(args: argparse.Namespace):
 def _cmd_run(args: argparse.Namespace) -> int:
     import json
 
-    from osmc.rollout import RolloutError
+    from osmc.rollout import RolloutError, Status
     from sim.comparison import compare
     from sim.runner import run
 
@@ -620,6 +620,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 rollouts[backend], failed = err.rollout, True
             finally:
                 bar.done()
+            if rollouts[backend].status is Status.INTERRUPTED:
+                break  # Ctrl-C stops the run, not just this backend
     except (KeyError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"osmc-sim run: {message}", file=sys.stderr)
@@ -650,15 +652,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if info["message"]:
                 print(f"          {info['message']}")
         if comparison is not None:
+            ttd = comparison.time_to_divergence
             print(
                 f"time to divergence (threshold {args.threshold:g}): "
-                f"{comparison.time_to_divergence:g} s"
+                + (f"{ttd:g} s" if math.isfinite(ttd) else "never")
             )
             for name, sig in comparison.signals.items():
                 print(
                     f"  {name:14s} max {sig.max_abs:10.3g}  rms {sig.rms:10.3g}  "
                     f"final {sig.final:10.3g}"
                 )
+    if any(r.status is Status.INTERRUPTED for r in rollouts.values()):
+        return 130  # the shell's convention for SIGINT; the outputs hold what ran
     return 1 if failed else 0
 
 
@@ -898,6 +903,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return int(args.func(args))
+    except KeyboardInterrupt:  # Ctrl-C outside a backend's loop: one line, the convention
+        print(f"osmc-sim {args.command}: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # e.g. `python -m sim list | head`: stop quietly
         import os
 

@@ -411,3 +411,35 @@ def test_progress_draws_only_on_a_capable_terminal(monkeypatch):
     assert not capable_terminal(_Tty())
     monkeypatch.delenv("TERM")
     assert not capable_terminal(_Tty())
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_ctrl_c_stops_every_backend_and_exits_130(tmp_path):
+    # SIGINT 3 s into a 300 s run (imports take about 1.5 s, the MuJoCo backend about 7 s):
+    # the backend running stops, no later one starts, and the command exits 130 within a
+    # few seconds.
+    import signal
+    import time
+
+    from sim.replay import open_log
+
+    log = tmp_path / "x.mcap"
+    proc = subprocess.Popen(
+        [*CLI, "run", "inverted-pendulum/hjb", "--duration", "300", "--log", str(log), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - sent < 10.0
+    assert "Traceback" not in err
+    if log.exists():  # interrupted inside a backend's loop: the log holds what ran
+        ran = [(b, s["status"]) for b, s in open_log(log).status["backends"].items()]
+        assert ran[-1][1] == "interrupted"
+        assert all(st == "completed" for _, st in ran[:-1])
+        assert [b for b, _ in ran] == ["mujoco", "analytic"][: len(ran)]
