@@ -624,7 +624,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 break  # Ctrl-C stops the run, not just this backend
     except (KeyError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"osmc-sim run: {message}", file=sys.stderr)
+        print(f"osmc-sim {args.command}: {message}", file=sys.stderr)
         return 2
     comparison = None
     if len(rollouts) == 2:
@@ -638,7 +638,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     summary["parameters"] = dict(prepared.params)
     problem = _write_outputs(args, prepared, rollouts, comparison, bar)
     if problem:
-        print(f"osmc-sim run: {problem}", file=sys.stderr)
+        print(f"osmc-sim {args.command}: {problem}", file=sys.stderr)
         return 1
     if args.json:
         print(json.dumps(summary, indent=1, default=float))

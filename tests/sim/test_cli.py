@@ -443,3 +443,11 @@ def test_ctrl_c_stops_every_backend_and_exits_130(tmp_path):
         assert ran[-1][1] == "interrupted"
         assert all(st == "completed" for _, st in ran[:-1])
         assert [b for b, _ in ran] == ["mujoco", "analytic"][: len(ran)]
+
+
+def test_render_names_itself_in_its_messages(capsys):
+    from sim.cli import main
+
+    assert main(["render", "nosuch/scenario", "x.mp4"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("osmc-sim render: ") and err.count("\n") == 1, err
