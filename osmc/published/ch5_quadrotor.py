@@ -83,11 +83,12 @@ def controller(params: QuadrotorParameters | None = None) -> QuadrotorCascadeCon
     return QuadrotorCascadeControl(design(params))
 
 
-@functools.lru_cache(maxsize=1)
-def closed_loop() -> tuple[QuadrotorCascadeDesign, Rollout]:
-    """The published design and its 50 s closed-loop rollout (deterministic; memoised)."""
+@functools.lru_cache(maxsize=2)
+def closed_loop(switching_epsilon: float = 0.0) -> tuple[QuadrotorCascadeDesign, Rollout]:
+    """The published design and its 50 s closed-loop rollout (deterministic; memoised);
+    ``switching_epsilon`` > 0 replaces the sign law by a boundary layer of that width."""
     params = QuadrotorParameters()
-    design = quadrotor_cascade_design(params, TABLE_5_4, X0)
+    design = quadrotor_cascade_design(params, TABLE_5_4, X0, switching_epsilon=switching_epsilon)
     rollout = simulate(
         Quadrotor(params),
         QuadrotorCascadeControl(design),
@@ -812,18 +813,9 @@ _SWITCHING_TEXT = (
 
 @functools.lru_cache(maxsize=1)
 def switching_law_run() -> tuple[QuadrotorCascadeDesign, Rollout]:
-    """The design and 50 s rollout of the reading sat10 (otherwise :func:`closed_loop`)."""
-    params = QuadrotorParameters()
-    design = quadrotor_cascade_design(params, TABLE_5_4, X0, switching_epsilon=1.0 / TABLE_5_4.mu)
-    rollout = simulate(
-        Quadrotor(params),
-        QuadrotorCascadeControl(design),
-        X0,
-        duration=DURATION,
-        control_dt=CONTROL_DT,
-        method="rk4",
-    )
-    return design, rollout
+    """The design and 50 s rollout of the reading sat10 (:func:`closed_loop` with the
+    boundary layer 1/mu of Table 5.4)."""
+    return closed_loop(1.0 / TABLE_5_4.mu)
 
 
 def _switching_law(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
