@@ -104,7 +104,7 @@ from mcap.records import (
 from osmc.rollout import Rollout, Status
 from sim import foxglove, signals
 from sim.backends.mujoco import uses_constraint_solver
-from sim.units import UNITS
+from sim.units import units as model_units
 
 __all__ = [
     "CHUNK_SIZE",
@@ -1055,7 +1055,7 @@ class LogWriter:
         self.units = dict(
             getattr(prepared.scenario, "units", None)
             or getattr(prepared.case.plant, "units", None)
-            or UNITS.get(prepared.scenario.model, {})
+            or model_units(prepared.scenario.model)
         )
 
     # ------------------------------------------------------------------ context

@@ -274,10 +274,10 @@ def _twins(out: Path, quick: bool, cache: dict, count: Count) -> dict[str, Any]:
 
 
 def _clips(out: Path, quick: bool, count: Count) -> dict[str, Any]:
-    from sim.report.clips import CLIP_SCENARIOS, render_clip
+    from sim.report.clips import clip_scenarios, render_clip
 
     clips = {}
-    for name in _each(CLIP_SCENARIOS, count):
+    for name in _each(clip_scenarios(), count):
         path = out / "clips" / f"{name.replace('/', '--')}.mp4"
         path.parent.mkdir(parents=True, exist_ok=True)
         info = render_clip(name, path, duration=CLIP_SECONDS[quick])

@@ -20,7 +20,7 @@ for an unknown name (the valid ones listed) or a value that is not a finite numb
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,10 +28,14 @@ from osmc.controllers.base import Controller
 from osmc.disturbances import Disturbance
 
 __all__ = [
+    "NO_CONTACT",
     "Case",
+    "Ladder",
     "Parameter",
     "ParameterError",
     "Scenario",
+    "Target",
+    "TimestepStudy",
     "initial_state",
     "parse_assignments",
     "state_parameters",
@@ -108,11 +112,73 @@ class Case:
 
 
 @dataclass(frozen=True)
+class Target:
+    """The goal of a model's scenarios. ``state(params)``: the reduced state the law drives
+    the system to, from the scenario's resolved parameter values; the positions of the
+    named sites or bodies ``points`` at that state (set through the scenario's adapter) are
+    marked by spheres of ``radius`` m; ``heading`` > 0 adds an arrow of that length (m)
+    along the first point's frame x axis (a vehicle's heading at its goal)."""
+
+    state: Callable[[Mapping[str, float]], Sequence[float]]
+    points: tuple[str, ...]
+    radius: float
+    heading: float = 0.0
+
+
+NO_CONTACT = "no contact: no geom of the twin can collide (contype 0)"
+
+
+@dataclass(frozen=True)
+class Ladder:
+    """A scenario's place in the fidelity ladder (:mod:`sim.study.ladder`): it climbs the
+    ladder for its system (one scenario per system).
+
+    ``noslip``: MuJoCo's noslip solver on in the rigid and limits rungs (a vehicle on
+    wheels, whose tires would otherwise creep sideways). ``contact``: why the contact rung
+    does not apply, or None where it does (the twin touches the world)."""
+
+    noslip: bool = False
+    contact: str | None = NO_CONTACT
+
+
+_STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)  # s: each divides the 1 ms control periods
+
+
+@dataclass(frozen=True)
+class TimestepStudy:
+    """A scenario's place in the integrator and timestep study (:mod:`sim.study.timestep`)
+    for its system (one scenario per system): the horizon (s) of the full and quick
+    studies, the physics timesteps (s, largest first; each must divide the control period)
+    and the quick study's subset (default: all but the smallest); ``note`` is the table's
+    remark on the system."""
+
+    horizon: float = 2.0
+    quick_horizon: float = 0.5
+    timesteps: tuple[float, ...] = _STEPS
+    quick_timesteps: tuple[float, ...] | None = None
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        if self.quick_timesteps is None:
+            object.__setattr__(self, "quick_timesteps", self.timesteps[:-1])
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A named, tagged example: ``model`` is the stem of ``models/<stem>/<stem>.xml``,
     ``adapter`` its adapter class, ``build(plant, params)`` maps the nominal reduced plant
     and the resolved parameter values (every name of ``parameters``) to a Case.
-    ``short_duration`` (s) is the length of the quick variant the tests run."""
+    ``short_duration`` (s) is the length of the quick variant the tests run.
+
+    What the rest of the suite reads from a scenario, so that a new system is its MJCF
+    folder and one scenario module, with no table elsewhere to extend:
+
+    - ``units``: the unit of every signal (states, inputs, diagnostics, disturbances) by
+      name, for the logs' metadata, the overlays and the report's axis labels;
+    - ``target``: the goal the law drives the system to, marked in every video;
+    - ``clip``: the scene camera of the report's clip of this scenario (None: no clip);
+    - ``ladder`` / ``timestep``: its place in the two studies (None: not in them).
+    """
 
     name: str
     description: str
@@ -125,6 +191,16 @@ class Scenario:
     exact_twin: bool = False
     observables: Callable[[Any], dict[str, float]] | None = None
     parameters: Mapping[str, Parameter] = field(default_factory=dict, hash=False)
+    units: Mapping[str, str] = field(default_factory=dict, hash=False)
+    target: Target | None = None
+    clip: str | None = None
+    ladder: Ladder | None = None
+    timestep: TimestepStudy | None = None
+
+    @property
+    def system(self) -> str:
+        """The ``<system>`` part of the name."""
+        return self.name.split("/", 1)[0]
 
     def defaults(self) -> dict[str, float]:
         """Every parameter at its default, in declaration order."""

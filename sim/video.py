@@ -47,8 +47,8 @@ Conventions:
 - the target is drawn as markers (:class:`Marker`: translucent green spheres, an arrow for
   a heading) added to the renderer's scene after ``mjv_updateScene`` (``mjv_initGeom`` into
   ``scene.geoms``): no part of the model, so the physics, nq, nv, nu and body names are
-  those of the XML. What the target is, per model stem, is :data:`TARGETS` (the reduced
-  state the scenarios' laws drive to, from their parameter values, set through the
+  those of the XML. What the target is, each scenario declares (``Scenario.target``: the
+  reduced state the scenarios' laws drive to, from their parameter values, set through the
   scenario's adapter): the upright pendulum, the block and the TORA at their equilibrium,
   the quadrotor hovering at (0, 0, z_d) with yaw phi_d, the car at the origin heading +x,
   the lane change's target lane where the manoeuvre ends;
@@ -85,10 +85,8 @@ if TYPE_CHECKING:
 __all__ = [
     "COLOUR_TAGS",
     "GL_PACKAGES",
-    "TARGETS",
     "FrameRenderer",
     "Marker",
-    "Target",
     "VideoError",
     "VideoInfo",
     "frame_indices",
@@ -476,51 +474,6 @@ class Marker:
     rgba: tuple[float, float, float, float] = TARGET_RGBA
 
 
-@dataclass(frozen=True)
-class Target:
-    """The goal of a model's scenarios. ``state(params)``: the reduced state the law drives
-    the system to, from the scenario's resolved parameter values; the positions of the
-    named sites or bodies ``points`` at that state (set through the scenario's adapter) are
-    marked by spheres of ``radius`` m; ``heading`` > 0 adds an arrow of that length (m)
-    along the first point's frame x axis (a vehicle's heading at its goal)."""
-
-    state: Callable[[Mapping[str, float]], Sequence[float]]
-    points: tuple[str, ...]
-    radius: float
-    heading: float = 0.0
-
-
-# Each radius is a little larger than the body part the marker sits in, so that it shows
-# around the system once the system is on target.
-TARGETS: dict[str, Target] = {
-    # x = 0: the block at rest at the origin (every chapter 2 and 4 law regulates to it).
-    "double_integrator": Target(lambda p: (0.0, 0.0), ("block_center",), 0.12),
-    # x = 0: upright (hinge angle 0, eq. 3.70) at rest: the tip straight above the hinge.
-    "inverted_pendulum": Target(lambda p: (0.0, 0.0), ("tip",), 0.018),
-    # x = 0: the platform at the spring's rest position, the rotor at angle 0 (eq. 5.17).
-    "tora": Target(lambda p: (0.0, 0.0, 0.0, 0.0), ("platform", "rotor_com"), 0.09),
-    # Hover at (0, 0, z_d) with yaw phi_d (Table 5.4; osmc.published.ch5_quadrotor's
-    # targets), the arrow along the body x axis at that yaw.
-    "quadrotor": Target(
-        lambda p: (0.0, 0.0, p["z_d"], 0.0, 0.0, p["phi_d"], *(0.0,) * 6),
-        ("quadrotor",),
-        0.1,
-        heading=0.4,
-    ),
-    # The origin with heading 0 and the wheels straight (the chained-form SMC's goal, §5.3.3).
-    "car": Target(lambda p: (0.0, 0.0, 0.0, 0.0), ("rear_axle",), 0.08, heading=0.8),
-    # The centre y_E_final of the target lane where the manoeuvre ends, t_f at the initial
-    # speed from the start (x_E + U t_f), heading along the road.
-    "lane_change": Target(
-        lambda p: (p["x0.x_E"] + p["x0.U"] * p["t_f"], p["y_E_final"], 0.0, p["x0.U"], 0.0, 0.0),
-        ("cg",),
-        0.9,
-        heading=4.0,
-    ),
-}
-"""The target of each model stem's scenarios (what :func:`target_markers` draws)."""
-
-
 def _point(model: mujoco.MjModel, data: mujoco.MjData, name: str) -> tuple[Any, Any]:
     """World position and orientation (3x3) of the site or body ``name``."""
     import mujoco
@@ -537,13 +490,13 @@ def _point(model: mujoco.MjModel, data: mujoco.MjData, name: str) -> tuple[Any, 
 def target_markers(
     scenario: Any, model: mujoco.MjModel, params: Mapping[str, float] | None = None
 ) -> tuple[Marker, ...]:
-    """The markers of ``scenario``'s target (:data:`TARGETS` of its model stem; none for a
-    stem without an entry) on ``model``, with the parameter values ``params`` (missing
+    """The markers of ``scenario``'s target (its ``target``, a :class:`sim.scenario.Target`;
+    none for a scenario without one) on ``model``, with the parameter values ``params`` (missing
     names: the scenario's defaults). The target state is set on a scratch MjData by the
     scenario's adapter and only the kinematics are computed: nothing of ``model`` changes."""
     import mujoco
 
-    target = TARGETS.get(scenario.model)
+    target = getattr(scenario, "target", None)
     if target is None:
         return ()
     values = {**scenario.defaults(), **(params or {})}
@@ -1048,14 +1001,14 @@ def state_overlay(
 
 def scenario_units(scenario: Any, plant: Any = None) -> dict[str, str]:
     """The unit of each signal of a scenario, by name: the scenario's own ``units``, else
-    its reduced plant's, else :data:`sim.units.UNITS` of its model stem (the precedence
+    its reduced plant's, else :func:`sim.units.units` of its model stem (the precedence
     the MCAP log writer uses for its ``units`` metadata)."""
-    from sim.units import UNITS
+    from sim.units import units
 
     return dict(
         getattr(scenario, "units", None)
         or getattr(plant, "units", None)
-        or UNITS.get(getattr(scenario, "model", ""), {})
+        or units(getattr(scenario, "model", ""))
     )
 
 
@@ -1068,14 +1021,14 @@ def rollout_overlay(
 ) -> Callable[[float], str]:
     """``t -> text``: the title (default: the scenario name), ``t = ... s`` and each signal's
     value at the sample at or before ``t`` with its unit (default: the reduced states, at
-    most six; ``units`` default: :data:`sim.units.UNITS` of the rollout's model)."""
-    from sim.units import UNITS
+    most six; ``units`` default: :func:`sim.units.units` of the rollout's model)."""
+    from sim.units import units as model_units
 
     names = list(rollout.state_names[:6] if signals is None else signals)
     columns = {n: np.asarray(rollout.signal(n)) for n in names}  # KeyError lists valid names
     head = title if title is not None else str(rollout.metadata.get("scenario", ""))
     if units is None:
-        units = UNITS.get(str(rollout.metadata.get("model", "")), {})
+        units = model_units(str(rollout.metadata.get("model", "")))
     return state_overlay(np.asarray(rollout.t), columns, title=head, units=units)
 
 

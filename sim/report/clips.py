@@ -21,18 +21,16 @@ import numpy as np
 from osmc.rollout import Rollout
 from sim.comparison import compare
 
-__all__ = ["CLIP_SCENARIOS", "render_clip"]
+__all__ = ["clip_scenarios", "render_clip"]
 
-# One scenario per physical system (the one whose behaviour the README discusses) and the
-# scene camera that frames its motion and its target (tests/sim/test_video.py checks it).
-CLIP_SCENARIOS = {
-    "double-integrator/osmc": "track",
-    "inverted-pendulum/hjb": "side",
-    "tora/corrected": "oblique",
-    "quadrotor/published": "overview",
-    "dubins-car/published": "oblique",
-    "lane-change/min-energy-osmc": "lane",
-}
+
+def clip_scenarios() -> dict[str, str]:
+    """The scenarios that have a clip in the report (each declares ``Scenario.clip``: one
+    per physical system, the one whose behaviour the README discusses) and the scene camera
+    that frames its motion and its target (tests/sim/test_video.py checks it)."""
+    from sim.scenarios import all_scenarios
+
+    return {sc.name: sc.clip for sc in all_scenarios() if sc.clip is not None}
 
 
 def render_clip(
@@ -49,7 +47,7 @@ def render_clip(
     """Log ``name`` (both backends, ``duration`` s or the scenario's) to a temporary MCAP
     file and render the clip from that log to ``out_path`` (``.mp4`` or ``.gif``); returns
     the clip's path, frame count, size in bytes and the log's size. ``camera`` defaults to
-    the scenario's entry in :data:`CLIP_SCENARIOS` (None: MuJoCo's free camera)."""
+    the scenario's ``clip`` camera (None: MuJoCo's free camera)."""
     from sim.log import write_log
     from sim.replay import model_from_log, open_log
     from sim.runner import prepare, run
@@ -57,7 +55,7 @@ def render_clip(
     from sim.video import log_overlay, log_target_markers, qpos_from_states, render_video
 
     if camera == "":
-        camera = CLIP_SCENARIOS.get(name)
+        camera = load(name).clip
     prepared = prepare(name)
     span = prepared.case.duration if duration is None else float(duration)
     if rollouts is None:

@@ -52,7 +52,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from sim.files import replacing
-from sim.units import UNITS  # the one table of units, shared with the logs
+from sim.units import units  # the scenarios' units, shared with the logs
 
 __all__ = [
     "BACKENDS",
@@ -69,7 +69,6 @@ __all__ = [
     "SERIES_COLORS",
     "SINGLE_SIZE",
     "STYLE_KEY_COLOR",
-    "UNITS",
     "Envelope",
     "chatters",
     "column_envelope",
@@ -169,9 +168,11 @@ def has_unit(text: str) -> bool:
 def unit(model: str, signal: str) -> str:
     """The unit of ``signal`` of the model ``model`` ("-" when dimensionless); KeyError for a
     signal no table lists (a label without a unit is refused, not guessed)."""
-    table = UNITS.get(model, {})
+    table = units(model)
     if signal not in table:
-        raise KeyError(f"no unit for signal {signal!r} of model {model!r}; add it to UNITS")
+        raise KeyError(
+            f"no unit for signal {signal!r} of model {model!r}; declare it in its scenarios' units"
+        )
     return table[signal]
 
 

@@ -1,7 +1,11 @@
 """The scenario registry: every dissertation example and controller, by name and tag.
 
-Like dm_control's suite: tiny factory modules (one per plant stem) register their
-scenarios; :func:`load` is the one entry point.
+Like dm_control's suite: one small module per system, found by its name (every module of
+this package; none is listed anywhere), defines ``SCENARIOS``, a tuple of Scenario whose
+names all read ``<system>/<variant>`` with ``<system>`` the module's name with ``_`` read as
+``-`` (``tora.py``: ``tora/published``, ...; ``dubins_car.py``: ``dubins-car/...``), so that
+:func:`load` imports only the module it needs (each pulls in its chapter's design code).
+:func:`load` is the one entry point.
 
 A system of one's own joins the registry in one of three ways, and from then on the CLI,
 logs, replay, sweeps and every registry-wide test cover it like a built-in one:
@@ -24,6 +28,7 @@ import importlib
 import importlib.metadata
 import importlib.util
 import os
+import pkgutil
 import re
 from pathlib import Path
 
@@ -31,12 +36,12 @@ from sim.scenario import Scenario
 
 __all__ = [
     "ENTRY_POINTS",
-    "MODULES",
     "PLUGINS_ENV",
     "all_scenarios",
     "import_module_or_file",
     "load",
     "load_controller",
+    "modules",
     "names",
     "register",
 ]
@@ -44,18 +49,6 @@ __all__ = [
 PLUGINS_ENV = "OSMC_SCENARIOS"
 ENTRY_POINTS = "osmc.scenarios"
 _NAME = re.compile(r"[a-z0-9][a-z0-9_.-]*/[A-Za-z0-9][A-Za-z0-9_.-]*")
-
-# One module per plant stem, each exposing SCENARIOS: tuple[Scenario, ...], keyed by the
-# prefix of its scenario names (so that ``load`` imports only the module it needs: each
-# pulls in its chapter's design code).
-MODULES = {
-    "dubins-car": "car",
-    "double-integrator": "double_integrator",
-    "inverted-pendulum": "inverted_pendulum",
-    "lane-change": "lane_change",
-    "quadrotor": "quadrotor",
-    "tora": "tora",
-}
 
 _LOADED: dict[str, dict[str, Scenario]] = {}
 _REGISTERED: dict[str, Scenario] = {}
@@ -73,9 +66,7 @@ def register(*scenarios: Scenario, replace: bool = False) -> None:
                 f"scenario name {sc.name!r} must read <system>/<variant> (lower-case system; "
                 "letters, digits, _ . -)"
             )
-        taken = sc.name in _REGISTERED or (
-            sc.name.split("/", 1)[0] in MODULES and sc.name in _module(sc.name.split("/", 1)[0])
-        )
+        taken = sc.name in _REGISTERED or sc.name in _builtin(sc.name)
         if taken and not replace:
             raise ValueError(f"scenario {sc.name!r} is registered already (replace=True to swap)")
         _REGISTERED[sc.name] = sc
@@ -120,26 +111,37 @@ def _read_plugins() -> None:
         register(*getattr(module, "SCENARIOS", ()), replace=True)
 
 
-def _module(prefix: str) -> dict[str, Scenario]:
-    if prefix not in _LOADED:
-        module = MODULES[prefix]
+def modules() -> tuple[str, ...]:
+    """The scenario modules of this package, by name (found without importing them)."""
+    return tuple(sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name[0] != "_"))
+
+
+def _module(module: str) -> dict[str, Scenario]:
+    if module not in _LOADED:
+        prefix = module.replace("_", "-") + "/"
         scenarios: dict[str, Scenario] = {}
         for sc in importlib.import_module(f"{__name__}.{module}").SCENARIOS:
-            if not sc.name.startswith(prefix + "/") or sc.name in scenarios:
+            if not sc.name.startswith(prefix) or sc.name in scenarios:
                 raise ValueError(
                     f"scenario {sc.name!r} of module {module} must be unique "
-                    f"and start with {prefix + '/'!r}"
+                    f"and start with {prefix!r}"
                 )
             scenarios[sc.name] = sc
-        _LOADED[prefix] = scenarios
-    return _LOADED[prefix]
+        _LOADED[module] = scenarios
+    return _LOADED[module]
+
+
+def _builtin(name: str) -> dict[str, Scenario]:
+    """The scenarios of the module that ``name`` would belong to ({} when there is none)."""
+    module = name.split("/", 1)[0].replace("-", "_")
+    return _module(module) if module in modules() else {}
 
 
 def _registry() -> dict[str, Scenario]:
     _read_plugins()
     reg: dict[str, Scenario] = {}
-    for prefix in MODULES:
-        reg.update(_module(prefix))
+    for module in modules():
+        reg.update(_module(module))
     reg.update(_REGISTERED)
     return reg
 
@@ -157,9 +159,8 @@ def load(name: str) -> Scenario:
     """The scenario called ``name``; a KeyError lists the valid names."""
     if name in _REGISTERED:
         return _REGISTERED[name]
-    prefix = name.split("/", 1)[0]
-    if prefix in MODULES and name in _module(prefix):
-        return _module(prefix)[name]
+    if name in _builtin(name):
+        return _builtin(name)[name]
     reg = _registry()
     if name not in reg:
         raise KeyError(f"unknown scenario {name!r}; valid scenarios: {', '.join(sorted(reg))}")

@@ -17,7 +17,16 @@ from osmc.metrics import quadratic_cost
 from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch4_discrete as ch4
 from sim.adapters.double_integrator import DoubleIntegratorAdapter
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = ["SCENARIOS", "controller_2_5_3", "costs"]
 
@@ -130,6 +139,11 @@ def _sec_2_5_3(name: str) -> Scenario:
         exact_twin=True,
         observables=costs,
         parameters=_parameters_2_5_3(name),
+        units=UNITS,
+        target=TARGET,
+        clip="track" if name == "osmc" else None,
+        ladder=Ladder() if name == "osmc" else None,
+        timestep=_TIMESTEP if name == "osmc" else None,
     )
 
 
@@ -191,9 +205,31 @@ def _odsmc(i: int) -> Scenario:
         build=build,
         exact_twin=True,
         parameters=_odsmc_parameters(i),
+        units=UNITS,
+        target=TARGET,
     )
 
 
+UNITS = {
+    "x1": "m",
+    "x2": "m/s",
+    "u": "m/s^2",
+    "xi": "m/s^2",
+    "s": "m/s",
+    "phi": "m/s",
+    "phi_dot": "m/s^2",
+    "u_eq": "m/s^2",
+    "u_sw": "m/s^2",
+    "d_hat": "m/s^2",
+}
+# x = 0: the block at rest at the origin (every chapter 2 and 4 law regulates to it). Each
+# target's radius is a little larger than the body part its marker sits in, so that it
+# shows around the system once the system is on target.
+TARGET = Target(lambda p: (0.0, 0.0), ("block_center",), 0.12)
+_TIMESTEP = TimestepStudy(
+    note="OSMC of Table 2.1 with band-limited noise; RK4 integrates the held motion (a "
+    "quadratic in t) exactly"
+)
 SCENARIOS = (
     *(_sec_2_5_3(n) for n in ch2.CONTROLLERS),
     *(_odsmc(i) for i in sorted(ch4.CONTROLLERS)),

@@ -20,7 +20,16 @@ from osmc.design.sdre import osmc_sdre
 from osmc.metrics import quadratic_cost, settling_time
 from osmc.published import ch3_inverted_pendulum as ch3
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = ["PARAMETERS", "SCENARIOS", "controller_factory", "cost"]
 
@@ -102,7 +111,28 @@ def _scenario(approach: str) -> Scenario:
         exact_twin=True,
         observables=cost,
         parameters=PARAMETERS,
+        units=UNITS,
+        # x = 0: upright (hinge angle 0, eq. 3.70) at rest: the tip straight above the hinge.
+        target=Target(lambda p: (0.0, 0.0), ("tip",), 0.018),
+        clip="side" if approach == "hjb" else None,
+        ladder=Ladder() if approach == "hjb" else None,
+        timestep=_TIMESTEP if approach == "hjb" else None,
     )
 
 
+UNITS = {
+    "x1": "rad",
+    "x2": "rad/s",
+    "u": "rad/s^2",
+    "xi": "rad/s^2",
+    "d": "N m",
+    "s": "rad/s",
+    "phi": "rad/s",
+    "phi_dot": "rad/s^2",
+    "u_eq": "rad/s^2",
+    "u_sw": "rad/s^2",
+}
+_TIMESTEP = TimestepStudy(
+    note="OSMC with the HJB series surface (boundary layer, smooth in the state) and noise"
+)
 SCENARIOS = tuple(_scenario(a) for a in ch3.APPROACHES)

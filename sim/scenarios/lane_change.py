@@ -16,7 +16,16 @@ from osmc.design.osmc_min_energy import min_energy_osmc
 from osmc.published import ch2_lane_change as ch2
 from osmc.systems.lane_change import LaneChangeVehicle, nominal_lateral_model
 from sim.adapters.lane_change import LaneChangeAdapter
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = ["PARAMETERS", "SCENARIOS"]
 
@@ -70,5 +79,39 @@ SCENARIOS = (
         build=_build,
         exact_twin=False,  # tire forces held over each physics step: first-order agreement
         parameters=PARAMETERS,
+        units={
+            "x_E": "m",
+            "y_E": "m",
+            "eta": "m/s",
+            "theta_r": "rad",
+            "U": "m/s",
+            "V": "m/s",
+            "r": "rad/s",
+            "delta": "rad",
+            "s": "m/s",
+            "phi": "m/s",
+            "phi_dot": "m/s^2",
+            "u_eq": "rad",
+            "u_sw": "rad",
+        },
+        # The centre y_E_final of the target lane where the manoeuvre ends, t_f at the
+        # initial speed from the start (x_E + U t_f), heading along the road.
+        target=Target(
+            lambda p: (p["x0.x_E"] + p["x0.U"] * p["t_f"], p["y_E_final"], 0.0, p["x0.U"], 0, 0),
+            ("cg",),
+            0.9,
+            heading=4.0,
+        ),
+        clip="lane",
+        ladder=Ladder(
+            contact="no scenario drives the wheeled car (models/car) through the lane change "
+            "at 30 m/s; the twin is a planar body with the tire law applied at its axles, "
+            "no MuJoCo contact"
+        ),
+        timestep=TimestepStudy(
+            horizon=3.0,
+            note="tire forces computed once per physics step and held over it (RK4's stages "
+            "do not re-evaluate them)",
+        ),
     ),
 )

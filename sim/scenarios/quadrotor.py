@@ -31,7 +31,16 @@ from osmc.systems.quadrotor import STATE_NAMES, QuadrotorParameters, inputs_to_r
 from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
 from sim.adapters.quadrotor import QuadrotorAdapter
 from sim.models import load_model
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = ["PARAMETERS", "SCENARIOS", "RotorLimitedControl", "design"]
 
@@ -66,6 +75,28 @@ def design(
     return quadrotor_cascade_design(plant_params, data, initial_state(params, STATE_NAMES))
 
 
+UNITS = {
+    **{n: "m" for n in ("x", "y", "z")},
+    **{n: "rad" for n in ("theta", "psi", "phi")},
+    **{f"{n}_dot": "m/s" for n in ("x", "y", "z")},
+    **{f"{n}_dot": "rad/s" for n in ("theta", "psi", "phi")},
+    "u1": "m/s^2",
+    "u1_d": "m/s^2",
+    **{n: "rad/s^2" for n in ("u2", "u3", "u4")},
+    **{f"F{i}": "N" for i in range(1, 5)},
+    **{f"F{i}_applied": "N" for i in range(1, 5)},
+    "s_phi": "rad/s",
+    "s1": "-",
+    "s2": "-",
+}
+# Hover at (0, 0, z_d) with yaw phi_d (Table 5.4; osmc.published.ch5_quadrotor's targets),
+# the arrow along the body x axis at that yaw.
+TARGET = Target(
+    lambda p: (0.0, 0.0, p["z_d"], 0.0, 0.0, p["phi_d"], *(0.0,) * 6),
+    ("quadrotor",),
+    0.1,
+    heading=0.4,
+)
 _TAGS = ("quadrotor", "chapter5", "fig5.6", "fig5.7", "fig5.8", "fig5.9", "rigid-body")
 
 
@@ -142,6 +173,11 @@ SCENARIOS = (
         build=_published,
         short_duration=5.0,
         parameters=PARAMETERS,
+        units=UNITS,
+        target=TARGET,
+        clip="overview",
+        ladder=Ladder(),
+        timestep=TimestepStudy(note="free body: thrust PID, yaw SMC and cascaded SMC of Table 5.4"),
     ),
     Scenario(
         name="quadrotor/nonnegative-thrust",
@@ -152,5 +188,7 @@ SCENARIOS = (
         build=_nonnegative_thrust,
         short_duration=5.0,  # before the loss of the vehicle at about 6.5 s
         parameters=PARAMETERS,
+        units=UNITS,
+        target=TARGET,
     ),
 )

@@ -11,7 +11,16 @@ from osmc.design.cascade import CascadeSMCDesign, cascade_smc_design, surface_fo
 from osmc.published import ch5_tora as ch5
 from osmc.systems.tora import ToraCascadeForm, ToraParameters, ToraPlant, ToraTransformation
 from sim.adapters.tora import ToraAdapter
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = ["SCENARIOS", "design", "parameters"]
 
@@ -98,7 +107,30 @@ def _scenario(variant: str) -> Scenario:
         build=build,
         exact_twin=True,
         parameters=parameters(variant),
+        units=UNITS,
+        # x = 0: the platform at the spring's rest position, the rotor at angle 0 (eq. 5.17).
+        target=Target(lambda p: (0.0, 0.0, 0.0, 0.0), ("platform", "rotor_com"), 0.09),
+        clip="oblique" if variant == "corrected" else None,
+        ladder=Ladder() if variant == "published" else None,
+        timestep=_TIMESTEP if variant == "corrected" else None,
     )
+
+
+UNITS = {
+    "z1": "m",
+    "z2": "m/s",
+    "theta1": "rad",
+    "theta2": "rad/s",
+    "v": "N m",
+    "w_z": "m/s^2",
+    "w_theta": "rad/s^2",
+    "s": "-",
+    "u_eq": "N m",
+    "u_sw": "N m",
+    "u_cascade": "N m",
+    "M": "N m",
+}
+_TIMESTEP = TimestepStudy(note="corrected cascade SMC (sign(s): a discontinuous law)")
 
 
 SCENARIOS = tuple(_scenario(v) for v in ch5.VARIANTS)

@@ -15,9 +15,12 @@ The car is the only twin with contacts, and it has no contact-free variant: its 
 carry it. Its ``rigid`` and ``limits`` rungs therefore run the wheeled car with MuJoCo's
 noslip solver (``opt.noslip_iterations``, the closest the model allows to its no-slip
 ideal), and its ``contact`` rung is MuJoCo's own soft contact as the MJCF sets it (noslip
-off). The rungs that do not apply to a system are skipped with the reason (:data:`SKIPPED`):
+off). The rungs that do not apply to a system are skipped with the reason (:func:`rungs`):
 no other twin has a geom that can collide, and no scenario drives the wheeled car through
 the lane change.
+
+Which scenario climbs the ladder of a system, and how, is the scenario's own declaration
+(:class:`sim.scenario.Ladder`): a registered system of one's own joins by declaring one.
 
 For every system :func:`ladder` gives each rung's difference from the rung before and from
 the reduced model (max and final state differences, :func:`sim.comparison.compare`) and its
@@ -40,33 +43,24 @@ import numpy as np
 from osmc.rollout import Rollout, RolloutError
 from sim.comparison import compare
 from sim.runner import Prepared, prepare, run
+from sim.scenario import Scenario
+from sim.scenarios import all_scenarios, load
 from sim.study import json_ready, ticker
 
 __all__ = [
     "LADDER",
     "MISMATCH",
     "NOSLIP_ITERATIONS",
-    "RUNGS",
-    "SKIPPED",
-    "SYSTEMS",
     "Rung",
     "collidable_geom_pairs",
     "ladder",
     "prepare_rung",
     "run_rung",
+    "rungs",
+    "systems",
     "table_markdown",
 ]
 
-# The physical systems and the scenario each ladder climbs (the dissertation's example as
-# printed where there are several variants).
-SYSTEMS: dict[str, str] = {
-    "double-integrator": "double-integrator/osmc",
-    "inverted-pendulum": "inverted-pendulum/hjb",
-    "tora": "tora/published",
-    "quadrotor": "quadrotor/published",
-    "car": "dubins-car/published",
-    "lane-change": "lane-change/min-energy-osmc",
-}
 LADDER = ("reduced", "rigid", "limits", "contact", "mismatch")
 MISMATCH = {"mass": 1.15}
 NOSLIP_ITERATIONS = 20
@@ -110,40 +104,36 @@ def noslip_limits_off(model: mujoco.MjModel) -> None:
     limits_off(model)
 
 
-def _rungs(system: str, scenario: str) -> tuple[list[Rung], dict[str, str]]:
-    car = system == "car"
-    n = f"{scenario}@"
+def _rungs(sc: Scenario) -> tuple[list[Rung], dict[str, str]]:
+    spec = sc.ladder
+    wheels = spec.noslip
+    n = f"{sc.name}@"
     rungs = [
         Rung(n + "reduced", "analytic", {}, None, "reduced model, analytic backend"),
         Rung(
             n + "rigid",
             "mujoco",
             {},
-            noslip_limits_off if car else limits_off,
+            noslip_limits_off if wheels else limits_off,
             "MuJoCo wheeled car, noslip solver, ctrlrange off"
-            if car
+            if wheels
             else "MuJoCo rigid body, ctrlrange off",
         ),
         Rung(
             n + "limits",
             "mujoco",
             {},
-            noslip if car else None,
-            "+ the MJCF's ctrlrange" + (" (noslip solver)" if car else ""),
+            noslip if wheels else None,
+            "+ the MJCF's ctrlrange" + (" (noslip solver)" if wheels else ""),
         ),
     ]
     skipped: dict[str, str] = {}
-    if car:
+    if spec.contact is None:
         rungs.append(
             Rung(n + "contact", "mujoco", {}, None, "+ MuJoCo's own soft contact (noslip off)")
         )
-    elif system == "lane-change":
-        skipped[n + "contact"] = (
-            "no scenario drives the wheeled car (models/car) through the lane change at 30 m/s; "
-            "the twin is a planar body with the tire law applied at its axles, no MuJoCo contact"
-        )
     else:
-        skipped[n + "contact"] = "no contact: no geom of the twin can collide (contype 0)"
+        skipped[n + "contact"] = spec.contact
     rungs.append(
         Rung(
             n + "mismatch",
@@ -156,25 +146,39 @@ def _rungs(system: str, scenario: str) -> tuple[list[Rung], dict[str, str]]:
     return rungs, skipped
 
 
-def _registry() -> tuple[dict[str, Rung], dict[str, str]]:
-    rungs: dict[str, Rung] = {}
+def systems() -> dict[str, str]:
+    """The physical systems and the scenario each ladder climbs: every registered scenario
+    that declares a :class:`~sim.scenario.Ladder`, by its system (one each)."""
+    out: dict[str, str] = {}
+    for sc in all_scenarios():
+        if sc.ladder is None:
+            continue
+        if sc.system in out:
+            raise ValueError(
+                f"two scenarios climb the ladder of {sc.system}: {out[sc.system]}, {sc.name}"
+            )
+        out[sc.system] = sc.name
+    return out
+
+
+def rungs() -> tuple[dict[str, Rung], dict[str, str]]:
+    """Every rung by name, and the rungs that do not apply with the reason."""
+    found: dict[str, Rung] = {}
     skipped: dict[str, str] = {}
-    for system, scenario in SYSTEMS.items():
-        r, s = _rungs(system, scenario)
-        rungs.update({x.name: x for x in r})
+    for name in systems().values():
+        r, s = _rungs(load(name))
+        found.update({x.name: x for x in r})
         skipped.update(s)
-    return rungs, skipped
-
-
-RUNGS, SKIPPED = _registry()
+    return found, skipped
 
 
 def _lookup(name: str) -> Rung:
-    if name in RUNGS:
-        return RUNGS[name]
-    valid = ", ".join(RUNGS)
-    if name in SKIPPED:
-        raise KeyError(f"rung {name!r} does not apply: {SKIPPED[name]}; valid rungs: {valid}")
+    found, skipped = rungs()
+    if name in found:
+        return found[name]
+    valid = ", ".join(found)
+    if name in skipped:
+        raise KeyError(f"rung {name!r} does not apply: {skipped[name]}; valid rungs: {valid}")
     raise KeyError(f"unknown rung {name!r}; valid rungs: {valid}")
 
 
@@ -190,7 +194,7 @@ def prepare_rung(rung: str | Rung) -> Prepared:
 
 
 def run_rung(name: str, duration: float | None = None, *, seed: int | None = None) -> Rollout:
-    """Run the rung called ``name`` (a key of :data:`RUNGS`; a KeyError lists them) for
+    """Run the rung called ``name`` (a key of :func:`rungs`; a KeyError lists them) for
     ``duration`` s (default: the scenario's). Raises RolloutError (with the partial rollout)
     when the run stops early."""
     rung = _lookup(name)
@@ -244,9 +248,9 @@ def _at_range(rollout: Rollout, nominal: mujoco.MjModel) -> dict[str, float] | N
 
 
 def _system_ladder(
-    system: str, quick: bool, tick: Callable[[], None] = lambda: None
+    scenario: str, quick: bool, tick: Callable[[], None] = lambda: None
 ) -> dict[str, Any]:
-    scenario = SYSTEMS[system]
+    found, skipped = rungs()
     p0 = prepare(scenario)
     duration = p0.scenario.short_duration if quick else p0.case.duration
     rows: list[dict[str, Any]] = []
@@ -254,14 +258,14 @@ def _system_ladder(
     previous: tuple[str, Rollout] | None = None
     for label in LADDER:
         name = f"{scenario}@{label}"
-        if name in SKIPPED:
-            row = {"rung": label, "name": name, "skipped": SKIPPED[name]}
+        if name in skipped:
+            row = {"rung": label, "name": name, "skipped": skipped[name]}
             if label == "contact":
                 row["collidable_geom_pairs"] = collidable_geom_pairs(p0.nominal)
             rows.append(row)
             tick()
             continue
-        rung = RUNGS[name]
+        rung = found[name]
         t = time.process_time()
         status, message = "completed", ""
         try:
@@ -291,7 +295,12 @@ def _system_ladder(
         if reduced is None:
             reduced = rollout
         previous = (name, rollout)
-    return {"system": system, "scenario": scenario, "duration": duration, "rungs": rows}
+    return {
+        "system": scenario.split("/", 1)[0],
+        "scenario": scenario,
+        "duration": duration,
+        "rungs": rows,
+    }
 
 
 def ladder(
@@ -300,21 +309,22 @@ def ladder(
     quick: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
-    """The ladder of ``system`` (a key of :data:`SYSTEMS`), or of every system; quick mode
+    """The ladder of ``system`` (a key of :func:`systems`), or of every system; quick mode
     runs each scenario's short variant. ``progress(done, total)`` is called with the rungs
     done (skipped ones included) of every system's :data:`LADDER`. JSON-ready."""
-    if system is not None and system not in SYSTEMS:
-        raise KeyError(f"unknown system {system!r}; valid systems: {', '.join(SYSTEMS)}")
+    climbs = systems()
+    if system is not None and system not in climbs:
+        raise KeyError(f"unknown system {system!r}; valid systems: {', '.join(climbs)}")
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    names = list(SYSTEMS) if system is None else [system]
+    names = list(climbs) if system is None else [system]
     tick = ticker(progress, len(names) * len(LADDER))
-    systems = {s: _system_ladder(s, quick, tick) for s in names}
+    results = {s: _system_ladder(climbs[s], quick, tick) for s in names}
     return json_ready(
         {
             "quick": quick,
             "mismatch": dict(MISMATCH),
             "noslip_iterations": NOSLIP_ITERATIONS,
-            "systems": systems,
+            "systems": results,
             "elapsed_s": time.perf_counter() - t_wall,
             "cpu_s": time.process_time() - t_cpu,
         }

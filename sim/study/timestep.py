@@ -53,12 +53,13 @@ from osmc.systems.base import LinearPlant
 from sim.comparison import compare
 from sim.files import replacing
 from sim.runner import Prepared, prepare, run
+from sim.scenario import TimestepStudy
+from sim.scenarios import all_scenarios
 from sim.study import json_ready, ticker
 
 __all__ = [
     "ERROR_FLOOR",
     "INTEGRATORS",
-    "SYSTEMS",
     "StudySystem",
     "convergence_order",
     "plot_timestep_study",
@@ -66,6 +67,7 @@ __all__ = [
     "reference_timestep",
     "study_size",
     "study_system",
+    "systems",
     "table_markdown",
     "timestep_study",
 ]
@@ -107,82 +109,48 @@ def _integrator_styles() -> dict[str, dict[str, Any]]:
 
 @dataclass(frozen=True)
 class StudySystem:
-    """One system of the study: its representative scenario, the horizon (s) of the full
-    and quick studies, the timesteps (s, largest first) and the quick study's subset."""
+    """One system of the study: its representative scenario and that scenario's
+    :class:`~sim.scenario.TimestepStudy` (horizons, timesteps, note)."""
 
     system: str
     scenario: str
-    horizon: float
-    quick_horizon: float
-    timesteps: tuple[float, ...]
-    quick_timesteps: tuple[float, ...]
-    note: str = ""
+    spec: TimestepStudy
+
+    @property
+    def horizon(self) -> float:
+        return self.spec.horizon
+
+    @property
+    def quick_horizon(self) -> float:
+        return self.spec.quick_horizon
+
+    @property
+    def timesteps(self) -> tuple[float, ...]:
+        return self.spec.timesteps
+
+    @property
+    def quick_timesteps(self) -> tuple[float, ...]:
+        return self.spec.quick_timesteps
+
+    @property
+    def note(self) -> str:
+        return self.spec.note
 
 
-_MS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
-SYSTEMS: dict[str, StudySystem] = {
-    s.system: s
-    for s in (
-        StudySystem(
-            "double-integrator",
-            "double-integrator/osmc",
-            2.0,
-            0.5,
-            _MS,
-            _MS[:3],
-            "OSMC of Table 2.1 with band-limited noise; RK4 integrates the held motion (a "
-            "quadratic in t) exactly",
-        ),
-        StudySystem(
-            "inverted-pendulum",
-            "inverted-pendulum/hjb",
-            2.0,
-            0.5,
-            _MS,
-            _MS[:3],
-            "OSMC with the HJB series surface (boundary layer, smooth in the state) and noise",
-        ),
-        StudySystem(
-            "tora",
-            "tora/corrected",
-            2.0,
-            0.5,
-            _MS,
-            _MS[:3],
-            "corrected cascade SMC (sign(s): a discontinuous law)",
-        ),
-        StudySystem(
-            "quadrotor",
-            "quadrotor/published",
-            2.0,
-            0.5,
-            _MS,
-            _MS[:3],
-            "free body: thrust PID, yaw SMC and cascaded SMC of Table 5.4",
-        ),
-        StudySystem(
-            "car",
-            "dubins-car/single-interval",
-            1.0,
-            0.25,
-            _MS[1:],
-            _MS[1:],
-            "wheeled car in contact; h <= 0.5 ms keeps the contacts' solref time constant "
-            "(1 ms) above MuJoCo's 2 h floor; the chained-form law switches on sign(s2) "
-            "(a discontinuous law) and has fractional powers",
-        ),
-        StudySystem(
-            "lane-change",
-            "lane-change/min-energy-osmc",
-            3.0,
-            0.5,
-            _MS,
-            _MS[:3],
-            "tire forces computed once per physics step and held over it (RK4's stages do "
-            "not re-evaluate them)",
-        ),
-    )
-}
+def systems() -> dict[str, StudySystem]:
+    """Every registered scenario that declares a :class:`~sim.scenario.TimestepStudy`, by
+    its system (one each)."""
+    out: dict[str, StudySystem] = {}
+    for sc in all_scenarios():
+        if sc.timestep is None:
+            continue
+        if sc.system in out:
+            raise ValueError(
+                f"two scenarios stand for {sc.system} in the timestep study: "
+                f"{out[sc.system].scenario}, {sc.name}"
+            )
+        out[sc.system] = StudySystem(sc.system, sc.name, sc.timestep)
+    return out
 
 
 def reference_timestep(spec: StudySystem) -> float:
@@ -347,16 +315,17 @@ def study_system(
     integrators: Sequence[str] = INTEGRATORS,
     tick: Callable[[], None] = lambda: None,
 ) -> dict[str, Any]:
-    """The study of one system (a key of :data:`SYSTEMS`) with ``integrators`` (default all
+    """The study of one system (a key of :func:`systems`) with ``integrators`` (default all
     three), each timed ``repeats`` times (default 3, quick mode 1); JSON-ready. ``tick()``
     is called once the reference run is made and after each (integrator, timestep) row
     (:func:`study_size` of them in all)."""
-    if system not in SYSTEMS:
-        raise KeyError(f"unknown system {system!r}; valid systems: {', '.join(SYSTEMS)}")
+    known = systems()
+    if system not in known:
+        raise KeyError(f"unknown system {system!r}; valid systems: {', '.join(known)}")
     for integrator in integrators:
         if integrator not in INTEGRATORS:
             raise KeyError(f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}")
-    spec = SYSTEMS[system]
+    spec = known[system]
     horizon = spec.quick_horizon if quick else spec.horizon
     timesteps = spec.quick_timesteps if quick else spec.timesteps
     repeats = (1 if quick else 3) if repeats is None else repeats
@@ -433,25 +402,26 @@ def study_system(
 def study_size(system: str, *, quick: bool = False, n_integrators: int = len(INTEGRATORS)) -> int:
     """The ``tick()`` calls of :func:`study_system`: the reference run and every
     (integrator, timestep) row."""
-    spec = SYSTEMS[system]
+    spec = systems()[system]
     return 1 + n_integrators * len(spec.quick_timesteps if quick else spec.timesteps)
 
 
 def timestep_study(
     *, quick: bool = False, progress: Callable[[int, int], None] | None = None
 ) -> dict[str, Any]:
-    """The study of every system of :data:`SYSTEMS` (JSON-ready): quick mode shortens the
+    """The study of every system of :func:`systems` (JSON-ready): quick mode shortens the
     horizons, drops the smallest timestep and times each run once. ``progress(done,
     total)`` counts the runs of :func:`study_size` over every system."""
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    tick = ticker(progress, sum(study_size(name, quick=quick) for name in SYSTEMS))
-    systems = {name: study_system(name, quick=quick, tick=tick) for name in SYSTEMS}
+    names = list(systems())
+    tick = ticker(progress, sum(study_size(name, quick=quick) for name in names))
+    results = {name: study_system(name, quick=quick, tick=tick) for name in names}
     return json_ready(
         {
             "quick": quick,
             "integrators": list(INTEGRATORS),
             "error_floor": ERROR_FLOOR,
-            "systems": systems,
+            "systems": results,
             "elapsed_s": time.perf_counter() - t_wall,
             "cpu_s": time.process_time() - t_cpu,
         }

@@ -22,7 +22,7 @@ from sim.adapters.car import CarAdapter, drive_response, wheel_geometry
 from sim.comparison import compare
 from sim.models import load_model, model_path
 from sim.runner import prepare, run
-from sim.scenarios.car import (
+from sim.scenarios.dubins_car import (
     SCENARIOS,
     kinematic_with_drive,
     lateral_speed,

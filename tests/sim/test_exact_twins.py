@@ -13,25 +13,34 @@ import numpy as np
 import pytest
 
 from osmc.rollout import RolloutError, Status
-from sim.adapters.double_integrator import DoubleIntegratorAdapter
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
 from sim.adapters.tora import ToraAdapter
 from sim.comparison import compare
 from sim.models import load_model
 from sim.runner import prepare, run
-from sim.scenarios import names
+from sim.scenarios import all_scenarios, names
 
-TWINS = {
-    "double_integrator": DoubleIntegratorAdapter,
-    "inverted_pendulum": InvertedPendulumAdapter,
-    "tora": ToraAdapter,
-}
-# (state, control, disturbance) sampling scales of each twin, reduced-model units.
-SCALES = {
-    "double_integrator": ((5.0, 5.0), (50.0,), (15.0,)),
-    "inverted_pendulum": ((math.pi, 5.0), (40.0,), (5.0,)),
-    "tora": ((2.0, 2.0, math.pi, 5.0), (50.0,), (1.0, 1.0)),
-}
+
+def _twins() -> dict[str, type]:
+    """Every model stem that a scenario declares an exact twin, with its adapter."""
+    return {sc.model: sc.adapter for sc in all_scenarios() if sc.exact_twin}
+
+
+TWINS = _twins()
+
+
+def _scales(stem: str):
+    """(state, control, disturbance) sampling scales of a twin, reduced-model units: 1.5
+    times the largest magnitude of each signal over its scenarios' short analytic runs
+    (at least 1), so that the samples cover the states and inputs the laws visit."""
+    xs, us, ds = [], [], []
+    for sc in all_scenarios():
+        if sc.model == stem and sc.exact_twin:
+            r = run(prepare(sc), "analytic", duration=sc.short_duration)
+            xs.append(np.max(np.abs(r.x), axis=0))
+            us.append(np.max(np.abs(r.u), axis=0))
+            ds.append(np.max(np.abs(r.d), axis=0) if r.d.size else np.zeros(r.d.shape[1]))
+    return tuple(np.maximum(1.5 * np.max(v, axis=0), 1.0) for v in (xs, us, ds))
 
 
 @pytest.mark.parametrize("stem", sorted(TWINS))
@@ -41,7 +50,7 @@ def test_mujoco_qacc_matches_reduced_model(stem):
     plant = TWINS[stem].reduced_plant(model)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(20071)
-    xs, us, ds = SCALES[stem]
+    xs, us, ds = _scales(stem)
     worst = 0.0
     for _ in range(100):
         x = rng.uniform(-1, 1, len(xs)) * xs
@@ -65,8 +74,9 @@ def test_adapter_round_trip(stem):
     adapter = TWINS[stem](model)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(7)
+    scale = _scales(stem)[0]
     for _ in range(20):
-        x = (rng.uniform(-1, 1, len(SCALES[stem][0])) * SCALES[stem][0]).tolist()
+        x = (rng.uniform(-1, 1, len(scale)) * scale).tolist()
         adapter.set_state(data, x)
         assert adapter.state(data) == x
 

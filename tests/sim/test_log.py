@@ -156,9 +156,7 @@ def _protobuf_class(name: str, descriptor_set: bytes):
 
 
 def test_every_channel_has_a_schema_and_its_messages_validate(run, log_path):
-    from sim.units import UNITS
-
-    units = UNITS[run[0].scenario.model]
+    units = dict(run[0].scenario.units)
     summary, messages, _, _ = _read(log_path)
     topics = {ch.topic for ch in summary.channels.values()}
     per_backend = ("state", "control", "disturbance", "diagnostics")

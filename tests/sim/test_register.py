@@ -1,7 +1,9 @@
 """A system of one's own joins the registry with no other file changed: a scenario module
 named in ``OSMC_SCENARIOS`` (here a PD law on a copy of the pendulum's MJCF, kept in a
-temporary folder), and from then on the CLI, a log, its replay and the registry-wide tests
-cover it; a law of one's own runs on a built-in scenario through ``controller=``.
+temporary folder), and from then on the CLI, a log, its replay, the registry-wide tests,
+the studies, the report's clips, the unit table and the videos' target markers cover it
+(what they need, the scenario declares); a law of one's own runs on a built-in scenario
+through ``controller=``.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import scipy.linalg
 
 from osmc.controllers.base import Controller
 from sim import scenarios
-from sim.models import model_path
+from sim.models import load_model, model_path
 from sim.runner import prepare, run, validate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,7 +33,16 @@ from pathlib import Path
 
 from osmc.controllers.base import Controller
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 
 class PD(Controller):
@@ -73,6 +84,12 @@ SCENARIOS = (
             "kp": Parameter(60.0, "1/s^2", "proportional gain"),
             "kd": Parameter(12.0, "1/s", "derivative gain"),
         },
+        exact_twin=True,
+        units={"x1": "rad", "x2": "rad/s", "u": "rad/s^2", "xi": "rad/s^2"},
+        target=Target(lambda p: (0.0, 0.0), ("tip",), 0.018),
+        clip="side",
+        ladder=Ladder(),
+        timestep=TimestepStudy(horizon=0.5, quick_horizon=0.2, note="a PD law"),
     ),
 )
 '''
@@ -113,6 +130,30 @@ def test_a_plugin_scenario_runs_logs_and_replays_like_a_built_in_one(plugin, cap
     r = run(p, "mujoco")
     a_cl = np.array([[0.0, 1.0], [-50.0, -22.0]])
     assert r.x[-1] == pytest.approx(scipy.linalg.expm(2.0 * a_cl) @ [0.5, 0.0], rel=0.05)
+
+
+def test_a_plugin_declares_its_place_in_the_studies_clips_units_and_videos(plugin):
+    from sim.report.clips import clip_scenarios
+    from sim.study import ladder, timestep
+    from sim.units import units
+    from sim.video import target_markers
+
+    sc = scenarios.load(NAME)
+    assert ladder.systems()["my-pendulum"] == NAME
+    result = ladder.ladder("my-pendulum", quick=True)
+    rows = {row["rung"]: row for row in result["systems"]["my-pendulum"]["rungs"]}
+    assert list(rows) == ["reduced", "rigid", "limits", "contact", "mismatch"]
+    assert rows["contact"]["skipped"].startswith("no contact")
+    # An exact twin: MuJoCo without limits equals the reduced model to rounding.
+    assert rows["rigid"]["vs_reduced"]["max"] < 1e-9
+    assert timestep.systems()["my-pendulum"].scenario == NAME
+    study = timestep.study_system("my-pendulum", quick=True, integrators=("RK4",))
+    assert study["scenario"] == NAME and len(study["runs"]["RK4"]) == 3
+    assert clip_scenarios()[NAME] == "side"
+    assert units(sc.model)["x2"] == "rad/s"
+    # The target: the tip upright, 0.2 m above the hinge at z = 0.3 (the copied MJCF).
+    (tip,) = target_markers(sc, load_model(sc.model, scene=True))
+    np.testing.assert_allclose(tip.pos, (0.0, 0.0, 0.5), atol=1e-12)
 
 
 def test_a_taken_or_malformed_name_is_refused():

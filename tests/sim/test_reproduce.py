@@ -128,7 +128,7 @@ def test_the_long_steps_report_their_counts_as_they_go(tmp_path, monkeypatch):
     import sim.monte_carlo as mc
     import sim.robustness
     from sim.reproduce import reproduce
-    from sim.study.ladder import LADDER, SYSTEMS
+    from sim.study.ladder import LADDER, systems
 
     monkeypatch.setattr(sim.robustness, "DOUBLE_INTEGRATOR", ("double-integrator/smc",))
     monkeypatch.setattr(sim.robustness, "PENDULUM", ())
@@ -140,7 +140,7 @@ def test_the_long_steps_report_their_counts_as_they_go(tmp_path, monkeypatch):
     reproduce(tmp_path, quick=True, executor="serial", steps=steps, meter=meter)
     lines = _lines(meter.calls)
     assert list(lines) == ["ladder", "sweeps: pendulum-costs", "robustness"]
-    n_rungs = len(SYSTEMS) * len(LADDER)
+    n_rungs = len(systems()) * len(LADDER)
     assert lines["ladder"] == [(k, n_rungs) for k in range(n_rungs + 1)]
     # Two quick realisations of one analytic approach: one ensemble, one task.
     assert lines["sweeps: pendulum-costs"] == [(0, 2), (2, 2)]
@@ -178,13 +178,13 @@ def test_help_and_readme_state_the_committed_runs_time(committed):
 def test_the_timestep_study_counts_the_runs_it_makes():
     """study_size, the total the timestep step's progress counts to, is the runs one system
     makes: the reference and one row per integrator and timestep."""
-    from sim.study.timestep import INTEGRATORS, SYSTEMS, study_size, study_system
+    from sim.study.timestep import INTEGRATORS, study_size, study_system, systems
 
     ticks = []
     result = study_system("double-integrator", quick=True, tick=lambda: ticks.append(1))
     rows = sum(len(result["runs"][i]) for i in INTEGRATORS)
     assert len(ticks) == study_size("double-integrator", quick=True) == 1 + rows
-    assert rows == len(INTEGRATORS) * len(SYSTEMS["double-integrator"].quick_timesteps)
+    assert rows == len(INTEGRATORS) * len(systems()["double-integrator"].quick_timesteps)
 
 
 def test_a_subset_of_the_steps_says_it_wrote_no_report(tmp_path, capsys):

@@ -12,13 +12,12 @@ from sim.comparison import compare
 from sim.models import load_model
 from sim.study import json_ready
 from sim.study.ladder import (
-    RUNGS,
-    SKIPPED,
-    SYSTEMS,
     collidable_geom_pairs,
     ladder,
     prepare_rung,
     run_rung,
+    rungs,
+    systems,
 )
 from sim.study.ladder import table_markdown as ladder_table
 from sim.study.timestep import (
@@ -137,18 +136,19 @@ def test_unknown_rung_lists_the_valid_ones():
     with pytest.raises(KeyError) as info:
         run_rung("quadrotor/published@limit")
     assert "quadrotor/published@limits" in str(info.value)
-    assert all(name in str(info.value) for name in RUNGS)
+    assert all(name in str(info.value) for name in rungs()[0])
     with pytest.raises(KeyError, match="does not apply: no contact"):
         run_rung(f"{P}@contact")
 
 
 def test_contact_rungs_skipped_exactly_where_no_geom_can_collide():
-    for system, scenario in SYSTEMS.items():
+    found, skipped = rungs()
+    for system, scenario in systems().items():
         p = prepare_rung(f"{scenario}@limits")
-        has_contact = f"{scenario}@contact" in RUNGS
-        assert has_contact == (system == "car")
+        has_contact = f"{scenario}@contact" in found
+        assert has_contact == (system == "dubins-car")
         assert (collidable_geom_pairs(p.model) > 0) == has_contact, system
-        assert has_contact != (f"{scenario}@contact" in SKIPPED)
+        assert has_contact != (f"{scenario}@contact" in skipped)
 
 
 def test_ladder_of_one_system_is_json_ready_with_a_table():

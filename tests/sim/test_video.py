@@ -522,7 +522,7 @@ def test_target_markers_sit_at_each_scenarios_goal():
 
     from sim.models import load_model
     from sim.scenarios import load
-    from sim.video import TARGETS, target_markers
+    from sim.video import target_markers
 
     def marks(name, **params):
         sc = load(name)
@@ -546,10 +546,10 @@ def test_target_markers_sit_at_each_scenarios_goal():
     np.testing.assert_allclose(car.direction, (0.8, 0.0, 0.0), atol=1e-6)
     (lane,) = marks("lane-change/min-energy-osmc")  # 3 s at 30 m/s, the lane at y = 5 m
     np.testing.assert_allclose(lane.pos[:2], (90.0, 5.0), atol=1e-9)
-    # Every model with a scenario has a target.
+    # Every scenario has a target.
     from sim.scenarios import all_scenarios
 
-    assert {sc.model for sc in all_scenarios()} <= set(TARGETS)
+    assert all(sc.target is not None for sc in all_scenarios())
 
 
 # --------------------------------------------------------------------------- framing (no GL)

@@ -6,7 +6,7 @@ The controllers are built from the reduced plant read from the compiled model (t
 wheelbase enters the chained-form transformation and the input change); both start the
 car at rest at (x, y, theta, phi) = (3, 1, 0, 0) and run 8 s at a 1 ms control period.
 The twin is not exact: eq. 5.36 is the no-slip, instant-speed limit of the wheeled car.
-What separates them is measured here (``python -m sim.scenarios.car`` prints it all;
+What separates them is measured here (``python -m sim.scenarios.dubins_car`` prints it all;
 models/car/README.md explains it):
 
 - :func:`steady_turn`: the car rolled open loop at constant speed and steering, against
@@ -37,7 +37,16 @@ from osmc.rollout import Rollout
 from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
 from sim.adapters.car import CarAdapter, drive_response
 from sim.models import load_model
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import (
+    Case,
+    Ladder,
+    Parameter,
+    Scenario,
+    Target,
+    TimestepStudy,
+    initial_state,
+    state_parameters,
+)
 
 __all__ = [
     "SCENARIOS",
@@ -133,9 +142,38 @@ def _scenario(variant: str) -> Scenario:
         build=build,
         short_duration=1.0,
         parameters=parameters(variant),
+        units=UNITS,
+        # The origin, heading 0, the wheels straight (the chained-form SMC's goal, §5.3.3).
+        target=Target(lambda p: (0.0, 0.0, 0.0, 0.0), ("rear_axle",), 0.08, heading=0.8),
+        clip="oblique" if variant == "published" else None,
+        ladder=_LADDER if variant == "published" else None,
+        timestep=_TIMESTEP if variant == "single_interval" else None,
     )
 
 
+UNITS = {
+    "x": "m",
+    "y": "m",
+    "theta": "rad",
+    "phi": "rad",
+    "v1": "m/s",
+    "v2": "rad/s",
+    "s1": "-",
+    "s2": "-",
+}
+# The only twin with contacts, and no contact-free variant: its wheels carry it. Its rigid
+# and limits rungs run the wheeled car with MuJoCo's noslip solver (the closest the model
+# allows to its no-slip ideal); its contact rung is MuJoCo's own soft contact (noslip off).
+_LADDER = Ladder(noslip=True, contact=None)
+_TIMESTEP = TimestepStudy(
+    horizon=1.0,
+    quick_horizon=0.25,
+    timesteps=(5e-4, 2.5e-4, 1.25e-4),
+    quick_timesteps=(5e-4, 2.5e-4, 1.25e-4),
+    note="wheeled car in contact; h <= 0.5 ms keeps the contacts' solref time constant "
+    "(1 ms) above MuJoCo's 2 h floor; the chained-form law switches on sign(s2) "
+    "(a discontinuous law) and has fractional powers",
+)
 SCENARIOS = tuple(_scenario(v) for v in ch5.VARIANTS)
 
 
