@@ -7,13 +7,14 @@ state), the initial state, the duration, the control period and the disturbance 
 (seed -> disturbance). Both backends run the same Case; a perturbed MuJoCo model changes
 the physics, never the design.
 
-Parameters: ``Scenario.parameters`` maps a name to a :class:`Parameter` (default, unit,
-description): the initial state as ``x0.<state name>``, ``duration``, ``control_dt`` where
-the law allows another period, and the main design parameters of the law (switching gain
-``M``, boundary layer ``epsilon``, weights ``Q11``, ``R``, ...). The defaults are the
-``osmc.published`` problem data, so ``build(plant, scenario.resolve())`` is the published
-example; ``resolve({"M": 20})`` (or ``{"M": "20"}``, text as the CLI's ``--set`` gives it)
-overrides some, and raises :class:`ParameterError` (a ValueError with a one-line message)
+Parameters: ``Scenario.parameters`` maps a name to a :class:`~osmc.parameters.Parameter`
+(default, unit, description), defined with the example in its ``osmc.published`` module:
+the initial state as ``x0.<state name>``, ``duration``, ``control_dt`` where the law allows
+another period, and the main design parameters of the law (switching gain ``M``, boundary
+layer ``epsilon``, weights ``Q11``, ``R``, ...). The defaults are the published problem
+data, so ``build(plant, scenario.resolve())`` is the published example; ``resolve({"M":
+20})`` (or ``{"M": "20"}``, text as the CLI's ``--set`` gives it) overrides some, and
+raises :class:`ParameterError` (a ValueError with a one-line message)
 for an unknown name (the valid ones listed) or a value that is not a finite number.
 """
 
@@ -26,6 +27,7 @@ from typing import Any
 
 from osmc.controllers.base import Controller
 from osmc.disturbances import Disturbance
+from osmc.parameters import Parameter, defaults, initial_state, state_parameters
 
 __all__ = [
     "NO_CONTACT",
@@ -36,6 +38,7 @@ __all__ = [
     "Scenario",
     "Target",
     "TimestepStudy",
+    "defaults",
     "initial_state",
     "parse_assignments",
     "state_parameters",
@@ -44,34 +47,6 @@ __all__ = [
 
 class ParameterError(ValueError):
     """An unknown parameter name or a value that is not a number (one-line message)."""
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One scenario parameter: its ``default`` (the published problem data), its ``unit``
-    (``""`` for a pure number) and a one-line ``description``."""
-
-    default: float
-    unit: str = ""
-    description: str = ""
-
-
-def state_parameters(
-    names: Iterable[str], x0: Iterable[float], units: Iterable[str] | None = None
-) -> dict[str, Parameter]:
-    """``x0.<name>`` parameters for the initial state ``x0`` (one per state name)."""
-    names, x0 = list(names), [float(v) for v in x0]
-    if len(names) != len(x0):
-        raise ValueError(f"{len(names)} state names for an initial state of {len(x0)}")
-    units = list(units) if units is not None else [""] * len(names)
-    return {
-        f"x0.{n}": Parameter(v, u, f"initial {n}") for n, v, u in zip(names, x0, units, strict=True)
-    }
-
-
-def initial_state(params: Mapping[str, float], names: Iterable[str]) -> tuple[float, ...]:
-    """The initial state from the ``x0.<name>`` entries of resolved ``params``."""
-    return tuple(float(params[f"x0.{n}"]) for n in names)
 
 
 def parse_assignments(items: Iterable[str]) -> dict[str, str]:
@@ -204,7 +179,7 @@ class Scenario:
 
     def defaults(self) -> dict[str, float]:
         """Every parameter at its default, in declaration order."""
-        return {name: float(p.default) for name, p in self.parameters.items()}
+        return defaults(self.parameters)
 
     def resolve(self, overrides: Mapping[str, float | str] | None = None) -> dict[str, float]:
         """The defaults with ``overrides`` (numbers, or text parsed as a float) applied.
