@@ -11,32 +11,60 @@ builds a :class:`~sim.scenario.Scenario` whose
   no columns), so that the analytic backend runs the same law on the linear model by the
   exact zero-order-hold method: the comparison of the two backends *is* the check of the
   linearisation along the run;
-- **controller** is one of :data:`CONTROLLERS`, designed on (A, B) with the weights
-  ``Q = q I`` and ``R = r I`` (parameters ``Q`` and ``R``, default 1):
+- **controller** is one of :data:`CONTROLLERS`, designed on (A, B); ``lqr`` and
+  ``osmc-lqr`` with the weights ``Q = q I`` and ``R = r I`` (parameters ``Q`` and ``R``,
+  default 1):
 
   - ``lqr``: u = -K x, K from :func:`osmc.design.lqr.lqr` (scipy's
     ``solve_continuous_are``); the ctrlrange clamp is MuJoCo's own (the analytic backend
     sees the unclamped u);
   - ``smc`` (single input): the conventional sliding-mode law
-    u = -(CB)^-1 (C A x + M sat(s / epsilon)) on s = C x, C = B^T P / (B^T P B) with P
-    the LQR Riccati solution (so CB = 1: the switching gain M is in the actuator's ctrl
-    units and |u_sw| <= M). On s = 0 the sliding motion is stable: there
-    V = x^T P x has V' = x^T (A^T P + P A) x = -x^T Q x + (B^T P x)^2 / r = -x^T Q x;
+    u = -(CB)^-1 (C A x + M sat(s / epsilon)) on s = C x, C the optimal sliding surface of
+    :func:`sliding_surface` scaled to CB = 1 (so the switching gain M is in the actuator's
+    ctrl units and |u_sw| <= M);
   - ``osmc-lqr`` (single input): the optimal sliding-mode control of eqs 2.15-2.26
     (:func:`osmc.design.osmc_lqr.osmc_lqr`) on the same C, phi(0) = -C x(0); inside the
-    boundary layer it applies u = -K_lqr x identically (that module's docstring).
+    boundary layer it applies u = -K_lqr x identically, whatever C (that module's
+    docstring): C only shapes the law where the run leaves the layer.
 
-  Defaults of the sliding-mode parameters (decisions, not published data): M = 0.1 times
-  the half-width of the first actuator's ctrlrange (1 where it has none), epsilon = 0.05
-  (units of s = C x, i.e. ctrl units times s: the boundary layer's closed loop
-  s' = -(M / epsilon) s then has the rate 2 x the half-width per second, e.g. 20 1/s on the
-  cart-pole's +-10 N, 100 1/s on the acrobot's +-50 N m, well inside 1 / control_dt).
+  The sliding surface (a decision). A surface is designed by its sliding motion: on s = 0
+  the state moves by x' = (I - B (CB)^-1 C) A x, whose eigenvalues are a zero (along s)
+  and the n - 1 sliding poles, and these are what the surface has to prescribe. The
+  surface is the optimal one of Utkin and Young (1978; Edwards and Spurgeon, *Sliding Mode
+  Control: Theory and Applications*, 1998, ch. 4): in the regular form z = T x = [z1; z2],
+  T orthogonal with T B = [0; b2], z2 is the input of z1' = A11 z1 + A12 z2, and
+  z2 = -K z1 is the LQR law of that reduced problem for the cost of x' Q x written in z
+  (T Q T': state weight Q11, cross weight Q12, input weight Q22); s = (z2 + K z1) / b2,
+  sliding poles eig(A11 - A12 K). With Q = q I the surface depends on neither q (a scale
+  of the cost) nor R (u does not enter the sliding motion), so ``smc`` has no ``Q``, ``R``
+  parameters: its surface is computed with Q = I. The earlier choice, C proportional to
+  B^T P (P the LQR Riccati solution, the direction of the LQR's own u = -R^-1 B^T P x),
+  is not a surface with prescribed sliding poles: s = B^T P x = 0 is where the LQR asks
+  for no control, and V = x' P x only shows the motion on it stable (V' = -x' Q x there),
+  at no stated rate. Its sliding poles are what (A, B, P) happen to give: -5.32,
+  -0.55 +- 0.54j 1/s on the cart-pole, but -5.73, -2.24, -0.013 1/s on the acrobot, whose
+  linear run was still at |x| = 1.9 after 5 s. The optimal surface's sliding poles: -1,
+  -2.50 +- 1.69j 1/s (cart-pole), -1, -2.25 +- 0.09j 1/s (acrobot).
+
+  Defaults of the sliding-mode parameters (decisions, not published data): M = half the
+  half-width of the first actuator's ctrlrange (1 where it has none): the switching term
+  may take half the actuator's authority (|u_sw| <= M), the other half is left to the
+  equivalent control. M must exceed what the linear design leaves out, the residual of the
+  linearisation along the surface, C (f(x, u) - A x - B u): from the acrobot's ``offset``
+  keyframe (0.1 rad on the shoulder) it reaches 6.7 N m (smc) and 5.8 N m (osmc-lqr) as the
+  elbow swings to 1.7-1.9 rad, so a tenth of the authority (M = 5 N m, the earlier rule)
+  lost the boundary layer on MuJoCo and the arm fell, where M = 25 N m holds it with peak
+  |u| 28 N m (smc) and 36 N m (osmc-lqr) inside +-50 N m; the cart-pole balances at either.
+  epsilon = 0.05 (units of s = C x, i.e. ctrl units times s): the boundary layer's closed
+  loop s' = -(M / epsilon) s then has the rate 10 x the half-width per second, e.g. 100 1/s
+  on the cart-pole's +-10 N, 500 1/s on the acrobot's +-50 N m, inside 1 / control_dt.
 
 - **parameters**: ``x0.<state>`` (default: the qpos of a keyframe named ``offset``, minus
   the rest qpos, with its qvel, where the model has one and it is not the rest state; else
   0.1 on the first hinge's angle, rad, or on the first joint's displacement, m, where there
   is no hinge; zero elsewhere), ``duration`` (10 s), ``control_dt`` (the model's timestep),
-  ``Q``, ``R``, and ``M``, ``epsilon`` for the sliding-mode laws.
+  ``Q`` and ``R`` for ``lqr`` and ``osmc-lqr``, ``M`` and ``epsilon`` for the sliding-mode
+  laws.
 
 Refusals are one-line ValueErrors: what :func:`sim.linearise.linearise` refuses (ball and
 free joints, non-motor actuators, an unknown keyframe: the valid ones listed), a rest state
@@ -78,10 +106,12 @@ __all__ = [
     "DEFAULT_SWITCHING_FRACTION",
     "GenericAdapter",
     "LinearisedPlant",
+    "SlidingSurface",
     "adapter_for",
     "linearised_plant",
     "register_mjcf",
     "scenario_for",
+    "sliding_surface",
 ]
 
 CONTROLLERS = ("lqr", "smc", "osmc-lqr")
@@ -89,7 +119,7 @@ DEFAULT_DURATION = 10.0
 """s, the default ``duration``."""
 DEFAULT_OFFSET = 0.1
 """rad (or m where the model has no hinge): the default initial offset of the first hinge."""
-DEFAULT_SWITCHING_FRACTION = 0.1
+DEFAULT_SWITCHING_FRACTION = 0.5
 """M's default as a fraction of the first actuator's ctrlrange half-width."""
 DEFAULT_EPSILON = 0.05
 """The default boundary layer, units of s = C x (ctrl units times s, since CB = 1)."""
@@ -306,9 +336,10 @@ def _parameters(
         ),
         "duration": Parameter(DEFAULT_DURATION, "s", "simulated time"),
         "control_dt": Parameter(float(model.opt.timestep), "s", "control period (u held over it)"),
-        "Q": Parameter(1.0, "", "state weight: Q = q I in the design's cost"),
-        "R": Parameter(1.0, "", "control weight: R = r I in the design's cost"),
     }
+    if controller != "smc":  # the smc surface does not depend on them (module docstring)
+        out["Q"] = Parameter(1.0, "", "state weight: Q = q I in the design's cost")
+        out["R"] = Parameter(1.0, "", "control weight: R = r I in the design's cost")
     if controller != "lqr":
         half = (
             0.5 * float(model.actuator_ctrlrange[0, 1] - model.actuator_ctrlrange[0, 0])
@@ -318,7 +349,7 @@ def _parameters(
         out["M"] = Parameter(
             DEFAULT_SWITCHING_FRACTION * half,
             "ctrl",
-            "switching gain: |u_sw| <= M (0.1 x the ctrlrange half-width by default)",
+            "switching gain: |u_sw| <= M (0.5 x the ctrlrange half-width by default)",
         )
         out["epsilon"] = Parameter(
             DEFAULT_EPSILON, "ctrl s", "boundary layer of sat(s / epsilon), s = C x, CB = 1"
@@ -326,20 +357,70 @@ def _parameters(
     return out
 
 
-def _surface(A: np.ndarray, B: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """C = B^T P / (B^T P B): the LQR surface scaled to CB = 1 (single input)."""
-    c = (B.T @ P)[0]
-    return c / float(c @ B[:, 0])
+@dataclass(frozen=True, eq=False)
+class SlidingSurface:
+    """s = C x, the optimal sliding surface of a single-input (A, B) in regular form.
+
+    Attributes (n states):
+        C (n,): the surface row, scaled to C B = 1.
+        T (n, n): the orthogonal change of coordinates z = T x with T B = [0; b2].
+        b2: the last entry of T B (the others are zero).
+        K (n-1,): z2 = -K z1 on s = 0, the LQR gain of (A11, A12) under the weights of
+            x' Q x in z (T Q T').
+        poles (n-1,): the sliding poles, the eigenvalues of A11 - A12 K.
+    """
+
+    C: np.ndarray
+    T: np.ndarray
+    b2: float
+    K: np.ndarray
+    poles: np.ndarray
+
+
+def sliding_surface(A: np.ndarray, B: np.ndarray, Q: np.ndarray) -> SlidingSurface:
+    """The optimal sliding surface of the single-input pair (A, B) for the weight ``Q``
+    (Utkin and Young 1978; Edwards and Spurgeon 1998, ch. 4).
+
+    T is the transpose of the orthogonal factor of B's complete QR decomposition, rows
+    reversed, so that T B = [0; b2]. In z = T x = [z1; z2] (z2 scalar)
+
+        z1' = A11 z1 + A12 z2,   z2' = A21 z1 + A22 z2 + b2 u,
+
+    and on s = 0 the motion of z1 is that of the first row with z2 as its input. The cost
+    of the sliding motion, the integral of x' Q x = z' (T Q T') z, has the blocks Q11,
+    Q12, Q22 of T Q T' as the state, cross and input weights of that reduced problem; its
+    LQR gain K (:func:`osmc.design.lqr.lqr`) gives the surface s = (z2 + K z1) / b2, i.e.
+    C = [K, 1] T / b2 with C B = 1, and the sliding poles eig(A11 - A12 K). (A11, A12) is
+    controllable when (A, B) is; Q22 must be positive (Q positive definite suffices)."""
+    A = np.asarray(A, dtype=float)
+    b = np.asarray(B, dtype=float).reshape(-1, 1)
+    n = A.shape[0]
+    if b.shape != (n, 1):
+        raise ValueError(f"sliding_surface takes a single input; B has shape {np.shape(B)}")
+    U, _ = np.linalg.qr(b, mode="complete")  # U' b = [r; 0]
+    T = U.T[::-1]
+    tb = T @ b
+    b2 = float(tb[-1, 0])
+    Az, Qz = T @ A @ T.T, T @ np.asarray(Q, dtype=float) @ T.T
+    A11, A12 = Az[:-1, :-1], Az[:-1, -1:]
+    Q11, Q12, Q22 = Qz[:-1, :-1], Qz[:-1, -1:], Qz[-1:, -1:]
+    if not Q22[0, 0] > 0.0:
+        raise ValueError(
+            f"the sliding surface needs a positive weight on z2 (T Q T')[n, n], got {Q22[0, 0]}"
+        )
+    design = lqr(A11, A12, 0.5 * (Q11 + Q11.T), Q22, N=Q12)
+    K = design.K[0]
+    C = np.append(K, 1.0) @ T / b2
+    return SlidingSurface(C=C, T=T, b2=b2, K=K, poles=design.E)
 
 
 def _controller_factory(name: str, plant: LinearisedPlant, params: Mapping[str, float]):
     A, B, _ = plant.matrices()
     n, m = B.shape
-    design = lqr(A, B, params["Q"] * np.eye(n), params["R"] * np.eye(m))
     if name == "lqr":
-        K = design.K
+        K = lqr(A, B, params["Q"] * np.eye(n), params["R"] * np.eye(m)).K
         return lambda: LinearStateFeedback(K, input_names=plant.input_names)
-    C = _surface(A, B, design.P)
+    C = sliding_surface(A, B, np.eye(n)).C  # any q I: the same surface
     drift = LinearForm(C @ A)
     M, eps = params["M"], params["epsilon"]
     (u_name,) = plant.input_names

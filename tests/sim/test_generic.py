@@ -1,6 +1,7 @@
 """Any MJCF with hinge/slide joints and motors as a Scenario (sim.generic): the cart-pole
-and the acrobot balanced by lqr and smc on both backends, the backends' agreement in the
-small-angle regime, a log that replays, and one-line refusals."""
+and the acrobot balanced by lqr, smc and osmc-lqr on both backends, the smc surface's
+sliding poles, the backends' agreement in the small-angle regime, a log that replays, a
+video of a run, and one-line refusals."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from osmc.design.lqr import lqr
 from sim import scenarios
-from sim.generic import register_mjcf, scenario_for
+from sim.generic import register_mjcf, scenario_for, sliding_surface
 from sim.runner import prepare, validate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,58 +33,106 @@ ACROBOT = str(ROOT / "models/acrobot/acrobot.xml")
 DURATION = 5.0
 
 
-def _closed_loop(prepared) -> np.ndarray:
-    """The linear closed loop A - B K of the law (for smc: its boundary-layer form,
-    u = -(C A x + (M / epsilon) C x) with CB = 1)."""
+def _closed_loop(prepared) -> tuple[np.ndarray, np.ndarray]:
+    """The linear closed loop of the law and its initial state: A - B K and x0 for lqr; for
+    smc its boundary-layer form u = -(C A x + (M / epsilon) C x) with CB = 1; for osmc-lqr
+    the loop of z = [x; phi] inside the layer, u = -(CB)^-1 (C A x + v + (M / epsilon) s),
+    s = C x + phi, phi' = v = k_x . x + k_phi phi, from z0 = [x0; -C x0]."""
     A, B, _ = prepared.case.plant.matrices()
+    x0 = np.array(prepared.case.x0)
     law = prepared.case.make_controller()
     if hasattr(law, "_rows"):
-        K = np.array(law._rows)
-    else:
-        C = np.array(law.C)
-        K = (C @ A + law.M / law.epsilon * C)[None, :] * law.inv_CB
-    return A - B @ K
+        return A - B @ np.array(law._rows), x0
+    C, g = np.array(law.C), law.M / law.epsilon
+    if law.surface_rate is None:
+        return A - B @ ((C @ A + g * C)[None, :] * law.inv_CB), x0
+    kx, kphi = np.array(law.surface_rate.kx), law.surface_rate.kphi
+    u_x = -law.inv_CB * (C @ A + kx + g * C)  # u = u_x . x + u_phi phi
+    u_phi = -law.inv_CB * (kphi + g)
+    top = np.hstack([A + np.outer(B[:, 0], u_x), B * u_phi])
+    return np.vstack([top, np.append(kx, kphi)]), np.append(x0, -C @ x0)
 
 
 def _pole_bound(prepared, t: float) -> float:
     """|x(t)| <= kappa(V) exp(alpha t) |x0| for x' = A_cl x, A_cl = V diag(lambda) V^-1,
     alpha = max Re lambda (the slowest closed-loop pole)."""
-    poles, V = np.linalg.eig(_closed_loop(prepared))
-    return float(
-        np.linalg.cond(V) * np.exp(poles.real.max() * t) * np.linalg.norm(prepared.case.x0)
-    )
+    A_cl, x0 = _closed_loop(prepared)
+    poles, V = np.linalg.eig(A_cl)
+    return float(np.linalg.cond(V) * np.exp(poles.real.max() * t) * np.linalg.norm(x0))
 
 
 @pytest.mark.parametrize(
-    ("path", "controller"),
+    ("path", "controller", "params"),
     [
-        (CARTPOLE, "lqr"),
-        (CARTPOLE, "smc"),
-        (ACROBOT, "lqr"),
+        pytest.param(CARTPOLE, "lqr", {}, id="cartpole-lqr"),
+        pytest.param(CARTPOLE, "smc", {}, id="cartpole-smc"),
+        pytest.param(CARTPOLE, "osmc-lqr", {}, id="cartpole-osmc-lqr"),
+        pytest.param(ACROBOT, "lqr", {}, id="acrobot-lqr"),
+        pytest.param(ACROBOT, "smc", {}, id="acrobot-smc"),
+        pytest.param(ACROBOT, "osmc-lqr", {}, id="acrobot-osmc-lqr"),
+        # A tenth of the authority (the earlier default M) loses the acrobot's boundary
+        # layer on MuJoCo: the residual of the linearisation along the surface outgrows it
+        # (sim.generic's docstring), and the arm falls.
         pytest.param(
             ACROBOT,
             "smc",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="s = B^T P x leaves the acrobot a sliding pole at -0.013 1/s (the "
-                "linear run is still at |x| = 1.9 after 5 s) and the reaching phase asks "
-                "for 232 N m against the +-50 N m range: MuJoCo diverges",
-            ),
+            {"M": 5.0},
+            id="acrobot-smc-M5",
+            marks=pytest.mark.xfail(strict=True, reason="M = 5 N m < the 6.7 N m residual"),
         ),
     ],
 )
-def test_lqr_and_smc_balance_from_the_default_offset(path, controller):
-    p = prepare(scenario_for(path, controller=controller))
+def test_lqr_and_sliding_modes_balance_from_the_default_offset(path, controller, params):
+    p = prepare(scenario_for(path, controller=controller), params=params)
     _, rollouts = validate(p, duration=DURATION)
     # Twice the linear loop's bound: room for the nonlinear terms and the reaching phase
-    # (the measured final |x| is 0.5 of the bound or less on the cart-pole, 0.06 on the
-    # acrobot's lqr).
+    # (measured: final |x| 9.3e-3 or less on the cart-pole, 1.6e-2 on the acrobot's smc,
+    # 1.7e-4 on its lqr and 1.5e-4 on its osmc-lqr).
     bound = 2.0 * _pole_bound(p, DURATION)
+    ctrl_max = np.abs(p.model.actuator_ctrlrange[0]).max()
     for backend in ("mujoco", "analytic"):
         r = rollouts[backend]
         assert r.status.value == "completed", (backend, r.message)
         assert r.t[-1] == pytest.approx(DURATION)
         assert np.linalg.norm(r.x[-1]) < bound, (backend, np.linalg.norm(r.x[-1]), bound)
+        # The law's own u (before MuJoCo's clamp) inside the ctrlrange.
+        assert np.abs(r.u).max() <= ctrl_max, (backend, np.abs(r.u).max(), ctrl_max)
+
+
+@pytest.mark.parametrize("path", [CARTPOLE, ACROBOT])
+def test_the_smc_surface_has_the_sliding_poles_it_was_designed_for(path):
+    # sliding_surface prescribes the sliding poles eig(A11 - A12 K) of the regular form;
+    # checked here on the law itself, by the equivalent-control closed loop
+    # (I - B (CB)^-1 C) A: C is a left eigenvector of it for 0 (s stays 0), and its other
+    # n - 1 eigenvalues are the motion on s = 0. Optimality, by another route: the LQR of
+    # x' Q x + r u^2 tends to the optimal sliding mode as r -> 0 (cheap control): its n - 1
+    # finite poles to the sliding poles, K / (K B) to C (errors of order sqrt(r)).
+    p = prepare(scenario_for(path, controller="smc"))
+    A, B, _ = p.case.plant.matrices()
+    n = A.shape[0]
+    surface = sliding_surface(A, B, np.eye(n))
+    C = np.array(p.case.make_controller().C)
+    assert C == pytest.approx(surface.C, rel=1e-15, abs=0.0)
+    assert C @ B[:, 0] == pytest.approx(1.0, rel=1e-12)
+    T = surface.T
+    assert T @ T.T == pytest.approx(np.eye(n), abs=1e-15)
+    assert (T @ B)[:-1, 0] == pytest.approx(np.zeros(n - 1), abs=1e-14 * np.abs(B).max())
+    assert np.all(surface.poles.real < 0.0)
+
+    A_eq = (np.eye(n) - np.outer(B[:, 0], C) / (C @ B[:, 0])) @ A
+    assert np.abs(C @ A_eq).max() < 1e-12 * np.abs(C).max() * np.abs(A).max()
+    lam = np.linalg.eigvals(A_eq)
+    zero = int(np.argmin(np.abs(lam)))
+    assert abs(lam[zero]) < 1e-10 * np.abs(A).max()
+    sliding = np.sort_complex(np.delete(lam, zero))
+    assert sliding == pytest.approx(np.sort_complex(surface.poles), abs=1e-10)
+
+    cheap = lqr(A, B, np.eye(n), 1e-8 * np.eye(1))
+    finite = np.sort_complex(cheap.E[np.argsort(np.abs(cheap.E))][: n - 1])
+    assert finite == pytest.approx(np.sort_complex(surface.poles), abs=1e-3)
+    c_cheap = cheap.K[0] / (cheap.K[0] @ B[:, 0])
+    assert np.abs(c_cheap - C).max() < 1e-3 * np.abs(C).max()
+    print(f"{path}: sliding poles {np.round(np.sort_complex(surface.poles), 4)}")
 
 
 def _early_difference(path: str, controller: str, scale: float, window: float):
@@ -253,3 +303,84 @@ def test_the_cli_runs_a_model_file_logs_it_and_another_process_replays_it(tmp_pa
     assert main(["run", "inverted-pendulum/hjb", "--controller", "lqr"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "give path/to/model.xml" in err
+
+
+@pytest.fixture(scope="module")
+def gl_backend() -> str:
+    """A MUJOCO_GL value that renders here (EGL first, as tests/sim/test_video.py); the
+    video test is skipped where none does."""
+    from sim.doctor import probe_gl_backend
+
+    probes = {b: probe_gl_backend(b) for b in ("egl", "osmesa")}
+    for name, probe in probes.items():
+        if probe["ok"]:
+            return name
+    why = "; ".join(f"{b}: {p['problem']}" for b, p in probes.items())
+    pytest.skip(f"no OpenGL backend renders on this machine ({why})")
+
+
+# A blank frame: an empty world rendered at the video's size (black, std 0 measured with
+# EGL); the model scenes' frames measure a std of 33 to 35 (the floor, the sky, the model).
+_BLANK_FRAME = """
+import sys
+import mujoco
+import numpy as np
+from sim.video import FrameRenderer
+w, h = int(sys.argv[1]), int(sys.argv[2])
+xml = f'<mujoco><visual><global offwidth="{w}" offheight="{h}"/></visual><worldbody/></mujoco>'
+with FrameRenderer(mujoco.MjModel.from_xml_string(xml), width=w, height=h) as fr:
+    print(float(fr.render(np.zeros(0)).std()))
+"""
+
+
+@pytest.mark.video
+@pytest.mark.subprocess
+@pytest.mark.parametrize("path", [CARTPOLE, ACROBOT], ids=["cartpole", "acrobot"])
+def test_a_model_file_run_renders_a_video(tmp_path, gl_backend, path):
+    """``python -m sim run <model.xml> --controller osmc-lqr --duration 2 --video out.mp4``
+    writes an MP4 of duration x fps frames at the default 640 x 480, none of them blank,
+    showing the model move."""
+    import os
+    import subprocess
+    import sys
+
+    import imageio_ffmpeg
+
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    env.update(MUJOCO_GL=gl_backend, PYTHONPATH=str(ROOT))
+    out = tmp_path / "out.mp4"
+    argv = ["run", path, "--controller", "osmc-lqr", "--duration", "2", "--video", str(out)]
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", *argv, "--quiet"],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert out.is_file()
+    assert out.read_bytes()[4:8] == b"ftyp"  # an ISO base media (MP4) file
+    width, height, fps = 640, 480, 30  # the CLI's defaults
+    blank = subprocess.run(
+        [sys.executable, "-c", _BLANK_FRAME, str(width), str(height)],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert blank.returncode == 0, blank.stderr[-3000:]
+    blank_std = float(blank.stdout.split()[-1])
+
+    reader = imageio_ffmpeg.read_frames(str(out))
+    meta = next(reader)
+    assert meta["codec"] == "h264" and tuple(meta["size"]) == (width, height)
+    frames = [np.frombuffer(raw, np.uint8).reshape(height, width, 3) for raw in reader]
+    assert len(frames) == 2 * fps
+    stds = [float(f.std()) for f in frames]
+    assert min(stds) > blank_std + 10.0, (min(stds), blank_std)
+    # The model moves: between the first and the last frame thousands of pixels change
+    # (measured 5600 on the cart-pole, 2400 on the acrobot).
+    changed = np.abs(frames[-1].astype(np.int16) - frames[0]).max(axis=2) > 30
+    assert changed.sum() > 500, changed.sum()
