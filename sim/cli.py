@@ -1,6 +1,8 @@
 """The headless command line: ``python -m sim`` or ``osmc-sim``.
 
-``main()`` only parses, calls and writes; the work is in library functions.
+``main()`` only parses, calls and writes; the work is in library functions, reached
+through :mod:`sim.api` where it names them (the rest, errors and presentation helpers of
+one module, from that module).
 Exit codes: 0 ok, 1 the run failed (or a replay check found a difference), 2 bad usage.
 
 Progress: :class:`Progress` draws one line per task on stderr (a bar, the items done of
@@ -232,8 +234,8 @@ def _cmd_published(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     import json
 
-    from sim.log import LogError
-    from sim.replay import LogMismatch, compare_logs, open_log
+    from sim.api import LogError, compare_logs, open_log
+    from sim.replay import LogMismatch
 
     # --threshold: a finite number >= 0 (the parser's type, sim.arguments.finite_non_negative)
     try:
@@ -283,7 +285,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from sim.reproduce import STEPS, reproduce
+    from sim.api import reproduce
+    from sim.reproduce import STEPS
 
     if args.steps:
         unknown = [s for s in args.steps if s not in STEPS]
@@ -341,7 +344,7 @@ def _verify(args: argparse.Namespace, executor: str | None, say, meter: Progress
     import json
     import tempfile
 
-    from sim.reproduce import reproduce
+    from sim.api import reproduce
     from sim.verify import format_findings, verify
 
     against = Path(args.against)
@@ -382,8 +385,8 @@ def _verify(args: argparse.Namespace, executor: str | None, say, meter: Progress
 def _cmd_list(args: argparse.Namespace) -> int:
     import functools
 
+    from sim.api import all_scenarios
     from sim.models import load_model
-    from sim.scenarios import all_scenarios
 
     scenarios = all_scenarios()
     tags = sorted({t for sc in scenarios for t in sc.tags})
@@ -607,7 +610,7 @@ def _summary(prepared, rollouts: dict, comparison, overrides: dict, threshold) -
 
 def _write_video(args, prepared, rollouts, bar: Progress):
     """The video a run asked for: ``(VideoInfo, None)``, or ``(None, a one-line problem)``."""
-    from sim.video import VideoError, render_rollout
+    from sim.api import VideoError, render_rollout
 
     main = rollouts.get("mujoco") or rollouts["analytic"]
     ghost = rollouts.get("analytic") if "mujoco" in rollouts else None
@@ -635,8 +638,8 @@ def _write_video(args, prepared, rollouts, bar: Progress):
 def _cmd_replay(args: argparse.Namespace) -> int:
     import json
 
-    from sim.log import LogError
-    from sim.replay import model_from_log, open_log, plot, replay_check, summary
+    from sim.api import LogError, open_log, replay_check, summary
+    from sim.replay import model_from_log, plot
 
     bar = _progress(args)
     png = Path(args.out or f"{Path(args.log).stem}.png") if args.plot else None
@@ -720,8 +723,9 @@ def _replay_video(log, args, bar: Progress) -> str:
     target marker of ``run --video``."""
     import numpy as np
 
+    from sim.api import render_video
     from sim.replay import model_from_log
-    from sim.video import log_overlay, log_target_markers, render_video
+    from sim.video import log_overlay, log_target_markers
 
     model = model_from_log(log)
     channel = log["/mujoco/qpos_qvel"]
@@ -830,15 +834,15 @@ def _prepare(args: argparse.Namespace):
     is ``--set control_dt=P`` where the scenario declares control_dt: the design follows)."""
     from dataclasses import replace
 
+    from sim.api import load, load_controller, prepare
     from sim.perturb import parse_perturbation
-    from sim.runner import prepare
-    from sim.scenarios import load, load_controller
 
     spec = getattr(args, "controller", None)
     if str(args.scenario).endswith(".xml"):
         # An MJCF file of one's own: a scenario built from its linearisation (sim.generic),
         # with a design by name (lqr, smc, osmc-lqr) or a law of one's own (module:name).
-        from sim.generic import CONTROLLERS, register_mjcf
+        from sim.api import register_mjcf
+        from sim.generic import CONTROLLERS
 
         design = spec if spec in CONTROLLERS else "lqr"
         sc = register_mjcf(args.scenario, design, keyframe=getattr(args, "keyframe", None))
@@ -880,8 +884,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from osmc.rollout import Status
     from sim import signals
-    from sim.log import LogError, LogWriter
-    from sim.runner import RunInterrupted, lean, stream, validate
+    from sim.api import LogError, LogWriter, RunInterrupted, lean, stream, validate
 
     bar = _progress(args)
     try:

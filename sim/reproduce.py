@@ -26,6 +26,10 @@ realisation equals the full run's), coarser robustness grids, shorter study hori
 clips. ``--verify`` (:mod:`sim.verify`) checks a fresh run, quick or full, against the
 committed summary with a tolerance per kind of quantity; ``tests/sim/test_reproduce.py``
 runs it.
+
+The steps import the modules they use themselves, not through :mod:`sim.api`, which
+exports :func:`reproduce` (an import of it here would be a cycle); the quick start runs
+the CLI as a user does, in processes of its own.
 """
 
 from __future__ import annotations
@@ -173,29 +177,32 @@ def _noise(out: Path) -> dict[str, Any]:
 
 
 def _quickstart(out: Path, count: Count) -> dict[str, Any]:
-    """Run the README's quick start in a scratch folder; keep its plot and GIF."""
-    import contextlib
-    import io
+    """Run the README's quick start in a scratch folder as a user does, each command a
+    process of its own (``python -m sim <command> ... --quiet`` there, on this checkout's
+    code); keep its plot and GIF. RuntimeError, with the command and the end of its
+    stderr, at the first command that fails."""
     import os
+    import subprocess
+    import sys
     import tempfile
-
-    from sim.cli import main
 
     target = out / "quickstart"
     shutil.rmtree(target, ignore_errors=True)
     target.mkdir(parents=True)
-    codes = []
+    # The child imports the ``sim`` this process runs, wherever the scratch folder is.
+    root = str(Path(__file__).resolve().parents[1])
+    path = os.environ.get("PYTHONPATH")
+    env = {**os.environ, "PYTHONPATH": root if not path else os.pathsep.join((root, path))}
     with tempfile.TemporaryDirectory() as tmp:
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            for argv in _each(QUICKSTART, count):
-                with contextlib.redirect_stdout(io.StringIO()):
-                    codes.append(main([*argv, "--quiet"]))
-        finally:
-            os.chdir(cwd)
-        if any(codes):
-            raise RuntimeError(f"the quick start's commands exited {codes}")
+        for argv in _each(QUICKSTART, count):
+            command = [sys.executable, "-m", "sim", *argv, "--quiet"]
+            proc = subprocess.run(command, cwd=tmp, env=env, capture_output=True, text=True)
+            if proc.returncode != 0:
+                tail = "\n".join(proc.stderr.strip().splitlines()[-20:])  # its last lines
+                raise RuntimeError(
+                    f"the quick start's command `python -m sim {' '.join(argv)} --quiet` "
+                    f"exited {proc.returncode}:\n{tail}"
+                )
         for name in ("state.png", "pendulum.gif"):
             shutil.copy(Path(tmp) / name, target / name)
     return {

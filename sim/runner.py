@@ -1,9 +1,11 @@
 """One way to run anything: scenario -> backend -> rollout.
 
 ``run(scenario, backend)`` returns the same :class:`~osmc.rollout.Rollout` type for every
-backend; backends are modules selected by a string key with the same ``run(prepared, *,
-duration, seed)`` and ``run_chunks(prepared, *, duration, seed, chunk_periods)`` functions,
-and this module never switches on their type.
+backend; backends are the modules of :mod:`sim.backends`, named by a key of
+:data:`BACKENDS` (:func:`backend_module`), with the same ``run(prepared, *, duration,
+seed)`` and ``run_chunks(prepared, *, duration, seed, chunk_periods)`` functions, and this
+module never switches on their type. They take a :class:`~sim.prepared.Prepared` (its own
+module, so that the backends import nothing of this one; re-exported here).
 
 :func:`stream` runs several backends in lockstep, piece by piece (``CHUNK_SECONDS`` of
 simulated time each), handing every piece to a consumer as it is made (the log writer, the
@@ -16,11 +18,11 @@ failed run has handed on everything up to its last piece. :func:`validate` is
 from __future__ import annotations
 
 import copy
-import importlib
 import math
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
+from types import ModuleType
 from typing import Any
 
 import mujoco
@@ -30,6 +32,7 @@ from osmc.rollout import Joiner, Rollout, RolloutError, Status
 from sim import signals
 from sim.models import load_model
 from sim.perturb import perturb_model
+from sim.prepared import Prepared
 from sim.scenario import Case, ParameterError, Scenario
 
 __all__ = [
@@ -37,6 +40,7 @@ __all__ = [
     "CHUNK_SECONDS",
     "Prepared",
     "RunInterrupted",
+    "backend_module",
     "lean",
     "prepare",
     "run",
@@ -52,18 +56,17 @@ nothing measurable: ``validate`` of the 20 s pendulum in pieces of 1 s or 0.1 s 
 of its CPU time in one piece (``bench/stream.py``: smaller lists of Python floats)."""
 
 
-@dataclass(frozen=True)
-class Prepared:
-    """A scenario made ready: the nominal model (the design's source of parameters), the
-    model MuJoCo steps (a perturbed copy, or the nominal one), the Case, and ``params``,
-    the scenario's parameter values it was built with (defaults and overrides resolved)."""
+def backend_module(name: str) -> ModuleType:
+    """The module of backend ``name`` (a key of :data:`BACKENDS`), with ``run`` and
+    ``run_chunks``. The backends are imported here, when a run first needs one, not with
+    this module: both import :mod:`osmc.simulate` and with it SciPy's integrators (~0.7 s)."""
+    from sim.backends import analytic
+    from sim.backends import mujoco as twin
 
-    scenario: Scenario
-    nominal: mujoco.MjModel
-    model: mujoco.MjModel
-    case: Case
-    model_metadata: Mapping[str, Any] = field(default_factory=dict)
-    params: Mapping[str, float] = field(default_factory=dict)
+    modules = {"analytic": analytic, "mujoco": twin}
+    if name not in modules:
+        raise ValueError(f"unknown backend {name!r}; valid backends: {', '.join(BACKENDS)}")
+    return modules[name]
 
 
 def prepare(
@@ -191,8 +194,7 @@ def run(
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; valid backends: {', '.join(BACKENDS)}")
     prepared = scenario if isinstance(scenario, Prepared) else prepare(scenario, **prepare_options)
-    module = importlib.import_module(f"sim.backends.{backend}")
-    return module.run(
+    return backend_module(backend).run(
         prepared,
         duration=prepared.case.duration if duration is None else duration,
         seed=prepared.scenario.default_seed if seed is None else seed,
@@ -265,7 +267,7 @@ def stream(
     seed = prepared.scenario.default_seed if seed is None else seed
     periods = max(1, round(chunk_seconds / prepared.case.control_dt))
     gens = {
-        b: importlib.import_module(f"sim.backends.{b}").run_chunks(
+        b: backend_module(b).run_chunks(
             prepared, duration=duration, seed=seed, chunk_periods=periods
         )
         for b in backends

@@ -1,1 +1,2 @@
-"""Backends: the analytic reduced model and the MuJoCo twin, selected by a string key."""
+"""Backends: the analytic reduced model and the MuJoCo twin, each a module with ``run`` and
+``run_chunks``, named by key in :func:`sim.runner.backend_module`."""

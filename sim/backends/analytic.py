@@ -10,7 +10,7 @@ import numpy as np
 from osmc.ensemble import simulate_ensemble
 from osmc.rollout import Rollout, collect
 from osmc.simulate import chunks
-from sim.runner import Prepared
+from sim.prepared import Prepared
 
 __all__ = ["ensemble_size", "run", "run_chunks", "run_ensemble"]
 
