@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import importlib
 import math
 import multiprocessing
 import os
@@ -64,7 +63,7 @@ from typing import Any
 
 from osmc.rollout import Rollout, RolloutError, Status
 from osmc.vectorised import NotVectorisable
-from sim.runner import BACKENDS, Prepared, prepare, run
+from sim.runner import BACKENDS, Prepared, backend_module, prepare, run
 
 __all__ = [
     "EXECUTOR_FORMS",
@@ -428,7 +427,7 @@ def _open(executor: Any, workers: int | None) -> Iterator[tuple[Executor | None,
     if executor in (None, "process"):
         n = workers or available_workers()
         for backend in BACKENDS:  # imported once here, inherited by every forked worker
-            importlib.import_module(f"sim.backends.{backend}")
+            backend_module(backend)
         pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
         try:
             yield pool, n
