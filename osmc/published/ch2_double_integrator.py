@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,6 +79,7 @@ from osmc.design.osmc_lqr import (
 from osmc.disturbances import BandLimitedNoise
 from osmc.ensemble import simulate_ensemble
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
+from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
     control_period_entry,
@@ -93,13 +95,17 @@ from osmc.systems.double_integrator import DoubleIntegrator
 
 __all__ = [
     "CONTROLLERS",
+    "FIGURES",
+    "FIGURE_AXES",
     "CostStudy",
     "DoubleIntegratorDesigns",
+    "controller_factory",
     "controllers",
     "cost_study",
     "designs",
     "entries",
     "noise",
+    "parameters",
 ]
 
 # Eq. 2.53: Q = diag(100, 100), R = 1 (l. 1924-1930).
@@ -125,6 +131,26 @@ SEARCH_M_BOUNDS = (15.0, 1000.0)  # M > rho |CB| = 15 (2.18); the upper end is a
 CONTROLLERS = ("optimal", "smc", "osmc", "osmc_on_surface")
 _PUBLISHED = ("optimal", "smc", "osmc")
 _COLUMN = {"optimal": "Optimal control", "smc": "Sliding mode control", "osmc": "Optimal SMC"}
+# The figure each controller's run plots (Figs 2.3-2.5; the corrected variant beside the
+# OSMC's).
+FIGURES = {
+    "optimal": ("fig2.3",),
+    "smc": ("fig2.4",),
+    "osmc": ("fig2.5",),
+    "osmc_on_surface": ("fig2.5",),
+}
+# The printed y axes (figure id -> signal -> (lo, hi)): each axis's outermost tick labels,
+# the only part of the figures the reference text keeps (labels lost in the extraction
+# noted). x1 and x2 of Figs 2.3-2.5 (l. 1988-2000, 2041-2051, 2064-2075): labels -2, 0, 2,
+# 4 (one of 0, 2 lost in each) and -5, 0, 5 (the 0 lost in Fig. 2.4).
+_X_AXES = {"x1": (-2.0, 4.0), "x2": (-5.0, 5.0)}
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig2.2": {"xi": (-15.0, 15.0)},  # l. 1951-1959: labels 15, 10, -5, -10, -15
+    "fig2.3": {**_X_AXES, "u": (-40.0, 20.0)},  # l. 2003-2010: u labels 20, 0, -20, -40
+    "fig2.4": {**_X_AXES, "u": (-20.0, 20.0)},  # l. 2054-2057: u labels 20, -20 (0 lost)
+    "fig2.5": {**_X_AXES, "u": (-40.0, 20.0)},  # l. 2078-2083: u labels 20, -20, -40
+    "fig2.6": {"x1": (-0.5, 3.0)},  # l. 2091-2100: labels 3, 2.5, 1.5, 0.5, -0.5
+}
 
 # Printed values (strings keep their printed digits).
 _TABLE_2_2 = {  # I1, Table 2.2 (l. 2136-2147)
@@ -139,6 +165,43 @@ _TABLE_2_3 = {  # I2, Table 2.3 (l. 2183-2194)
     "osmc": "0.1584 0.1470 0.1582 0.1588 0.1558 0.1514 0.1509 0.1561 0.1381 0.1640".split(),
 }
 _TABLE_2_3_MEAN = {"optimal": "2.577", "smc": "0.1612", "osmc": "0.1539"}
+
+
+# ------------------------------------------------------------------- parameters
+def _weights(q11: float, q22: float, r: float) -> dict[str, Parameter]:
+    return {
+        "Q11": Parameter(q11, "", "state weight on x1^2 of the design's cost"),
+        "Q22": Parameter(q22, "", "state weight on x2^2 of the design's cost"),
+        "R": Parameter(r, "", "control weight on u^2 of the design's cost"),
+    }
+
+
+def parameters(name: str) -> dict[str, Parameter]:
+    """The parameters of controller ``name`` (one of :data:`CONTROLLERS`): the initial
+    state, the duration, the control period and the law's design inputs, each defaulting to
+    the problem data above."""
+    out = {
+        **state_parameters(DoubleIntegrator.state_names, X0),
+        "duration": Parameter(DURATION, "s", "simulated time"),
+        "control_dt": Parameter(CONTROL_DT, "s", "control period (u held over it)"),
+    }
+    q = np.diag(Q_2_53)
+    weights = _weights(float(q[0]), float(q[1]), float(R_2_53[0, 0]))
+    if name == "optimal":
+        return {**out, **weights}
+    if name == "smc":
+        return {
+            **out,
+            "M": Parameter(SMC_M, "", "switching gain of eq. 2.55"),
+            "epsilon": Parameter(EPSILON, "", "boundary layer of sigma_eps"),
+            "c1": Parameter(SMC_C[0], "1/s", "surface s = c1 x1 + x2"),
+        }
+    return {
+        **out,
+        "M": Parameter(OSMC_M, "", "switching gain (Table 2.1), a design input of k1..k3"),
+        "epsilon": Parameter(EPSILON, "", "boundary layer"),
+        **weights,
+    }
 
 
 # ------------------------------------------------------------------------ designs
@@ -164,13 +227,57 @@ class DoubleIntegratorDesigns:
     finite_horizon_cost: float
 
 
+def _lqr_design(A: np.ndarray, B: np.ndarray, params: Mapping[str, float]) -> LqrDesign:
+    """The LQR of eq. 2.54 with the weights of ``params``."""
+    Q = np.diag([params["Q11"], params["Q22"]])
+    return lqr(A, B, Q, np.array([[params["R"]]]))
+
+
+def _osmc_design(A: np.ndarray, B: np.ndarray, params: Mapping[str, float]) -> OsmcLqrDesign:
+    """The OSMC of Table 2.1 with the M, epsilon and weights of ``params``."""
+    return osmc_lqr(
+        A,
+        B,
+        OSMC_C,
+        M=params["M"],
+        epsilon=params["epsilon"],
+        Q=np.diag([params["Q11"], params["Q22"]]),
+        R=params["R"],
+        disturbance_bound=NOISE_BOUND,
+    )
+
+
+def controller_factory(
+    name: str, plant: DoubleIntegrator, params: Mapping[str, float]
+) -> Callable[[], Controller]:
+    """A factory of fresh controllers ``name`` (one of :data:`CONTROLLERS`) designed on
+    ``plant`` with the parameter values ``params`` (every name of :func:`parameters`)."""
+    A, B, _ = plant.matrices()
+    if name == "optimal":
+        K = _lqr_design(A, B, params).K
+        return lambda: LinearStateFeedback(K)
+
+    def sliding(C, CB, M, epsilon, rate) -> Controller:
+        C = np.asarray(C, dtype=float)
+        return SlidingModeControl(
+            C=C, CB=CB, drift=LinearForm(C @ A), M=M, epsilon=epsilon, surface_rate=rate
+        )
+
+    eps = params["epsilon"]
+    if name == "smc":
+        C = np.array([params["c1"], SMC_C[1]])
+        CB = float(C @ B[:, 0])
+        return lambda: sliding(C, CB, params["M"], eps, None)
+    d = _osmc_design(A, B, params)
+    k = d.k if name == "osmc" else on_surface_rate_gains(d)
+    return lambda: sliding(d.C, d.CB, d.M, eps, LinearSurfaceRate(k))
+
+
 @functools.cache
 def designs() -> DoubleIntegratorDesigns:
     A, B, _ = DoubleIntegrator().matrices()
-    optimal = lqr(A, B, Q_2_53, R_2_53)
-    osmc = osmc_lqr(
-        A, B, OSMC_C, M=OSMC_M, epsilon=EPSILON, Q=Q_2_53, R=1.0, disturbance_bound=NOISE_BOUND
-    )
+    optimal = _lqr_design(A, B, defaults(parameters("optimal")))
+    osmc = _osmc_design(A, B, defaults(parameters("osmc")))
     search_args = dict(epsilon=EPSILON, Q=Q_2_53, R=1.0, M0=OSMC_M, M_bounds=SEARCH_M_BOUNDS)
     search = optimal_parameter_search(A, B, OSMC_C, **search_args)
     search_u = optimal_parameter_search(A, B, OSMC_C, include_control=True, **search_args)
@@ -186,23 +293,9 @@ def designs() -> DoubleIntegratorDesigns:
 
 
 def controllers() -> dict[str, Controller]:
-    """Fresh controllers (they hold state), keyed by :data:`CONTROLLERS`."""
-    d = designs()
-    A, _, _ = DoubleIntegrator().matrices()
-    osmc = d.osmc
-
-    def sliding(C, CB, M, rate) -> SlidingModeControl:
-        C = np.asarray(C, dtype=float)
-        return SlidingModeControl(
-            C=C, CB=CB, drift=LinearForm(C @ A), M=M, epsilon=EPSILON, surface_rate=rate
-        )
-
-    return {
-        "optimal": LinearStateFeedback(d.optimal.K),
-        "smc": sliding(SMC_C, _smc_cb(), SMC_M, None),
-        "osmc": sliding(osmc.C, osmc.CB, osmc.M, LinearSurfaceRate(osmc.k)),
-        "osmc_on_surface": sliding(osmc.C, osmc.CB, osmc.M, LinearSurfaceRate(d.osmc_on_surface_k)),
-    }
+    """Fresh controllers (they hold state), keyed by :data:`CONTROLLERS`, at the defaults."""
+    plant = DoubleIntegrator()
+    return {n: controller_factory(n, plant, defaults(parameters(n)))() for n in CONTROLLERS}
 
 
 def _smc_cb() -> float:
@@ -592,16 +685,13 @@ def _tables() -> list[Entry]:
 
 
 def _identified_noise() -> str:
-    """One clause on the identified noise (osmc.published.ch2_noise, imported here: it
-    builds on this module)."""
-    from osmc.published import ch2_noise
-
-    b = ch2_noise.identify().best
+    """One clause pointing to the noise identification (osmc.published.ch2_noise). That
+    module builds on this one, so its numbers stay in its own rows rather than being
+    imported back here (an import cycle)."""
     return (
-        f"the noise identification (table2.3.noise.fit) finds held noise of "
-        f"{b.hold_time * 1e3:.3g} ms and W = {b.intensity:.4g} reproducing both printed mean "
-        f"I2s ({b.z_optimal:+.2f} and {b.z_smc:+.2f} standard errors), its Table 2.2/2.3 rows "
-        "beside these (keys ending fitted_<distribution>)"
+        "the noise identification (row table2.3.noise.fit) fits the hold time and intensity "
+        "of a held noise to both printed mean I2s, its Table 2.2/2.3 rows beside these (keys "
+        "ending fitted_<distribution>)"
     )
 
 
@@ -814,14 +904,11 @@ def _claims() -> list[Entry]:
 # axis has one tick per half-axis (x2 of Figs 2.3-2.5: -5, 0, 5; u of Fig. 2.4: -20, 0, 20)
 # that interval is the whole half-axis, the finest reading the figure allows; these are
 # transient, noise-insensitive extremes (a peak beyond the tick would be a mismatch).
-_X1_TICK = 2.0  # Figs 2.3-2.5 x1 axis -2..4 (labels -2, 0, 2, 4)
-_X2_TICK = 5.0  # Figs 2.3-2.5 x2 axis -5..5 (labels -5, 0, 5)
-_U_AXIS = {  # (min, max, tick) of the u axis of Figs 2.3-2.5
-    "optimal": (-40.0, 20.0, 20.0),  # Fig. 2.3: labels 20, 0, -20, -40
-    "smc": (-20.0, 20.0, 20.0),  # Fig. 2.4: labels 20, -20 (the 0 lost in extraction)
-    "osmc": (-40.0, 20.0, 20.0),  # Fig. 2.5: labels 20, -20, -40
-}
-_FIG_2_6_TICK = 0.5  # Fig. 2.6 x1 axis -0.5..3 (labels 3, 2.5, 1.5, 0.5, -0.5)
+# The tick spacings of the axes of FIGURE_AXES.
+_X1_TICK = 2.0  # Figs 2.3-2.5 x1 axis
+_X2_TICK = 5.0  # Figs 2.3-2.5 x2 axis
+_U_TICK = 20.0  # Figs 2.3-2.5 u axis
+_FIG_2_6_TICK = 0.5  # Fig. 2.6 x1 axis
 # "x1 around the origin" (l. 2022) as |x1| <= 0.1: our band (a fifth of Fig. 2.6's tick);
 # the text gives none, so each settling reason states the bands giving the same verdict.
 SETTLING_BAND = 0.1
@@ -839,8 +926,9 @@ def _figures(fig: dict[str, Rollout] | None = None) -> list[Entry]:
     fig = study.figure if fig is None else fig
     out = []
     axis = "the extracted text holds the axis tick labels only"
-    names = {"optimal": "fig2.3", "smc": "fig2.4", "osmc": "fig2.5"}
-    for name, key in names.items():
+    for name in _PUBLISHED:
+        (key,) = FIGURES[name]
+        axes = FIGURE_AXES[key]
         r = fig[name]
         t, x1 = r.t, r.signal("x1")
         src = f"Fig. {key[3:]}, l. {dict(optimal=2014, smc=2061, osmc=2087)[name]}"
@@ -857,20 +945,22 @@ def _figures(fig: dict[str, Rollout] | None = None) -> list[Entry]:
             )
         )
         x2_peak, t2 = peak_abs(r, "x2")
+        x2_lo, x2_hi = axes["x2"]
         out.append(
             _fig(
                 f"{key}.x2_peak",
                 0.0,
-                _X2_TICK,
+                -x2_lo,
                 x2_peak,
-                f"max |x2| (at {t2:.3g} s): x2 axis -5..5 with ticks {_X2_TICK:g}, so min x2 "
-                "lies in the outermost tick interval [-5, 0), the whole half-axis (one tick "
-                "per half-axis: no finer reading exists); " + axis,
+                f"max |x2| (at {t2:.3g} s): x2 axis {x2_lo:g}..{x2_hi:g} with ticks "
+                f"{_X2_TICK:g}, so min x2 lies in the outermost tick interval [{x2_lo:g}, "
+                f"{x2_lo + _X2_TICK:g}), the whole half-axis (one tick per half-axis: no finer "
+                "reading exists); " + axis,
                 src,
             )
         )
         u_peak, t_peak = peak_abs(r, "u")
-        u_lo, u_hi, u_tick = _U_AXIS[name]
+        (u_lo, u_hi), u_tick = axes["u"], _U_TICK
         # max |u| = -min u here (min u lies in [u_lo, u_lo + tick), max u in (0, u_hi]).
         lo_u = max(0.0, -(u_lo + u_tick))
         out.append(

@@ -6,6 +6,11 @@ the design procedures of ``osmc.design`` (``nonlinear_osmc``, ``hjb_series``, ``
 ``osmc.controllers.nonlinear_surface`` on :class:`~osmc.systems.inverted_pendulum.
 InvertedPendulum` with the analytic backend.
 
+The example is defined here once: :data:`PARAMETERS` (what a user may vary, defaulting to
+the problem data) and :func:`controller_factory`, which this module's runs call at the
+defaults and the MuJoCo scenarios (``sim.scenarios.inverted_pendulum``) at a user's values;
+:data:`FIGURES` names each approach's figures, :data:`FIGURE_AXES` their printed axes.
+
 Decisions where the text is silent (documented, tested in tests/osmc/test_inverted_pendulum):
 - disturbance (Fig. 3.2, l. 3658 "|d| < 0.05 ... band-limited white noise"): a zero-order
   held Gaussian sequence, sample time 0.01 s, standard deviation 0.0125 N m (|d| < 0.05 is
@@ -32,7 +37,7 @@ not give) lies outside. The tops of the u axes of Figs 3.6, 3.10 and 3.14 (5, wi
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import cache
 
 import numpy as np
@@ -52,6 +57,7 @@ from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_prob
 from osmc.design.sdre import SdreDesign, osmc_sdre, sdre_matrices, sdre_rate
 from osmc.disturbances import BandLimitedNoise
 from osmc.metrics import settling_time
+from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
     RoundedIntermediate,
@@ -73,8 +79,12 @@ __all__ = [
     "APPROACHES",
     "CONTROL_DT",
     "DURATION",
+    "FIGURES",
+    "FIGURE_AXES",
+    "PARAMETERS",
     "X0",
     "controller",
+    "controller_factory",
     "designs",
     "disturbance",
     "entries",
@@ -98,60 +108,118 @@ CONTROL_DT = 1e-3  # s
 NOISE_SAMPLE_TIME = 0.01  # s
 NOISE_STD = 0.0125  # N m (= D_BOUND / 4)
 SEED = 0
-# Figure conventions (the reference text holds only the figures' tick labels).
-_X1_TICK = 0.2  # rad: x1 axis -0.2..1.6 of Figs 3.3, 3.7, 3.11 and 3.15
 _SIGNIFICANTLY_SMALLER = 0.5  # our reading of §3.6.4's "significantly smaller" (a ratio)
 
+# What a user may vary (osmc.parameters): the defaults are the problem data above.
+PARAMETERS = {
+    **state_parameters(InvertedPendulum.state_names, X0, ("rad", "rad/s")),
+    "duration": Parameter(DURATION, "s", "simulated time"),
+    "control_dt": Parameter(CONTROL_DT, "s", "control period (u held over it)"),
+    "M": Parameter(M, "", "switching gain (l. 3743)"),
+    "epsilon": Parameter(EPSILON, "", "boundary layer (l. 3743)"),
+    "c1": Parameter(C1, "", "surface s = c1 x1 + x2 + phi (3.74)"),
+    "Q11": Parameter(float(Q[0, 0]), "", "weight on x1^2 of the cost (3.73)"),
+    "Q22": Parameter(float(Q[1, 1]), "", "weight on x2^2 of the cost (3.73)"),
+}
+
 APPROACHES = ("hjb", "clf", "sdre")
-_FIGS = {  # approach -> figure numbers of x1, x2, s, u
-    "hjb": (3, 4, 5, 6),
-    "clf": (7, 8, 9, 10),
-    "sdre": (11, 12, 13, 14),
+FIGURES = {  # approach -> the figures of its run: x1, x2, s, u, then the x1 of all three
+    "hjb": ("fig3.3", "fig3.4", "fig3.5", "fig3.6", "fig3.15"),
+    "clf": ("fig3.7", "fig3.8", "fig3.9", "fig3.10", "fig3.15"),
+    "sdre": ("fig3.11", "fig3.12", "fig3.13", "fig3.14", "fig3.15"),
 }
 _APPROACH_SECTION = {"hjb": "§3.6.1", "clf": "§3.6.2", "sdre": "§3.6.3"}
+# Figure id -> signal -> (lo, hi): the printed y axis, its outermost tick labels (the only
+# content of a figure the reference text keeps). In Figs 3.4 and 3.12 the "0" label is lost
+# between 0.1 and -0.1.
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig3.2": {"d": (-0.05, 0.05)},  # l. 3704-3722
+    "fig3.3": {"x1": (-0.2, 1.6)},  # l. 3850-3865
+    "fig3.4": {"x2": (-0.9, 0.1)},  # l. 3872-3891
+    "fig3.5": {"s": (-0.05, 0.05)},  # l. 3899-3920
+    "fig3.6": {"u": (-20.0, 5.0)},  # l. 3927-3936
+    "fig3.7": {"x1": (-0.2, 1.6)},  # l. 3992-4006
+    "fig3.8": {"x2": (-1.2, 0.2)},  # l. 4043-4056
+    "fig3.9": {"s": (-0.05, 0.05)},  # l. 4063-4084
+    "fig3.10": {"u": (-40.0, 5.0)},  # l. 4092-4109
+    "fig3.11": {"x1": (-0.2, 1.6)},  # l. 4143-4158
+    "fig3.12": {"x2": (-0.9, 0.1)},  # l. 4165-4184
+    "fig3.13": {"s": (-0.05, 0.05)},  # l. 4192-4213
+    "fig3.14": {"u": (-25.0, 5.0)},  # l. 4220-4231
+    "fig3.15": {"x1": (-0.2, 1.6)},  # l. 4238-4254
+}
+# The tick spacing of each signal's axes (rad, rad/s, ...); Fig. 3.8's x2 axis has 0.2.
+_TICK = {"d": 0.01, "x1": 0.2, "x2": 0.1, "s": 0.01, "u": 5.0}
+_X1_TICK = _TICK["x1"]
 
 
-# -------------------------------------------------------------- the scenario
+def _tick(figure: str, signal: str) -> float:
+    return 0.2 if (figure, signal) == ("fig3.8", "x2") else _TICK[signal]
+
+
+# -------------------------------------------------------- the law and the runs
 def plant() -> InvertedPendulum:
     return InvertedPendulum()  # Table 3.1 defaults
 
 
+def _problem(pendulum: InvertedPendulum, params: Mapping[str, float]) -> NonlinearOsmcProblem:
+    return nonlinear_osmc_problem(
+        pendulum,
+        c=[params["c1"]],
+        M=params["M"],
+        epsilon=params["epsilon"],
+        Q=np.diag([params["Q11"], params["Q22"]]),
+        xi_bound=pendulum.xi_from_torque(D_BOUND),
+    )
+
+
+def _design(approach: str, pr: NonlinearOsmcProblem) -> HjbSeriesDesign | ClfDesign | SdreDesign:
+    if approach == "hjb":
+        return osmc_hjb_series(pr, HJB_ORDER)
+    if approach == "clf":
+        return osmc_clf(pr, H, P33)
+    if approach == "sdre":
+        return osmc_sdre(pr)
+    raise ValueError(f"approach must be one of {APPROACHES}, got {approach!r}")
+
+
+_SURFACE_RATE = {"hjb": HjbSeriesSurfaceRate, "clf": SontagSurfaceRate, "sdre": SdreSurfaceRate}
+
+
+def controller_factory(
+    approach: str, pendulum: InvertedPendulum, params: Mapping[str, float]
+) -> Callable[[], SlidingModeControl]:
+    """Fresh §3.6 controllers of ``approach`` (one of APPROACHES) designed on ``pendulum``
+    (Table 3.1's, or the MuJoCo scenarios' plant read from the compiled MJCF) with the
+    parameter values ``params`` (every name of :data:`PARAMETERS`). The stateless surface
+    rate phi' = v(x, phi) is built once: every controller made shares its compiled
+    expressions."""
+    pr = _problem(pendulum, params)
+    design = _design(approach, pr)
+    rate = _SURFACE_RATE[approach](design)
+    return lambda: nonlinear_sliding_mode(pr, rate)
+
+
+def controller(approach: str, pendulum: InvertedPendulum | None = None) -> SlidingModeControl:
+    """A fresh §3.6 controller of ``approach`` at the published values (on Table 3.1)."""
+    return controller_factory(
+        approach, pendulum if pendulum is not None else plant(), defaults(PARAMETERS)
+    )()
+
+
 @cache
 def problem(pendulum: InvertedPendulum | None = None) -> NonlinearOsmcProblem:
-    """The §3.6 design problem on ``pendulum`` (default: Table 3.1; the MuJoCo scenarios pass
-    the plant read from the compiled MJCF)."""
-    p = pendulum if pendulum is not None else plant()
-    return nonlinear_osmc_problem(
-        p, c=[C1], M=M, epsilon=EPSILON, Q=Q, xi_bound=p.xi_from_torque(D_BOUND)
-    )
+    """The §3.6 design problem at the published values on ``pendulum`` (default Table 3.1)."""
+    return _problem(pendulum if pendulum is not None else plant(), defaults(PARAMETERS))
 
 
 @cache
 def designs(
     pendulum: InvertedPendulum | None = None,
 ) -> tuple[HjbSeriesDesign, ClfDesign, SdreDesign]:
+    """The HJB, CLF and SDRE designs of :func:`problem`."""
     pr = problem(pendulum)
-    return osmc_hjb_series(pr, HJB_ORDER), osmc_clf(pr, H, P33), osmc_sdre(pr)
-
-
-@cache
-def surface_rate(approach: str, pendulum: InvertedPendulum | None = None):
-    """The stateless surface rate phi' = v(x, phi) of ``approach``, built once per plant (its
-    compiled expressions are shared by every controller made from it)."""
-    hjb, clf, sdre = designs(pendulum)
-    rates = {
-        "hjb": lambda: HjbSeriesSurfaceRate(hjb),
-        "clf": lambda: SontagSurfaceRate(clf),
-        "sdre": lambda: SdreSurfaceRate(sdre),
-    }
-    if approach not in rates:
-        raise ValueError(f"approach must be one of {APPROACHES}, got {approach!r}")
-    return rates[approach]()
-
-
-def controller(approach: str, pendulum: InvertedPendulum | None = None) -> SlidingModeControl:
-    """A fresh §3.6 sliding-mode controller for ``approach`` in APPROACHES."""
-    return nonlinear_sliding_mode(problem(pendulum), surface_rate(approach, pendulum))
+    return tuple(_design(a, pr) for a in APPROACHES)
 
 
 def disturbance(seed: int = SEED, pendulum: InvertedPendulum | None = None) -> BandLimitedNoise:
@@ -614,6 +682,28 @@ def _mono_name(exps: Sequence[int]) -> str:
 
 
 # ------------------------------------------------------------ figure entries
+# Where a figure's automatic axis limits place an extreme of ``signal``: within the tick
+# next to the limit (tick labels are decimals: rounded to 12 places, the binary error of
+# the sum dropped).
+def _bottom(figure: str, signal: str) -> tuple[float, float]:
+    """[lo, lo + tick]: the minimum's."""
+    lo = FIGURE_AXES[figure][signal][0]
+    return lo, round(lo + _tick(figure, signal), 12)
+
+
+def _top(figure: str, signal: str) -> tuple[float, float]:
+    """[hi - tick, hi]: the maximum's."""
+    hi = FIGURE_AXES[figure][signal][1]
+    return round(hi - _tick(figure, signal), 12), hi
+
+
+def _peak(figure: str, signal: str) -> tuple[float, float]:
+    """[m - tick, m], m = max(-lo, hi): the peak magnitude's."""
+    lo, hi = FIGURE_AXES[figure][signal]
+    m = max(-lo, hi)
+    return round(m - _tick(figure, signal), 12), m
+
+
 def _figure(
     key: str,
     lo: float,
@@ -658,8 +748,7 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
     out.append(
         _figure(
             "fig3.2.d_max",
-            0.04,
-            0.05,
+            *_peak("fig3.2", "d"),
             d_max,
             source="Fig. 3.2, l. 3700-3726",
             what="peak |d| (N m) of the noise realisation (seed 0, sample 0.01 s, std 0.0125)",
@@ -669,18 +758,19 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
     clf_free = run("clf", seed=None, duration=3.0)
     for k in APPROACHES:
         r = runs[k]
-        f1, f2, f3, f4 = _FIGS[k]
-        sec = _APPROACH_SECTION[k]
+        f1, f2, f3, f4 = FIGURES[k][:4]  # the figures of x1, x2, s and u
+        src = {f: f"Fig. {f.removeprefix('fig')} ({_APPROACH_SECTION[k]})" for f in FIGURES[k]}
         t, x1, x2 = r.t, r.signal("x1"), r.signal("x2")
         s, u = r.signal("s"), r.signal("u")
+        x1_axis, x1_dip = FIGURE_AXES[f1]["x1"], _bottom(f1, "x1")
         out.append(
             _figure(
-                f"fig3.{f1}.x1_min",
-                -0.2,
-                0.0,
+                f"{f1}.x1_min",
+                *x1_dip,
                 float(np.min(x1)),
-                source=f"Fig. 3.{f1} ({sec})",
-                what="min x1 (rad): axis -0.2..1.6, ticks 0.2, so x1 dips below 0",
+                source=src[f1],
+                what=f"min x1 (rad): axis {x1_axis[0]:g}..{x1_axis[1]:g}, ticks "
+                f"{_tick(f1, 'x1'):g}, so x1 dips below {x1_dip[1]:g}",
                 noisy=True,
             )
         )
@@ -694,16 +784,16 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
         other_bands = {b: settling_time(t, x1, band=b) for b in (0.5 * q, 2.0 * q)}
         out.append(
             Entry(
-                key=f"fig3.{f1}.x1_settling",
+                key=f"{f1}.x1_settling",
                 printed=None,
                 ours=ts,
                 status="not-reproducible" if settles else "mismatch",
                 reason=f"time (s) after which |x1| <= {q:g} rad (a quarter tick; the band is "
                 "ours, the text gives none), reported to compare the three approaches; no "
                 "reading: the figure's curve is not in the reference text (only its axis "
-                f"ticks, x1 -0.2..1.6 rad and t 0..{DURATION:g} s), which bound a settling "
-                f"time only by the plotted [0, {DURATION:g}] s, and §3.6 states none; ours "
-                "depends on the band ("
+                f"ticks, x1 {x1_axis[0]:g}..{x1_axis[1]:g} rad and t 0..{DURATION:g} s), which "
+                f"bound a settling time only by the plotted [0, {DURATION:g}] s, and §3.6 states "
+                "none; ours depends on the band ("
                 + ", ".join(f"{v:.4g} s at {b:g} rad" for b, v in other_bands.items())
                 + ") and on the noise model"
                 + (
@@ -712,40 +802,39 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
                     else "; x1 does not settle within the run, while the figure "
                     "ends at the equilibrium"
                 ),
-                source=f"Fig. 3.{f1} ({sec})",
+                source=src[f1],
                 unit="s",
             )
         )
         x1_end = float(x1[-1])
         out.append(
             Entry(
-                key=f"fig3.{f1}.x1_final",
+                key=f"{f1}.x1_final",
                 printed=0.0,
                 ours=x1_end,
                 status=judge_interval(x1_end, -q, q),
                 reason="x1(20 s) (rad): the figure ends at the upright equilibrium up to the "
                 f"noise-driven variation; judged |x1(20)| <= {q:g} rad (a quarter of the x1 "
                 f"axis's tick {_X1_TICK:g})",
-                source=f"Fig. 3.{f1} ({sec})",
+                source=src[f1],
                 unit="rad",
             )
         )
-        x2_axis = {"hjb": (-0.9, -0.8, 0.0, 0.1), "clf": (-1.2, -1.0, 0.0, 0.2)}
-        lo_min, hi_min, lo_max, hi_max = x2_axis.get(k, x2_axis["hjb"])
+        lo_min, hi_min = _bottom(f2, "x2")
         note = ""
         if k == "clf":
             note = (
                 f"without noise min x2 = {float(np.min(clf_free.signal('x2'))):.4f} at "
                 f"t = {float(clf_free.t[np.argmin(clf_free.signal('x2'))]):.3f} s: the "
-                "transient itself dips below the axis limit -1.2"
+                f"transient itself dips below the axis limit {lo_min:g}"
             )
         out.append(
             _figure(
-                f"fig3.{f2}.x2_min",
+                f"{f2}.x2_min",
                 lo_min,
                 hi_min,
                 float(np.min(x2)),
-                source=f"Fig. 3.{f2} ({sec})",
+                source=src[f2],
                 what="min x2 (rad/s), the transient's peak velocity",
                 noisy=False,
                 note=note,
@@ -753,24 +842,23 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
         )
         out.append(
             _figure(
-                f"fig3.{f2}.x2_max",
-                lo_max,
-                hi_max,
+                f"{f2}.x2_max",
+                *_top(f2, "x2"),
                 float(np.max(x2)),
-                source=f"Fig. 3.{f2} ({sec})",
+                source=src[f2],
                 what="max x2 (rad/s), reached in the noise-driven steady state",
                 noisy=True,
             )
         )
         s_max = float(np.max(np.abs(s)))
+        s_peak = _peak(f3, "s")
         out.append(
             _figure(
-                f"fig3.{f3}.s_max",
-                0.04,
-                0.05,
+                f"{f3}.s_max",
+                *s_peak,
                 s_max,
-                source=f"Fig. 3.{f3} ({sec})",
-                what="max |s| (axis +-0.05, ticks 0.01)",
+                source=src[f3],
+                what=f"max |s| (axis +-{s_peak[1]:g}, ticks {_tick(f3, 's'):g})",
                 noisy=True,
             )
         )
@@ -785,8 +873,6 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
                 source="Theorem 3.1, l. 2774",
             )
         )
-        u_axis = {"hjb": (-20.0, -15.0), "clf": (-40.0, -35.0), "sdre": (-25.0, -20.0)}
-        lo_u, hi_u = u_axis[k]
         note = ""
         if k == "clf":
             note = f"without noise min u = {float(np.min(clf_free.signal('u'))):.3f}"
@@ -794,11 +880,10 @@ def _figure_entries(run=_held_rollout) -> list[Entry]:
             note = f"u(0) = {float(u[0]):.3f} (the peak is the first sample)"
         out.append(
             _figure(
-                f"fig3.{f4}.u_min",
-                lo_u,
-                hi_u,
+                f"{f4}.u_min",
+                *_bottom(f4, "u"),
                 float(np.min(u)),
-                source=f"Fig. 3.{f4} ({sec})",
+                source=src[f4],
                 what="min u (rad/s^2), the peak control",
                 noisy=False,
                 note=note,
@@ -876,7 +961,7 @@ HOLD_PERIODS = (2e-3, 1e-3, 5e-4)  # s
 FIT_WINDOW = 5.0  # s
 # Resolution of the figures' x readings: a quarter tick of the x1 axes (0.2 rad) and of the
 # finest x2 axis (Fig. 3.4's 0.1 rad/s).
-_X_RESOLUTION = (0.25 * _X1_TICK, 0.25 * 0.1)
+_X_RESOLUTION = (0.25 * _X1_TICK, 0.25 * _tick("fig3.4", "x2"))
 _CONTINUOUS = (
     "the law evaluated at every RK4 stage, no hold (osmc.continuous, "
     f"{CONTINUOUS_DT * 1e3:g} ms steps)"

@@ -20,6 +20,7 @@ agree (:func:`controller_2_invariance`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
 
@@ -39,6 +40,7 @@ from osmc.design.odsmc import (
     vertex_spectral_radius,
 )
 from osmc.disturbances import FunctionDisturbance, ZeroDisturbance
+from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
     explain,
@@ -55,14 +57,18 @@ from osmc.systems.double_integrator import DoubleIntegrator
 
 __all__ = [
     "CONTROLLERS",
+    "FIGURES",
+    "FIGURE_AXES",
     "Table41Controller",
     "controller_2_invariance",
+    "controller_factory",
     "disturbance_4_38",
     "entries",
     "fig_4_1_to_4_9_rollout",
     "fig_4_10_to_4_12_rollout",
     "fig_4_10_x2_min_variants",
     "first_entry_step",
+    "parameters",
     "printed_p_residuals",
     "state_dependent_design",
     "table_4_1_design",
@@ -97,6 +103,8 @@ K_TABLE_4_1 = {
     3: ("0.4689", "0.4700", "0.5"),
 }
 FIGS_BY_CONTROLLER = {1: (1, 2, 3), 2: (4, 5, 6), 3: (7, 8, 9)}
+# The figures each controller's run plots (x, s, u).
+FIGURES = {i: tuple(f"fig4.{n}" for n in figs) for i, figs in FIGS_BY_CONTROLLER.items()}
 
 # ------------------------------------------------------------------ §4.3.4 problem data
 Q_4_87 = np.diag([1.0, 10.0])  # l. 5453-5456
@@ -109,6 +117,41 @@ P_4_89 = (("5.6973", "-17.3119"), ("-17.3119", "64.8024"))  # eq. 4.89, l. 5485
 Q_BOUND_4_90 = "0.1242"  # eq. 4.90, l. 5493
 DURATION_FIGS_4_10_TO_4_12 = 5.0  # s, the time axes of Figs 4.10-4.12
 
+# ------------------------------------------------------------------ figure axes
+# The printed y axes (figure id -> signal -> (lo, hi)): each axis's outermost tick labels,
+# the only part of the plots the reference text keeps; the signals of one panel share it.
+_STATES = ("x1", "x2")
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig4.1": dict.fromkeys(_STATES, (-0.8, 1.0)),  # l. 4720-4737: ticks 1 .. -0.8
+    "fig4.2": {"s": (-0.03, 0.06)},  # l. 4744-4761: 0.06 .. -0.03
+    "fig4.3": {"u": (-4.5, 0.5)},  # l. 4767-4786: 0.5 .. -4.5
+    "fig4.4": dict.fromkeys(_STATES, (-1.0, 1.0)),  # l. 4793-4815: 1 .. -1
+    "fig4.5": {"s": (-0.08, 0.01)},  # l. 4821-4838: 0.01 .. -0.08
+    "fig4.6": {"u": (-18.0, 0.0)},  # l. 4845-4864: 0 .. -18
+    "fig4.7": dict.fromkeys(_STATES, (-0.6, 1.0)),  # l. 4870-4886: 1 .. -0.6
+    "fig4.8": {"s": (-0.002, 0.012)},  # l. 4893-4902: 12e-3 .. -2e-3
+    "fig4.9": {"u": (-4.5, 0.5)},  # l. 4908-4927: 0.5 .. -4.5
+    "fig4.10": dict.fromkeys(_STATES, (-3.5, 1.5)),  # l. 5499-5518: 1.5 .. -3.5
+    "fig4.11": dict.fromkeys(("delta", "s"), (0.0, 4.0)),  # l. 5545-5556: 4 .. 0 (|s_k|)
+    "fig4.12": {"u": (-4.0, 0.0)},  # l. 5563-5579: 0 .. -4
+}
+# The tick next to the end of each axis beyond which a plotted extreme lies: with the end,
+# the outermost tick interval that holds it (figure -> <signal>_<min|max> -> tick label).
+_INNER_TICKS = {
+    1: {"x2_min": -0.6},
+    2: {"s_max": 0.05, "s_min": -0.02},
+    3: {"u_min": -4.0, "u_max": 0.0},
+    4: {"x2_min": -0.8},
+    5: {"s_max": 0.0, "s_min": -0.07},
+    6: {"u_min": -16.0, "u_max": -2.0},
+    7: {"x2_min": -0.4},
+    8: {"s_max": 0.010, "s_min": 0.0},
+    9: {"u_min": -4.0, "u_max": 0.0},
+    10: {"x1_max": 1.0, "x2_min": -3.0},
+    11: {"s_max": 3.5},
+    12: {"u_min": -3.5, "u_max": -0.5},
+}
+
 
 def disturbance_4_38() -> FunctionDisturbance:
     """d_k = 0.5 sin(20 k T) + 1 (eq. 4.38), sampled at the control instants t = kT."""
@@ -118,27 +161,68 @@ def disturbance_4_38() -> FunctionDisturbance:
     )
 
 
+def parameters(i: int) -> dict[str, Parameter]:
+    """The parameters of controller ``i`` (1-3) of Table 4.1: the initial state, the
+    duration, the sampling period and the law's design inputs, each defaulting to the
+    problem data above."""
+    spec = CONTROLLERS[i]
+    q = np.diag(Q_4_40)
+    return {
+        **state_parameters(DoubleIntegrator.state_names, X0_4_35),
+        "duration": Parameter(DURATION_FIGS_4_1_TO_4_9, "s", "simulated time"),
+        "control_dt": Parameter(spec.T, "s", "sampling period T: the law is designed for it"),
+        "r": Parameter(spec.r, "", "reaching-law rate, 0 < r < 1"),
+        "epsilon": Parameter(spec.epsilon, "", "switching gain eps (eps T sign(s))"),
+        "c1": Parameter(spec.C[0], "", "surface s = c1 x1 + c2 x2"),
+        "c2": Parameter(spec.C[1], "", "surface s = c1 x1 + c2 x2"),
+        "Q11": Parameter(float(q[0]), "", "state weight on x1^2 (eq. 4.40)"),
+        "Q22": Parameter(float(q[1]), "", "state weight on x2^2 (eq. 4.40)"),
+    }
+
+
+def _rate_bounded_design(plant: DoubleIntegrator, params: Mapping[str, float]) -> RateBoundedOdsmc:
+    """The ODSMC of Table 4.1 with the values ``params`` (every name of :func:`parameters`)
+    on ``plant`` sampled with a zero-order hold at T = ``control_dt`` (eqs 4.35-4.37)."""
+    T = params["control_dt"]
+    F, G, _ = sampled_pair(plant, T)
+    return odsmc_rate_bounded(
+        F,
+        G,
+        (params["c1"], params["c2"]),
+        T=T,
+        r=params["r"],
+        epsilon=params["epsilon"],
+        delta_d=DELTA_D_4_39,
+        Q=np.diag([params["Q11"], params["Q22"]]),
+    )
+
+
+def controller_factory(
+    plant: DoubleIntegrator, params: Mapping[str, float]
+) -> Callable[[], ReachingLawDiscreteSMC]:
+    """A factory of fresh laws 4.15 designed on ``plant`` with the parameter values
+    ``params`` (every name of :func:`parameters`)."""
+    design = _rate_bounded_design(plant, params)
+    return lambda: ReachingLawDiscreteSMC.from_design(design)
+
+
 @cache
 def table_4_1_design(i: int) -> RateBoundedOdsmc:
     """The ODSMC of controller ``i`` (1-3) of Table 4.1 on the double integrator sampled
     with a zero-order hold (eqs 4.35-4.37)."""
-    c = CONTROLLERS[i]
-    F, G, _ = sampled_pair(DoubleIntegrator(), c.T)
-    return odsmc_rate_bounded(
-        F, G, c.C, T=c.T, r=c.r, epsilon=c.epsilon, delta_d=DELTA_D_4_39, Q=Q_4_40
-    )
+    return _rate_bounded_design(DoubleIntegrator(), defaults(parameters(i)))
 
 
 @cache
 def fig_4_1_to_4_9_rollout(i: int) -> Rollout:
     """Controller ``i`` on the continuous double integrator (exact ZOH) under eq. 4.38."""
-    design = table_4_1_design(i)
+    plant, params = DoubleIntegrator(), defaults(parameters(i))
     return simulate(
-        DoubleIntegrator(),
-        ReachingLawDiscreteSMC.from_design(design),
+        plant,
+        controller_factory(plant, params)(),
         X0_4_35,
         duration=DURATION_FIGS_4_1_TO_4_9,
-        control_dt=design.T,
+        control_dt=params["control_dt"],
         disturbance=disturbance_4_38(),
         method="exact",
         metadata={"scenario": f"Table 4.1 controller {i}"},
@@ -225,8 +309,13 @@ def _matrix_entry(key: str, printed, ours, source: str, what: str) -> Entry:
     )
 
 
-def _reading(lo: float, hi: float) -> tuple[float, float, str]:
-    """A plotted extreme in the outermost tick interval [lo, hi]: the interval, how."""
+def _reading(fig: int, name: str) -> tuple[float, float, str]:
+    """The plotted extreme ``name`` (``<signal>_min`` or ``<signal>_max``) of Fig. 4.<fig>
+    in the outermost tick interval [lo, hi] on its side of the axis: the interval, how."""
+    signal, extreme = name.split("_")
+    lo, hi = FIGURE_AXES[f"fig4.{fig}"][signal]
+    tick = _INNER_TICKS[fig][name]
+    lo, hi = (lo, tick) if extreme == "min" else (tick, hi)
     return lo, hi, f"read off the axis as the outermost tick interval [{lo:g}, {hi:g}]"
 
 
@@ -315,18 +404,6 @@ def _table_4_1() -> list[Entry]:
 
 
 # --------------------------------------------------------------------- Figs 4.1-4.9
-# Outermost tick intervals of the plots (l. 4718-4931): (signal, extreme, interval).
-_READINGS = {
-    1: {"x2_min": (-0.8, -0.6)},  # Fig. 4.1: ticks 1 .. -0.8
-    2: {"s_max": (0.05, 0.06), "s_min": (-0.03, -0.02)},  # Fig. 4.2: 0.06 .. -0.03
-    3: {"u_min": (-4.5, -4.0), "u_max": (0.0, 0.5)},  # Fig. 4.3: 0.5 .. -4.5
-    4: {"x2_min": (-1.0, -0.8)},  # Fig. 4.4: 1 .. -1
-    5: {"s_max": (0.0, 0.01), "s_min": (-0.08, -0.07)},  # Fig. 4.5: 0.01 .. -0.08
-    6: {"u_min": (-18.0, -16.0), "u_max": (-2.0, 0.0)},  # Fig. 4.6: 0 .. -18
-    7: {"x2_min": (-0.6, -0.4)},  # Fig. 4.7: 1 .. -0.6
-    8: {"s_max": (0.010, 0.012), "s_min": (-0.002, 0.0)},  # Fig. 4.8: 12e-3 .. -2e-3
-    9: {"u_min": (-4.5, -4.0), "u_max": (0.0, 0.5)},  # Fig. 4.9: 0.5 .. -4.5
-}
 _FIG_LINES = {1: 4741, 2: 4765, 3: 4790, 4: 4819, 5: 4842, 6: 4868, 7: 4890, 8: 4906, 9: 4931}
 # Rollouts that agree to this relative tolerance are the same response (the two
 # controllers' floating-point operations differ only by the scaling, so they agree to
@@ -421,7 +498,7 @@ def _figs_4_1_to_4_9(rollout=fig_4_1_to_4_9_rollout) -> list[Entry]:
                 out.append(
                     _figure_entry(
                         f"fig4.{fig}.{name}",
-                        _reading(*_READINGS[fig][name]),
+                        _reading(fig, name),
                         obs[name],
                         f"Fig. 4.{fig}, l. {_FIG_LINES[fig]}",
                         f"{'max' if name.endswith('max') else 'min'} of {sig} for {label}",
@@ -680,7 +757,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     x0 = ", ".join(f"{v:g}" for v in X0_4_87)
     label = f"law 4.74 on eq. 4.87, d = [{q_sim}] x, from x = ({x0})"
     note = f"time axis uses T = {T} s per step (not given)"
-    x2_lo, x2_hi = -3.5, -3.0  # Fig. 4.10's lowest tick interval
+    x2_lo, x2_hi, _ = _reading(10, "x2_min")  # Fig. 4.10's lowest tick interval
     variants = fig_4_10_x2_min_variants()
     best = max(variants, key=variants.__getitem__)
     x2_note = (
@@ -696,14 +773,14 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     out = [
         _figure_entry(
             "fig4.10.x1_max",
-            _reading(1.0, 1.5),
+            _reading(10, "x1_max"),
             float(np.max(ro.x[:, 0])),
             "Fig. 4.10, l. 5522",
             f"max of x1, {label}",
         ),
         _figure_entry(
             "fig4.10.x2_min",
-            _reading(x2_lo, x2_hi),
+            _reading(10, "x2_min"),
             float(np.min(ro.x[:, 1])),
             "Fig. 4.10, l. 5522",
             f"min of x2, {label}",
@@ -724,7 +801,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     out.append(
         _figure_entry(
             "fig4.11.s_max",
-            _reading(3.5, 4.0),
+            _reading(11, "s_max"),
             float(np.max(np.abs(s))),
             "Fig. 4.11, l. 5560",
             f"max |s_k| (= |C* x_0| = {abs(s[0]):.5g}), {label}",
@@ -756,7 +833,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     out.append(
         _figure_entry(
             "fig4.12.u_min",
-            _reading(-4.0, -3.5),
+            _reading(12, "u_min"),
             float(np.min(u)),
             "Fig. 4.12, l. 5583",
             f"min of u_k (u_0), {label}",
@@ -765,7 +842,7 @@ def _figs_4_10_to_4_12() -> list[Entry]:
     out.append(
         _figure_entry(
             "fig4.12.u_max",
-            _reading(-0.5, 0.0),
+            _reading(12, "u_max"),
             float(np.max(u)),
             "Fig. 4.12, l. 5583",
             f"max of u_k, {label}",

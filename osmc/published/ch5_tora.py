@@ -11,6 +11,11 @@ Problem data (typed in, with their source) and the three controller variants:
   ``CORRECTED_POLES``, with the switching gain of 5.6 including the term (de4/dx2) d2 that
   the text omits.
 
+The example is defined here once: :func:`parameters` (what a user may vary in a variant,
+defaulting to the problem data) and :func:`controller_factory`, which this module's runs
+call at the defaults and the MuJoCo scenarios (``sim.scenarios.tora``) at a user's values;
+:data:`FIGURES` names each variant's figures, :data:`FIGURE_AXES` their printed axes.
+
 Findings (pinned in tests/osmc/test_tora.py):
 
 1. With the printed c the nominal sliding matrix A_n1 is Hurwitz (poles -3, -2.5 +- 1j) and
@@ -37,6 +42,7 @@ Control period: the text gives none; 1 ms (``CONTROL_DT``), RK4 with one substep
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from functools import cache
 
 import numpy as np
@@ -51,6 +57,7 @@ from osmc.design.cascade import (
 )
 from osmc.design.checks import is_hurwitz
 from osmc.metrics import final_value
+from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import Entry, judge_interval, judge_printed
 from osmc.rollout import Rollout, RolloutError
 from osmc.simulate import simulate
@@ -67,12 +74,16 @@ from osmc.systems.tora import (
 __all__ = [
     "CONTROL_DT",
     "CORRECTED_POLES",
+    "FIGURES",
+    "FIGURE_AXES",
     "TABLE_5_1_X0",
     "TABLE_5_2",
     "VARIANTS",
     "controller",
+    "controller_factory",
     "design",
     "entries",
+    "parameters",
     "rollout",
     "text_bounds",
 ]
@@ -96,6 +107,37 @@ CONTROL_DT = 1e-3
 CORRECTED_POLES = (-2.0, complex(-0.15, 1.0), complex(-0.15, -1.0))
 FIGURE_DURATION = 10.0  # Figs 5.3-5.4 span 0-10 s
 VARIANTS = ("published", "text_gain", "corrected")
+# variant -> the figures of its run (z1 and theta1, v); the report draws the other variants'
+# runs beside the printed ones, as fig5.3.<variant> and fig5.4.<variant>.
+FIGURES = dict.fromkeys(VARIANTS, ("fig5.3", "fig5.4"))
+# Figure id -> signal -> (lo, hi): the printed y axis, its outermost tick labels (the only
+# content of a figure the reference text keeps).
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig5.3": {"z1": (-0.5, 1.0), "theta1": (-4.0, 4.0)},  # l. 6197-6202, l. 6206-6213
+    "fig5.4": {"v": (-50.0, 40.0)},  # l. 6233-6252
+}
+_TICK = {"z1": 0.5, "theta1": 2.0, "v": 10.0}  # the tick spacing of each axis
+
+
+def parameters(variant: str) -> dict[str, Parameter]:
+    """What a user may vary in ``variant`` (osmc.parameters; the defaults are the problem
+    data): x0, duration, control_dt, rho and lambda of Table 5.2; the published variant also
+    its constant switching gain M and surface c1..c3 (the others compute M(x); the corrected
+    one places its surface's poles)."""
+    t = TABLE_5_2
+    out = {
+        **state_parameters(ToraPlant.state_names, TABLE_5_1_X0),
+        "duration": Parameter(FIGURE_DURATION, "s", "simulated time"),
+        "control_dt": Parameter(CONTROL_DT, "s", "control period (u held over it)"),
+        "rho": Parameter(t["rho"], "", "reaching margin rho of the switching gain"),
+        "lam": Parameter(t["lam"], "", "proportional reaching gain lambda"),
+    }
+    if variant == "published":
+        out["M"] = Parameter(t["M"], "", "constant switching gain (Table 5.2)")
+    if variant in ("published", "text_gain"):
+        for i, c in enumerate(t["c"], start=1):
+            out[f"c{i}"] = Parameter(c, "", f"surface coefficient c{i} (Table 5.2)")
+    return out
 
 
 def _form(params: ToraParameters | None = None) -> ToraCascadeForm:
@@ -126,56 +168,63 @@ def text_bounds(
     )
 
 
-@cache
-def design(variant: str = "published", params: ToraParameters | None = None) -> CascadeSMCDesign:
-    """The frozen design of one of ``VARIANTS`` (on ``params``, default Table 5.1; the MuJoCo
-    scenarios pass the parameters read from the compiled MJCF)."""
-    form = _form(params)
-    common = {"samples": _design_samples(params), "x3_box": [2.0 * math.pi]}
-    t = TABLE_5_2
-    if variant == "published":
-        return cascade_smc_design(
-            form,
-            t["c"],
-            lam=t["lam"],
-            rho=t["rho"],
-            M=t["M"],
-            bounds=text_bounds(params=params),
-            **common,
-        )
-    if variant == "text_gain":
-        return cascade_smc_design(
-            form,
-            t["c"],
-            lam=t["lam"],
-            rho=t["rho"],
-            M=None,
-            bounds=text_bounds(params=params),
-            **common,
-        )
+def _design(variant: str, tora: ToraParameters, params: Mapping[str, float]) -> CascadeSMCDesign:
+    """The design of ``variant`` on ``tora`` with the parameter values ``params``."""
+    form = _form(tora)
+    common = {
+        "samples": _design_samples(tora),
+        "x3_box": [2.0 * math.pi],
+        "lam": params["lam"],
+        "rho": params["rho"],
+    }
     if variant == "corrected":
         c = surface_for_sliding_poles(form, CORRECTED_POLES)
         return cascade_smc_design(
             form,
             c,
-            lam=t["lam"],
-            rho=t["rho"],
             M=None,
-            bounds=text_bounds(corrected=True, params=params),
+            bounds=text_bounds(corrected=True, params=tora),
             sliding_check="actual",
             **common,
         )
-    raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    if variant not in ("published", "text_gain"):
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    return cascade_smc_design(
+        form,
+        (params["c1"], params["c2"], params["c3"]),
+        M=params["M"] if variant == "published" else None,
+        bounds=text_bounds(params=tora),
+        **common,
+    )
+
+
+@cache
+def design(variant: str = "published", params: ToraParameters | None = None) -> CascadeSMCDesign:
+    """The frozen design of one of ``VARIANTS`` at the published values (on ``params``,
+    default Table 5.1)."""
+    return _design(variant, params or ToraParameters(), defaults(parameters(variant)))
+
+
+def controller_factory(
+    variant: str, plant: ToraPlant, params: Mapping[str, float]
+) -> Callable[[], CascadeSlidingModeControl]:
+    """Fresh cascade SMCs of ``variant`` (one of VARIANTS) acting on the TORA's own state,
+    output v, designed on ``plant`` (Table 5.1's, or the MuJoCo scenarios' plant read from
+    the compiled MJCF) with the parameter values ``params`` (every name of
+    :func:`parameters`)."""
+    tora = plant.params
+    designed, form = _design(variant, tora, params), _form(tora)
+    return lambda: CascadeSlidingModeControl(
+        designed, form, ToraTransformation(tora), input_names=("v",)
+    )
 
 
 def controller(
     variant: str = "published", params: ToraParameters | None = None
 ) -> CascadeSlidingModeControl:
-    """The cascade SMC of ``variant`` acting on the TORA's own state, output v."""
-    params = params or ToraParameters()
-    return CascadeSlidingModeControl(
-        design(variant, params), _form(params), ToraTransformation(params), input_names=("v",)
-    )
+    """A fresh cascade SMC of ``variant`` at the published values (on Table 5.1)."""
+    plant = ToraPlant(params or ToraParameters())
+    return controller_factory(variant, plant, defaults(parameters(variant)))()
 
 
 @cache
@@ -223,10 +272,19 @@ def _poly_text(roots) -> str:
     return text
 
 
-def _fig(key, reading, ours, tol, what, source, *, evidence: str = "") -> Entry:
-    """A figure reading ``reading +- tol`` judged by :func:`judge_interval`: figure-only
-    inside; outside, mismatch, or thesis-error when ``evidence`` (a computed reason why the
-    figure is wrong) is given."""
+def _last_tick(figure: str, signal: str, end: str) -> tuple[float, float]:
+    """(reading, tolerance): the tick next to the ``end`` ("bottom" or "top") of a printed
+    axis, where the automatic limit places the signal's extreme (judged about its middle)."""
+    lo, hi = FIGURE_AXES[figure][signal]
+    tol = 0.5 * _TICK[signal]
+    return (lo + tol if end == "bottom" else hi - tol), tol
+
+
+def _fig(key, reading_tol, ours, what, source, *, evidence: str = "") -> Entry:
+    """A figure reading ``reading +- tol`` (``reading_tol``) judged by :func:`judge_interval`:
+    figure-only inside; outside, mismatch, or thesis-error when ``evidence`` (a computed
+    reason why the figure is wrong) is given."""
+    reading, tol = reading_tol
     lo, hi = reading - tol, reading + tol
     status = judge_interval(ours, lo, hi, fail_status="thesis-error" if evidence else "mismatch")
     inside = status == "figure-only"
@@ -528,26 +586,28 @@ def _figure_entries() -> list[Entry]:
     x1_0 = to_cascade(TABLE_5_1_X0, eps)[0]
     z1_bound = -x1_0 + 3.0 * eps
     k_pi = round(math.pi / CONTROL_DT)
-    for variant, stem in (("published", "fig5.3"), ("corrected", "fig5.3.corrected")):
+    for variant in ("published", "corrected"):
         r = rollout(variant, FIGURE_DURATION)
+        fig, fig_v = FIGURES[variant]
+        tail = "" if variant == "published" else f".{variant}"
+        stem, fstem = fig + tail, fig_v + tail
         label = "Table 5.2 as printed" if variant == "published" else "corrected design"
         z1, th = r.signal("z1"), r.signal("theta1")
-        z1_read, z1_tol = -0.25, 0.25  # the lowest z1 tick is -0.5
+        z1_low = FIGURE_AXES[fig]["z1"][0]
         z1_pi = float(z1[k_pi])
         impossible = ""
-        if z1_bound < z1_read - z1_tol and z1_pi <= z1_bound:
+        if z1_bound < z1_low and z1_pi <= z1_bound:
             impossible = (
                 "thesis-error (impossible for any control): "
                 f"from Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
-                f"{z1_bound:g} < {z1_read - z1_tol:g} (x1'' + x1 = eps sin x3; ours "
+                f"{z1_bound:g} < {z1_low:g} (x1'' + x1 = eps sin x3; ours "
                 f"z1(pi) = {z1_pi:.4g}), so no response can stay above the lowest tick"
             )
         out += [
             _fig(
                 f"{stem}.z1_final",
-                0.0,
+                (0.0, _TICK["z1"]),
                 final_value(r, "z1"),
-                0.5,
                 f"z1({FIGURE_DURATION:g} s), {label}; the text: 'successfully stabilizes'; "
                 "tolerance = one z1 tick. No controller can do better than |x1| amplitude "
                 ">= 1 - eps t (x1'' + x1 = eps sin x3)",
@@ -556,47 +616,40 @@ def _figure_entries() -> list[Entry]:
             ),
             _fig(
                 f"{stem}.z1_min",
-                z1_read,
+                _last_tick(fig, "z1", "bottom"),
                 float(np.min(z1)),
-                z1_tol,
-                f"min z1 on [0, {FIGURE_DURATION:g}] s, {label}; the lowest z1 tick is "
-                f"{z1_read - z1_tol:g}",
+                f"min z1 on [0, {FIGURE_DURATION:g}] s, {label}; the lowest z1 tick is {z1_low:g}",
                 "Fig. 5.3",
                 evidence=impossible,
             ),
             _fig(
                 f"{stem}.theta1_max",
-                3.0,
+                _last_tick(fig, "theta1", "top"),
                 float(np.max(th)),
-                1.0,
                 f"max theta1, {label}; between the top two theta1 ticks",
                 "Fig. 5.3",
             ),
             _fig(
                 f"{stem}.theta1_min",
-                -3.0,
+                _last_tick(fig, "theta1", "bottom"),
                 float(np.min(th)),
-                1.0,
                 f"min theta1, {label}; between the bottom two theta1 ticks",
                 "Fig. 5.3",
             ),
         ]
-        fstem = "fig5.4" if variant == "published" else "fig5.4.corrected"
         v = r.signal("v")
         out += [
             _fig(
                 f"{fstem}.v_max",
-                35.0,
+                _last_tick(fig_v, "v", "top"),
                 float(np.max(v)),
-                5.0,
                 f"max v, {label}; between the top two v ticks",
                 "Fig. 5.4, l. 6222-6240",
             ),
             _fig(
                 f"{fstem}.v_min",
-                -45.0,
+                _last_tick(fig_v, "v", "bottom"),
                 float(np.min(v)),
-                5.0,
                 f"min v, {label}; between the bottom two v ticks",
                 "Fig. 5.4",
             ),
@@ -606,10 +659,9 @@ def _figure_entries() -> list[Entry]:
     k = int(np.argmax(s < 0.05))
     out.append(
         _fig(
-            "fig5.3.text_gain.z1_final",
-            0.0,
+            f"{FIGURES['text_gain'][0]}.text_gain.z1_final",
+            (0.0, _TICK["z1"]),
             final_value(r, "z1"),
-            0.5,
             f"z1({FIGURE_DURATION:g} s) with the printed c and the text's own M(x) of 5.6 "
             f"instead of M = {TABLE_5_2['M']:g}: the sliding mode is reached at t = "
             f"{r.t[k]:.3g} s and |s| <= {float(np.max(s[k:])):.2g} after, yet the state does "

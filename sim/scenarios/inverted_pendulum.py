@@ -1,52 +1,19 @@
-"""Inverted-pendulum scenarios of §3.6: OSMC with the HJB series, CLF and SDRE surfaces."""
+"""Inverted-pendulum scenarios of §3.6: OSMC with the HJB series, CLF and SDRE surfaces;
+the example, its parameters and its controller factory:
+:mod:`osmc.published.ch3_inverted_pendulum`."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
-import numpy as np
-
-from osmc.controllers.nonlinear_surface import (
-    HjbSeriesSurfaceRate,
-    SdreSurfaceRate,
-    SontagSurfaceRate,
-    nonlinear_sliding_mode,
-)
-from osmc.controllers.sliding_mode import SlidingModeControl
-from osmc.design.clf import osmc_clf
-from osmc.design.hjb_series import osmc_hjb_series
-from osmc.design.nonlinear_osmc import nonlinear_osmc_problem
-from osmc.design.sdre import osmc_sdre
 from osmc.metrics import quadratic_cost, settling_time
 from osmc.published import ch3_inverted_pendulum as ch3
+from osmc.systems.inverted_pendulum import InvertedPendulum
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
-from sim.scenario import (
-    Case,
-    Ladder,
-    Parameter,
-    Scenario,
-    Target,
-    TimestepStudy,
-    initial_state,
-    state_parameters,
-)
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy, initial_state
 
-__all__ = ["PARAMETERS", "SCENARIOS", "controller_factory", "cost"]
+__all__ = ["SCENARIOS", "cost"]
 
-_STATES = ("x1", "x2")
-_Q = np.diag(ch3.Q)
-PARAMETERS = {
-    **state_parameters(_STATES, ch3.X0, ("rad", "rad/s")),
-    "duration": Parameter(ch3.DURATION, "s", "simulated time"),
-    "control_dt": Parameter(ch3.CONTROL_DT, "s", "control period (u held over it)"),
-    "M": Parameter(ch3.M, "", "switching gain (l. 3743)"),
-    "epsilon": Parameter(ch3.EPSILON, "", "boundary layer (l. 3743)"),
-    "c1": Parameter(ch3.C1, "", "surface s = c1 x1 + x2 + phi (3.74)"),
-    "Q11": Parameter(float(_Q[0]), "", "weight on x1^2 of the cost (3.73)"),
-    "Q22": Parameter(float(_Q[1]), "", "weight on x2^2 of the cost (3.73)"),
-}
-
-_FIGS = {"hjb": (3, 4, 5, 6), "clf": (7, 8, 9, 10), "sdre": (11, 12, 13, 14)}
 _WHAT = {
     "hjb": "HJB power series of order 5 (eqs 3.88-3.94)",
     "clf": "control Lyapunov function with Sontag's formula (eqs 3.95-3.100)",
@@ -63,54 +30,28 @@ def cost(rollout) -> dict[str, float]:
     }
 
 
-def controller_factory(
-    approach: str, pendulum, params: Mapping[str, float]
-) -> Callable[[], SlidingModeControl]:
-    """Fresh §3.6 controllers of ``approach`` designed on ``pendulum`` with the parameter
-    values ``params`` (:data:`PARAMETERS`' names); at the defaults, ``ch3.controller``."""
-    problem = nonlinear_osmc_problem(
-        pendulum,
-        c=[params["c1"]],
-        M=params["M"],
-        epsilon=params["epsilon"],
-        Q=np.diag([params["Q11"], params["Q22"]]),
-        xi_bound=pendulum.xi_from_torque(ch3.D_BOUND),
-    )
-    if approach == "hjb":
-        hjb = osmc_hjb_series(problem, ch3.HJB_ORDER)
-        return lambda: nonlinear_sliding_mode(problem, HjbSeriesSurfaceRate(hjb))
-    if approach == "clf":
-        clf = osmc_clf(problem, ch3.H, ch3.P33)
-        return lambda: nonlinear_sliding_mode(problem, SontagSurfaceRate(clf))
-    if approach == "sdre":
-        sdre = osmc_sdre(problem)
-        return lambda: nonlinear_sliding_mode(problem, SdreSurfaceRate(sdre))
-    raise ValueError(f"approach must be one of {ch3.APPROACHES}, got {approach!r}")
-
-
 def _scenario(approach: str) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
         return Case(
             plant=plant,
-            make_controller=controller_factory(approach, plant, params),
-            x0=initial_state(params, _STATES),
+            make_controller=ch3.controller_factory(approach, plant, params),
+            x0=initial_state(params, InvertedPendulum.state_names),
             duration=params["duration"],
             control_dt=params["control_dt"],
             make_disturbance=lambda seed: ch3.disturbance(seed, plant),
             analytic_method="rk4",
         )
 
-    figs = (*(f"fig3.{n}" for n in _FIGS[approach]), "fig3.15")
     return Scenario(
         name=f"inverted-pendulum/{approach}",
         description=f"§3.6: OSMC with the {_WHAT[approach]}, x(0) = (pi/2, 0), noise |d| < 0.05",
-        tags=("inverted-pendulum", "chapter3", *figs, "exact-twin"),
+        tags=("inverted-pendulum", "chapter3", *ch3.FIGURES[approach], "exact-twin"),
         model="inverted_pendulum",
         adapter=InvertedPendulumAdapter,
         build=build,
         exact_twin=True,
         observables=cost,
-        parameters=PARAMETERS,
+        parameters=ch3.PARAMETERS,
         units=UNITS,
         # x = 0: upright (hinge angle 0, eq. 3.70) at rest: the tip straight above the hinge.
         target=Target(lambda p: (0.0, 0.0), ("tip",), 0.018),

@@ -371,6 +371,24 @@ def test_published_entries_have_unique_keys_and_expected_verdicts():
     assert band.ours <= table_4_1_design(1).band
 
 
+def test_figure_readings_are_outermost_tick_intervals_of_the_printed_axes():
+    from osmc.published import ch4_discrete as ch4
+
+    got = {e.key: e for e in entries()}
+    assert set(ch4.FIGURE_AXES) == {f"fig4.{n}" for n in range(1, 13)}
+    assert {f for figs in ch4.FIGURES.values() for f in figs} == {f"fig4.{n}" for n in range(1, 10)}
+    for fig, names in ch4._INNER_TICKS.items():
+        for name in names:
+            signal, extreme = name.split("_")
+            lo, hi = ch4.FIGURE_AXES[f"fig4.{fig}"][signal]
+            r_lo, r_hi, _ = ch4._reading(fig, name)
+            # one end of the reading is the axis end on the extreme's side, the other a tick
+            assert (r_lo == lo < r_hi < hi) if extreme == "min" else (lo < r_lo < r_hi == hi)
+            e = got[f"fig4.{fig}.{name}"]
+            assert e.printed == 0.5 * (r_lo + r_hi)
+            assert f"outermost tick interval [{r_lo:g}, {r_hi:g}]" in e.reason
+
+
 # --------------------------------------------------------- sensitivity: sign(0)
 def test_sign_at_zero_rows_pin_the_verdicts_under_both_readings():
     from osmc.published import ch4_discrete as ch4

@@ -12,7 +12,8 @@ import scipy.integrate
 import scipy.linalg
 
 from osmc.design.lqr import lqr
-from osmc.design.osmc_lqr import expected_state_cost, osmc_lqr
+from osmc.design.osmc_lqr import expected_state_cost, on_surface_rate_gains, osmc_lqr
+from osmc.parameters import defaults
 from osmc.published import ch2_double_integrator as di
 from osmc.published import judge_printed
 from osmc.simulate import simulate, zoh_matrices
@@ -41,6 +42,37 @@ def test_eq_2_54_gain_is_the_closed_form(table):
     K = di.designs().optimal.K[0]
     assert K == pytest.approx([10.0, math.sqrt(120.0)], rel=1e-12)
     assert table["eq2.54.k1"].status == "match" and table["eq2.54.k2"].status == "match"
+
+
+@pytest.mark.parametrize("name", di.CONTROLLERS)
+def test_parameters_default_to_the_problem_data(name):
+    p = defaults(di.parameters(name))
+    assert (p["x0.x1"], p["x0.x2"], p["duration"], p["control_dt"]) == (3.0, 0.0, 20.0, 1e-3)
+    design = {"M", "epsilon", "c1"} if name == "smc" else {"Q11", "Q22", "R"}
+    if name.startswith("osmc"):
+        design |= {"M", "epsilon"}
+    assert set(p) - {"x0.x1", "x0.x2", "duration", "control_dt"} == design
+    assert p.get("M") in (None, di.SMC_M if name == "smc" else di.OSMC_M)
+
+
+def test_controller_factory_designs_with_the_parameter_values():
+    def law(name, **over):
+        return di.controller_factory(name, PLANT, {**defaults(di.parameters(name)), **over})()
+
+    def rate(controller) -> tuple[float, ...]:
+        return (*controller.surface_rate.kx, controller.surface_rate.kphi)
+
+    K = lqr(A, B, np.diag([100.0, 50.0]), np.array([[2.0]])).K
+    (u,), _ = law("optimal", Q22=50.0, R=2.0)(0.0, (1.0, 2.0))
+    assert u == pytest.approx(-float(K[0] @ [1.0, 2.0]), rel=1e-15)
+    smc = law("smc", M=20.0, epsilon=0.2, c1=3.0)
+    assert (smc.M, smc.epsilon, smc.C) == (20.0, 0.2, (3.0, 1.0))
+    d = osmc_lqr(A, B, di.OSMC_C, M=30.0, epsilon=0.1, Q=di.Q_2_53, R=1.0, disturbance_bound=15.0)
+    for name, k in (("osmc", d.k), ("osmc_on_surface", on_surface_rate_gains(d))):
+        got = law(name, M=30.0)
+        assert got.M == 30.0 and rate(got) == tuple(float(v) for v in k)
+    # At the defaults, the designs the entries judge.
+    assert rate(law("osmc")) == tuple(float(v) for v in di.designs().osmc.k)
 
 
 def test_table_2_1_entries_follow_the_stated_sign_convention(table):
@@ -337,6 +369,12 @@ def test_figure_readings_are_the_outermost_tick_intervals(table):
         e = table[f"fig2.6.{name}.x1_settling"]
         assert lo <= e.ours <= 6.0 and f"reading [{lo:g}, 6], ours inside" in e.reason
         assert e.status == "figure-only"
+    # The intervals end where the printed axes end (FIGURE_AXES).
+    for name in ("optimal", "smc", "osmc"):
+        (fig,) = di.FIGURES[name]
+        axes = di.FIGURE_AXES[fig]
+        assert table[f"{fig}.u_peak"].printed == 0.5 * (u_peak[fig][0] - axes["u"][0])
+        assert f"x2 axis {axes['x2'][0]:g}..{axes['x2'][1]:g}" in table[f"{fig}.x2_peak"].reason
     # A reading outside its interval fails (the statuses are computed, not typed).
     assert di._fig("k", 0.0, 5.0, 5.5, "why", "src").status == "mismatch"
 

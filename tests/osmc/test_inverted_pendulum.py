@@ -4,6 +4,8 @@ the Chapter 3 law, and the closed-loop claims of Figs 3.2-3.15."""
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,6 +229,37 @@ def test_published_figure_claims(published):
         assert 0.0 < e.ours < ch3.DURATION and "no reading" in e.reason
 
 
+_TEXT = Path("/work/shared/reference/xu2007-dissertation.txt")
+_NUMBER = re.compile(r"−?\d+(\.\d+)?")  # a tick label line ("−" is the text's minus)
+_AXIS_LINE = re.compile(r"[a-z]\d?( −?\d+(\.\d+)?)?|HJB|SDRE|CLF")  # "x1", "x1 0.8", legend
+
+
+def _y_tick_labels(lines: list[str], number: str) -> list[float]:
+    """The y tick labels of Fig. ``number``: the label lines above its time axis, up to the
+    panel's title ("x1(t)") or page number (the repository does not ship the text)."""
+    caption = next(i for i, line in enumerate(lines) if line.startswith(f"Figure {number}:"))
+    i = max(i for i in range(caption) if lines[i] == "time (sec)") - 2  # above the t ticks
+    labels = []
+    while _NUMBER.fullmatch(line := lines[i].strip()) or _AXIS_LINE.fullmatch(line) or not line:
+        if _NUMBER.fullmatch(line):
+            labels.append(float(line.replace("−", "-")))
+        i -= 1
+    return [v for v in labels if abs(v) < 50.0]  # the page number above the axis dropped
+
+
+@pytest.mark.skipif(not _TEXT.is_file(), reason="the reference text is not here")
+def test_figure_axes_are_the_printed_tick_labels():
+    """FIGURE_AXES (the figures' axes and the readings judged against them) are the outermost
+    tick labels of each figure's y axis, and the readings' tick spacing is the labels'."""
+    lines = _TEXT.read_text(encoding="utf-8").splitlines()
+    assert set(ch3.FIGURE_AXES) == {f"fig3.{n}" for n in range(2, 16)}
+    for fig, axes in ch3.FIGURE_AXES.items():
+        ((signal, axis),) = axes.items()
+        labels = sorted(_y_tick_labels(lines, fig.removeprefix("fig")))
+        assert axis == (labels[0], labels[-1]), fig
+        assert min(np.diff(labels)) == pytest.approx(ch3._tick(fig, signal)), fig
+
+
 def test_published_design_numbers(published):
     for key in ("eq3.88.P_bar", "eq3.97.P", "eq3.98.P_cal", "eq3.94.x1", "eq3.91.x1^3x2"):
         assert published[key].status == "match", published[key].reason
@@ -266,7 +299,8 @@ def _ch3_readings():
     rows = {}
     x2 = {"hjb": ((-0.9, -0.8), (0.0, 0.1)), "clf": ((-1.2, -1.0), (0.0, 0.2))}
     u = {"hjb": (-20.0, -15.0), "clf": (-40.0, -35.0), "sdre": (-25.0, -20.0)}
-    for k, (f1, f2, f3, f4) in ch3._FIGS.items():
+    for k, figs in ch3.FIGURES.items():
+        f1, f2, f3, f4 = (f.removeprefix("fig3.") for f in figs[:4])
         x2_min, x2_max = x2.get(k, x2["hjb"])
         # (interval, verdict, ours inside it), the same under both readings
         rows[f"fig3.{f1}.x1_min"] = ((-0.2, 0.0), "figure-only", True)

@@ -21,6 +21,7 @@ from osmc.design.odsmc import (
     theorem_4_8_bound,
     vertex_spectral_radius,
 )
+from osmc.parameters import defaults
 from osmc.published import judge_printed
 from osmc.published.ch4_discrete import (
     CONTROLLERS,
@@ -28,7 +29,9 @@ from osmc.published.ch4_discrete import (
     K_TABLE_4_1,
     Q_4_40,
     Q_4_87,
+    controller_factory,
     fig_4_1_to_4_9_rollout,
+    parameters,
     state_dependent_design,
     table_4_1_design,
 )
@@ -140,6 +143,27 @@ def test_scaling_c_and_epsilon_leaves_state_and_control_unchanged():
     d1, d2 = table_4_1_design(1), table_4_1_design(2)
     assert d2.band == pytest.approx(0.1 * d1.band, rel=1e-12)
     np.testing.assert_allclose(d2.K[0, :2], 0.1 * d1.K[0, :2], rtol=1e-10)
+
+
+@pytest.mark.parametrize("i", sorted(CONTROLLERS))
+def test_parameters_default_to_the_table_4_1_column(i):
+    c, p = CONTROLLERS[i], defaults(parameters(i))
+    assert (p["control_dt"], p["r"], p["epsilon"], (p["c1"], p["c2"])) == (c.T, c.r, c.epsilon, c.C)
+    assert (p["x0.x1"], p["x0.x2"], p["Q11"], p["Q22"]) == (1.0, 0.0, 10.0, 10.0)
+    law = controller_factory(DoubleIntegrator(), p)()
+    d = table_4_1_design(i)
+    assert law.control_dt == d.T and law.eps_T == d.epsilon * d.T
+
+
+def test_controller_factory_designs_with_the_parameter_values():
+    p = defaults(parameters(1))
+    over = {**p, "control_dt": 0.02, "epsilon": 0.3, "Q11": 20.0}
+    law = controller_factory(DoubleIntegrator(), over)()
+    F, G, _ = sampled_pair(DoubleIntegrator(), 0.02)
+    Q = np.diag([20.0, 10.0])
+    d = odsmc_rate_bounded(F, G, (1.0, 1.0), T=0.02, r=0.5, epsilon=0.3, delta_d=DELTA_D_4_39, Q=Q)
+    assert law.control_dt == 0.02 and law.eps_T == pytest.approx(0.3 * 0.02, rel=1e-15)
+    assert (*law.Kx, law.Kphi) == tuple(d.K.ravel())
 
 
 def test_reaching_steps_bound_is_eq_4_21():
