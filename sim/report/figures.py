@@ -387,25 +387,15 @@ def _p(*signals: str | Trace, title=None, ylabel=None, printed=None, ylim=None) 
     return Panel(traces, title=title, ylabel=ylabel, printed=printed, ylim=ylim)
 
 
-# The dissertation's y axis ranges: its outermost tick labels in the reference text (l.
-# given per figure; an extraction that lost a "0" label is noted). Visual guides only: the
-# judged readings are the osmc.published entries.
+# The dissertation's y axis ranges (its outermost tick labels in the reference text) are
+# the published modules' FIGURE_AXES, where their readings are judged; here they are drawn
+# as visual guides.
 # ---- Chapter 2, §2.5.3 (double integrator, 0-20 s)
 _DI = "double_integrator"
 _2_5_3 = {
-    "optimal": ("fig2.3", "The simulation results of the optimal control", (-40.0, 20.0), "2014"),
-    "smc": (
-        "fig2.4",
-        "The simulation results of the conventional sliding mode control",
-        (-20.0, 20.0),  # labels 20, -20 (the 0 lost)
-        "2061",
-    ),
-    "osmc": (
-        "fig2.5",
-        "The simulation results of the optimal sliding mode control",
-        (-40.0, 20.0),
-        "2087",
-    ),
+    "optimal": "The simulation results of the optimal control",
+    "smc": "The simulation results of the conventional sliding mode control",
+    "osmc": "The simulation results of the optimal sliding mode control",
 }
 _U_NAME = {"optimal": "u_opt", "smc": "u_smc", "osmc": "u_opt_smc"}
 _WHAT_2_5_3 = {
@@ -422,10 +412,12 @@ _register(
     model=_DI,
     scenarios=("double-integrator/optimal",),
     backends=(REDUCED,),
-    panels=(_p("xi", printed=(-15.0, 15.0)),),  # l. 1955-1961
+    panels=(_p("xi", printed=ch2.FIGURE_AXES["fig2.2"]["xi"]),),
     duration=ch2.DURATION,
 )
-for _name, (_id, _title, _u_axis, _line) in _2_5_3.items():
+for _name, _title in _2_5_3.items():
+    (_id,) = ch2.FIGURES[_name]
+    _ax = ch2.FIGURE_AXES[_id]
     _register(
         _id,
         _title,
@@ -434,9 +426,9 @@ for _name, (_id, _title, _u_axis, _line) in _2_5_3.items():
         model=_DI,
         scenarios=(f"double-integrator/{_name}",),
         panels=(
-            _p("x1", title="x1(t)", printed=(-2.0, 4.0)),
-            _p("x2", title="x2(t)", printed=(-5.0, 5.0)),
-            _p(Trace("u", _U_NAME[_name]), title=f"{_U_NAME[_name]}(t)", printed=_u_axis),
+            _p("x1", title="x1(t)", printed=_ax["x1"]),
+            _p("x2", title="x2(t)", printed=_ax["x2"]),
+            _p(Trace("u", _U_NAME[_name]), title=f"{_U_NAME[_name]}(t)", printed=_ax["u"]),
         ),
         duration=ch2.DURATION,
     )
@@ -458,7 +450,7 @@ _register(
         "optimal sliding mode control",
         "OSMC on s = 0 (corrected)",
     ),
-    panels=(_p("x1", printed=(-0.5, 3.0)),),  # l. 2090-2102
+    panels=(_p("x1", printed=ch2.FIGURE_AXES["fig2.6"]["x1"]),),
     duration=ch2.DURATION,
 )
 
@@ -511,13 +503,6 @@ _APPROACH = {
     "clf": ("CLF approach", "the CLF with Sontag's formula"),
     "sdre": ("SDRE approach", "the SDRE solved online"),
 }
-_FIG_NUMBERS_3 = {"hjb": (3, 4, 5, 6), "clf": (7, 8, 9, 10), "sdre": (11, 12, 13, 14)}
-_AXES_3 = {  # (x1, x2, s, u) ranges, l. 3850-3940, 3990-4113, 4140-4237
-    "hjb": ((-0.2, 1.6), (-0.9, 0.1), (-0.05, 0.05), (-20.0, 5.0)),
-    "clf": ((-0.2, 1.6), (-1.2, 0.2), (-0.05, 0.03), (-40.0, 5.0)),
-    # Fig. 3.12's top label is lost with its "0"; x2(0) = 0 puts it at 0.
-    "sdre": ((-0.2, 1.6), (-0.9, 0.0), (-0.05, 0.03), (-25.0, 5.0)),
-}
 _SIG_3 = (("x1", "Response of x1(t)"), ("x2", "Response of x2(t)"))
 _SIG_3 += (("s", "Response of s(t)"), ("u", "Control input u(t)"))
 _WHAT_3 = {
@@ -534,19 +519,19 @@ _register(
     model=_IP,
     scenarios=("inverted-pendulum/hjb",),
     backends=(REDUCED,),
-    panels=(_p(Trace("xi", "d", transform="torque"), printed=(-0.05, 0.05)),),  # l. 3713-3723
+    panels=(_p(Trace("xi", "d", transform="torque"), printed=ch3.FIGURE_AXES["fig3.2"]["d"]),),
     duration=ch3.DURATION,
 )
 for _a, (_label, _how) in _APPROACH.items():
-    for _n, (_sig, _cap), _axis in zip(_FIG_NUMBERS_3[_a], _SIG_3, _AXES_3[_a], strict=True):
+    for _id, (_sig, _cap) in zip(ch3.FIGURES[_a][:4], _SIG_3, strict=True):
         _register(
-            f"fig3.{_n}",
+            _id,
             f"{_cap} using {_label}",
             f"{_WHAT_3[_sig][0].upper()}{_WHAT_3[_sig][1:]} of the OSMC with {_how} from "
             "x(0) = (pi/2, 0) under the noise, reduced model and MuJoCo twin (an exact twin).",
             model=_IP,
             scenarios=(f"inverted-pendulum/{_a}",),
-            panels=(_p(_sig, title=f"{_sig}(t)", printed=_axis),),
+            panels=(_p(_sig, title=f"{_sig}(t)", printed=ch3.FIGURE_AXES[_id][_sig]),),
             duration=ch3.DURATION,
         )
 _register(
@@ -557,17 +542,12 @@ _register(
     model=_IP,
     scenarios=tuple(f"inverted-pendulum/{a}" for a in ("hjb", "sdre", "clf")),
     controllers=("HJB", "SDRE", "CLF"),
-    panels=(_p("x1", printed=(-0.2, 1.6)),),  # l. 4240-4256
+    panels=(_p("x1", printed=ch3.FIGURE_AXES["fig3.15"]["x1"]),),
     duration=ch3.DURATION,
 )
 
 # ---- Chapter 4, §4.2.3 (sampled double integrator, 0-10 s) and §4.3.4 (0-5 s)
-_AXES_4 = {  # (state, s, u) ranges from ch4_discrete's readings (l. 4718-4931)
-    1: ((-0.8, 1.0), (-0.03, 0.06), (-4.5, 0.5)),
-    2: ((-1.0, 1.0), (-0.08, 0.01), (-18.0, 0.0)),
-    3: ((-0.6, 1.0), (-0.002, 0.012), (-4.5, 0.5)),
-}
-for _i, (_fx, _fs, _fu) in ch4.FIGS_BY_CONTROLLER.items():
+for _i, (_fx, _fs, _fu) in ch4.FIGURES.items():
     _c = ch4.CONTROLLERS[_i]
     _when = f"using Controller {_i} when T = {_c.T:g}"
     _sc = f"double-integrator/odsmc-controller{_i}"
@@ -575,9 +555,10 @@ for _i, (_fx, _fs, _fu) in ch4.FIGS_BY_CONTROLLER.items():
         f"the discrete ODSMC controller {_i} of Table 4.1 (T = {_c.T:g} s, zero-order hold) "
         "under the disturbance 4.38"
     )
-    _ax_x, _ax_s, _ax_u = _AXES_4[_i]
+    _ax_x = ch4.FIGURE_AXES[_fx]["x1"]  # one axis for x1 and x2
+    _ax_s, _ax_u = ch4.FIGURE_AXES[_fs]["s"], ch4.FIGURE_AXES[_fu]["u"]
     _register(
-        f"fig4.{_fx}",
+        _fx,
         f"Response of the system state x {_when}",
         f"x1 and x2 of {_how}, reduced model and MuJoCo twin (an exact twin).",
         model=_DI,
@@ -586,7 +567,7 @@ for _i, (_fx, _fs, _fu) in ch4.FIGS_BY_CONTROLLER.items():
         duration=ch4.DURATION_FIGS_4_1_TO_4_9,
     )
     _register(
-        f"fig4.{_fs}",
+        _fs,
         f"Response of the switching function s {_when}",
         f"The switching function s_k = C x_k of {_how}, held over each period.",
         model=_DI,
@@ -595,7 +576,7 @@ for _i, (_fx, _fs, _fu) in ch4.FIGS_BY_CONTROLLER.items():
         duration=ch4.DURATION_FIGS_4_1_TO_4_9,
     )
     _register(
-        f"fig4.{_fu}",
+        _fu,
         f"Control input of Controller {_i} when T = {_c.T:g}",
         f"The control u_k of {_how}, held over each period.",
         model=_DI,
@@ -615,7 +596,7 @@ _register(
     f"x1 and x2 of {_HOW_4_10}.",
     model=_DSO,
     sources=(_SRC_4_10,),
-    panels=(_p("x1", "x2", printed=(-3.5, 1.5)),),  # l. 5500-5522
+    panels=(_p("x1", "x2", printed=ch4.FIGURE_AXES["fig4.10"]["x1"]),),
     duration=ch4.DURATION_FIGS_4_10_TO_4_12,
 )
 _register(
@@ -628,7 +609,7 @@ _register(
         _p(
             Trace("delta", "delta_k"),
             Trace("s", "|s_k|", transform="abs"),
-            printed=(0.0, 4.0),  # l. 5540-5560
+            printed=ch4.FIGURE_AXES["fig4.11"]["s"],
         ),
     ),
     duration=ch4.DURATION_FIGS_4_10_TO_4_12,
@@ -639,7 +620,7 @@ _register(
     f"The control u_k of {_HOW_4_10}.",
     model=_DSO,
     sources=(_SRC_4_10,),
-    panels=(_p(Trace("u", "u_k"), printed=(-4.0, 0.0)),),  # l. 5562-5583
+    panels=(_p(Trace("u", "u_k"), printed=ch4.FIGURE_AXES["fig4.12"]["u"]),),
     duration=ch4.DURATION_FIGS_4_10_TO_4_12,
 )
 
@@ -663,8 +644,8 @@ for _v, (_suffix, _how) in _TORA.items():
         model="tora",
         scenarios=(_sc,),
         panels=(
-            _p("z1", title="z1(t)", printed=(-0.5, 1.0)),  # l. 6200-6208
-            _p("theta1", title="theta1(t)", printed=(-4.0, 4.0)),  # l. 6210-6216
+            _p("z1", title="z1(t)", printed=ch5_tora.FIGURE_AXES["fig5.3"]["z1"]),
+            _p("theta1", title="theta1(t)", printed=ch5_tora.FIGURE_AXES["fig5.3"]["theta1"]),
         ),
         duration=ch5_tora.FIGURE_DURATION,
     )
@@ -674,7 +655,7 @@ for _v, (_suffix, _how) in _TORA.items():
         f"The rotor torque v of {_how}, reduced model and MuJoCo twin.",
         model="tora",
         scenarios=(_sc,),
-        panels=(_p("v", title="v(t)", printed=(-50.0, 40.0)),),  # l. 6230-6256
+        panels=(_p("v", title="v(t)", printed=ch5_tora.FIGURE_AXES["fig5.4"]["v"]),),
         duration=ch5_tora.FIGURE_DURATION,
     )
 
