@@ -96,7 +96,7 @@ from osmc.systems.base import LinearPlant
 from sim.adapters.base import Adapter
 from sim.linearise import Linearisation, controllability, linearise
 from sim.models import load_model
-from sim.scenario import Case, Parameter, Scenario, initial_state, state_parameters
+from sim.scenario import Case, Parameter, Scenario, state_parameters
 
 __all__ = [
     "CONTROLLERS",
@@ -487,13 +487,8 @@ def scenario_for(
     stem = Path(path).stem
 
     def build(plant: Any, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=_controller_factory(controller, plant, params),
-            x0=initial_state(params, plant.state_names),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
-            analytic_method="exact",
+        return Case.of(
+            plant, params, _controller_factory(controller, plant, params), analytic_method="exact"
         )
 
     where = f"keyframe {keyframe!r}" if keyframe is not None else "qpos0"

@@ -85,6 +85,29 @@ class Case:
     make_disturbance: Callable[[int], Disturbance] | None = None
     analytic_method: str = "auto"
 
+    @classmethod
+    def of(
+        cls,
+        plant: Any,
+        params: Mapping[str, float],
+        make_controller: Callable[[], Controller],
+        *,
+        make_disturbance: Callable[[int], Disturbance] | None = None,
+        analytic_method: str = "auto",
+    ) -> Case:
+        """The Case of the resolved parameter values ``params``: x0 from their
+        ``x0.<state>`` entries (in the order of ``plant.state_names``), the duration and
+        the control period from ``duration`` and ``control_dt``."""
+        return cls(
+            plant=plant,
+            make_controller=make_controller,
+            x0=initial_state(params, plant.state_names),
+            duration=params["duration"],
+            control_dt=params["control_dt"],
+            make_disturbance=make_disturbance,
+            analytic_method=analytic_method,
+        )
+
 
 @dataclass(frozen=True)
 class Target:

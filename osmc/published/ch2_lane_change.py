@@ -31,6 +31,7 @@ entry (sec2.7.nonlinear.delta_peak quotes it).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
@@ -43,6 +44,7 @@ from osmc.design.osmc_min_energy import (
     min_energy_osmc_fundamental,
     sampled_data_terminal_error,
 )
+from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import Entry, judge_figure, judge_interval, judge_printed, printed_tolerance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
@@ -54,7 +56,17 @@ from osmc.systems.lane_change import (
     nominal_lateral_model,
 )
 
-__all__ = ["LaneChangeRuns", "controller", "design", "entries", "lane_change_runs"]
+__all__ = [
+    "FIGURES",
+    "FIGURE_AXES",
+    "PARAMETERS",
+    "LaneChangeRuns",
+    "controller",
+    "controller_factory",
+    "design",
+    "entries",
+    "lane_change_runs",
+]
 
 PRINTED_A_Y = "0"  # l. 2638
 PRINTED_A_ETA = "-3.7471"  # l. 2638
@@ -71,12 +83,42 @@ M_OVER_EPS_COMPUTABLE = 2.0  # where the printed fundamental-matrix form still c
 FUNDAMENTAL_RTOL = 1e-8  # relative residual eq. 2.77 must be solved to (the design's default)
 F_BREAKPOINTS = (4.0, 8.0)  # deg, f of eq. 2.87, l. 2558-2561
 F_W_BREAKPOINT = 4000.0  # N, f_w of eq. 2.88, l. 2563-2565
-# Figure axes as the extracted text prints them: (bottom, top, tick).
-FIG_2_9_AXIS = (-3.0, 5.0, 1.0)  # y_E (m) and eta (m/s), l. 2649-2659
-FIG_2_10_AXIS = (29.2, 30.1, 0.1)  # U (m/s), l. 2665-2684
-FIG_2_11_X_AXIS = (0.0, 90.0, 10.0)  # x_E (m), l. 2705
-FIG_2_11_Y_AXIS = (0.0, 5.0, 0.5)  # y_E (m), l. 2691-2704
 READ_FRACTION = 0.1  # choice: a curve's end point is read to a tenth of a tick
+
+# The parameters of the example: the bicycle model's initial state (straight running at U),
+# the run, the gain and boundary layer of the law and the lane change it is designed for.
+PARAMETERS = {
+    **state_parameters(
+        LaneChangeVehicle.state_names,
+        LaneChangeVehicle(U_nominal=U_NOMINAL).operating_point(),
+        ("m", "m", "rad", "m/s", "m/s", "rad/s"),
+    ),
+    "duration": Parameter(T_FINAL, "s", "simulated time"),
+    "control_dt": Parameter(CONTROL_DT, "s", "control period (u held over it)"),
+    "M": Parameter(GAIN_M, "", "switching gain"),
+    "epsilon": Parameter(EPSILON, "", "boundary layer"),
+    "t_f": Parameter(T_FINAL, "s", "the design's final time (lane change completed)"),
+    "y_E_final": Parameter(X_FINAL[0], "m", "lateral offset reached at t_f"),
+}
+# The figures of the nonlinear run.
+FIGURES = ("fig2.9", "fig2.10", "fig2.11")
+# The figures' axes as the extracted text prints them: (lo, hi) by signal (Fig. 2.11: x_E
+# on the horizontal axis, y_E on the vertical one), and (_TICKS) their tick spacing.
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig2.9": {"y_E": (-3.0, 5.0), "eta": (-3.0, 5.0)},  # m and m/s, l. 2649-2659
+    "fig2.10": {"U": (29.2, 30.1)},  # m/s, l. 2665-2684
+    "fig2.11": {"x_E": (0.0, 90.0), "y_E": (0.0, 5.0)},  # m, l. 2705 and l. 2691-2704
+}
+_TICKS = {
+    "fig2.9": {"y_E": 1.0, "eta": 1.0},
+    "fig2.10": {"U": 0.1},
+    "fig2.11": {"x_E": 10.0, "y_E": 0.5},
+}
+
+
+def _axis(fig: str, signal: str) -> tuple[float, float, float]:
+    """(bottom, top, tick) of the printed axis of ``signal`` in ``fig``."""
+    return (*FIGURE_AXES[fig][signal], _TICKS[fig][signal])
 
 
 @dataclass(frozen=True)
@@ -101,19 +143,16 @@ class LaneChangeRuns:
 def lane_change_runs() -> LaneChangeRuns:
     vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL)
     nominal = nominal_lateral_model(vehicle)
-    A, B, _ = nominal.matrices()
-    design = min_energy_osmc(
-        A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, t0=0.0
-    )
+    designed = design(vehicle, defaults(PARAMETERS))
     nominal_run = simulate(
         nominal,
-        min_energy_sliding_mode(design, input_name="delta"),
+        min_energy_sliding_mode(designed, input_name="delta"),
         X0,
         duration=T_FINAL,
         control_dt=CONTROL_DT,
         method="exact",
     )
-    nonlinear_run = _bicycle_run(vehicle, design)
+    nonlinear_run = _bicycle_run(vehicle, designed)
     fit = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle)
     fit_rad = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, slip_unit="rad")
     in_rad = replace(
@@ -125,42 +164,58 @@ def lane_change_runs() -> LaneChangeRuns:
         fit=fit,
         fit_rad=fit_rad,
         fit_axle_load=fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, tires_per_axle=1),
-        design=design,
-        terminal_error_per_dt=sampled_data_terminal_error(design),
+        design=designed,
+        terminal_error_per_dt=sampled_data_terminal_error(designed),
         nominal_run=nominal_run,
         nonlinear_run=nonlinear_run,
         nominal_delta_peak=math.degrees(float(np.max(np.abs(nominal_run.u[:, 0])))),
-        U_min_slip_in_rad=float(np.min(_bicycle_run(in_rad, design).signal("U"))),
+        U_min_slip_in_rad=float(np.min(_bicycle_run(in_rad, designed).signal("U"))),
         U_min_no_drive_torque=float(
-            np.min(_bicycle_run(replace(vehicle, T_f=0.0), design).signal("U"))
+            np.min(_bicycle_run(replace(vehicle, T_f=0.0), designed).signal("U"))
         ),
     )
 
 
-@lru_cache(maxsize=8)
-def design(vehicle: LaneChangeVehicle | None = None) -> MinEnergyOsmcDesign:
+def design(
+    vehicle: LaneChangeVehicle | None = None, params: Mapping[str, float] | None = None
+) -> MinEnergyOsmcDesign:
     """The minimum-energy OSMC of §2.7.2 on the nominal lateral model of ``vehicle``
     (default: Table 2.4 at U = 30 m/s; the MuJoCo scenario passes the vehicle read from
-    the compiled MJCF)."""
+    the compiled MJCF) with the values ``params`` of :data:`PARAMETERS` (default: the
+    published ones); it starts from (y_E, eta) = X0."""
     vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL) if vehicle is None else vehicle
+    params = defaults(PARAMETERS) if params is None else params
     A, B, _ = nominal_lateral_model(vehicle).matrices()
     return min_energy_osmc(
-        A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, t0=0.0
+        A,
+        B,
+        SURFACE_C,
+        params["M"],
+        params["epsilon"],
+        x0=X0,
+        x_f=(params["y_E_final"], *X_FINAL[1:]),
+        t_f=params["t_f"],
+        t0=0.0,
     )
 
 
 def controller(
-    vehicle: LaneChangeVehicle | None = None,
-    designed: MinEnergyOsmcDesign | None = None,
+    vehicle: LaneChangeVehicle, designed: MinEnergyOsmcDesign
 ) -> ObservedStateController:
-    """A fresh law for the bicycle model: the OSMC of ``designed`` (default:
-    ``design(vehicle)``) fed (y_E, eta) from the bicycle state through
-    ``vehicle.lateral_state``."""
-    vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL) if vehicle is None else vehicle
-    designed = design(vehicle) if designed is None else designed
+    """A fresh law for the bicycle model: the OSMC of ``designed`` fed (y_E, eta) from the
+    bicycle state through ``vehicle.lateral_state``."""
     return ObservedStateController(
         min_energy_sliding_mode(designed, input_name="delta"), vehicle.lateral_state
     )
+
+
+def controller_factory(
+    plant: LaneChangeVehicle, params: Mapping[str, float]
+) -> Callable[[], ObservedStateController]:
+    """Fresh laws for the bicycle model ``plant`` with the values ``params`` of
+    :data:`PARAMETERS`, designed once on its nominal lateral model."""
+    designed = design(plant, params)
+    return lambda: controller(plant, designed)
 
 
 def _bicycle_run(vehicle: LaneChangeVehicle, design: MinEnergyOsmcDesign) -> Rollout:
@@ -422,10 +477,10 @@ def _nonlinear_run(runs: LaneChangeRuns) -> list[Entry]:
     U = r.signal("U")
     x_E = r.signal("x_E")
     rd = round  # interval ends from the printed axes, without binary noise
-    b9, t9, k9 = FIG_2_9_AXIS
-    b10, t10, k10 = FIG_2_10_AXIS
-    _, tx, kx = FIG_2_11_X_AXIS
-    _, ty, ky = FIG_2_11_Y_AXIS
+    b9, t9, k9 = _axis("fig2.9", "y_E")  # eta shares the axis
+    b10, t10, k10 = _axis("fig2.10", "U")
+    _, tx, kx = _axis("fig2.11", "x_E")
+    by, ty, ky = _axis("fig2.11", "y_E")
     y_read, eta_read = X_FINAL
     i_min = int(np.argmin(U))
     alpha_f = max(
@@ -451,7 +506,7 @@ def _nonlinear_run(runs: LaneChangeRuns) -> list[Entry]:
             rd(ty - ky / 2, 9),
             y.max(),
             (rd(ty - ky, 9), ty),
-            f"highest y_E of the bicycle model: Fig. 2.11's y axis runs {FIG_2_11_Y_AXIS[0]:g}.."
+            f"highest y_E of the bicycle model: Fig. 2.11's y axis runs {by:g}.."
             f"{ty:g} in {ky:g} m ticks (Fig. 2.9's tops out at {t9:g} too), so under automatic "
             f"limits max y_E is in ({rd(ty - ky, 9):g}, {ty:g}]; ours "
             f"{'overshoots' if y.max() > y_read else 'stays within'} the lane: peak "

@@ -33,6 +33,7 @@ the negative powers for the 1 ms period, the car reaches the origin to within M 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -47,25 +48,27 @@ from osmc.design.chained_form import (
     ideal_first_stage,
     single_interval_design,
 )
+from osmc.parameters import Parameter, defaults, initial_state, state_parameters
 from osmc.published import Entry, judge_interval, judge_printed
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
 
 __all__ = [
+    "CAR",
     "CONTROL_DT",
     "DEAD_ZONE",
     "DURATION",
-    "PARAMETERS",
+    "FIGURES",
+    "FIGURE_AXES",
     "TABLE_5_5",
     "VARIANTS",
     "X0",
-    "controller",
-    "corrected_design",
+    "controller_factory",
     "design",
     "entries",
     "example_rollout",
-    "published_design",
+    "parameters",
 ]
 
 # Table 5.5 (l. 6924-6932): Delta = 2, T = 4, p1 = 3, q1 = 5, p2 = 3, q2 = 5, c1 = 1,
@@ -87,54 +90,98 @@ DEAD_ZONE = 0.01
 # (x, y, theta, phi)(0) = (3, 1, 0, 0) (m, m, rad, rad), l. 6956-6958.
 X0 = (3.0, 1.0, 0.0, 0.0)
 # l = 1 (l. 6953).
-PARAMETERS = DubinsCarParameters(wheelbase=1.0)
+CAR = DubinsCarParameters(wheelbase=1.0)
 # Not given: our control period (s).
 CONTROL_DT = 1e-3
 # The figures' time axes run to 8 s (l. 6985, 7006, 7044).
 DURATION = 8.0
 
 
-def published_design(control_dt: float | None = None) -> ChainedFormSmcDesign:
-    """Table 5.5 with our epsilon; ``control_dt=None`` is the law as printed (no floors)."""
-    return chained_form_smc_design(**TABLE_5_5, dead_zone=DEAD_ZONE, control_dt=control_dt)
-
-
-def corrected_design(
-    control_dt: float = CONTROL_DT, parameters: DubinsCarParameters = PARAMETERS
-) -> ChainedFormSmcDesign:
-    """The single-interval variant: Table 5.5, Delta = T, floors for ``control_dt``
-    (the convergence check from X0 uses the car ``parameters``)."""
-    z0 = DubinsCarChainedTransform(parameters).to_chained(X0)
-    return single_interval_design(published_design(control_dt), z0)
-
-
 # The two runs of §5.3.3: the law as printed with Table 5.5, and the corrected variant.
 VARIANTS = ("published", "single_interval")
+# The figures of each run.
+FIGURES = {v: ("fig5.11", "fig5.12", "fig5.13", "fig5.14") for v in VARIANTS}
+# The printed y axes (lo, hi) of each figure, by signal (Fig. 5.13: x on the horizontal axis
+# and y on the vertical one), and (_TICKS) the tick spacing the readings use.
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig5.11": {n: (-1.0, 3.0) for n in ("x", "y", "theta", "phi")},  # l. 6968-6986
+    "fig5.12": {"v1": (-6.0, 2.0), "v2": (-10.0, 10.0)},  # l. 6988-6996, 6998-7006
+    "fig5.13": {"x": (0.0, 3.0), "y": (-0.2, 1.2)},  # l. 7024, 7009-7023
+    "fig5.14": {"s1": (-0.2, 1.2), "s2": (-0.2, 1.2)},  # l. 7028-7045
+}
+_TICKS = {"fig5.12": {"v1": 2.0, "v2": 5.0}}  # tick labels 2, -2, -4, -6; 10, -5, -10
+
+_STATES = DubinsCar.state_names
+# Table 5.5 entries a user varies: parameter name -> chained_form_smc_design argument.
+_TABLE = {
+    "M": ("switching_gain", "", "switching gain of the first stage"),
+    "k": ("second_stage_gain", "", "gain of the second stage"),
+    "T": ("first_stage_duration", "s", "duration of the first stage"),
+    "c1": ("c1", "", "surface coefficient c1"),
+    "c2": ("c2", "", "surface coefficient c2"),
+}
+
+
+def parameters(variant: str) -> dict[str, Parameter]:
+    """x0, duration, control_dt, the Table 5.5 gains, epsilon of eq. 5.48 and, for the
+    published variant, the switching interval Delta (the single-interval one has Delta = T)."""
+    out = {
+        **state_parameters(_STATES, X0, ("m", "m", "rad", "rad")),
+        "duration": Parameter(DURATION, "s", "simulated time"),
+        "control_dt": Parameter(
+            CONTROL_DT, "s", "control period (the single-interval floors follow it)"
+        ),
+        **{
+            name: Parameter(float(TABLE_5_5[key]), unit, what)
+            for name, (key, unit, what) in _TABLE.items()
+        },
+        "epsilon": Parameter(DEAD_ZONE, "", "epsilon of eq. 5.48"),
+    }
+    if variant == "published":
+        out["Delta"] = Parameter(
+            float(TABLE_5_5["switching_interval"]), "s", "switching interval of u1"
+        )
+    return out
 
 
 def design(
     variant: str,
-    parameters: DubinsCarParameters = PARAMETERS,
-    control_dt: float = CONTROL_DT,
+    car: DubinsCarParameters = CAR,
+    params: Mapping[str, float] | None = None,
 ) -> ChainedFormSmcDesign:
-    """The design of ``variant`` (one of VARIANTS): ``"published"`` is Table 5.5 as printed
-    (no floors), ``"single_interval"`` is :func:`corrected_design` for ``control_dt``."""
+    """The design of ``variant`` (one of VARIANTS) for the car ``car`` with the values
+    ``params`` of :func:`parameters` (default: the published ones): ``"published"`` is
+    Table 5.5 as printed (no floors), ``"single_interval"`` has Delta = T and the negative
+    powers floored for the control period (its convergence check from x0 uses ``car``)."""
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}; valid variants: {', '.join(VARIANTS)}")
+    params = defaults(parameters(variant)) if params is None else params
+    table = {**TABLE_5_5, **{key: params[name] for name, (key, _, _) in _TABLE.items()}}
     if variant == "published":
-        return published_design()
-    if variant == "single_interval":
-        return corrected_design(control_dt, parameters)
-    raise ValueError(f"unknown variant {variant!r}; valid variants: {', '.join(VARIANTS)}")
+        table["switching_interval"] = params["Delta"]
+        return chained_form_smc_design(**table, dead_zone=params["epsilon"])
+    base = chained_form_smc_design(
+        **table, dead_zone=params["epsilon"], control_dt=params["control_dt"]
+    )
+    z0 = DubinsCarChainedTransform(car).to_chained(initial_state(params, _STATES))
+    return single_interval_design(base, z0)
 
 
-def controller(
-    variant: str,
-    parameters: DubinsCarParameters = PARAMETERS,
-    control_dt: float = CONTROL_DT,
-) -> InChainedCoordinates:
-    """A fresh §5.3.3 controller of ``variant`` for the car with ``parameters`` (the
-    wheelbase enters the chained-form transformation and input change)."""
-    law = ChainedFormSlidingModeControl(design(variant, parameters, control_dt))
-    return InChainedCoordinates(law, DubinsCarChainedTransform(parameters))
+def _law(designed: ChainedFormSmcDesign, car: DubinsCarParameters) -> InChainedCoordinates:
+    """The chained-form SMC of ``designed`` on the car ``car`` (the wheelbase enters the
+    chained-form transformation and the input change)."""
+    return InChainedCoordinates(
+        ChainedFormSlidingModeControl(designed), DubinsCarChainedTransform(car)
+    )
+
+
+def controller_factory(
+    variant: str, plant: DubinsCar, params: Mapping[str, float]
+) -> Callable[[], InChainedCoordinates]:
+    """Fresh §5.3.3 controllers of ``variant`` for the reduced ``plant`` with the values
+    ``params`` of :func:`parameters`, designed once."""
+    designed = design(variant, plant.parameters, params)
+    return lambda: _law(designed, plant.parameters)
 
 
 def example_rollout(
@@ -145,9 +192,7 @@ def example_rollout(
     x0=X0,
 ) -> Rollout:
     """The §5.3.3 closed loop on the car of eq. 5.36 (analytic backend)."""
-    transform = DubinsCarChainedTransform(PARAMETERS)
-    controller = InChainedCoordinates(ChainedFormSlidingModeControl(design), transform)
-    return simulate(DubinsCar(PARAMETERS), controller, x0, duration=duration, control_dt=control_dt)
+    return simulate(DubinsCar(CAR), _law(design, CAR), x0, duration=duration, control_dt=control_dt)
 
 
 def _stage_switch_time(r: Rollout) -> float:
@@ -178,21 +223,21 @@ def _stabilised_band(design: ChainedFormSmcDesign, r: Rollout) -> tuple[float, f
 
 
 def entries() -> list[Entry]:
-    design = published_design()
-    delta, t_stage = design.switching_interval, design.first_stage_duration
-    transform = DubinsCarChainedTransform(PARAMETERS)
+    published = design("published")
+    delta, t_stage = published.switching_interval, published.first_stage_duration
+    transform = DubinsCarChainedTransform(CAR)
     z0 = transform.to_chained(X0)
-    t_c = first_stage_convergence_time(design, z0)
-    ideal = ideal_first_stage(design, z0)
+    t_c = first_stage_convergence_time(published, z0)
+    ideal = ideal_first_stage(published, z0)
     z_t = ideal[-1].z_end
     sigma0 = ideal[0].sigma  # u1 of the first interval
-    r = example_rollout(design)
+    r = example_rollout(published)
     final = r.x[-1]
     norm = float(np.linalg.norm(final))
-    x1_t, band = _stabilised_band(design, r)
+    x1_t, band = _stabilised_band(published, r)
     # A coarser period, to show the failure is not the sampling's (cheap: 800 steps).
     coarse_dt = 10.0 * CONTROL_DT
-    norm_coarse = float(np.linalg.norm(example_rollout(design, control_dt=coarse_dt).x[-1]))
+    norm_coarse = float(np.linalg.norm(example_rollout(published, control_dt=coarse_dt).x[-1]))
     # The design's premise fails (stage 1 cannot converge within Delta): evidence that a
     # figure showing the converged run is not the printed design's.
     premise_fails = t_c > delta
@@ -239,7 +284,7 @@ def entries() -> list[Entry]:
             status="thesis-error" if premise_fails else "match",
             reason=(
                 "the two-stage design needs x2..x4 to converge within Delta (l. 6905-6909); "
-                f"with Table 5.5 the ideal motion (s2 ramp at M = {design.switching_gain:g}, "
+                f"with Table 5.5 the ideal motion (s2 ramp at M = {published.switching_gain:g}, "
                 "then the finite-time "
                 "formulas below 5.40) takes "
                 + ("longer than" if premise_fails else "no longer than")
@@ -309,12 +354,12 @@ def entries() -> list[Entry]:
     i_t = round(t_stage / CONTROL_DT)
     v1_min = float(np.min(r.signal("v1")))
     theta_t = float(r.x[i_t, 2])
-    k = design.second_stage_gain
-    # Axis bottom -6, ticks 2 apart: with auto-limits the minimum lies in [-6, -4]; the claim
+    k = published.second_stage_gain
+    # With auto-limits the minimum lies in the lowest tick interval of the axis; the claim
     # (theta(T) = 0, x1(T) = x1(0)) puts it at v1(T) = -k x1(0), the bottom.
+    v1_bottom, v1_tick = FIGURE_AXES["fig5.12"]["v1"][0], _TICKS["fig5.12"]["v1"]
     v1_claim = -k * X0[0]
-    v1_tick = 2.0
-    v1_status = judge_interval(v1_min, v1_claim, v1_claim + v1_tick, fail_status=claim_fail)
+    v1_status = judge_interval(v1_min, v1_bottom, v1_bottom + v1_tick, fail_status=claim_fail)
     out.append(
         Entry(
             key="fig5.12.v1_min",
@@ -322,8 +367,8 @@ def entries() -> list[Entry]:
             ours=v1_min,
             status=v1_status,
             reason=(
-                f"reading: the v1 axis bottoms at {v1_claim:g} (tick labels 2, -2, -4, -6), so "
-                f"the minimum lies in [{v1_claim:g}, {v1_claim + v1_tick:g}]; the claim puts it "
+                f"reading: the v1 axis bottoms at {v1_bottom:g} (tick labels 2, -2, -4, -6), so "
+                f"the minimum lies in [{v1_bottom:g}, {v1_bottom + v1_tick:g}]; the claim puts it "
                 f"at v1(T) = -k x1(T)/cos theta(T) = -k x1(0) = {v1_claim:g} when theta(T) = 0 "
                 f"(stage 1 converged); ours: theta(T) = {theta_t:.4g} rad, x1(T) = {x1_t:.4g}, "
                 f"min v1 = {v1_min:.4g} m/s: "
@@ -339,7 +384,8 @@ def entries() -> list[Entry]:
             unit="m/s",
         )
     )
-    v2_reading = (5.0, 10.0)
+    v2_top, v2_tick = FIGURE_AXES["fig5.12"]["v2"][1], _TICKS["fig5.12"]["v2"]
+    v2_reading = (v2_top - v2_tick, v2_top)
     v2_peak = float(np.max(np.abs(r.signal("v2"))))
     v2_status = judge_interval(v2_peak, _above(v2_reading[0]), v2_reading[1])
     out.append(
@@ -349,7 +395,7 @@ def entries() -> list[Entry]:
             ours=v2_peak,
             status=v2_status,
             reason=(
-                "reading: the v2 axis spans +-10 (tick labels 10, -5, -10 survive in the "
+                f"reading: the v2 axis spans +-{v2_top:g} (tick labels 10, -5, -10 survive in the "
                 f"text), so the peak |v2| lies in ({v2_reading[0]:g}, {v2_reading[1]:g}] if the "
                 "axis was auto-scaled; ours "
                 + ("agrees" if v2_status == "figure-only" else "lies outside that range")
@@ -358,7 +404,7 @@ def entries() -> list[Entry]:
             unit="rad/s",
         )
     )
-    s_axis = (-0.2, 1.2)
+    s_axis = FIGURE_AXES["fig5.14"]["s1"]  # s2's too
     s_all = np.concatenate([r.signal("s1"), r.signal("s2")])
     s_range = [float(np.min(s_all)), float(np.max(s_all))]
     s0 = (float(r.signal("s1")[0]), float(r.signal("s2")[0]))
@@ -394,7 +440,7 @@ def entries() -> list[Entry]:
     )
 
     # The corrected variant (separately named keys).
-    fixed = corrected_design()
+    fixed = design("single_interval")
     rc = example_rollout(fixed)
     fixed_norm = float(np.linalg.norm(rc.x[-1]))
     _, fixed_band = _stabilised_band(fixed, rc)
@@ -423,8 +469,8 @@ def entries() -> list[Entry]:
             ours=v2_fixed,
             status=v2_fixed_status,
             reason=(
-                "corrected variant: peak |v2| against the +-10 axis of Fig. 5.12 (reading: in "
-                f"({v2_reading[0]:g}, {v2_reading[1]:g}]); ours "
+                f"corrected variant: peak |v2| against the +-{v2_top:g} axis of Fig. 5.12 "
+                f"(reading: in ({v2_reading[0]:g}, {v2_reading[1]:g}]); ours "
                 + ("agrees" if v2_fixed_status == "figure-only" else "disagrees")
             ),
             source="Fig. 5.12, l. 6988-7007",

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -35,10 +36,12 @@ from osmc.design.quadrotor_cascade import (
     required_switching_gain,
 )
 from osmc.metrics import settling_time
+from osmc.parameters import Parameter, defaults, initial_state, state_parameters
 from osmc.published import Entry, judge_interval, reading_entries
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
+    STATE_NAMES,
     Quadrotor,
     QuadrotorParameters,
     inputs_to_rotor_forces,
@@ -48,9 +51,12 @@ from osmc.systems.quadrotor import (
 __all__ = [
     "CONTROL_DT",
     "DURATION",
+    "FIGURES",
+    "FIGURE_AXES",
+    "PARAMETERS",
     "X0",
     "closed_loop",
-    "controller",
+    "controller_factory",
     "design",
     "entries",
     "observables",
@@ -68,36 +74,96 @@ _FIG_LINES = {"5.6": 6574, "5.7": 6616, "5.8": 6648, "5.9": 6665}  # the caption
 _BAND = {"x": 0.04, "y": 0.02, "z": 0.06, "phi": math.radians(1.2)}
 # The time after which the text takes phi (so T^(phi) of 5.31) as time invariant (l. 6580).
 _INVARIANT_AFTER = 5.0  # s
-# Tick spacing of Fig. 5.9's u1 axis (m/s^2); readings resolve a quarter of it.
-_FIG_5_9_TICK = 1.0
+
+# The parameters of the example: the initial state (units of STATE_NAMES), the run, and the
+# Table 5.4 entries a user varies, by parameter name -> QuadrotorControlData field.
+_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+_TABLE = {
+    "M": ("M", "", "switching gain of the cascaded SMC (5.6)"),
+    "rho": ("rho", "", "reaching margin rho of the cascaded SMC"),
+    "lam": ("lam", "", "proportional reaching gain lambda of the cascaded SMC"),
+    "epsilon": ("epsilon", "m/s^2", "linear band of sat in the thrust rate loop (5.25)"),
+    "M_phi": ("M_phi", "rad/s^2", "switching gain of the yaw law (5.28)"),
+    "z_d": ("z_d", "m", "desired altitude"),
+    "phi_d": ("phi_d", "rad", "desired yaw"),
+}
+PARAMETERS = {
+    **state_parameters(STATE_NAMES, X0, _UNITS),
+    "duration": Parameter(DURATION, "s", "simulated time"),
+    "control_dt": Parameter(CONTROL_DT, "s", "control period (u held over it)"),
+    **{
+        name: Parameter(float(getattr(TABLE_5_4, f)), unit, what)
+        for name, (f, unit, what) in _TABLE.items()
+    },
+}
+# The figures of the run.
+FIGURES = ("fig5.6", "fig5.7", "fig5.8", "fig5.9")
+# The printed y axes (lo, hi) of each figure, by signal (the angles of Fig. 5.7 in deg),
+# and (_TICKS) their tick spacing: a reading puts an extreme in the outermost tick interval
+# and a final value on its target to a quarter of a tick (the module docstring).
+FIGURE_AXES: dict[str, dict[str, tuple[float, float]]] = {
+    "fig5.6": {"x": (-2.0, 4.0), "y": (-1.0, 2.0), "z": (0.0, 3.0)},  # l. 6560-6574
+    "fig5.7": {"theta": (-4.0, 2.0), "psi": (-2.0, 1.0), "phi": (0.0, 100.0)},  # l. 6600-6616
+    "fig5.8": {  # l. 6625-6648
+        "F1": (0.0, 20.0),
+        "F2": (0.0, 20.0),
+        "F3": (0.0, 10.0),
+        "F4": (-10.0, 10.0),
+    },
+    "fig5.9": {"u1": (7.0, 13.0), "u1_d": (7.0, 13.0)},  # l. 6650-6665
+}
+_TICKS = {
+    "fig5.6": {"x": 2.0, "y": 1.0, "z": 1.0},
+    "fig5.7": {"theta": 2.0, "psi": 1.0, "phi": 50.0},
+    "fig5.8": {"F1": 10.0, "F2": 10.0, "F3": 5.0, "F4": 10.0},
+    "fig5.9": {"u1": 1.0, "u1_d": 1.0},
+}
 
 
-def design(params: QuadrotorParameters | None = None) -> QuadrotorCascadeDesign:
-    """The published design (Table 5.4, Table 5.3 initial state) for the plant ``params``
-    (default: Table 5.3 with C = 1 m), e.g. the one read from the MJCF twin."""
-    return quadrotor_cascade_design(params or QuadrotorParameters(), TABLE_5_4, X0)
+def design(
+    plant_params: QuadrotorParameters | None = None,
+    params: Mapping[str, float] | None = None,
+    *,
+    switching_epsilon: float = 0.0,
+) -> QuadrotorCascadeDesign:
+    """The §5.2.4 design for the plant ``plant_params`` (default: Table 5.3 with C = 1 m),
+    e.g. the one read from the MJCF twin, with the values ``params`` of :data:`PARAMETERS`
+    (default: the published ones; the design checks the initial state);
+    ``switching_epsilon`` > 0 replaces the sign law by a boundary layer of that width."""
+    params = defaults(PARAMETERS) if params is None else params
+    data = dataclasses.replace(TABLE_5_4, **{f: params[name] for name, (f, _, _) in _TABLE.items()})
+    return quadrotor_cascade_design(
+        plant_params or QuadrotorParameters(),
+        data,
+        initial_state(params, STATE_NAMES),
+        switching_epsilon=switching_epsilon,
+    )
 
 
-def controller(params: QuadrotorParameters | None = None) -> QuadrotorCascadeControl:
-    """A fresh published controller (thrust PID, yaw SMC, cascaded SMC) for ``params``."""
-    return QuadrotorCascadeControl(design(params))
+def controller_factory(
+    plant: Quadrotor, params: Mapping[str, float]
+) -> Callable[[], QuadrotorCascadeControl]:
+    """Fresh controllers (thrust PID, yaw SMC, cascaded SMC) for the reduced ``plant`` with
+    the values ``params`` of :data:`PARAMETERS`, designed once."""
+    designed = design(plant.params, params)
+    return lambda: QuadrotorCascadeControl(designed)
 
 
 @functools.lru_cache(maxsize=2)
 def closed_loop(switching_epsilon: float = 0.0) -> tuple[QuadrotorCascadeDesign, Rollout]:
     """The published design and its 50 s closed-loop rollout (deterministic; memoised);
     ``switching_epsilon`` > 0 replaces the sign law by a boundary layer of that width."""
-    params = QuadrotorParameters()
-    design = quadrotor_cascade_design(params, TABLE_5_4, X0, switching_epsilon=switching_epsilon)
+    plant, params = Quadrotor(QuadrotorParameters()), defaults(PARAMETERS)
+    designed = design(plant.params, params, switching_epsilon=switching_epsilon)
     rollout = simulate(
-        Quadrotor(params),
-        QuadrotorCascadeControl(design),
-        X0,
-        duration=DURATION,
-        control_dt=CONTROL_DT,
+        plant,
+        QuadrotorCascadeControl(designed),
+        initial_state(params, STATE_NAMES),
+        duration=params["duration"],
+        control_dt=params["control_dt"],
         method="rk4",
     )
-    return design, rollout
+    return designed, rollout
 
 
 def linear_altitude_step(design: QuadrotorCascadeDesign, t: np.ndarray) -> np.ndarray:
@@ -180,6 +246,34 @@ def observables(design: QuadrotorCascadeDesign, rollout: Rollout) -> dict[str, f
         late = np.nonzero(short)[0]
         obs["gain_met_from"] = float(tc[::every][late[-1] + 1] if late.size else tc[0])
     return obs
+
+
+def _axis(fig: str, signal: str) -> tuple[float, float, float]:
+    """(lo, hi, tick) of the printed axis of ``signal`` in ``fig`` (:data:`FIGURE_AXES`)."""
+    return (*FIGURE_AXES[fig][signal], _TICKS[fig][signal])
+
+
+def _axis_text(fig: str, signal: str) -> str:
+    lo, hi, _ = _axis(fig, signal)
+    return f"axis [{lo:g}, {hi:g}]"
+
+
+def _top(fig: str, signal: str) -> tuple[float, float, str]:
+    """The reading of a maximum: the outermost tick interval (hi - tick, hi]."""
+    _, hi, tick = _axis(fig, signal)
+    return (hi - tick, hi, "(]")
+
+
+def _bottom(fig: str, signal: str) -> tuple[float, float, str]:
+    """The reading of a minimum: the outermost tick interval [lo, lo + tick)."""
+    lo, _, tick = _axis(fig, signal)
+    return (lo, lo + tick, "[)")
+
+
+def _ends_on(fig: str, signal: str, target: float) -> tuple[float, float, str]:
+    """The reading of a final value: ``target`` to a quarter of the tick spacing."""
+    quarter = _axis(fig, signal)[2] / 4.0
+    return (target - quarter, target + quarter, "[]")
 
 
 def _interval_entry(
@@ -360,7 +454,8 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
     phi_band_deg = math.degrees(_BAND["phi"])
     phi_ok = obs["phi_error_max_after_5s_deg"] <= phi_band_deg
     # "u1 tracks u1d": the curves coincide at Fig. 5.9's resolution (a quarter tick).
-    track_tol = _FIG_5_9_TICK / 4.0
+    u1_tick = _TICKS["fig5.9"]["u1"]
+    track_tol = u1_tick / 4.0
     track_ok = obs["u1_tracking_max"] <= track_tol
     rate_free = obs["u1_rate_max"] < data.k
     return [
@@ -440,7 +535,7 @@ def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
             ours=obs["u1_tracking_max"],
             status="match" if track_ok else "mismatch",
             reason="max |u1 - u1d|: 'u1 successfully tracks u1d with a small time delay' "
-            f"(l. 6584); criterion: at most a quarter of Fig. 5.9's {_FIG_5_9_TICK:g} m/s^2 "
+            f"(l. 6584); criterion: at most a quarter of Fig. 5.9's {u1_tick:g} m/s^2 "
             f"tick ({track_tol:g}), where the two curves coincide: "
             + ("holds" if track_ok else "fails")
             + (
@@ -474,13 +569,16 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
     )
     # (key, figure, observable, (lo, hi, kind), what the reading says, evidence, unit)
     # Final values: "ends on the target" to a quarter of the tick spacing.
+    f6, f7 = "fig5.6", "fig5.7"
+    tick = {name: _axis(fig, name)[2] for fig in (f6, f7) for name in FIGURE_AXES[fig]}
+    phi_d = round(math.degrees(design.data.phi_d), 9)  # deg, without binary noise
     rows = [
         (
             "fig5.6.x_final",
             "5.6",
             "x_final",
-            (-0.5, 0.5, "[]"),
-            "x(50 s), ends on 0 (ticks 2 m)",
+            _ends_on(f6, "x", 0.0),
+            f"x(50 s), ends on 0 (ticks {tick['x']:g} m)",
             "",
             "m",
         ),
@@ -488,8 +586,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.y_final",
             "5.6",
             "y_final",
-            (-0.25, 0.25, "[]"),
-            "y(50 s), ends on 0 (ticks 1 m)",
+            _ends_on(f6, "y", 0.0),
+            f"y(50 s), ends on 0 (ticks {tick['y']:g} m)",
             "",
             "m",
         ),
@@ -497,8 +595,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.z_final",
             "5.6",
             "z_final",
-            (z_d - 0.25, z_d + 0.25, "[]"),
-            "z(50 s), ends on z_d (ticks 1 m)",
+            _ends_on(f6, "z", z_d),
+            f"z(50 s), ends on z_d (ticks {tick['z']:g} m)",
             "",
             "m",
         ),
@@ -506,8 +604,9 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.x_max",
             "5.6",
             "x_max",
-            (2.0, 4.0, "(]"),
-            "max x, axis [-2, 4] with ticks 2 m: the curve rises above x(0) = 2",
+            _top(f6, "x"),
+            f"max x, {_axis_text(f6, 'x')} with ticks {tick['x']:g} m: the curve rises above "
+            f"x(0) = {X0[0]:g}",
             no_overshoot,
             "m",
         ),
@@ -515,8 +614,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.x_min",
             "5.6",
             "x_min",
-            (-2.0, 0.0, "[)"),
-            "min x, axis [-2, 4]: the curve goes below 0",
+            _bottom(f6, "x"),
+            f"min x, {_axis_text(f6, 'x')}: the curve goes below 0",
             no_overshoot,
             "m",
         ),
@@ -524,8 +623,9 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.y_max",
             "5.6",
             "y_max",
-            (1.0, 2.0, "(]"),
-            "max y, axis [-1, 2] with ticks 1 m: the curve rises above y(0) = 1",
+            _top(f6, "y"),
+            f"max y, {_axis_text(f6, 'y')} with ticks {tick['y']:g} m: the curve rises above "
+            f"y(0) = {X0[1]:g}",
             no_overshoot,
             "m",
         ),
@@ -533,8 +633,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.y_min",
             "5.6",
             "y_min",
-            (-1.0, 0.0, "[)"),
-            "min y, axis [-1, 2]: the curve goes below 0",
+            _bottom(f6, "y"),
+            f"min y, {_axis_text(f6, 'y')}: the curve goes below 0",
             no_overshoot,
             "m",
         ),
@@ -542,8 +642,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.6.z_max",
             "5.6",
             "z_max",
-            (2.0, 3.0, "(]"),
-            "max z, axis [0, 3] with ticks 1 m",
+            _top(f6, "z"),
+            f"max z, {_axis_text(f6, 'z')} with ticks {tick['z']:g} m",
             z_evidence,
             "m",
         ),
@@ -551,8 +651,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.theta_min_deg",
             "5.7",
             "theta_min_deg",
-            (-4.0, -2.0, "[)"),
-            "min theta, axis [-4, 2] deg with ticks 2",
+            _bottom(f7, "theta"),
+            f"min theta, {_axis_text(f7, 'theta')} deg with ticks {tick['theta']:g}",
             big_tilt,
             "deg",
         ),
@@ -560,8 +660,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.theta_max_deg",
             "5.7",
             "theta_max_deg",
-            (0.0, 2.0, "(]"),
-            "max theta, axis [-4, 2] deg",
+            _top(f7, "theta"),
+            f"max theta, {_axis_text(f7, 'theta')} deg",
             big_tilt,
             "deg",
         ),
@@ -569,8 +669,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.psi_min_deg",
             "5.7",
             "psi_min_deg",
-            (-2.0, -1.0, "[)"),
-            "min psi, axis [-2, 1] deg with ticks 1",
+            _bottom(f7, "psi"),
+            f"min psi, {_axis_text(f7, 'psi')} deg with ticks {tick['psi']:g}",
             big_tilt,
             "deg",
         ),
@@ -578,8 +678,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.psi_max_deg",
             "5.7",
             "psi_max_deg",
-            (0.0, 1.0, "(]"),
-            "max psi, axis [-2, 1] deg",
+            _top(f7, "psi"),
+            f"max psi, {_axis_text(f7, 'psi')} deg",
             big_tilt,
             "deg",
         ),
@@ -587,8 +687,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.theta_final_deg",
             "5.7",
             "theta_final_deg",
-            (-0.5, 0.5, "[]"),
-            "theta(50 s), ends on 0 (ticks 2 deg)",
+            _ends_on(f7, "theta", 0.0),
+            f"theta(50 s), ends on 0 (ticks {tick['theta']:g} deg)",
             "",
             "deg",
         ),
@@ -596,8 +696,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.psi_final_deg",
             "5.7",
             "psi_final_deg",
-            (-0.25, 0.25, "[]"),
-            "psi(50 s), ends on 0 (ticks 1 deg)",
+            _ends_on(f7, "psi", 0.0),
+            f"psi(50 s), ends on 0 (ticks {tick['psi']:g} deg)",
             "",
             "deg",
         ),
@@ -605,8 +705,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.phi_final_deg",
             "5.7",
             "phi_final_deg",
-            (47.5, 72.5, "[]"),
-            "phi(50 s), ends on phi_d = 60 deg (ticks 50 deg)",
+            _ends_on(f7, "phi", phi_d),
+            f"phi(50 s), ends on phi_d = {phi_d:g} deg (ticks {tick['phi']:g} deg)",
             "",
             "deg",
         ),
@@ -614,8 +714,8 @@ def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> l
             "fig5.7.phi_max_deg",
             "5.7",
             "phi_max_deg",
-            (50.0, 100.0, "(]"),
-            "max phi, axis [0, 100] deg with ticks 50",
+            _top(f7, "phi"),
+            f"max phi, {_axis_text(f7, 'phi')} deg with ticks {tick['phi']:g}",
             "",
             "deg",
         ),
@@ -634,8 +734,8 @@ def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
         f"+-M, u4 by +-M_phi: +-{yaw_force:.3g} N per rotor from yaw alone), so peaks depend "
         "on the control period; the reaching transient adds the rest"
     )
-    # (axis, tick) per rotor: F1, F2 [0, 20] ticks 10; F3 [0, 10] ticks 5; F4 [-10, 10].
-    axes = {1: (0.0, 20.0, 10.0), 2: (0.0, 20.0, 10.0), 3: (0.0, 10.0, 5.0), 4: (-10.0, 10.0, 10.0)}
+    # (lo, hi, tick) per rotor.
+    axes = {i: _axis("fig5.8", f"F{i}") for i in range(1, 5)}
     out = []
     for i, (lo, hi, tick) in axes.items():
         ax = f"axis [{lo:g}, {hi:g}] N with ticks {tick:g}"
@@ -767,26 +867,27 @@ def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entr
     z = linear_altitude_step(design, t)
     z_dot = np.gradient(z, t)
     u1d_lin = g + np.gradient(z_dot, t) + p.drag_z / p.mass * z_dot  # = PID + g (5.24)
-    u1_min_reading = (7.0, 8.0, "[)")
+    u1_min_reading = _bottom("fig5.9", "u1")
     dip = (
         f"with u1 = u1d the PID loop's u1d = g + z'' + (K3/m) z' has its minimum "
         f"{float(np.min(u1d_lin)):.3f} m/s^2; going below {u1_min_reading[1]:g} needs a harder "
         "braking of z than 5.24 with Table 5.4 gives"
     )
+    axis, tick = _axis_text("fig5.9", "u1"), _axis("fig5.9", "u1")[2]
     rows = [
         (
             "fig5.9.u1_0",
             obs["u1_0"],
-            (12.0, 13.0, "(]"),
-            "u1(0) = u1d(0) = kz1 z_d + g (l. 6364), axis [7, 13] with ticks 1",
+            _top("fig5.9", "u1"),
+            f"u1(0) = u1d(0) = kz1 z_d + g (l. 6364), {axis} with ticks {tick:g}",
             "",
         ),
-        ("fig5.9.u1_min", obs["u1_min"], u1_min_reading, "min u1, axis [7, 13]", dip),
+        ("fig5.9.u1_min", obs["u1_min"], u1_min_reading, f"min u1, {axis}", dip),
         (
             "fig5.9.u1_final",
             obs["u1_final"],
-            (g - _FIG_5_9_TICK / 4.0, g + _FIG_5_9_TICK / 4.0, "[]"),
-            "u1(50 s), ends on the hover value g (ticks 1)",
+            _ends_on("fig5.9", "u1", g),
+            f"u1(50 s), ends on the hover value g (ticks {tick:g})",
             "",
         ),
     ]

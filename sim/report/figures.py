@@ -468,7 +468,7 @@ _register(
         _p(
             Trace("y_E", label="cross range y_E (m)"),
             Trace("eta", transform="eta", label="cross range velocity eta (m/s)"),
-            printed=ch2_lane.FIG_2_9_AXIS[:2],
+            printed=ch2_lane.FIGURE_AXES["fig2.9"]["y_E"],
         ),
     ),
     duration=ch2_lane.T_FINAL,
@@ -480,7 +480,13 @@ _register(
     "and rigid-body twin.",
     model=_LC,
     scenarios=(_LANE,),
-    panels=(_p("U", ylabel="longitudinal velocity U (m/s)", printed=ch2_lane.FIG_2_10_AXIS[:2]),),
+    panels=(
+        _p(
+            "U",
+            ylabel="longitudinal velocity U (m/s)",
+            printed=ch2_lane.FIGURE_AXES["fig2.10"]["U"],
+        ),
+    ),
     duration=ch2_lane.T_FINAL,
 )
 _register(
@@ -491,8 +497,8 @@ _register(
     model=_LC,
     scenarios=(_LANE,),
     xy=("x_E", "y_E"),
-    printed_x=ch2_lane.FIG_2_11_X_AXIS[:2],
-    printed_y=ch2_lane.FIG_2_11_Y_AXIS[:2],
+    printed_x=ch2_lane.FIGURE_AXES["fig2.11"]["x_E"],
+    printed_y=ch2_lane.FIGURE_AXES["fig2.11"]["y_E"],
     duration=ch2_lane.T_FINAL,
 )
 
@@ -672,29 +678,24 @@ for _v, (_suffix, _how) in _QUAD.items():
     _sc = f"quadrotor/{_v.replace('_', '-')}"
     _q = {"model": "quadrotor", "scenarios": (_sc,), "duration": ch5_quad.DURATION}
     _from = "from the Table 5.3 initial state, reduced model and rigid-body twin"
+    _qa = ch5_quad.FIGURE_AXES
     _register(
         f"fig5.6{_tail}",
         f"Position outputs x, y, z{_suffix}",
         f"The position of the centre of mass under {_how} {_from}.",
-        panels=(  # l. 6560-6574
-            _p("x", title="x(t)", printed=(-2.0, 4.0)),
-            _p("y", title="y(t)", printed=(-1.0, 2.0)),
-            _p("z", title="z(t)", printed=(0.0, 3.0)),
-        ),
+        panels=tuple(_p(n, title=f"{n}(t)", printed=_qa["fig5.6"][n]) for n in ("x", "y", "z")),
         **_q,
     )
     _register(
         f"fig5.7{_tail}",
         f"Angle outputs theta, psi, phi{_suffix}",
         f"Pitch theta, roll psi and yaw phi (degrees) under {_how} {_from}.",
-        panels=(  # l. 6600-6616
-            _p(Trace("theta", transform="deg"), title="theta(t)", printed=(-4.0, 2.0)),
-            _p(Trace("psi", transform="deg"), title="psi(t)", printed=(-2.0, 1.0)),
-            _p(Trace("phi", transform="deg"), title="phi(t)", printed=(0.0, 100.0)),
+        panels=tuple(
+            _p(Trace(n, transform="deg"), title=f"{n}(t)", printed=_qa["fig5.7"][n])
+            for n in ("theta", "psi", "phi")
         ),
         **_q,
     )
-    _f_axes = ((0.0, 20.0), (0.0, 20.0), (0.0, 10.0), (-10.0, 10.0))  # l. 6625-6648
     if _v == "published":
         _forces = "The rotor forces F1..F4"
         _traces = [(f"F{i}",) for i in range(1, 5)]
@@ -719,7 +720,7 @@ for _v, (_suffix, _how) in _QUAD.items():
                 *_traces[i - 1],
                 title=f"F{i}(t)",
                 ylabel=f"F{i} (N)",
-                printed=_f_axes[i - 1],
+                printed=_qa["fig5.8"][f"F{i}"],
                 ylim=_f_lim,
             )
             for i in range(1, 5)
@@ -732,7 +733,7 @@ for _v, (_suffix, _how) in _QUAD.items():
             "Rate bounded control u1 and its reference u1d",
             f"The rate-bounded thrust input u1 and the PID reference u1d it tracks under {_how} "
             f"{_from}.",
-            panels=(_p("u1", Trace("u1_d", "u1d"), printed=(7.0, 13.0)),),  # l. 6650-6665
+            panels=(_p("u1", Trace("u1_d", "u1d"), printed=_qa["fig5.9"]["u1"]),),
             **_q,
         )
 
@@ -749,13 +750,21 @@ for _v, (_suffix, _how) in _CAR.items():
     _sc = f"dubins-car/{_v.replace('_', '-')}"
     _from = "from (3, 1, 0, 0), kinematic car (eq. 5.36) and wheeled MuJoCo car"
     _c = {"model": "car", "scenarios": (_sc,), "duration": ch5_car.DURATION}
+    _ca = ch5_car.FIGURE_AXES
     _register(
         f"fig5.11{_tail}",
         f"Time evolution of x(t), y(t), theta(t), phi(t){_suffix}",
         f"The car's pose and steering angle under {_how} {_from}.",
         panels=(
-            _p("x", "y", "theta", "phi", ylabel="x, y (m); theta, phi (rad)", printed=(-1.0, 3.0)),
-        ),  # l. 6968-6986
+            _p(
+                "x",
+                "y",
+                "theta",
+                "phi",
+                ylabel="x, y (m); theta, phi (rad)",
+                printed=_ca["fig5.11"]["x"],
+            ),
+        ),
         **_c,
     )
     _register(
@@ -764,8 +773,8 @@ for _v, (_suffix, _how) in _CAR.items():
         f"control v2(t){_suffix}",
         f"The two velocity inputs commanded by {_how} {_from}.",
         panels=(
-            _p("v1", title="v1(t)", printed=(-6.0, 2.0)),  # l. 6988-6996
-            _p("v2", title="v2(t)", printed=(-10.0, 10.0)),  # l. 6998-7006
+            _p("v1", title="v1(t)", printed=_ca["fig5.12"]["v1"]),
+            _p("v2", title="v2(t)", printed=_ca["fig5.12"]["v2"]),
         ),
         **_c,
     )
@@ -774,15 +783,15 @@ for _v, (_suffix, _how) in _CAR.items():
         f"The x-y trajectory of the Dubin's car{_suffix}",
         f"The path of the rear-axle midpoint in the plane under {_how} {_from}.",
         xy=("x", "y"),
-        printed_x=(0.0, 3.0),  # l. 7024
-        printed_y=(-0.2, 1.2),  # l. 7009-7023
+        printed_x=_ca["fig5.13"]["x"],
+        printed_y=_ca["fig5.13"]["y"],
         **_c,
     )
     _register(
         f"fig5.14{_tail}",
         f"Time evolution of the two switching functions s1(t) and s2(t){_suffix}",
         f"The switching functions s1 and s2 of {_how} {_from}.",
-        panels=(_p("s1", "s2", printed=(-0.2, 1.2)),),  # l. 7028-7045
+        panels=(_p("s1", "s2", printed=_ca["fig5.14"]["s1"]),),
         **_c,
     )
 

@@ -38,6 +38,7 @@ __all__ = [
     "ENTRY_POINTS",
     "PLUGINS_ENV",
     "all_scenarios",
+    "declaring",
     "import_module_or_file",
     "load",
     "load_controller",
@@ -153,6 +154,22 @@ def names(tag: str | None = None) -> tuple[str, ...]:
 
 def all_scenarios() -> tuple[Scenario, ...]:
     return tuple(_registry()[n] for n in names())
+
+
+def declaring(field: str) -> dict[str, Scenario]:
+    """The scenarios that declare ``field`` (``"ladder"``, ``"timestep"``: not None), by
+    their system, in name order; a ValueError names both where two of one system do (each
+    system has one representative in a study)."""
+    out: dict[str, Scenario] = {}
+    for sc in all_scenarios():
+        if getattr(sc, field) is None:
+            continue
+        if sc.system in out:
+            raise ValueError(
+                f"two scenarios of {sc.system} declare {field}: {out[sc.system].name}, {sc.name}"
+            )
+        out[sc.system] = sc
+    return out
 
 
 def load(name: str) -> Scenario:

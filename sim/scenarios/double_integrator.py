@@ -8,7 +8,7 @@ from osmc.metrics import quadratic_cost
 from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch4_discrete as ch4
 from sim.adapters.double_integrator import DoubleIntegratorAdapter
-from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy, initial_state
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
 __all__ = ["SCENARIOS", "costs"]
 
@@ -31,13 +31,8 @@ def costs(rollout) -> dict[str, float]:
 
 def _sec_2_5_3(name: str) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=ch2.controller_factory(name, plant, params),
-            x0=initial_state(params, plant.state_names),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
-            make_disturbance=ch2.noise,
+        return Case.of(
+            plant, params, ch2.controller_factory(name, plant, params), make_disturbance=ch2.noise
         )
 
     return Scenario(
@@ -67,12 +62,10 @@ def _sec_2_5_3(name: str) -> Scenario:
 
 def _odsmc(i: int) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=ch4.controller_factory(plant, params),
-            x0=initial_state(params, plant.state_names),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
+        return Case.of(
+            plant,
+            params,
+            ch4.controller_factory(plant, params),
             make_disturbance=lambda seed: ch4.disturbance_4_38(),
             analytic_method="exact",
         )

@@ -21,41 +21,24 @@ models/car/README.md explains it):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from osmc.controllers.chained_form_sliding_mode import (
-    ChainedFormSlidingModeControl,
-    InChainedCoordinates,
-)
-from osmc.design.chained_form import chained_form_smc_design, single_interval_design
 from osmc.published import ch5_dubins_car as ch5
 from osmc.rollout import Rollout
-from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
 from sim.adapters.car import CarAdapter, drive_response
 from sim.models import load_model
-from sim.scenario import (
-    Case,
-    Ladder,
-    Parameter,
-    Scenario,
-    Target,
-    TimestepStudy,
-    initial_state,
-    state_parameters,
-)
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy, defaults
 
 __all__ = [
     "SCENARIOS",
     "Replay",
     "SteadyTurn",
-    "controller_factory",
     "kinematic_with_drive",
     "lateral_speed",
-    "parameters",
     "replay_through_5_36",
     "steady_turn",
 ]
@@ -67,81 +50,21 @@ _WHAT = {
 }
 
 
-_STATES = DubinsCar.state_names
-# Table 5.5 entries a user varies: parameter name -> chained_form_smc_design argument.
-_TABLE = {
-    "M": ("switching_gain", "", "switching gain of the first stage"),
-    "k": ("second_stage_gain", "", "gain of the second stage"),
-    "T": ("first_stage_duration", "s", "duration of the first stage"),
-    "c1": ("c1", "", "surface coefficient c1"),
-    "c2": ("c2", "", "surface coefficient c2"),
-}
-
-
-def parameters(variant: str) -> dict[str, Parameter]:
-    """x0, duration, control_dt, the Table 5.5 gains, epsilon of eq. 5.48 and, for the
-    published variant, the switching interval Delta (the single-interval one has Delta = T)."""
-    out = {
-        **state_parameters(_STATES, ch5.X0, ("m", "m", "rad", "rad")),
-        "duration": Parameter(ch5.DURATION, "s", "simulated time"),
-        "control_dt": Parameter(
-            ch5.CONTROL_DT, "s", "control period (the single-interval floors follow it)"
-        ),
-        **{
-            name: Parameter(float(ch5.TABLE_5_5[key]), unit, what)
-            for name, (key, unit, what) in _TABLE.items()
-        },
-        "epsilon": Parameter(ch5.DEAD_ZONE, "", "epsilon of eq. 5.48"),
-    }
-    if variant == "published":
-        out["Delta"] = Parameter(
-            float(ch5.TABLE_5_5["switching_interval"]), "s", "switching interval of u1"
-        )
-    return out
-
-
-def controller_factory(
-    variant: str, car: DubinsCarParameters, params: Mapping[str, float]
-) -> Callable[[], InChainedCoordinates]:
-    """Fresh §5.3.3 controllers of ``variant`` for the car ``car`` with the scenario's
-    parameter values; at the defaults, ``ch5.controller(variant, car, ch5.CONTROL_DT)``."""
-    table = {**ch5.TABLE_5_5, **{key: params[name] for name, (key, _, _) in _TABLE.items()}}
-    if variant == "published":
-        table["switching_interval"] = params["Delta"]
-        design = chained_form_smc_design(**table, dead_zone=params["epsilon"])
-    elif variant == "single_interval":
-        base = chained_form_smc_design(
-            **table, dead_zone=params["epsilon"], control_dt=params["control_dt"]
-        )
-        z0 = DubinsCarChainedTransform(car).to_chained(initial_state(params, _STATES))
-        design = single_interval_design(base, z0)
-    else:
-        raise ValueError(f"unknown variant {variant!r}; valid variants: {', '.join(ch5.VARIANTS)}")
-    return lambda: InChainedCoordinates(
-        ChainedFormSlidingModeControl(design), DubinsCarChainedTransform(car)
-    )
-
-
 def _scenario(variant: str) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=controller_factory(variant, plant.parameters, params),
-            x0=initial_state(params, _STATES),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
-            analytic_method="rk4",
+        return Case.of(
+            plant, params, ch5.controller_factory(variant, plant, params), analytic_method="rk4"
         )
 
     return Scenario(
         name=f"dubins-car/{variant.replace('_', '-')}",
         description=f"§5.3.3: {_WHAT[variant]}, from rest at (3, 1, 0, 0)",
-        tags=("dubins-car", "chapter5", "fig5.11", "fig5.12", "fig5.13", "fig5.14"),
+        tags=("dubins-car", "chapter5", *ch5.FIGURES[variant]),
         model="car",
         adapter=CarAdapter,
         build=build,
         short_duration=1.0,
-        parameters=parameters(variant),
+        parameters=ch5.parameters(variant),
         units=UNITS,
         # The origin, heading 0, the wheels straight (the chained-form SMC's goal, §5.3.3).
         target=Target(lambda p: (0.0, 0.0, 0.0, 0.0), ("rear_axle",), 0.08, heading=0.8),
@@ -307,7 +230,7 @@ def kinematic_with_drive(
     h = float(model.opt.timestep)
     n_sub = round(ch5.CONTROL_DT / h)
     n_ctrl = round(duration / ch5.CONTROL_DT)
-    controller = ch5.controller(variant, plant.parameters, ch5.CONTROL_DT)
+    controller = ch5.controller_factory(variant, plant, defaults(ch5.parameters(variant)))()
     x = [float(v) for v in ch5.X0]
     controller.reset(x, 0.0)
     speed = 0.0

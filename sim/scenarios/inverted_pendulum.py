@@ -8,9 +8,8 @@ from collections.abc import Mapping
 
 from osmc.metrics import quadratic_cost, settling_time
 from osmc.published import ch3_inverted_pendulum as ch3
-from osmc.systems.inverted_pendulum import InvertedPendulum
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
-from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy, initial_state
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
 __all__ = ["SCENARIOS", "cost"]
 
@@ -32,12 +31,10 @@ def cost(rollout) -> dict[str, float]:
 
 def _scenario(approach: str) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=ch3.controller_factory(approach, plant, params),
-            x0=initial_state(params, InvertedPendulum.state_names),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
+        return Case.of(
+            plant,
+            params,
+            ch3.controller_factory(approach, plant, params),
             make_disturbance=lambda seed: ch3.disturbance(seed, plant),
             analytic_method="rk4",
         )

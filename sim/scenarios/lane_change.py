@@ -12,60 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from osmc.design.osmc_min_energy import min_energy_osmc
 from osmc.published import ch2_lane_change as ch2
-from osmc.systems.lane_change import LaneChangeVehicle, nominal_lateral_model
 from sim.adapters.lane_change import LaneChangeAdapter
-from sim.scenario import (
-    Case,
-    Ladder,
-    Parameter,
-    Scenario,
-    Target,
-    TimestepStudy,
-    initial_state,
-    state_parameters,
-)
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
-__all__ = ["PARAMETERS", "SCENARIOS"]
-
-_STATES = LaneChangeVehicle.state_names
-PARAMETERS = {
-    **state_parameters(
-        _STATES,
-        LaneChangeVehicle(U_nominal=ch2.U_NOMINAL).operating_point(),
-        ("m", "m", "rad", "m/s", "m/s", "rad/s"),
-    ),
-    "duration": Parameter(ch2.T_FINAL, "s", "simulated time"),
-    "control_dt": Parameter(ch2.CONTROL_DT, "s", "control period (u held over it)"),
-    "M": Parameter(ch2.GAIN_M, "", "switching gain"),
-    "epsilon": Parameter(ch2.EPSILON, "", "boundary layer"),
-    "t_f": Parameter(ch2.T_FINAL, "s", "the design's final time (lane change completed)"),
-    "y_E_final": Parameter(ch2.X_FINAL[0], "m", "lateral offset reached at t_f"),
-}
+__all__ = ["SCENARIOS"]
 
 
 def _build(plant, params: Mapping[str, float]) -> Case:
-    A, B, _ = nominal_lateral_model(plant).matrices()
-    designed = min_energy_osmc(  # ch2.design(plant) at the defaults
-        A,
-        B,
-        ch2.SURFACE_C,
-        params["M"],
-        params["epsilon"],
-        x0=ch2.X0,
-        x_f=(params["y_E_final"], *ch2.X_FINAL[1:]),
-        t_f=params["t_f"],
-        t0=0.0,
-    )
-    return Case(
-        plant=plant,
-        make_controller=lambda: ch2.controller(plant, designed),
-        x0=initial_state(params, _STATES),
-        duration=params["duration"],
-        control_dt=params["control_dt"],
-        analytic_method="rk4",
-    )
+    return Case.of(plant, params, ch2.controller_factory(plant, params), analytic_method="rk4")
 
 
 SCENARIOS = (
@@ -73,12 +28,12 @@ SCENARIOS = (
         name="lane-change/min-energy-osmc",
         description="§2.7.2: minimum-energy OSMC lane change y_E 0 -> 5 m in 3 s at 30 m/s, "
         "planar body with the tire law (eqs 2.83-2.92) applied at the axles",
-        tags=("lane-change", "chapter2", "fig2.9", "fig2.10", "fig2.11", "bicycle-twin"),
+        tags=("lane-change", "chapter2", *ch2.FIGURES, "bicycle-twin"),
         model="lane_change",
         adapter=LaneChangeAdapter,
         build=_build,
         exact_twin=False,  # tire forces held over each physics step: first-order agreement
-        parameters=PARAMETERS,
+        parameters=ch2.PARAMETERS,
         units={
             "x_E": "m",
             "y_E": "m",

@@ -8,7 +8,9 @@ the 50 s of Figs 5.6-5.9, on the reduced model and on the rigid-body twin.
   only push, 0 <= F_i <= F_max (F_max the rotors' ctrlrange, 100 N): its u is replaced by the
   inputs of the clipped forces (``limit_rotor_forces``) before either backend sees it, so
   both backends fly the same limited rotors (MuJoCo's ctrlrange never clamps on top) and
-  their difference is again the rigid body's alone.
+  their difference is again the rigid body's alone. The limits are the twin's, not the
+  example's: §5.2.4's reduced model takes rotor forces of either sign, and F_max is read
+  from the MJCF (:class:`RotorLimitedControl` wraps the published controller).
 
 Neither is an exact twin: the reduced model drops the gyroscopic coupling, the Euler-angle
 kinematics and the body-rate placement of the rotational drag (models/quadrotor/README.md).
@@ -16,64 +18,17 @@ kinematics and the body-rate placement of the rotational drag (models/quadrotor/
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Mapping, Sequence
 
 from osmc.controllers.base import Controller
-from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
-from osmc.design.quadrotor_cascade import (
-    TABLE_5_4,
-    QuadrotorCascadeDesign,
-    quadrotor_cascade_design,
-)
 from osmc.published import ch5_quadrotor as ch5
-from osmc.systems.quadrotor import STATE_NAMES, QuadrotorParameters, inputs_to_rotor_forces
+from osmc.systems.quadrotor import QuadrotorParameters, inputs_to_rotor_forces
 from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
 from sim.adapters.quadrotor import QuadrotorAdapter
 from sim.models import load_model
-from sim.scenario import (
-    Case,
-    Ladder,
-    Parameter,
-    Scenario,
-    Target,
-    TimestepStudy,
-    initial_state,
-    state_parameters,
-)
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
-__all__ = ["PARAMETERS", "SCENARIOS", "RotorLimitedControl", "design"]
-
-_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
-# Table 5.4 entries a user varies, by parameter name -> QuadrotorControlData field.
-_TABLE = {
-    "M": ("M", "", "switching gain of the cascaded SMC (5.6)"),
-    "rho": ("rho", "", "reaching margin rho of the cascaded SMC"),
-    "lam": ("lam", "", "proportional reaching gain lambda of the cascaded SMC"),
-    "epsilon": ("epsilon", "m/s^2", "linear band of sat in the thrust rate loop (5.25)"),
-    "M_phi": ("M_phi", "rad/s^2", "switching gain of the yaw law (5.28)"),
-    "z_d": ("z_d", "m", "desired altitude"),
-    "phi_d": ("phi_d", "rad", "desired yaw"),
-}
-PARAMETERS = {
-    **state_parameters(STATE_NAMES, ch5.X0, _UNITS),
-    "duration": Parameter(ch5.DURATION, "s", "simulated time"),
-    "control_dt": Parameter(ch5.CONTROL_DT, "s", "control period (u held over it)"),
-    **{
-        name: Parameter(float(getattr(TABLE_5_4, f)), unit, what)
-        for name, (f, unit, what) in _TABLE.items()
-    },
-}
-
-
-def design(
-    plant_params: QuadrotorParameters, params: Mapping[str, float]
-) -> QuadrotorCascadeDesign:
-    """``ch5.design(plant_params)`` with the scenario's parameter values (Table 5.4 entries
-    and the initial state, which the design checks)."""
-    data = replace(TABLE_5_4, **{f: params[name] for name, (f, _, _) in _TABLE.items()})
-    return quadrotor_cascade_design(plant_params, data, initial_state(params, STATE_NAMES))
-
+__all__ = ["SCENARIOS", "RotorLimitedControl"]
 
 UNITS = {
     **{n: "m" for n in ("x", "y", "z")},
@@ -97,7 +52,7 @@ TARGET = Target(
     0.1,
     heading=0.4,
 )
-_TAGS = ("quadrotor", "chapter5", "fig5.6", "fig5.7", "fig5.8", "fig5.9", "rigid-body")
+_TAGS = ("quadrotor", "chapter5", *ch5.FIGURES, "rigid-body")
 
 
 class RotorLimitedControl(Controller):
@@ -135,30 +90,21 @@ class RotorLimitedControl(Controller):
         return limited, (*diag, *forces)
 
 
+def _case(plant, params: Mapping[str, float], make: Callable[[], Controller]) -> Case:
+    return Case.of(plant, params, make, analytic_method="rk4")
+
+
 def _published(plant, params: Mapping[str, float]) -> Case:
-    designed = design(plant.params, params)  # once per scenario: a run only builds the law
-    return Case(
-        plant=plant,
-        make_controller=lambda: QuadrotorCascadeControl(designed),
-        x0=initial_state(params, STATE_NAMES),
-        duration=params["duration"],
-        control_dt=params["control_dt"],
-        analytic_method="rk4",
-    )
+    return _case(plant, params, ch5.controller_factory(plant, params))
 
 
 def _nonnegative_thrust(plant, params: Mapping[str, float]) -> Case:
     _, upper = QuadrotorAdapter.rotor_force_range(load_model("quadrotor"))
-    designed = design(plant.params, params)
-    return Case(
-        plant=plant,
-        make_controller=lambda: RotorLimitedControl(
-            QuadrotorCascadeControl(designed), plant.params, lower=0.0, upper=upper
-        ),
-        x0=initial_state(params, STATE_NAMES),
-        duration=params["duration"],
-        control_dt=params["control_dt"],
-        analytic_method="rk4",
+    published = ch5.controller_factory(plant, params)  # designed once per scenario
+    return _case(
+        plant,
+        params,
+        lambda: RotorLimitedControl(published(), plant.params, lower=0.0, upper=upper),
     )
 
 
@@ -172,7 +118,7 @@ SCENARIOS = (
         adapter=QuadrotorAdapter,
         build=_published,
         short_duration=5.0,
-        parameters=PARAMETERS,
+        parameters=ch5.PARAMETERS,
         units=UNITS,
         target=TARGET,
         clip="overview",
@@ -187,7 +133,7 @@ SCENARIOS = (
         adapter=QuadrotorAdapter,
         build=_nonnegative_thrust,
         short_duration=5.0,  # before the loss of the vehicle at about 6.5 s
-        parameters=PARAMETERS,
+        parameters=ch5.PARAMETERS,
         units=UNITS,
         target=TARGET,
     ),

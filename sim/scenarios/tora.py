@@ -7,9 +7,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from osmc.published import ch5_tora as ch5
-from osmc.systems.tora import ToraPlant
 from sim.adapters.tora import ToraAdapter
-from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy, initial_state
+from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
 __all__ = ["SCENARIOS"]
 
@@ -22,13 +21,8 @@ _WHAT = {
 
 def _scenario(variant: str) -> Scenario:
     def build(plant, params: Mapping[str, float]) -> Case:
-        return Case(
-            plant=plant,
-            make_controller=ch5.controller_factory(variant, plant, params),
-            x0=initial_state(params, ToraPlant.state_names),
-            duration=params["duration"],
-            control_dt=params["control_dt"],
-            analytic_method="rk4",
+        return Case.of(
+            plant, params, ch5.controller_factory(variant, plant, params), analytic_method="rk4"
         )
 
     return Scenario(

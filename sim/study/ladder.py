@@ -44,7 +44,7 @@ from osmc.rollout import Rollout, RolloutError
 from sim.comparison import compare
 from sim.runner import Prepared, prepare, run
 from sim.scenario import Scenario
-from sim.scenarios import all_scenarios, load
+from sim.scenarios import declaring, load
 from sim.study import json_ready, ticker
 
 __all__ = [
@@ -149,16 +149,7 @@ def _rungs(sc: Scenario) -> tuple[list[Rung], dict[str, str]]:
 def systems() -> dict[str, str]:
     """The physical systems and the scenario each ladder climbs: every registered scenario
     that declares a :class:`~sim.scenario.Ladder`, by its system (one each)."""
-    out: dict[str, str] = {}
-    for sc in all_scenarios():
-        if sc.ladder is None:
-            continue
-        if sc.system in out:
-            raise ValueError(
-                f"two scenarios climb the ladder of {sc.system}: {out[sc.system]}, {sc.name}"
-            )
-        out[sc.system] = sc.name
-    return out
+    return {system: sc.name for system, sc in declaring("ladder").items()}
 
 
 def rungs() -> tuple[dict[str, Rung], dict[str, str]]:

@@ -54,7 +54,7 @@ from sim.comparison import compare
 from sim.files import replacing
 from sim.runner import Prepared, prepare, run
 from sim.scenario import TimestepStudy
-from sim.scenarios import all_scenarios
+from sim.scenarios import declaring
 from sim.study import json_ready, ticker
 
 __all__ = [
@@ -140,17 +140,10 @@ class StudySystem:
 def systems() -> dict[str, StudySystem]:
     """Every registered scenario that declares a :class:`~sim.scenario.TimestepStudy`, by
     its system (one each)."""
-    out: dict[str, StudySystem] = {}
-    for sc in all_scenarios():
-        if sc.timestep is None:
-            continue
-        if sc.system in out:
-            raise ValueError(
-                f"two scenarios stand for {sc.system} in the timestep study: "
-                f"{out[sc.system].scenario}, {sc.name}"
-            )
-        out[sc.system] = StudySystem(sc.system, sc.name, sc.timestep)
-    return out
+    return {
+        system: StudySystem(system, sc.name, sc.timestep)
+        for system, sc in declaring("timestep").items()
+    }
 
 
 def reference_timestep(spec: StudySystem) -> float:

@@ -23,6 +23,7 @@ from osmc.design.chained_form import (
     terminal_floor,
     terminal_time,
 )
+from osmc.parameters import defaults
 from osmc.published import ch5_dubins_car as ch5
 from osmc.rollout import RolloutError, Status
 from osmc.simulate import simulate
@@ -31,6 +32,12 @@ from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, Dubins
 
 TRANSFORM = DubinsCarChainedTransform(DubinsCarParameters(wheelbase=1.0))
 Z0 = TRANSFORM.to_chained(ch5.X0)  # (3, 0, 0, 1)
+
+
+def _single_interval(**values):
+    """The single-interval design with some parameter values changed."""
+    variant = "single_interval"
+    return ch5.design(variant, params={**defaults(ch5.parameters(variant)), **values})
 
 
 def _random_states(rng, n):
@@ -47,12 +54,12 @@ def _random_states(rng, n):
 
 @pytest.fixture(scope="module")
 def published_run():
-    return ch5.example_rollout(ch5.published_design())
+    return ch5.example_rollout(ch5.design("published"))
 
 
 @pytest.fixture(scope="module")
 def corrected_run():
-    return ch5.example_rollout(ch5.corrected_design())
+    return ch5.example_rollout(ch5.design("single_interval"))
 
 
 # ---------------------------------------------------------------------- the car model
@@ -201,7 +208,7 @@ def test_floors_are_the_terminal_levels_of_ten_periods():
     d = chained_form_smc_design(**ch5.TABLE_5_5, dead_zone=0.01, control_dt=1e-3)
     assert d.x4_floor == pytest.approx((0.4 * 1.0 * 1e-2) ** 2.5, rel=1e-14)
     assert d.s1_floor == pytest.approx((0.4 * 1.0 * 1e-2) ** 2.5, rel=1e-14)
-    assert ch5.published_design().x4_floor == 0.0 and ch5.published_design().control_dt is None
+    assert ch5.design("published").x4_floor == 0.0 and ch5.design("published").control_dt is None
 
 
 def test_ideal_interval_on_the_manifold_is_the_terminal_closed_form():
@@ -221,7 +228,7 @@ def test_ideal_interval_on_the_manifold_is_the_terminal_closed_form():
 
 def test_ideal_reaching_phase_is_the_s2_ramp():
     # From x(0) of §5.3.3 with u1 = -1: s1(0) = s2(0) = -1, s2 reaches 0 at |s2(0)|/M = 1/3 s.
-    d = ch5.published_design()
+    d = ch5.design("published")
     piece = ideal_interval(d, Z0, -1.0, t_end=0.2)
     assert (piece.s1_start, piece.s2_start) == (-1.0, -1.0)
     assert piece.reach_time == pytest.approx(1.0 / 3.0, rel=1e-15)
@@ -232,7 +239,7 @@ def test_ideal_reaching_phase_is_the_s2_ramp():
 def test_first_interval_cannot_converge_within_delta():
     # The premise of the two-stage design fails for Table 5.5: the ideal motion from x(0)
     # needs more than Delta = 2 s, and the ideal state at T = 4 s is not zero.
-    d = ch5.published_design()
+    d = ch5.design("published")
     t_c = first_stage_convergence_time(d, Z0)
     assert t_c > d.switching_interval
     assert t_c == pytest.approx(3.4874, abs=5e-5)
@@ -246,7 +253,7 @@ def test_first_interval_cannot_converge_within_delta():
 def test_sampled_first_stage_converges_to_the_ideal_motion(dt):
     # Once s2 is reached, each hold moves s2 by at most M dt, and the (s1, x4) cascade
     # contracts, so the sampled state stays within the band M dt of the ideal one.
-    d = ch5.published_design()
+    d = ch5.design("published")
     ideal_t = np.array(ideal_first_stage(d, Z0)[-1].z_end)
     r = simulate(ChainedForm(), ChainedFormSlidingModeControl(d), Z0, duration=4.0, control_dt=dt)
     assert np.max(np.abs(r.x[-1] - ideal_t)) <= d.switching_gain * dt
@@ -255,7 +262,7 @@ def test_sampled_first_stage_converges_to_the_ideal_motion(dt):
 def test_car_first_stage_follows_the_ideal_chained_motion(published_run):
     # The car holds (v1, v2) rather than (u1, u2) over a period: u1 = v1 cos(theta) drifts
     # by O(dt) within a hold, a second error of the order of the band: bound 2 M dt.
-    d = ch5.published_design()
+    d = ch5.design("published")
     ideal_t = np.array(ideal_first_stage(d, Z0)[-1].z_end)
     i = round(4.0 / ch5.CONTROL_DT)
     z_t = np.array(TRANSFORM.to_chained(published_run.x[i]))
@@ -263,7 +270,7 @@ def test_car_first_stage_follows_the_ideal_chained_motion(published_run):
 
 
 def test_single_interval_design_needs_t_above_the_convergence_time():
-    fixed = ch5.corrected_design()
+    fixed = ch5.design("single_interval")
     assert fixed.switching_interval == fixed.first_stage_duration == 4.0
     short = chained_form_smc_design(
         **{**ch5.TABLE_5_5, "first_stage_duration": 3.0}, dead_zone=0.01
@@ -383,14 +390,16 @@ def test_published_failure_does_not_depend_on_period_or_dead_zone(dt, eps):
 
 
 def test_floors_leave_the_published_run_unchanged(published_run):
-    floored = ch5.example_rollout(ch5.published_design(control_dt=ch5.CONTROL_DT))
+    floored = ch5.example_rollout(
+        chained_form_smc_design(**ch5.TABLE_5_5, dead_zone=ch5.DEAD_ZONE, control_dt=ch5.CONTROL_DT)
+    )
     # Bits: floors that never bind leave the same code path (same machine, same run).
     assert np.array_equal(floored.x, published_run.x)
 
 
 def test_corrected_variant_reaches_the_origin_within_the_sampling_band(corrected_run):
     r = corrected_run
-    d = ch5.corrected_design()
+    d = ch5.design("single_interval")
     x1_t = r.x[round(4.0 / ch5.CONTROL_DT), 0]
     assert x1_t == pytest.approx(3.0 - 4.0, abs=1e-3)  # u1 = -1 over the whole first stage
     band = d.switching_gain * ch5.CONTROL_DT + abs(x1_t) * math.exp(-2.0 * 4.0)
@@ -400,7 +409,7 @@ def test_corrected_variant_reaches_the_origin_within_the_sampling_band(corrected
 
 @pytest.mark.parametrize("dt", [2e-3, 5e-4])
 def test_corrected_variant_at_other_periods(dt):
-    r = ch5.example_rollout(ch5.corrected_design(control_dt=dt), control_dt=dt)
+    r = ch5.example_rollout(_single_interval(control_dt=dt), control_dt=dt)
     band = 3.0 * dt + 1.0 * math.exp(-2.0 * 4.0)
     assert np.linalg.norm(r.x[-1]) <= band
     assert np.max(np.abs(r.signal("v2"))) < 10.0
@@ -411,7 +420,7 @@ def test_corrected_variant_needs_the_floors(dt):
     # Pinned: Delta = T alone is not enough for the sampled law. Without floors it meets the
     # singular powers as x4 -> 0: |u2| beyond 1e3 and either phi past pi/2 (a domain exit) or
     # a residual |x(8 s)| above 0.5; floors of one period (N = 1) still spike |v2| above 100.
-    unfloored = single_interval_design(ch5.published_design(), Z0)
+    unfloored = single_interval_design(ch5.design("published"), Z0)
     try:
         r = ch5.example_rollout(unfloored, control_dt=dt)
         assert np.linalg.norm(r.x[-1]) > 0.5
@@ -430,7 +439,7 @@ def test_entries_report_the_claim_as_failed(published_run):
     table = {e.key: e for e in ch5.entries()}
     assert table["table5.5.T.stage_switch"].status == "match"
     # The evidence behind every thesis-error: stage 1 cannot converge within Delta.
-    d = ch5.published_design()
+    d = ch5.design("published")
     t_c = table["sec5.3.2.first_interval_convergence_time"].ours
     assert t_c == pytest.approx(3.4874, abs=5e-5) and t_c > d.switching_interval
     # "Stabilised" means ending in the sampling band M dt + |x1(T)| exp(-k (8 - T)), which
@@ -465,3 +474,27 @@ def test_entries_report_the_claim_as_failed(published_run):
     assert "agrees" in fixed.reason and fixed.status == "figure-only"
     assert 5.0 < table["fig5.12.single_interval.v2_peak"].ours <= 10.0
     assert table["fig5.12.single_interval.v2_peak"].status == "figure-only"
+
+
+def test_every_design_parameter_reaches_the_design():
+    values = {
+        **defaults(ch5.parameters("published")),
+        "M": 4.0,
+        "k": 3.0,
+        "T": 5.0,
+        "c1": 1.5,
+        "c2": 2.0,
+        "epsilon": 0.02,
+        "Delta": 2.5,
+    }
+    d = ch5.design("published", params=values)
+    gains = (d.switching_gain, d.second_stage_gain, d.first_stage_duration, d.c1, d.c2)
+    assert gains == (4.0, 3.0, 5.0, 1.5, 2.0)
+    assert (d.dead_zone, d.switching_interval, d.control_dt) == (0.02, 2.5, None)
+    law = ch5.controller_factory("published", DubinsCar(ch5.CAR), values)()
+    assert law.law.design == d
+    # The single-interval variant: Delta = T, floors for the control period it is given.
+    si = _single_interval(control_dt=2e-3, T=5.0)
+    assert si.switching_interval == si.first_stage_duration == 5.0 and si.control_dt == 2e-3
+    with pytest.raises(ValueError, match="unknown variant 'x'; valid variants: published"):
+        ch5.design("x")

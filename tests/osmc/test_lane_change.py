@@ -10,8 +10,15 @@ import pytest
 
 from osmc.controllers.min_energy_surface import ObservedStateController, min_energy_sliding_mode
 from osmc.design.osmc_min_energy import min_energy_osmc_fundamental
+from osmc.parameters import defaults
 from osmc.published import judge_printed, printed_tolerance
-from osmc.published.ch2_lane_change import entries, lane_change_runs
+from osmc.published.ch2_lane_change import (
+    PARAMETERS,
+    controller_factory,
+    design,
+    entries,
+    lane_change_runs,
+)
 from osmc.simulate import simulate
 from osmc.systems.lane_change import (
     LaneChangeVehicle,
@@ -291,3 +298,15 @@ def test_figure_verdicts_rest_on_their_intervals():
         assert "no reading" in got[key].reason
     assert "sec2.7.nominal.delta_peak" not in got
     assert f"{runs.nominal_delta_peak:.3f} deg" in got["sec2.7.nonlinear.delta_peak"].reason
+
+
+def test_every_design_parameter_reaches_the_design():
+    values = {**defaults(PARAMETERS), "M": 10.0, "epsilon": 0.2, "t_f": 3.5, "y_E_final": 4.0}
+    vehicle = LaneChangeVehicle(U_nominal=30.0)
+    d = design(vehicle, values)
+    assert (d.M, d.epsilon, d.t_f, d.x_f.tolist()) == (10.0, 0.2, 3.5, [4.0, 0.0])
+    law = controller_factory(vehicle, values)()
+    assert law.inner.M == 10.0 and law.inner.epsilon == 0.2
+    published = design()  # the published values
+    assert (published.M, published.epsilon, published.t_f) == (15.0, 0.1, 3.0)
+    assert published.x_f.tolist() == [5.0, 0.0] and published.x0.tolist() == [0.0, 0.0]

@@ -21,6 +21,7 @@ from osmc.design.quadrotor_cascade import (
     quadrotor_cascade_design,
     required_switching_gain,
 )
+from osmc.parameters import defaults
 from osmc.published import ch5_quadrotor
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
@@ -732,3 +733,23 @@ def test_switching_law_rows_pin_each_verdict_under_both_readings():
     parts = parse_reading("fig5.8.F1_max" + tail, es["fig5.8.F1_max" + tail].reason)
     assert parts["base_reading"] == "sign_1ms" and parts["supported"] == "sign_1ms"
     assert "l. 5921" in parts["evidence"] and "l. 6518" in parts["evidence"]
+
+
+def test_every_design_parameter_reaches_the_design():
+    values = {
+        **defaults(ch5_quadrotor.PARAMETERS),
+        "M": 6.0,
+        "rho": 1.5,
+        "lam": 0.2,
+        "epsilon": 0.2,
+        "M_phi": 4.0,
+        "z_d": 2.0,
+        "phi_d": 0.5,
+    }
+    law = ch5_quadrotor.controller_factory(Quadrotor(P), values)()
+    d = law.design
+    data = (d.data.M, d.data.rho, d.data.lam, d.data.epsilon, d.data.M_phi, d.data.z_d)
+    assert data == (6.0, 1.5, 0.2, 0.2, 4.0, 2.0) and d.data.phi_d == 0.5
+    assert (d.thrust.reference, d.yaw.M, d.yaw.reference) == (2.0, 4.0, 0.5)
+    assert d.params == P and ch5_quadrotor.design(P, values).data == d.data
+    assert ch5_quadrotor.design().data == TABLE_5_4  # the published values

@@ -102,7 +102,7 @@ def test_scene_has_named_cameras_and_an_offscreen_buffer():
 def test_parameters_read_from_the_model_are_the_dissertations(model):
     plant = CarAdapter.reduced_plant(model)
     assert plant.parameters.wheelbase == pytest.approx(1.0, abs=1e-12)  # l = 1, l. 6953
-    assert plant.parameters == ch5.PARAMETERS
+    assert plant.parameters == ch5.CAR
     g = wheel_geometry(model)
     assert (g["radius"], g["track"]) == (pytest.approx(0.15), pytest.approx(0.5))
     assert float(-model.opt.gravity[2]) == G

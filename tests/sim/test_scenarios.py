@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import re
 
-import numpy as np
 import pytest
 
 from sim.models import is_model_file, model_stems
@@ -63,68 +62,6 @@ def test_exact_twins_give_the_same_observables(name):
 
 
 # ------------------------------------------------------------------------- parameters
-
-
-def _published_law(name: str, plant):
-    """The law, x0, duration and control period each scenario ran before it had parameters
-    (straight from the osmc.published modules): the oracle of the defaults."""
-    from osmc.controllers.discrete_sliding_mode import ReachingLawDiscreteSMC
-    from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
-    from osmc.published import ch2_double_integrator as c2
-    from osmc.published import ch2_lane_change as c2l
-    from osmc.published import ch3_inverted_pendulum as c3
-    from osmc.published import ch4_discrete as c4
-    from osmc.published import ch5_dubins_car as c5c
-    from osmc.published import ch5_quadrotor as c5q
-    from osmc.published import ch5_tora as c5t
-    from sim.adapters.quadrotor import QuadrotorAdapter
-    from sim.models import load_model
-    from sim.scenarios.quadrotor import RotorLimitedControl
-
-    family, variant = name.split("/")
-    v = variant.replace("-", "_")
-    if variant.startswith("odsmc"):
-        i = int(variant[-1])
-        law = lambda: ReachingLawDiscreteSMC.from_design(c4.table_4_1_design(i))  # noqa: E731
-        return law, c4.X0_4_35, c4.DURATION_FIGS_4_1_TO_4_9, c4.CONTROLLERS[i].T
-    if family == "double-integrator":
-        return (lambda: c2.controllers()[v]), c2.X0, c2.DURATION, c2.CONTROL_DT
-    if family == "inverted-pendulum":
-        return (lambda: c3.controller(v, plant)), c3.X0, c3.DURATION, c3.CONTROL_DT
-    if family == "lane-change":
-        d = c2l.design(plant)
-        x0 = tuple(float(x) for x in plant.operating_point())
-        return (lambda: c2l.controller(plant, d)), x0, c2l.T_FINAL, c2l.CONTROL_DT
-    if family == "tora":
-        law = lambda: c5t.controller(v, plant.params)  # noqa: E731
-        return law, c5t.TABLE_5_1_X0, c5t.FIGURE_DURATION, c5t.CONTROL_DT
-    if family == "quadrotor":
-        d = c5q.design(plant.params)
-        law = lambda: QuadrotorCascadeControl(d)  # noqa: E731
-        if variant == "nonnegative-thrust":
-            _, up = QuadrotorAdapter.rotor_force_range(load_model("quadrotor"))
-            law = lambda: RotorLimitedControl(  # noqa: E731
-                QuadrotorCascadeControl(d), plant.params, lower=0.0, upper=up
-            )
-        return law, c5q.X0, c5q.DURATION, c5q.CONTROL_DT
-    assert family == "dubins-car", name
-    law = lambda: c5c.controller(v, plant.parameters, c5c.CONTROL_DT)  # noqa: E731
-    return law, c5c.X0, c5c.DURATION, c5c.CONTROL_DT
-
-
-@pytest.mark.parametrize("sc", DISSERTATION, ids=lambda s: s.name)
-def test_default_parameters_reproduce_the_published_run_bit_for_bit(sc):
-    from osmc.simulate import simulate
-
-    case = prepare(sc).case
-    law, x0, duration, control_dt = _published_law(sc.name, case.plant)
-    assert (tuple(case.x0), case.duration, case.control_dt) == (tuple(x0), duration, control_dt)
-    runs = [
-        simulate(case.plant, make(), x0, duration=0.2, control_dt=control_dt, method="rk4")
-        for make in (case.make_controller, law)
-    ]
-    for field in ("x", "u", "diagnostics"):
-        assert np.array_equal(getattr(runs[0], field), getattr(runs[1], field)), field
 
 
 @pytest.mark.parametrize("sc", SCENARIOS, ids=lambda s: s.name)
