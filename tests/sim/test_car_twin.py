@@ -22,8 +22,8 @@ from sim.adapters.car import CarAdapter, drive_response, wheel_geometry
 from sim.comparison import compare
 from sim.models import load_model, model_path
 from sim.runner import prepare, run
-from sim.scenarios.dubins_car import (
-    SCENARIOS,
+from sim.scenarios.dubins_car import SCENARIOS
+from sim.study.car_twin import (
     kinematic_with_drive,
     lateral_speed,
     replay_through_5_36,
