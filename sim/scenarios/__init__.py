@@ -54,6 +54,7 @@ _NAME = re.compile(r"[a-z0-9][a-z0-9_.-]*/[A-Za-z0-9][A-Za-z0-9_.-]*")
 _LOADED: dict[str, dict[str, Scenario]] = {}
 _REGISTERED: dict[str, Scenario] = {}
 _PLUGINS_READ: set[str] = set()
+_ENTRY_POINTS_READ = "entry points"
 
 
 def register(*scenarios: Scenario, replace: bool = False) -> None:
@@ -103,11 +104,12 @@ def _read_plugins() -> None:
         _PLUGINS_READ.add(spec)
         module = _import_plugin(spec)
         register(*getattr(module, "SCENARIOS", ()), replace=True)
+    if _ENTRY_POINTS_READ in _PLUGINS_READ:
+        return
+    # Read once per process: the installed distributions do not change while it runs, and
+    # scanning them costs ~90 ms (every registry-wide call would pay it).
+    _PLUGINS_READ.add(_ENTRY_POINTS_READ)
     for ep in importlib.metadata.entry_points(group=ENTRY_POINTS):
-        key = f"entry point {ep.name}"
-        if key in _PLUGINS_READ:
-            continue
-        _PLUGINS_READ.add(key)
         module = ep.load()
         register(*getattr(module, "SCENARIOS", ()), replace=True)
 

@@ -205,6 +205,31 @@ def test_other_processes_and_the_registry_wide_tests_find_the_plugin(plugin):
     assert " passed" in tests.stdout and "my-pendulum" not in tests.stdout.split("passed")[-1]
 
 
+@pytest.mark.subprocess
+def test_an_installed_packages_entry_point_registers_its_scenarios(plugin):
+    """A distribution that names its scenario module in the ``osmc.scenarios`` entry-point
+    group (here a dist-info folder on the path, as pip would install it) is found by every
+    process, with no environment variable."""
+    site = plugin / "site"
+    (site / "my_pendulum_pkg-1.0.dist-info").mkdir(parents=True)
+    info = site / "my_pendulum_pkg-1.0.dist-info"
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: my-pendulum-pkg\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[osmc.scenarios]\nmine = my_pendulum_ep\n")
+    module = (plugin / "my_pendulum.py").read_text()
+    # The module's model path is beside the module: keep the model where the copy points.
+    module = module.replace(
+        'Path(__file__).with_name("pendulum.xml")', repr(str(plugin / "pendulum.xml"))
+    )
+    (site / "my_pendulum_ep.py").write_text(module)
+    env = {k: v for k, v in os.environ.items() if k != scenarios.PLUGINS_ENV}
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(ROOT)])
+    listed = subprocess.run(
+        [sys.executable, "-m", "sim", "list"], env=env, cwd=ROOT, capture_output=True, text=True
+    )
+    assert listed.returncode == 0, listed.stderr
+    assert NAME in listed.stdout
+
+
 class PD(Controller):
     """u = -kp x1 - kd x2 on the pendulum's angle (rad) and rate (rad/s)."""
 
