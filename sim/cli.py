@@ -285,8 +285,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from sim.api import reproduce
-    from sim.reproduce import STEPS
+    from sim.reproduce import STEPS, reproduce
 
     if args.steps:
         unknown = [s for s in args.steps if s not in STEPS]
@@ -344,7 +343,7 @@ def _verify(args: argparse.Namespace, executor: str | None, say, meter: Progress
     import json
     import tempfile
 
-    from sim.api import reproduce
+    from sim.reproduce import reproduce
     from sim.verify import format_findings, verify
 
     against = Path(args.against)

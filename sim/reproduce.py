@@ -27,9 +27,10 @@ clips. ``--verify`` (:mod:`sim.verify`) checks a fresh run, quick or full, again
 committed summary with a tolerance per kind of quantity; ``tests/sim/test_reproduce.py``
 runs it.
 
-The steps import the modules they use themselves, not through :mod:`sim.api`, which
-exports :func:`reproduce` (an import of it here would be a cycle); the quick start runs
-the CLI as a user does, in processes of its own.
+The runs go through :mod:`sim.api`, as the CLI's do (the job is built on that API and not
+part of it, so there is no cycle); the report's own machinery (figures, studies, sweeps)
+is imported from its modules, and the quick start runs the CLI as a user does, in
+processes of its own.
 """
 
 from __future__ import annotations
@@ -247,11 +248,9 @@ def _thresholds(scenario: Any, reduced: Any) -> dict[str, float] | float:
 
 
 def _twins(out: Path, quick: bool, cache: dict, count: Count) -> dict[str, Any]:
-    from sim.comparison import compare
+    from sim.api import all_scenarios, compare, prepare
     from sim.report.figures import run_cached
     from sim.report.overlay import render_overlay
-    from sim.runner import prepare
-    from sim.scenarios import all_scenarios
 
     twins = {}
     for sc in _each(all_scenarios(), count):
