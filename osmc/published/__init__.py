@@ -5,6 +5,12 @@ Each submodule of this package covers one part of the dissertation and exposes
 returns the table. Nothing here is typed in but the *printed* values (with their source
 line); every ``ours`` is computed at run time by the design procedures and simulations.
 
+A submodule reads as the catalogue its table is: its problem data, then its rows
+(:class:`Row`: key, the value as printed, its source, and the named functions that
+compute ours and judge it), then those functions; ``entries()`` is :func:`evaluate` of the
+rows on the runs they share (computed once). The same rows evaluated on the runs of
+another reading of the text are its sensitivity rows (:func:`reading_entries`).
+
 Statuses:
 - ``match``: ours agrees with the printed value to the printed precision (half a unit in
   the last printed digit) or a tolerance stated in ``reason``; for a printed *claim* (an
@@ -84,9 +90,12 @@ __all__ = [
     "SUBSTANTIVE_KINDS",
     "Entry",
     "RoundedIntermediate",
+    "Row",
+    "Verdict",
     "collect",
     "control_period_entry",
     "error_class",
+    "evaluate",
     "explain",
     "holds_under",
     "is_rounding_slip",
@@ -184,6 +193,59 @@ class Entry:
             "source": self.source,
             "unit": self.unit,
         }
+
+
+Verdict = tuple[str, str]  # (status, reason)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a chapter's catalogue: a number the dissertation prints (or a claim, or
+    a figure reading) and how ours is computed and judged.
+
+    ``printed`` is the value as printed: text keeps its digits (``"482.4"``, a list of
+    them for a printed vector); a claim or a figure reading is the number it states or
+    implies. ``ours(runs)`` computes our value from the runs the chapter's rows share (the
+    argument of :func:`evaluate`); ``judge(printed, ours, runs)`` returns the status and
+    the one-line reason, every number in it formatted from a computed value. Both are
+    named functions of the chapter module (``functools.partial`` of one where rows differ
+    only in a signal or a band)."""
+
+    key: str
+    printed: Any
+    source: str
+    ours: Callable[[Any], Value]
+    judge: Callable[[Any, Any, Any], Verdict]
+    unit: str = ""
+
+
+def _printed_value(printed: Any) -> Value:
+    """The Entry's ``printed``: printed text as numbers, nested sequences as lists."""
+    if isinstance(printed, str):
+        return float(printed)
+    if isinstance(printed, Sequence):
+        return [_printed_value(p) for p in printed]
+    return printed
+
+
+def evaluate(rows: Iterable[Row], runs: Any) -> list[Entry]:
+    """The Entry of each row, its ours computed and judged on ``runs``."""
+    out = []
+    for row in rows:
+        ours = row.ours(runs)
+        status, reason = row.judge(row.printed, ours, runs)
+        out.append(
+            Entry(
+                key=row.key,
+                printed=_printed_value(row.printed),
+                ours=ours,
+                status=status,
+                reason=reason,
+                source=row.source,
+                unit=row.unit,
+            )
+        )
+    return out
 
 
 def _plain(value: Value, digits: int = 10) -> Any:

@@ -32,8 +32,10 @@ the negative powers for the 1 ms period, the car reaches the origin to within M 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -49,7 +51,7 @@ from osmc.design.chained_form import (
     single_interval_design,
 )
 from osmc.parameters import Parameter, defaults, initial_state, state_parameters
-from osmc.published import Entry, judge_interval, judge_printed
+from osmc.published import Entry, Row, Verdict, evaluate, judge_interval, judge_printed
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.dubins_car import DubinsCar, DubinsCarChainedTransform, DubinsCarParameters
@@ -195,11 +197,6 @@ def example_rollout(
     return simulate(DubinsCar(CAR), _law(design, CAR), x0, duration=duration, control_dt=control_dt)
 
 
-def _stage_switch_time(r: Rollout) -> float:
-    stage = r.signal("stage")
-    return float(r.t_control[int(np.argmax(stage == 2.0))])
-
-
 def _judge_all(values, lo: float, hi: float, *, fail_status: str = "mismatch") -> str:
     """:func:`judge_interval` on each value: ``figure-only`` when all lie in [lo, hi]."""
     statuses = {judge_interval(v, lo, hi, fail_status=fail_status) for v in values}
@@ -222,259 +219,327 @@ def _stabilised_band(design: ChainedFormSmcDesign, r: Rollout) -> tuple[float, f
     return x1_t, band
 
 
-def entries() -> list[Entry]:
-    published = design("published")
-    delta, t_stage = published.switching_interval, published.first_stage_duration
-    transform = DubinsCarChainedTransform(CAR)
-    z0 = transform.to_chained(X0)
-    t_c = first_stage_convergence_time(published, z0)
-    ideal = ideal_first_stage(published, z0)
-    z_t = ideal[-1].z_end
-    sigma0 = ideal[0].sigma  # u1 of the first interval
-    r = example_rollout(published)
-    final = r.x[-1]
-    norm = float(np.linalg.norm(final))
-    x1_t, band = _stabilised_band(published, r)
-    # A coarser period, to show the failure is not the sampling's (cheap: 800 steps).
-    coarse_dt = 10.0 * CONTROL_DT
-    norm_coarse = float(np.linalg.norm(example_rollout(published, control_dt=coarse_dt).x[-1]))
-    # The design's premise fails (stage 1 cannot converge within Delta): evidence that a
-    # figure showing the converged run is not the printed design's.
-    premise_fails = t_c > delta
-    claim_fail = "thesis-error" if premise_fails else "mismatch"
-    # The substantive kind a thesis-error row of the converged-run claim names.
-    diverges = "thesis-error (does not converge): "
-    evidence = (
-        f"the ideal sliding motion with u1 = {sigma0:g} needs {t_c:.4g} s "
-        + (">" if premise_fails else "<=")
-        + f" Delta = {delta:g} s to zero x2..x4, and ends stage 1 at z(T) = ({z_t[0]:.4g}, "
-        f"{z_t[1]:.4g}, {z_t[2]:.4g}, {z_t[3]:.4g}), which the sampled law approaches as the "
-        f"period shrinks; stage 2 has only x1(T) = {x1_t:.4g} of travel (u1 = -k x1); a "
-        f"{coarse_dt * 1e3:g} ms run ends at |x(8 s)| = {norm_coarse:.3g} "
-        f"({CONTROL_DT * 1e3:g} ms: {norm:.3g})"
-    )
+# ---------------------------------------------------------------------------- the catalogue
+_FIG_5_11 = "Fig. 5.11, l. 6970-6986; claim l. 6949-6966"
+_FIG_5_12 = "Fig. 5.12, l. 6988-7007"
+# The substantive kind a thesis-error row of the converged-run claim names.
+_DIVERGES = "thesis-error (does not converge): "
 
-    def tolerance(unit: str) -> str:
+
+@dataclass(frozen=True)
+class Runs:
+    """What the rows are computed from: the published design and its 1 ms run, the ideal
+    first stage from x(0), and the corrected variant's run."""
+
+    published: ChainedFormSmcDesign
+    t_c: float  # the ideal motion's time to zero x2..x4, s
+    z_t: tuple[float, ...]  # the ideal chained state at the end of stage 1
+    sigma0: float  # u1 of the first interval
+    r: Rollout
+    x1_t: float  # x1 at the end of stage 1 of the run
+    band: float  # the band a stabilised sampled run ends in at 8 s
+    norm_coarse: float  # |x(8 s)| of a 10 ms run
+    corrected: ChainedFormSmcDesign
+    rc: Rollout
+
+    @property
+    def final(self) -> np.ndarray:
+        return self.r.x[-1]
+
+    @property
+    def premise_fails(self) -> bool:
+        """Stage 1 cannot converge within Delta: evidence that a figure showing the
+        converged run is not the printed design's."""
+        return self.t_c > self.published.switching_interval
+
+    @property
+    def claim_fail(self) -> str:
+        return "thesis-error" if self.premise_fails else "mismatch"
+
+    @property
+    def evidence(self) -> str:
+        delta, z_t = self.published.switching_interval, self.z_t
         return (
-            f"tolerance M control_dt + |x1(T)| exp(-k ({DURATION:g} - T)) = {band:.3g}"
+            f"the ideal sliding motion with u1 = {self.sigma0:g} needs {self.t_c:.4g} s "
+            + (">" if self.premise_fails else "<=")
+            + f" Delta = {delta:g} s to zero x2..x4, and ends stage 1 at z(T) = ({z_t[0]:.4g}, "
+            f"{z_t[1]:.4g}, {z_t[2]:.4g}, {z_t[3]:.4g}), which the sampled law approaches as "
+            f"the period shrinks; stage 2 has only x1(T) = {self.x1_t:.4g} of travel (u1 = -k "
+            f"x1); a {10 * CONTROL_DT * 1e3:g} ms run ends at |x(8 s)| = {self.norm_coarse:.3g} "
+            f"({CONTROL_DT * 1e3:g} ms: {float(np.linalg.norm(self.final)):.3g})"
+        )
+
+    def tolerance(self, unit: str) -> str:
+        return (
+            f"tolerance M control_dt + |x1(T)| exp(-k ({DURATION:g} - T)) = {self.band:.3g}"
             f"{' ' + unit if unit else ''}, the band a stabilised sampled run ends in"
         )
 
-    src_fig11 = "Fig. 5.11, l. 6970-6986; claim l. 6949-6966"
-    out: list[Entry] = []
 
-    t_switch = _stage_switch_time(r)
-    out.append(
-        Entry(
-            key="table5.5.T.stage_switch",
-            printed=4.0,
-            ours=t_switch,
-            status="match" if judge_printed("4", t_switch) else "mismatch",
-            reason=f"first control instant of stage 2 in the {CONTROL_DT * 1e3:g} ms rollout (T "
-            "of Table 5.5)",
-            source="Table 5.5, l. 6926",
-            unit="s",
+@functools.cache
+def runs() -> Runs:
+    published = design("published")
+    z0 = DubinsCarChainedTransform(CAR).to_chained(X0)
+    ideal = ideal_first_stage(published, z0)
+    r = example_rollout(published)
+    x1_t, band = _stabilised_band(published, r)
+    # A coarser period, to show the failure is not the sampling's (cheap: 800 steps).
+    coarse = example_rollout(published, control_dt=10.0 * CONTROL_DT)
+    corrected = design("single_interval")
+    return Runs(
+        published=published,
+        t_c=first_stage_convergence_time(published, z0),
+        z_t=tuple(float(v) for v in ideal[-1].z_end),
+        sigma0=ideal[0].sigma,
+        r=r,
+        x1_t=x1_t,
+        band=band,
+        norm_coarse=float(np.linalg.norm(coarse.x[-1])),
+        corrected=corrected,
+        rc=example_rollout(corrected),
+    )
+
+
+# -- how ours is computed
+def _stage_switch(runs: Runs) -> float:
+    """The first control instant of stage 2 in the run."""
+    stage = runs.r.signal("stage")
+    return float(runs.r.t_control[int(np.argmax(stage == 2.0))])
+
+
+def _convergence_time(runs: Runs) -> float:
+    return runs.t_c
+
+
+def _final_state(i: int, runs: Runs) -> float:
+    return float(runs.final[i])
+
+
+def _final_norm(runs: Runs) -> float:
+    return float(np.linalg.norm(runs.final))
+
+
+def _end_xy(runs: Runs) -> list[float]:
+    return [float(runs.final[0]), float(runs.final[1])]
+
+
+def _v1_min(runs: Runs) -> float:
+    return float(np.min(runs.r.signal("v1")))
+
+
+def _v2_peak(runs: Runs) -> float:
+    return float(np.max(np.abs(runs.r.signal("v2"))))
+
+
+def _s_range(runs: Runs) -> list[float]:
+    s_all = np.concatenate([runs.r.signal("s1"), runs.r.signal("s2")])
+    return [float(np.min(s_all)), float(np.max(s_all))]
+
+
+def _corrected_final_norm(runs: Runs) -> float:
+    return float(np.linalg.norm(runs.rc.x[-1]))
+
+
+def _corrected_v2_peak(runs: Runs) -> float:
+    return float(np.max(np.abs(runs.rc.signal("v2"))))
+
+
+# -- how it is judged
+def _printed_digits(printed: str, ours: float, runs: Runs) -> Verdict:
+    ok = judge_printed(printed, ours)
+    return ("match" if ok else "mismatch"), (
+        f"first control instant of stage 2 in the {CONTROL_DT * 1e3:g} ms rollout (T of Table 5.5)"
+    )
+
+
+def _within_delta(printed: float, ours: float, runs: Runs) -> Verdict:
+    """The premise of the two-stage design: x2..x4 converge within Delta."""
+    fails = runs.premise_fails
+    return ("thesis-error" if fails else "match"), (
+        "the two-stage design needs x2..x4 to converge within Delta (l. 6905-6909); "
+        f"with Table 5.5 the ideal motion (s2 ramp at M = {runs.published.switching_gain:g}, "
+        "then the finite-time formulas below 5.40) takes "
+        + ("longer than" if fails else "no longer than")
+        + f" Delta = {printed:g} s from x(0)"
+        + ("; thesis-error (premise fails): stage 1 cannot converge within Delta" if fails else "")
+    )
+
+
+def _stabilised(name: str, unit: str, printed: float, ours: float, runs: Runs) -> Verdict:
+    """The claim: every state at 0 at 8 s, within the band of a stabilised sampled run."""
+    status = judge_interval(ours, -runs.band, runs.band, fail_status=runs.claim_fail)
+    return status, (
+        f"{name}(8 s); reading: stabilised to 0 (the text's claim), {runs.tolerance(unit)}; "
+        + (
+            "agrees"
+            if status == "figure-only"
+            else (_DIVERGES if status == "thesis-error" else "does not converge: ") + runs.evidence
         )
     )
-    out.append(
-        Entry(
-            key="sec5.3.2.first_interval_convergence_time",
-            printed=2.0,
-            ours=t_c,
-            status="thesis-error" if premise_fails else "match",
-            reason=(
-                "the two-stage design needs x2..x4 to converge within Delta (l. 6905-6909); "
-                f"with Table 5.5 the ideal motion (s2 ramp at M = {published.switching_gain:g}, "
-                "then the finite-time "
-                "formulas below 5.40) takes "
-                + ("longer than" if premise_fails else "no longer than")
-                + f" Delta = {delta:g} s from x(0)"
-                + (
-                    "; thesis-error (premise fails): stage 1 cannot converge within Delta"
-                    if premise_fails
-                    else ""
-                )
-            ),
-            source="remark after eq. 5.46, l. 6905-6909; Table 5.5",
-            unit="s",
+
+
+def _stabilised_norm(printed: float, ours: float, runs: Runs) -> Verdict:
+    status = judge_interval(ours, 0.0, runs.band, fail_status=runs.claim_fail)
+    return status, (
+        f"|(x, y, theta, phi)(8 s)|; reading 0 (the claim), {runs.tolerance('')}; "
+        + (_DIVERGES if status == "thesis-error" else "")
+        + runs.evidence
+    )
+
+
+def _path_ends_at_origin(printed: list[float], ours: list[float], runs: Runs) -> Verdict:
+    status = judge_interval(math.hypot(*ours), 0.0, runs.band, fail_status=runs.claim_fail)
+    return status, (
+        f"end of the x-y path at 8 s; reading: the origin, {runs.tolerance('m')}; "
+        + (_DIVERGES if status == "thesis-error" else "")
+        + runs.evidence
+    )
+
+
+def _v1_bottom(printed: float, ours: float, runs: Runs) -> Verdict:
+    """With auto-limits the minimum lies in the lowest tick interval of the axis; the claim
+    (theta(T) = 0, x1(T) = x1(0)) puts it at v1(T) = -k x1(0), the bottom."""
+    bottom, tick = FIGURE_AXES["fig5.12"]["v1"][0], _TICKS["fig5.12"]["v1"]
+    theta_t = float(runs.r.x[round(runs.published.first_stage_duration / CONTROL_DT), 2])
+    status = judge_interval(ours, bottom, bottom + tick, fail_status=runs.claim_fail)
+    return status, (
+        f"reading: the v1 axis bottoms at {bottom:g} (tick labels 2, -2, -4, -6), so the "
+        f"minimum lies in [{bottom:g}, {bottom + tick:g}]; the claim puts it at v1(T) = "
+        f"-k x1(T)/cos theta(T) = -k x1(0) = {printed:g} when theta(T) = 0 (stage 1 "
+        f"converged); ours: theta(T) = {theta_t:.4g} rad, x1(T) = {runs.x1_t:.4g}, min v1 = "
+        f"{ours:.4g} m/s: "
+        + (
+            "agrees"
+            if status == "figure-only"
+            else "disagrees"
+            + ("; " + _DIVERGES if status == "thesis-error" else ", as ")
+            + runs.evidence
         )
     )
-    names = (("x", "m"), ("y", "m"), ("theta", "rad"), ("phi", "rad"))
-    for i, (name, unit) in enumerate(names):
-        status = judge_interval(final[i], -band, band, fail_status=claim_fail)
-        out.append(
-            Entry(
-                key=f"fig5.11.{name}_final",
-                printed=0.0,
-                ours=float(final[i]),
-                status=status,
-                reason=(
-                    f"{name}(8 s); reading: stabilised to 0 (the text's claim), "
-                    f"{tolerance(unit)}; "
-                    + (
-                        "agrees"
-                        if status == "figure-only"
-                        else (diverges if status == "thesis-error" else "does not converge: ")
-                        + evidence
-                    )
-                ),
-                source=src_fig11,
-                unit=unit,
+
+
+def _v2_reading() -> tuple[float, float]:
+    """The peak |v2| the auto-scaled +-10 axis implies: in its outermost tick interval."""
+    top, tick = FIGURE_AXES["fig5.12"]["v2"][1], _TICKS["fig5.12"]["v2"]
+    return top - tick, top
+
+
+def _v2_top(printed: float, ours: float, runs: Runs) -> Verdict:
+    lo, hi = _v2_reading()
+    status = judge_interval(ours, _above(lo), hi)
+    return status, (
+        f"reading: the v2 axis spans +-{hi:g} (tick labels 10, -5, -10 survive in the text), "
+        f"so the peak |v2| lies in ({lo:g}, {hi:g}] if the axis was auto-scaled; ours "
+        + ("agrees" if status == "figure-only" else "lies outside that range")
+    )
+
+
+def _s_inside_axis(printed: list[float], ours: list[float], runs: Runs) -> Verdict:
+    # s(0) is fixed by the printed law and the printed x(0) alone (no simulation choice).
+    s0 = (float(runs.r.signal("s1")[0]), float(runs.r.signal("s2")[0]))
+    lo, hi = printed
+    s0_outside = _judge_all(s0, lo, hi) != "figure-only"
+    status = _judge_all(ours, lo, hi, fail_status="thesis-error" if s0_outside else "mismatch")
+    return status, (
+        f"reading: the axis extent [{lo:g}, {hi:g}] of Fig. 5.14 (both s1 and s2); by eqs "
+        f"5.38-5.43 with u1(0) = {runs.sigma0:g}, s1(0) = x3 - c1 x4^(3/5) = {s0[0]:g} and "
+        f"s2(0) = {s0[1]:g}, and the surfaces jump at the u1 switches; ours "
+        + (
+            "lies inside"
+            if status == "figure-only"
+            else "leaves the axis"
+            + (
+                ": s(0) alone does; thesis-error (self-inconsistent data): the figure cannot "
+                "show the printed law from the printed x(0)"
+                if s0_outside
+                else ""
             )
         )
-    norm_status = judge_interval(norm, 0.0, band, fail_status=claim_fail)
-    out.append(
-        Entry(
-            key="fig5.11.final_norm",
-            printed=0.0,
-            ours=norm,
-            status=norm_status,
-            reason=f"|(x, y, theta, phi)(8 s)|; reading 0 (the claim), {tolerance('')}; "
-            + (diverges if norm_status == "thesis-error" else "")
-            + evidence,
-            source=src_fig11,
-        )
-    )
-    end_xy = [float(final[0]), float(final[1])]
-    end_status = judge_interval(math.hypot(*end_xy), 0.0, band, fail_status=claim_fail)
-    out.append(
-        Entry(
-            key="fig5.13.end_xy",
-            printed=[0.0, 0.0],
-            ours=end_xy,
-            status=end_status,
-            reason=f"end of the x-y path at 8 s; reading: the origin, {tolerance('m')}; "
-            + (diverges if end_status == "thesis-error" else "")
-            + evidence,
-            source="Fig. 5.13, l. 7010-7026",
-            unit="m",
-        )
     )
 
-    i_t = round(t_stage / CONTROL_DT)
-    v1_min = float(np.min(r.signal("v1")))
-    theta_t = float(r.x[i_t, 2])
-    k = published.second_stage_gain
-    # With auto-limits the minimum lies in the lowest tick interval of the axis; the claim
-    # (theta(T) = 0, x1(T) = x1(0)) puts it at v1(T) = -k x1(0), the bottom.
-    v1_bottom, v1_tick = FIGURE_AXES["fig5.12"]["v1"][0], _TICKS["fig5.12"]["v1"]
-    v1_claim = -k * X0[0]
-    v1_status = judge_interval(v1_min, v1_bottom, v1_bottom + v1_tick, fail_status=claim_fail)
-    out.append(
-        Entry(
-            key="fig5.12.v1_min",
-            printed=v1_claim,
-            ours=v1_min,
-            status=v1_status,
-            reason=(
-                f"reading: the v1 axis bottoms at {v1_bottom:g} (tick labels 2, -2, -4, -6), so "
-                f"the minimum lies in [{v1_bottom:g}, {v1_bottom + v1_tick:g}]; the claim puts it "
-                f"at v1(T) = -k x1(T)/cos theta(T) = -k x1(0) = {v1_claim:g} when theta(T) = 0 "
-                f"(stage 1 converged); ours: theta(T) = {theta_t:.4g} rad, x1(T) = {x1_t:.4g}, "
-                f"min v1 = {v1_min:.4g} m/s: "
-                + (
-                    "agrees"
-                    if v1_status == "figure-only"
-                    else "disagrees"
-                    + ("; " + diverges if v1_status == "thesis-error" else ", as ")
-                    + evidence
-                )
-            ),
-            source="Fig. 5.12, l. 6988-7007",
-            unit="m/s",
-        )
-    )
-    v2_top, v2_tick = FIGURE_AXES["fig5.12"]["v2"][1], _TICKS["fig5.12"]["v2"]
-    v2_reading = (v2_top - v2_tick, v2_top)
-    v2_peak = float(np.max(np.abs(r.signal("v2"))))
-    v2_status = judge_interval(v2_peak, _above(v2_reading[0]), v2_reading[1])
-    out.append(
-        Entry(
-            key="fig5.12.v2_peak",
-            printed=10.0,
-            ours=v2_peak,
-            status=v2_status,
-            reason=(
-                f"reading: the v2 axis spans +-{v2_top:g} (tick labels 10, -5, -10 survive in the "
-                f"text), so the peak |v2| lies in ({v2_reading[0]:g}, {v2_reading[1]:g}] if the "
-                "axis was auto-scaled; ours "
-                + ("agrees" if v2_status == "figure-only" else "lies outside that range")
-            ),
-            source="Fig. 5.12, l. 6988-7007",
-            unit="rad/s",
-        )
-    )
-    s_axis = FIGURE_AXES["fig5.14"]["s1"]  # s2's too
-    s_all = np.concatenate([r.signal("s1"), r.signal("s2")])
-    s_range = [float(np.min(s_all)), float(np.max(s_all))]
-    s0 = (float(r.signal("s1")[0]), float(r.signal("s2")[0]))
-    # s(0) is fixed by the printed law and the printed x(0) alone (no simulation choice).
-    s0_outside = _judge_all(s0, *s_axis) != "figure-only"
-    s_status = _judge_all(
-        s_range, *s_axis, fail_status="thesis-error" if s0_outside else "mismatch"
-    )
-    out.append(
-        Entry(
-            key="fig5.14.s_range",
-            printed=list(s_axis),
-            ours=s_range,
-            status=s_status,
-            reason=(
-                f"reading: the axis extent [{s_axis[0]:g}, {s_axis[1]:g}] of Fig. 5.14 (both s1 "
-                f"and s2); by eqs 5.38-5.43 with u1(0) = {sigma0:g}, s1(0) = x3 - c1 x4^(3/5) = "
-                f"{s0[0]:g} and s2(0) = {s0[1]:g}, and the surfaces jump at the u1 switches; ours "
-                + (
-                    "lies inside"
-                    if s_status == "figure-only"
-                    else "leaves the axis"
-                    + (
-                        ": s(0) alone does; thesis-error (self-inconsistent data): the figure "
-                        "cannot show the printed law from the printed x(0)"
-                        if s0_outside
-                        else ""
-                    )
-                )
-            ),
-            source="Fig. 5.14, l. 7028-7045",
-        )
+
+def _corrected_stabilised(printed: float, ours: float, runs: Runs) -> Verdict:
+    _, band = _stabilised_band(runs.corrected, runs.rc)
+    status = judge_interval(ours, 0.0, band)
+    return status, (
+        f"corrected variant (Table 5.5 gains, Delta = T = "
+        f"{runs.corrected.switching_interval:g} s, negative powers floored for "
+        f"{CONTROL_DT * 1e3:g} ms): |x(8 s)|, reading 0 (the claim), tolerance M control_dt + "
+        f"|x1(T)| exp(-k ({DURATION:g} - T)) = {band:.3g}; "
+        + ("agrees" if status == "figure-only" else "disagrees")
     )
 
+
+def _corrected_v2_top(printed: float, ours: float, runs: Runs) -> Verdict:
+    lo, hi = _v2_reading()
+    status = judge_interval(ours, _above(lo), hi)
+    return status, (
+        f"corrected variant: peak |v2| against the +-{hi:g} axis of Fig. 5.12 (reading: in "
+        f"({lo:g}, {hi:g}]); ours " + ("agrees" if status == "figure-only" else "disagrees")
+    )
+
+
+_STATE_UNITS = (("x", "m"), ("y", "m"), ("theta", "rad"), ("phi", "rad"))
+ROWS: tuple[Row, ...] = (
+    Row("table5.5.T.stage_switch", "4", "Table 5.5, l. 6926", _stage_switch, _printed_digits, "s"),
+    Row(
+        "sec5.3.2.first_interval_convergence_time",
+        TABLE_5_5["switching_interval"],  # Delta, which x2..x4 must converge within
+        "remark after eq. 5.46, l. 6905-6909; Table 5.5",
+        _convergence_time,
+        _within_delta,
+        "s",
+    ),
+    *(
+        Row(
+            f"fig5.11.{name}_final",
+            0.0,
+            _FIG_5_11,
+            functools.partial(_final_state, i),
+            functools.partial(_stabilised, name, unit),
+            unit,
+        )
+        for i, (name, unit) in enumerate(_STATE_UNITS)
+    ),
+    Row("fig5.11.final_norm", 0.0, _FIG_5_11, _final_norm, _stabilised_norm),
+    Row(
+        "fig5.13.end_xy", [0.0, 0.0], "Fig. 5.13, l. 7010-7026", _end_xy, _path_ends_at_origin, "m"
+    ),
+    Row(
+        "fig5.12.v1_min",
+        # The claim's v1(T) = -k x1(0).
+        -TABLE_5_5["second_stage_gain"] * X0[0],
+        _FIG_5_12,
+        _v1_min,
+        _v1_bottom,
+        "m/s",
+    ),
+    Row("fig5.12.v2_peak", 10.0, _FIG_5_12, _v2_peak, _v2_top, "rad/s"),
+    Row(
+        "fig5.14.s_range",
+        list(FIGURE_AXES["fig5.14"]["s1"]),  # s2's too
+        "Fig. 5.14, l. 7028-7045",
+        _s_range,
+        _s_inside_axis,
+    ),
     # The corrected variant (separately named keys).
-    fixed = design("single_interval")
-    rc = example_rollout(fixed)
-    fixed_norm = float(np.linalg.norm(rc.x[-1]))
-    _, fixed_band = _stabilised_band(fixed, rc)
-    fixed_status = judge_interval(fixed_norm, 0.0, fixed_band)
-    out.append(
-        Entry(
-            key="fig5.11.single_interval.final_norm",
-            printed=0.0,
-            ours=fixed_norm,
-            status=fixed_status,
-            reason=(
-                f"corrected variant (Table 5.5 gains, Delta = T = {fixed.switching_interval:g} "
-                f"s, negative powers floored for {CONTROL_DT * 1e3:g} ms): |x(8 s)|, reading 0 "
-                f"(the claim), tolerance M control_dt + |x1(T)| exp(-k ({DURATION:g} - T)) = "
-                f"{fixed_band:.3g}; " + ("agrees" if fixed_status == "figure-only" else "disagrees")
-            ),
-            source=src_fig11,
-        )
-    )
-    v2_fixed = float(np.max(np.abs(rc.signal("v2"))))
-    v2_fixed_status = judge_interval(v2_fixed, _above(v2_reading[0]), v2_reading[1])
-    out.append(
-        Entry(
-            key="fig5.12.single_interval.v2_peak",
-            printed=10.0,
-            ours=v2_fixed,
-            status=v2_fixed_status,
-            reason=(
-                f"corrected variant: peak |v2| against the +-{v2_top:g} axis of Fig. 5.12 "
-                f"(reading: in ({v2_reading[0]:g}, {v2_reading[1]:g}]); ours "
-                + ("agrees" if v2_fixed_status == "figure-only" else "disagrees")
-            ),
-            source="Fig. 5.12, l. 6988-7007",
-            unit="rad/s",
-        )
-    )
-    return out
+    Row(
+        "fig5.11.single_interval.final_norm",
+        0.0,
+        _FIG_5_11,
+        _corrected_final_norm,
+        _corrected_stabilised,
+    ),
+    Row(
+        "fig5.12.single_interval.v2_peak",
+        10.0,
+        _FIG_5_12,
+        _corrected_v2_peak,
+        _corrected_v2_top,
+        "rad/s",
+    ),
+)
+
+
+def entries() -> list[Entry]:
+    return evaluate(ROWS, runs())
