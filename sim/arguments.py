@@ -143,6 +143,23 @@ def finite_positive(cap: float, unit: str = "") -> Callable[[str], float]:
     return _typed("finite_positive", parse)
 
 
+STATE_CAP = 1e6  # |x0_j| at most: a state beyond it is a typo, not an initial condition
+
+
+def state_vector(text: str) -> tuple[float, ...]:
+    """An argparse type: ``v1,v2,...``, finite numbers of magnitude at most
+    :data:`STATE_CAP` (an initial state; its length is checked against the scenario's
+    states once the scenario is known)."""
+    expected = f"comma-separated finite numbers of magnitude <= {_limit(STATE_CAP)}"
+    values = []
+    for part in str(text).split(","):
+        value = _number(part.strip(), expected)
+        if not (math.isfinite(value) and abs(value) <= STATE_CAP):
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {expected}")
+        values.append(value)
+    return tuple(values)
+
+
 def finite_non_negative(cap: float = math.inf) -> Callable[[str], float]:
     """An argparse type: a finite number in [0, ``cap``]."""
     expected = "a finite number >= 0" + (f" and <= {_limit(cap)}" if math.isfinite(cap) else "")

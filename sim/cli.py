@@ -799,7 +799,7 @@ def _parameter_overrides(args: argparse.Namespace, sc) -> dict[str, float | str]
     """The scenario parameters ``args`` set: ``--control-period`` and ``--duration`` where
     the scenario declares them (so that the log's metadata, case and parameters, records
     the run actually made), then every ``--set`` (text, as given)."""
-    from sim.scenario import parse_assignments
+    from sim.scenario import ParameterError, parse_assignments
 
     overrides: dict[str, float | str] = {}
     if args.control_period is not None and "control_dt" in sc.parameters:
@@ -807,6 +807,15 @@ def _parameter_overrides(args: argparse.Namespace, sc) -> dict[str, float | str]
     duration = getattr(args, "duration", None)
     if duration is not None and "duration" in sc.parameters:
         overrides["duration"] = duration
+    x0 = getattr(args, "x0", None)
+    if x0 is not None:
+        names = [n for n in sc.parameters if n.startswith("x0.")]
+        if len(x0) != len(names):
+            states = ", ".join(n[3:] for n in names) or "none"
+            raise ParameterError(
+                f"--x0: {len(x0)} values for the {len(names)} states of {sc.name} ({states})"
+            )
+        overrides.update(zip(names, x0, strict=True))
     overrides.update(parse_assignments(args.set or ()))
     return overrides
 
@@ -1092,8 +1101,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_duration_and_seed(p)
     p.add_argument(
         "--control-period",
+        "--control-dt",
+        dest="control_period",
         type=checks.finite_positive(checks.DURATION_CAP_S, "s"),
         help="s; the same as --set control_dt=... where the scenario declares it",
+    )
+    p.add_argument(
+        "--x0",
+        type=checks.state_vector,
+        metavar="V1,V2,...",
+        help="the initial state, every state in the scenario's order (`list --parameters` "
+        "names them: its x0.<state> entries), e.g. 0.1,0,0,0 for a model.xml's (qpos, "
+        "qvel); the same as --set x0.<state>=... for each",
     )
     p.add_argument(
         "--timestep", type=checks.finite_positive(1.0, "s"), help="MuJoCo timestep, s (at most 1)"

@@ -305,6 +305,53 @@ def test_the_cli_runs_a_model_file_logs_it_and_another_process_replays_it(tmp_pa
     assert err.count("\n") == 1 and "give path/to/model.xml" in err
 
 
+# The state in the model's joint order (qpos, then qvel): 0.1 rad on the cart-pole's
+# hinge (its second joint, after the slide) and on the acrobot's shoulder.
+_X0 = {CARTPOLE: "0,0.1,0,0", ACROBOT: "0.1,0,0,0"}
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("controller", ["lqr", "smc", "osmc-lqr"])
+@pytest.mark.parametrize("path", [CARTPOLE, ACROBOT], ids=["cartpole", "acrobot"])
+def test_the_cli_balances_a_model_file_from_x0_and_its_log_replays(tmp_path, path, controller):
+    """``python -m sim run <model>.xml --controller C --x0 ... --duration 10 --backend both
+    --log x.mcap``: both backends end within twice the linear loop's bound of upright (the
+    rule of the balance test above) and ``replay x.mcap --check`` passes in a fresh process."""
+    import json
+    import subprocess
+    import sys
+
+    log = tmp_path / "x.mcap"
+    cli = [sys.executable, "-m", "sim"]
+    argv = ["run", str(path), "--controller", controller, "--x0", _X0[path], "--duration", "10"]
+    ran = subprocess.run(
+        [*cli, *argv, "--backend", "both", "--log", str(log), "--json", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert ran.returncode == 0, ran.stderr
+    out = json.loads(ran.stdout)
+    x0 = [float(v) for v in _X0[path].split(",")]
+    sc = scenario_for(path, controller=controller)
+    names = [n for n in sc.parameters if n.startswith("x0.")]
+    p = prepare(sc, params=dict(zip(names, x0, strict=True)))
+    assert list(p.case.x0) == x0
+    bound = 2.0 * _pole_bound(p, 10.0)
+    for b in ("mujoco", "analytic"):
+        final = np.array(list(out["backends"][b]["final_state"].values()))
+        assert out["backends"][b]["status"] == "completed"
+        assert np.linalg.norm(final) < bound, (b, np.linalg.norm(final), bound)
+    check = subprocess.run(
+        [*cli, "replay", str(log), "--check"], capture_output=True, text=True, timeout=300
+    )
+    assert check.returncode == 0, check.stderr
+    # An initial state of the wrong length is refused in one line, before any run.
+    bad = subprocess.run([*cli, *argv[:4], "--x0", "0.1,0"], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+    assert "--x0: 2 values for the 4 states" in bad.stderr
+
+
 @pytest.fixture(scope="module")
 def gl_backend() -> str:
     """A MUJOCO_GL value that renders here (EGL first, as tests/sim/test_video.py); the
