@@ -16,8 +16,7 @@ builds a :class:`~sim.scenario.Scenario` whose
   default 1):
 
   - ``lqr``: u = -K x, K from :func:`osmc.design.lqr.lqr` (scipy's
-    ``solve_continuous_are``); the ctrlrange clamp is MuJoCo's own (the analytic backend
-    sees the unclamped u);
+    ``solve_continuous_are``);
   - ``smc`` (single input): the conventional sliding-mode law
     u = -(CB)^-1 (C A x + M sat(s / epsilon)) on s = C x, C the optimal sliding surface of
     :func:`sliding_surface` scaled to CB = 1 (so the switching gain M is in the actuator's
@@ -26,6 +25,11 @@ builds a :class:`~sim.scenario.Scenario` whose
     (:func:`osmc.design.osmc_lqr.osmc_lqr`) on the same C, phi(0) = -C x(0); inside the
     boundary layer it applies u = -K_lqr x identically, whatever C (that module's
     docstring): C only shapes the law where the run leaves the layer.
+
+  Each law's u is clipped to the actuators' ctrlrange (:class:`~osmc.controllers.base.
+  SaturatedControl`, where the model limits them) before either backend sees it, so the
+  linear model is driven by the input MuJoCo applies; the command before the clip is the
+  diagnostic ``<actuator>_cmd``.
 
   The sliding surface (a decision). A surface is designed by its sliding motion: on s = 0
   the state moves by x' = (I - B (CB)^-1 C) A x, whose eigenvalues are a zero (along s)
@@ -78,6 +82,7 @@ so that the CLI, logs and replay in this process find it by name.
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -88,6 +93,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from osmc.controllers.base import SaturatedControl
 from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.design.lqr import lqr
@@ -435,6 +441,18 @@ def _controller_factory(name: str, plant: LinearisedPlant, params: Mapping[str, 
     )
 
 
+def actuator_range(model: mujoco.MjModel) -> tuple[list[float], list[float]]:
+    """Each actuator's ctrlrange (``-inf, inf`` where it is not limited): the saturation
+    the model-file laws apply themselves, so that both backends see the same input."""
+    lower, upper = [], []
+    for i in range(model.nu):
+        limited = bool(model.actuator_ctrllimited[i])
+        lo, hi = model.actuator_ctrlrange[i]
+        lower.append(float(lo) if limited else -math.inf)
+        upper.append(float(hi) if limited else math.inf)
+    return lower, upper
+
+
 def _check_controllable(lin: Linearisation, path: str) -> None:
     rank, modes = controllability(lin.A, lin.B)
     if rank == lin.A.shape[0]:
@@ -485,10 +503,17 @@ def scenario_for(
         )
     parameters = _parameters(model, lin, keyframe, controller)
     stem = Path(path).stem
+    lower, upper = actuator_range(model)
 
     def build(plant: Any, params: Mapping[str, float]) -> Case:
+        law = _controller_factory(controller, plant, params)
+        if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+            return Case.of(plant, params, law, analytic_method="exact")
         return Case.of(
-            plant, params, _controller_factory(controller, plant, params), analytic_method="exact"
+            plant,
+            params,
+            lambda: SaturatedControl(law(), lower, upper),
+            analytic_method="exact",
         )
 
     where = f"keyframe {keyframe!r}" if keyframe is not None else "qpos0"

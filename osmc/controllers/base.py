@@ -26,7 +26,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 
-__all__ = ["Controller", "ObservedStateController", "check_period"]
+__all__ = ["Controller", "ObservedStateController", "SaturatedControl", "check_period"]
 
 
 class Controller(ABC):
@@ -86,3 +86,39 @@ class ObservedStateController(Controller):
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         return self.inner(t, self.measure(x))
+
+
+class SaturatedControl(Controller):
+    """``inner`` behind actuators with a range: each input clipped to [lower_i, upper_i]
+    (``-inf``/``inf`` where there is none) before any plant sees it, so that every backend
+    is driven by the same saturated input. The commands before the clip are appended to
+    the diagnostics as ``<input>_cmd``.
+    """
+
+    def __init__(self, inner: Controller, lower: Sequence[float], upper: Sequence[float]) -> None:
+        lower, upper = [float(v) for v in lower], [float(v) for v in upper]
+        n = len(inner.input_names)
+        if (
+            len(lower) != n
+            or len(upper) != n
+            or any(a > b for a, b in zip(lower, upper, strict=True))
+        ):
+            raise ValueError(
+                f"SaturatedControl: need lower <= upper for each of the {n} inputs "
+                f"{inner.input_names}, got lower={lower}, upper={upper}"
+            )
+        self.inner = inner
+        self.lower, self.upper = lower, upper
+        self.input_names = inner.input_names
+        self.diagnostic_names = (*inner.diagnostic_names, *(f"{u}_cmd" for u in inner.input_names))
+        self.control_dt = inner.control_dt
+
+    def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
+        self.inner.reset(x0, t0)
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        u, diag = self.inner(t, x)
+        clipped = tuple(
+            min(max(v, a), b) for v, a, b in zip(u, self.lower, self.upper, strict=True)
+        )
+        return clipped, (*diag, *u)

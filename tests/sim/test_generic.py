@@ -40,7 +40,7 @@ def _closed_loop(prepared) -> tuple[np.ndarray, np.ndarray]:
     s = C x + phi, phi' = v = k_x . x + k_phi phi, from z0 = [x0; -C x0]."""
     A, B, _ = prepared.case.plant.matrices()
     x0 = np.array(prepared.case.x0)
-    law = prepared.case.make_controller()
+    law = prepared.case.make_controller().inner  # the law behind the ctrlrange's saturation
     if hasattr(law, "_rows"):
         return A - B @ np.array(law._rows), x0
     C, g = np.array(law.C), law.M / law.epsilon
@@ -95,8 +95,12 @@ def test_lqr_and_sliding_modes_balance_from_the_default_offset(path, controller,
         assert r.status.value == "completed", (backend, r.message)
         assert r.t[-1] == pytest.approx(DURATION)
         assert np.linalg.norm(r.x[-1]) < bound, (backend, np.linalg.norm(r.x[-1]), bound)
-        # The law's own u (before MuJoCo's clamp) inside the ctrlrange.
-        assert np.abs(r.u).max() <= ctrl_max, (backend, np.abs(r.u).max(), ctrl_max)
+        # The law's command (before the saturation at the ctrlrange) inside the range: at
+        # these defaults the saturation never acts, and u is the command.
+        (u_name,) = r.input_names
+        command = r.signal(f"{u_name}_cmd")
+        assert np.abs(command).max() <= ctrl_max, (backend, np.abs(command).max(), ctrl_max)
+        assert np.array_equal(command, r.u[:, 0])
 
 
 @pytest.mark.parametrize("path", [CARTPOLE, ACROBOT])
@@ -111,7 +115,7 @@ def test_the_smc_surface_has_the_sliding_poles_it_was_designed_for(path):
     A, B, _ = p.case.plant.matrices()
     n = A.shape[0]
     surface = sliding_surface(A, B, np.eye(n))
-    C = np.array(p.case.make_controller().C)
+    C = np.array(p.case.make_controller().inner.C)
     assert C == pytest.approx(surface.C, rel=1e-15, abs=0.0)
     assert C @ B[:, 0] == pytest.approx(1.0, rel=1e-12)
     T = surface.T
