@@ -30,22 +30,32 @@ entry (sec2.7.nonlinear.delta_peak quotes it).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
 
 from osmc.controllers.min_energy_surface import ObservedStateController, min_energy_sliding_mode
 from osmc.design.osmc_min_energy import (
+    FundamentalMatrixSolution,
     MinEnergyOsmcDesign,
     min_energy_osmc,
     min_energy_osmc_fundamental,
     sampled_data_terminal_error,
 )
 from osmc.parameters import Parameter, defaults, state_parameters
-from osmc.published import Entry, judge_figure, judge_interval, judge_printed, printed_tolerance
+from osmc.published import (
+    Entry,
+    Row,
+    Verdict,
+    evaluate,
+    judge_figure,
+    judge_interval,
+    judge_printed,
+    printed_tolerance,
+)
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.lane_change import (
@@ -121,61 +131,6 @@ def _axis(fig: str, signal: str) -> tuple[float, float, float]:
     return (*FIGURE_AXES[fig][signal], _TICKS[fig][signal])
 
 
-@dataclass(frozen=True)
-class LaneChangeRuns:
-    """Everything the entries are read from (computed once per process)."""
-
-    vehicle: LaneChangeVehicle
-    nominal: NominalLateralModel
-    fit: TireScaleFit
-    fit_rad: TireScaleFit
-    fit_axle_load: TireScaleFit
-    design: MinEnergyOsmcDesign
-    terminal_error_per_dt: np.ndarray
-    nominal_run: Rollout
-    nonlinear_run: Rollout
-    nominal_delta_peak: float  # deg, peak |delta| on the nominal model
-    U_min_slip_in_rad: float
-    U_min_no_drive_torque: float
-
-
-@lru_cache(maxsize=1)
-def lane_change_runs() -> LaneChangeRuns:
-    vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL)
-    nominal = nominal_lateral_model(vehicle)
-    designed = design(vehicle, defaults(PARAMETERS))
-    nominal_run = simulate(
-        nominal,
-        min_energy_sliding_mode(designed, input_name="delta"),
-        X0,
-        duration=T_FINAL,
-        control_dt=CONTROL_DT,
-        method="exact",
-    )
-    nonlinear_run = _bicycle_run(vehicle, designed)
-    fit = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle)
-    fit_rad = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, slip_unit="rad")
-    in_rad = replace(
-        vehicle, params=replace(vehicle.params, slip_unit="rad", C_r=fit_rad.least_squares)
-    )
-    return LaneChangeRuns(
-        vehicle=vehicle,
-        nominal=nominal,
-        fit=fit,
-        fit_rad=fit_rad,
-        fit_axle_load=fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, tires_per_axle=1),
-        design=designed,
-        terminal_error_per_dt=sampled_data_terminal_error(designed),
-        nominal_run=nominal_run,
-        nonlinear_run=nonlinear_run,
-        nominal_delta_peak=math.degrees(float(np.max(np.abs(nominal_run.u[:, 0])))),
-        U_min_slip_in_rad=float(np.min(_bicycle_run(in_rad, designed).signal("U"))),
-        U_min_no_drive_torque=float(
-            np.min(_bicycle_run(replace(vehicle, T_f=0.0), designed).signal("U"))
-        ),
-    )
-
-
 def design(
     vehicle: LaneChangeVehicle | None = None, params: Mapping[str, float] | None = None
 ) -> MinEnergyOsmcDesign:
@@ -230,37 +185,201 @@ def _bicycle_run(vehicle: LaneChangeVehicle, design: MinEnergyOsmcDesign) -> Rol
     )
 
 
-def _coefficients(runs: LaneChangeRuns) -> list[Entry]:
-    p = runs.vehicle.params
-    reading = (
-        f"C_r = {p.C_r:g} /{p.slip_unit}, slip angles in {p.slip_unit}, f_w on the load of one "
-        f"of {p.tires_per_axle} tires per axle, g = {p.g:g}"
+def _tire_branch(alpha_deg: float) -> str:
+    lo, hi = F_BREAKPOINTS
+    if alpha_deg >= hi:
+        return f"saturates (f constant from {hi:g} deg)"
+    if alpha_deg > lo:
+        return f"enters f's second branch (past {lo:g} deg)"
+    return f"stays in f's linear branch (below {lo:g} deg)"
+
+
+def _within(
+    ours: float,
+    interval: tuple[float, float],
+    how: str,
+    unit: str,
+    *,
+    open_lo: bool = False,
+    open_hi: bool = False,
+) -> Verdict:
+    """A figure reading judged by :func:`judge_interval` on ``interval`` (an open end is
+    moved in by one ulp)."""
+    lo, hi = interval
+    status = judge_interval(
+        ours,
+        math.nextafter(lo, math.inf) if open_lo else lo,
+        math.nextafter(hi, -math.inf) if open_hi else hi,
     )
-    out = []
-    for key, printed, ours, what in (
-        ("sec2.7.a_y", PRINTED_A_Y, runs.nominal.a_y, "d eta'/d y_E (eta' does not contain y_E)"),
-        ("sec2.7.a_eta", PRINTED_A_ETA, runs.nominal.a_eta, "d eta'/dV = -(C_f + C_r)/(m U)"),
-        ("sec2.7.b_v", PRINTED_B_V, runs.nominal.b_v, "d eta'/d delta = -(C_f + T_f/R_f)/m"),
-    ):
-        ok = judge_printed(printed, ours)
-        out.append(
-            Entry(
-                key=key,
-                printed=float(printed),
-                ours=float(ours),
-                status="match" if ok else "mismatch",
-                reason=f"linearisation of the bicycle model at U = {runs.vehicle.U_nominal:g} "
-                f"m/s: {what}, with {reading}; "
-                + ("agrees to the printed digits" if ok else "differs beyond the printed digits"),
-                source="§2.7.2, l. 2638",
-                unit={"sec2.7.a_y": "1/s^2", "sec2.7.a_eta": "1/s"}.get(key, "m/s^2/rad"),
-            )
-        )
-    out += [_tire_scale(runs), _tire_scale_axle_load(runs)]
-    return out
+    text = f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
+    outside = max(lo - ours, ours - hi, 0.0)
+    return status, (
+        f"{how}; interval {text} {unit}"
+        + ("" if status == "figure-only" else f"; ours is {outside:.3g} {unit} outside")
+    )
 
 
-def _tire_scale(runs: LaneChangeRuns) -> Entry:
+# ---------------------------------------------------------------------------- the catalogue
+_NO_CHOICE = "ours depends on C, M, epsilon, which §2.7 does not give"
+# (bottom, top, tick) of the printed axes the readings use.
+_B9, _T9, _K9 = _axis("fig2.9", "y_E")  # eta shares the axis
+_B10, _T10, _K10 = _axis("fig2.10", "U")
+_TX, _KX = _axis("fig2.11", "x_E")[1:]
+_BY, _TY, _KY = _axis("fig2.11", "y_E")
+
+
+def _rd(value: float) -> float:
+    """An interval end from the printed axes, without binary noise."""
+    return round(value, 9)
+
+
+@dataclass(frozen=True)
+class LaneChangeRuns:
+    """Everything the entries are read from (computed once per process)."""
+
+    vehicle: LaneChangeVehicle
+    nominal: NominalLateralModel
+    fit: TireScaleFit
+    fit_rad: TireScaleFit
+    fit_axle_load: TireScaleFit
+    design: MinEnergyOsmcDesign
+    terminal_error_per_dt: np.ndarray
+    fundamental: FundamentalMatrixSolution  # the printed form at M/epsilon = 2
+    fundamental_at_example: bool  # whether the printed form computes at the example's M
+    nominal_run: Rollout
+    nonlinear_run: Rollout
+    nominal_delta_peak: float  # deg, peak |delta| on the nominal model
+    U_min_slip_in_rad: float
+    U_min_no_drive_torque: float
+
+    @property
+    def psi12_rank_tolerance(self) -> float:
+        """numpy.linalg.matrix_rank's default: sigma_1 max(shape) eps (the rounding of
+        Psi12)."""
+        sv = self.fundamental.psi12_singular_values
+        return float(sv[0]) * sv.shape[0] * np.finfo(float).eps
+
+    @property
+    def lateral(self) -> np.ndarray:
+        """(y_E, eta) along the nonlinear run, one row per sample."""
+        veh = self.vehicle
+        return np.array([veh.lateral_state(x) for x in self.nonlinear_run.x])
+
+
+@functools.cache
+def lane_change_runs() -> LaneChangeRuns:
+    vehicle = LaneChangeVehicle(U_nominal=U_NOMINAL)
+    nominal = nominal_lateral_model(vehicle)
+    designed = design(vehicle, defaults(PARAMETERS))
+    nominal_run = simulate(
+        nominal,
+        min_energy_sliding_mode(designed, input_name="delta"),
+        X0,
+        duration=T_FINAL,
+        control_dt=CONTROL_DT,
+        method="exact",
+    )
+    nonlinear_run = _bicycle_run(vehicle, designed)
+    fit = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle)
+    fit_rad = fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, slip_unit="rad")
+    in_rad = replace(
+        vehicle, params=replace(vehicle.params, slip_unit="rad", C_r=fit_rad.least_squares)
+    )
+    try:
+        _printed_form(nominal, GAIN_M)
+        at_example = True
+    except ValueError:
+        at_example = False
+    return LaneChangeRuns(
+        vehicle=vehicle,
+        nominal=nominal,
+        fit=fit,
+        fit_rad=fit_rad,
+        fit_axle_load=fit_tire_scale(PRINTED_A_ETA, PRINTED_B_V, vehicle=vehicle, tires_per_axle=1),
+        design=designed,
+        terminal_error_per_dt=sampled_data_terminal_error(designed),
+        fundamental=_printed_form(nominal, M_OVER_EPS_COMPUTABLE * EPSILON),
+        fundamental_at_example=at_example,
+        nominal_run=nominal_run,
+        nonlinear_run=nonlinear_run,
+        nominal_delta_peak=math.degrees(float(np.max(np.abs(nominal_run.u[:, 0])))),
+        U_min_slip_in_rad=float(np.min(_bicycle_run(in_rad, designed).signal("U"))),
+        U_min_no_drive_torque=float(
+            np.min(_bicycle_run(replace(vehicle, T_f=0.0), designed).signal("U"))
+        ),
+    )
+
+
+def _printed_form(nominal: NominalLateralModel, M: float) -> FundamentalMatrixSolution:
+    """Eq. 2.77 solved by the printed fundamental-matrix form for the lane change on the
+    nominal model, with gain ``M`` and the example's epsilon."""
+    A, B, _ = nominal.matrices()
+    return min_energy_osmc_fundamental(
+        A, B, SURFACE_C, M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, rtol=FUNDAMENTAL_RTOL
+    )
+
+
+# -- how ours is computed
+def _linearisation(name: str, runs: LaneChangeRuns) -> float:
+    return float(getattr(runs.nominal, name))
+
+
+def _tire_scale(runs: LaneChangeRuns) -> float:
+    return runs.fit.least_squares
+
+
+def _tire_scale_at_axle_loads(runs: LaneChangeRuns) -> list[float]:
+    """C_r from a_eta and from b_v, with f_w at the axle loads."""
+    return [runs.fit_axle_load.from_a_eta, runs.fit_axle_load.from_b_v]
+
+
+def _psi12_rank(runs: LaneChangeRuns) -> int:
+    sv = runs.fundamental.psi12_singular_values
+    return int(np.sum(sv > runs.psi12_rank_tolerance))
+
+
+def _nominal_final(i: int, runs: LaneChangeRuns) -> float:
+    return float(runs.nominal_run.x[-1, i])
+
+
+def _lateral_final(i: int, runs: LaneChangeRuns) -> float:
+    return float(runs.lateral[-1, i])
+
+
+def _lateral_max(i: int, runs: LaneChangeRuns) -> float:
+    return float(runs.lateral[:, i].max())
+
+
+def _lateral_min(runs: LaneChangeRuns) -> float:
+    """The lowest value of y_E or eta."""
+    return float(runs.lateral.min())
+
+
+def _U_min(runs: LaneChangeRuns) -> float:
+    return float(runs.nonlinear_run.signal("U").min())
+
+
+def _xE_final(runs: LaneChangeRuns) -> float:
+    return float(runs.nonlinear_run.signal("x_E")[-1])
+
+
+def _delta_peak(runs: LaneChangeRuns) -> float:
+    return math.degrees(float(np.max(np.abs(runs.nonlinear_run.u[:, 0]))))
+
+
+# -- how it is judged
+def _linearised(what: str, printed: str, ours: float, runs: LaneChangeRuns) -> Verdict:
+    p = runs.vehicle.params
+    ok = judge_printed(printed, ours)
+    return ("match" if ok else "mismatch"), (
+        f"linearisation of the bicycle model at U = {runs.vehicle.U_nominal:g} m/s: {what}, "
+        f"with C_r = {p.C_r:g} /{p.slip_unit}, slip angles in {p.slip_unit}, f_w on the load "
+        f"of one of {p.tires_per_axle} tires per axle, g = {p.g:g}; "
+        + ("agrees to the printed digits" if ok else "differs beyond the printed digits")
+    )
+
+
+def _fits_both(printed: None, ours: float, runs: LaneChangeRuns) -> Verdict:
     fit, rad, p = runs.fit, runs.fit_rad, runs.vehicle.params
     head = (
         f"Table 2.4 omits C_r; root-find on the linearisation: a_eta gives {fit.from_a_eta:.7f}, "
@@ -286,22 +405,15 @@ def _tire_scale(runs: LaneChangeRuns) -> Entry:
         )
     else:
         units = f"in radians no C_r fits (least squares {rad.least_squares:.3f})"
-    return Entry(
-        key="table2.4.Cr",
-        printed=None,
-        ours=fit.least_squares,
-        status="not-reproducible" if fit.joint_interval is not None else "mismatch",
-        reason=head
-        + body
-        + f"; slip angle in {fit.slip_unit} (f's breakpoints {F_BREAKPOINTS[0]:g} and "
+    status = "not-reproducible" if fit.joint_interval is not None else "mismatch"
+    return status, (
+        head + body + f"; slip angle in {fit.slip_unit} (f's breakpoints {F_BREAKPOINTS[0]:g} and "
         f"{F_BREAKPOINTS[1]:g} are degrees; {units}), f_w on the load of one of "
-        f"{fit.tires_per_axle} tires per axle, g = {p.g:g} m/s^2",
-        source="Table 2.4, l. 2622-2632; eqs 2.87-2.92, l. 2548-2575",
-        unit="1/deg",
+        f"{fit.tires_per_axle} tires per axle, g = {p.g:g} m/s^2"
     )
 
 
-def _tire_scale_axle_load(runs: LaneChangeRuns) -> Entry:
+def _fits_both_at_axle_loads(printed: None, ours: list[float], runs: LaneChangeRuns) -> Verdict:
     lit, p = runs.fit_axle_load, runs.vehicle.params
     loads = [w / lit.tires_per_axle for w in (p.front_load, p.rear_load)]
     branches = "/".join("first" if w <= F_W_BREAKPOINT else "second" for w in loads)
@@ -329,271 +441,274 @@ def _tire_scale_axle_load(runs: LaneChangeRuns) -> Entry:
     else:
         status = "not-reproducible"
         verdict = f"a single C_r reproduces both: {evidence} intersect"
-    return Entry(
-        key="table2.4.Cr.axle_load",
-        printed=None,
-        ours=[lit.from_a_eta, lit.from_b_v],
-        status=status,
-        reason="with f_w evaluated at the axle loads of eqs 2.90/2.92 as printed "
+    return status, (
+        "with f_w evaluated at the axle loads of eqs 2.90/2.92 as printed "
         f"({loads[0]:.0f} N, {loads[1]:.0f} N: f_w's {branches} branch, breakpoint "
-        f"{F_W_BREAKPOINT:g} N) " + verdict,
-        source="eqs 2.88-2.92, l. 2564-2572; l. 2638",
-        unit="1/deg",
+        f"{F_W_BREAKPOINT:g} N) " + verdict
     )
 
 
-def _fundamental_matrix(runs: LaneChangeRuns) -> list[Entry]:
-    A, B, _ = runs.nominal.matrices()
-    n = A.shape[0]
-    sol = min_energy_osmc_fundamental(
-        A,
-        B,
-        SURFACE_C,
-        M_OVER_EPS_COMPUTABLE * EPSILON,
-        EPSILON,
-        x0=X0,
-        x_f=X_FINAL,
-        t_f=T_FINAL,
-        rtol=FUNDAMENTAL_RTOL,
-    )
-    sv = sol.psi12_singular_values
-    # numpy.linalg.matrix_rank's default: sigma_1 max(shape) eps (the rounding of Psi12).
-    rank_tol = float(sv[0]) * sv.shape[0] * np.finfo(float).eps
-    rank = int(np.sum(sv > rank_tol))
-    w = np.append(SURFACE_C, 1.0)
-    w_b = float(abs(w @ sol.augmented.B_bar[:, 0]))
+def _psi12_invertible(printed: None, ours: int, runs: LaneChangeRuns) -> Verdict:
+    """Theorem 2.8 and eq. 2.78 need Psi12(t_f, t0) invertible."""
+    sol = runs.fundamental
+    sv, n = sol.psi12_singular_values, runs.nominal.matrices()[0].shape[0]
+    w_b = float(abs(np.append(SURFACE_C, 1.0) @ sol.augmented.B_bar[:, 0]))
     g_t = GAIN_M / EPSILON * T_FINAL
-    try:
-        min_energy_osmc_fundamental(
-            A, B, SURFACE_C, GAIN_M, EPSILON, x0=X0, x_f=X_FINAL, t_f=T_FINAL, rtol=FUNDAMENTAL_RTOL
-        )
+    if runs.fundamental_at_example:
         at_example = f"it also computes at the example's M/epsilon = {GAIN_M / EPSILON:g}"
-    except ValueError:
+    else:
         at_example = (
             f"at the example's M/epsilon = {GAIN_M / EPSILON:g} (exp({g_t:g}) in Psi) the "
             f"printed form cannot solve eq. 2.77 to {FUNDAMENTAL_RTOL:g} relative; the Gramian "
             "form is used"
         )
-    singular = rank < n + 1
-    return [
-        Entry(
-            key="eq2.77.psi12_rank",
-            printed=None,
-            ours=rank,
-            status="thesis-error" if singular else "match",
-            reason=f"Theorem 2.8 and eq. 2.78 need Psi12(t_f, t0) ({n + 1}x{n + 1}) invertible; "
-            f"it has rank {rank} (singular values {sv[0]:.3g}, {sv[1]:.3g}, {sv[2]:.2g} at the "
-            f"lane change with M/epsilon = {M_OVER_EPS_COMPUTABLE:g}; rank at numpy's default "
-            f"tolerance sigma_1 {sv.shape[0]} eps = {rank_tol:.2g})"
-            + (
-                ", for every C, M, epsilon; thesis-error (singular formula): s = Cx + phi "
-                "obeys s' = -(M/epsilon) s whatever v "
-                f"is ([C, 1] Bbar = {w_b:.1g}), so (Abar, Bbar) is uncontrollable. The "
-                "extremal v is still unique (rank-n pseudo-inverse, equal to the Gramian form); "
-                if singular
-                else ": Theorem 2.8's hypothesis holds here; "
-            )
-            + at_example,
-            source="eqs 2.77-2.81, Theorem 2.8, l. 2405-2447",
+    singular = ours < n + 1
+    return ("thesis-error" if singular else "match"), (
+        f"Theorem 2.8 and eq. 2.78 need Psi12(t_f, t0) ({n + 1}x{n + 1}) invertible; "
+        f"it has rank {ours} (singular values {sv[0]:.3g}, {sv[1]:.3g}, {sv[2]:.2g} at the "
+        f"lane change with M/epsilon = {M_OVER_EPS_COMPUTABLE:g}; rank at numpy's default "
+        f"tolerance sigma_1 {sv.shape[0]} eps = {runs.psi12_rank_tolerance:.2g})"
+        + (
+            ", for every C, M, epsilon; thesis-error (singular formula): s = Cx + phi "
+            "obeys s' = -(M/epsilon) s whatever v "
+            f"is ([C, 1] Bbar = {w_b:.1g}), so (Abar, Bbar) is uncontrollable. The "
+            "extremal v is still unique (rank-n pseudo-inverse, equal to the Gramian form); "
+            if singular
+            else ": Theorem 2.8's hypothesis holds here; "
         )
-    ]
+        + at_example
+    )
 
 
-def _nominal_run(runs: LaneChangeRuns) -> list[Entry]:
-    r = runs.nominal_run
-    dt = CONTROL_DT
-    g = GAIN_M / EPSILON
+def _meets_the_constraint(i: int, printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    """The terminal constraint within the sampled-data error predicted to first order."""
+    dt, g = CONTROL_DT, GAIN_M / EPSILON
     predicted = runs.terminal_error_per_dt * dt
-    out = []
-    for i, (name, target, unit) in enumerate((("yE", X_FINAL[0], "m"), ("eta", X_FINAL[1], "m/s"))):
-        ours = float(r.x[-1, i])
-        tol = abs(predicted[i]) * (1.0 + g * dt)
-        ok = judge_figure(target, ours, abs_tol=tol)
-        out.append(
-            Entry(
-                key=f"sec2.7.nominal.{name}_final",
-                printed=target,
-                ours=ours,
-                status="match" if ok else "mismatch",
-                reason=f"terminal constraint on the nominal model, OSMC sampled at {dt:g} s: "
-                f"the sampled-data error predicted to first order is {predicted[i]:+.3e} "
-                f"(half-period hold and Euler phi); tolerance |predicted| (1 + (M/eps) dt) = "
-                f"{tol:.3e}",
-                source="l. 2620",
-                unit=unit,
-            )
-        )
-    return out
+    tol = abs(predicted[i]) * (1.0 + g * dt)
+    ok = judge_figure(printed, ours, abs_tol=tol)
+    return ("match" if ok else "mismatch"), (
+        f"terminal constraint on the nominal model, OSMC sampled at {dt:g} s: "
+        f"the sampled-data error predicted to first order is {predicted[i]:+.3e} "
+        f"(half-period hold and Euler phi); tolerance |predicted| (1 + (M/eps) dt) = "
+        f"{tol:.3e}"
+    )
 
 
-def _figure(
-    key: str,
-    read: float,
-    ours: float,
-    interval: tuple[float, float],
-    how: str,
-    source: str,
-    unit: str,
-    *,
-    open_lo: bool = False,
-    open_hi: bool = False,
-) -> Entry:
-    """A figure reading judged by :func:`judge_interval` on ``interval`` (an open end is
-    moved in by one ulp)."""
-    lo, hi = interval
-    status = judge_interval(
+def _yE_ends_on_target(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    return _within(
         ours,
-        math.nextafter(lo, math.inf) if open_lo else lo,
-        math.nextafter(hi, -math.inf) if open_hi else hi,
-    )
-    text = f"{'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
-    outside = max(lo - ours, ours - hi, 0.0)
-    return Entry(
-        key=key,
-        printed=read,
-        ours=float(ours),
-        status=status,
-        reason=f"{how}; interval {text} {unit}"
-        + ("" if status == "figure-only" else f"; ours is {outside:.3g} {unit} outside"),
-        source=source,
-        unit=unit,
+        (printed - READ_FRACTION * _KY, printed + READ_FRACTION * _KY),
+        f"y_E(3) of the bicycle model, read as the constraint {printed:g} (the curve is not "
+        f"in the extracted text) to a tenth of Fig. 2.11's {_KY:g} m tick (the finer of the "
+        "two figures showing y_E); the axis top is judged in fig2.11.yE_max",
+        "m",
     )
 
 
-def _tire_branch(alpha_deg: float) -> str:
-    lo, hi = F_BREAKPOINTS
-    if alpha_deg >= hi:
-        return f"saturates (f constant from {hi:g} deg)"
-    if alpha_deg > lo:
-        return f"enters f's second branch (past {lo:g} deg)"
-    return f"stays in f's linear branch (below {lo:g} deg)"
+def _yE_in_the_top_tick(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    r, y = runs.nonlinear_run, runs.lateral[:, 0]
+    return _within(
+        ours,
+        (_rd(_TY - _KY), _TY),
+        f"highest y_E of the bicycle model: Fig. 2.11's y axis runs {_BY:g}.."
+        f"{_TY:g} in {_KY:g} m ticks (Fig. 2.9's tops out at {_T9:g} too), so under automatic "
+        f"limits max y_E is in ({_rd(_TY - _KY):g}, {_TY:g}]; ours "
+        f"{'overshoots' if y.max() > X_FINAL[0] else 'stays within'} the lane: peak "
+        f"{y.max():.4f} at t = {r.t[int(np.argmax(y))]:.3f} s, y_E(3) = {y[-1]:.4f}",
+        "m",
+        open_lo=True,
+    )
 
 
-def _nonlinear_run(runs: LaneChangeRuns) -> list[Entry]:
+def _eta_ends_on_target(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    return _within(
+        ours,
+        (printed - READ_FRACTION * _K9, printed + READ_FRACTION * _K9),
+        f"eta(3) of the bicycle model, read as the constraint {printed:g} to a tenth of "
+        f"Fig. 2.9's {_K9:g} m/s tick",
+        "m/s",
+    )
+
+
+def _eta_peak_has_no_reading(printed: None, ours: float, runs: LaneChangeRuns) -> Verdict:
+    eta = runs.lateral[:, 1]
+    return "not-reproducible", (
+        f"peak eta of the bicycle model (at t = {runs.nonlinear_run.t[int(np.argmax(eta))]:.3f} "
+        "s); no reading: the curve is not in the extracted text and the axes bound it only by "
+        f"[{_B9:g}, {_T9:g}]; {_NO_CHOICE}"
+    )
+
+
+def _dips_into_the_bottom_tick(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    y, eta = runs.lateral[:, 0], runs.lateral[:, 1]
+    lo, hi = _B9, _rd(_B9 + _K9)
+    dips = lo <= ours < hi
+    return _within(
+        ours,
+        (lo, hi),
+        f"lowest value plotted in Fig. 2.9 (y_E or eta): the axis runs from {_B9:g} to "
+        f"{_T9:g} in ticks of {_K9:g} (m; m/s), so under automatic limits some curve dips "
+        f"into [{lo:g}, {hi:g}); ours {'does' if dips else 'does not'} (min y_E "
+        f"{y.min():.4f}, min eta {eta.min():.4f})",
+        "m, m/s",
+        open_hi=True,
+    )
+
+
+def _U_in_the_bottom_tick(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
     r = runs.nonlinear_run
-    veh = runs.vehicle
-    lateral = np.array([veh.lateral_state(x) for x in r.x])
-    y, eta = lateral[:, 0], lateral[:, 1]
     U = r.signal("U")
-    x_E = r.signal("x_E")
-    rd = round  # interval ends from the printed axes, without binary noise
-    b9, t9, k9 = _axis("fig2.9", "y_E")  # eta shares the axis
-    b10, t10, k10 = _axis("fig2.10", "U")
-    _, tx, kx = _axis("fig2.11", "x_E")
-    by, ty, ky = _axis("fig2.11", "y_E")
-    y_read, eta_read = X_FINAL
-    i_min = int(np.argmin(U))
-    alpha_f = max(
-        abs(veh.slip_angles(x, float(d))[0]) for x, d in zip(r.x[:-1], r.u[:, 0], strict=True)
+    return _within(
+        ours,
+        (_B10, _rd(_B10 + _K10)),
+        f"lowest U of the bicycle model: the axis runs {_B10:g}..{_T10:g} in {_K10:g} m/s "
+        f"ticks, so under automatic limits min U is in [{_B10:g}, {_rd(_B10 + _K10):g}) and "
+        f"max U in ({_rd(_T10 - _K10):g}, {_T10:g}]; ours "
+        f"{'never exceeds' if U.max() <= U[0] else 'exceeds'} its start {U[0]:.3f} (max "
+        f"{U.max():.3f}) and falls to {U.min():.3f} at t = {r.t[int(np.argmin(U))]:.3f} s. "
+        f"Variants tried: slip angle in rad (C_r refitted, f's breakpoints then at "
+        f"{F_BREAKPOINTS[0]:g} and {F_BREAKPOINTS[1]:g} rad): {runs.U_min_slip_in_rad:.3f}; "
+        f"T_f = 0 during the manoeuvre: {runs.U_min_no_drive_torque:.3f}",
+        "m/s",
+        open_hi=True,
     )
-    alpha_f = math.degrees(alpha_f)
-    delta_peak = math.degrees(float(np.max(np.abs(r.u[:, 0]))))
-    no_choice = "ours depends on C, M, epsilon, which §2.7 does not give"
-    return [
-        _figure(
-            "fig2.9.yE_final",
-            y_read,
-            y[-1],
-            (y_read - READ_FRACTION * ky, y_read + READ_FRACTION * ky),
-            f"y_E(3) of the bicycle model, read as the constraint {y_read:g} (the curve is not "
-            f"in the extracted text) to a tenth of Fig. 2.11's {ky:g} m tick (the finer of the "
-            "two figures showing y_E); the axis top is judged in fig2.11.yE_max",
-            "Fig. 2.9, Fig. 2.11",
-            "m",
-        ),
-        _figure(
-            "fig2.11.yE_max",
-            rd(ty - ky / 2, 9),
-            y.max(),
-            (rd(ty - ky, 9), ty),
-            f"highest y_E of the bicycle model: Fig. 2.11's y axis runs {by:g}.."
-            f"{ty:g} in {ky:g} m ticks (Fig. 2.9's tops out at {t9:g} too), so under automatic "
-            f"limits max y_E is in ({rd(ty - ky, 9):g}, {ty:g}]; ours "
-            f"{'overshoots' if y.max() > y_read else 'stays within'} the lane: peak "
-            f"{y.max():.4f} at t = {r.t[int(np.argmax(y))]:.3f} s, y_E(3) = {y[-1]:.4f}",
-            "Fig. 2.11, l. 2691-2704",
-            "m",
-            open_lo=True,
-        ),
-        _figure(
-            "fig2.9.eta_final",
-            eta_read,
-            eta[-1],
-            (eta_read - READ_FRACTION * k9, eta_read + READ_FRACTION * k9),
-            f"eta(3) of the bicycle model, read as the constraint {eta_read:g} to a tenth of "
-            f"Fig. 2.9's {k9:g} m/s tick",
-            "Fig. 2.9",
-            "m/s",
-        ),
-        Entry(
-            key="fig2.9.eta_peak",
-            printed=None,
-            ours=float(eta.max()),
-            status="not-reproducible",
-            reason=f"peak eta of the bicycle model (at t = {r.t[int(np.argmax(eta))]:.3f} s); "
-            "no reading: the curve is not in the extracted text and the axes bound it only by "
-            f"[{b9:g}, {t9:g}]; {no_choice}",
-            source="Fig. 2.9",
-            unit="m/s",
-        ),
-        _figure(
-            "fig2.9.axis_min",
-            rd(b9 + k9 / 2, 9),
-            min(y.min(), eta.min()),
-            (b9, rd(b9 + k9, 9)),
-            f"lowest value plotted in Fig. 2.9 (y_E or eta): the axis runs from {b9:g} to "
-            f"{t9:g} in {k9:g} m ticks, so under automatic limits some curve dips into "
-            f"[{b9:g}, {rd(b9 + k9, 9):g}); ours does not (min y_E {y.min():.4f}, min eta "
-            f"{eta.min():.4f})",
-            "Fig. 2.9, l. 2649-2659",
-            "m, m/s",
-            open_hi=True,
-        ),
-        _figure(
-            "fig2.10.U_min",
-            rd(b10 + k10 / 2, 9),
-            U.min(),
-            (b10, rd(b10 + k10, 9)),
-            f"lowest U of the bicycle model: the axis runs {b10:g}..{t10:g} in {k10:g} m/s "
-            f"ticks, so under automatic limits min U is in [{b10:g}, {rd(b10 + k10, 9):g}) and "
-            f"max U in ({rd(t10 - k10, 9):g}, {t10:g}]; ours "
-            f"{'never exceeds' if U.max() <= U[0] else 'exceeds'} its start {U[0]:.3f} (max "
-            f"{U.max():.3f}) and falls to {U.min():.3f} at t = {r.t[i_min]:.3f} s. Variants "
-            f"tried: slip angle in rad (C_r refitted, f's breakpoints then at "
-            f"{F_BREAKPOINTS[0]:g} and {F_BREAKPOINTS[1]:g} rad): {runs.U_min_slip_in_rad:.3f}; "
-            f"T_f = 0 during the manoeuvre: {runs.U_min_no_drive_torque:.3f}",
-            "Fig. 2.10, l. 2665-2684",
-            "m/s",
-            open_hi=True,
-        ),
-        _figure(
-            "fig2.11.xE_final",
-            rd(tx - kx / 2, 9),
-            x_E[-1],
-            (rd(tx - kx, 9), tx),
-            f"down range x_E(3): the axis ends at {tx:g} m in {kx:g} m ticks, so under automatic "
-            f"limits x_E(3) is in ({rd(tx - kx, 9):g}, {tx:g}]",
-            "Fig. 2.11, l. 2705",
-            "m",
-            open_lo=True,
-        ),
-        Entry(
-            key="sec2.7.nonlinear.delta_peak",
-            printed=None,
-            ours=delta_peak,
-            status="not-reproducible",
-            reason="peak |delta| on the bicycle model; no reading: no figure or table shows the "
-            f"steering; {no_choice}: the front tire {_tire_branch(alpha_f)}, peak |alpha_f| "
-            f"{alpha_f:.2f} deg, and the law steers {delta_peak / runs.nominal_delta_peak:.2f} "
-            f"times the nominal model's peak {runs.nominal_delta_peak:.3f} deg",
-            source="§2.7.2",
-            unit="deg",
-        ),
-    ]
+
+
+def _xE_in_the_top_tick(printed: float, ours: float, runs: LaneChangeRuns) -> Verdict:
+    return _within(
+        ours,
+        (_rd(_TX - _KX), _TX),
+        f"down range x_E(3): the axis ends at {_TX:g} m in {_KX:g} m ticks, so under automatic "
+        f"limits x_E(3) is in ({_rd(_TX - _KX):g}, {_TX:g}]",
+        "m",
+        open_lo=True,
+    )
+
+
+def _steering_has_no_reading(printed: None, ours: float, runs: LaneChangeRuns) -> Verdict:
+    r, veh = runs.nonlinear_run, runs.vehicle
+    alpha_f = math.degrees(
+        max(abs(veh.slip_angles(x, float(d))[0]) for x, d in zip(r.x[:-1], r.u[:, 0], strict=True))
+    )
+    return "not-reproducible", (
+        "peak |delta| on the bicycle model; no reading: no figure or table shows the "
+        f"steering; {_NO_CHOICE}: the front tire {_tire_branch(alpha_f)}, peak |alpha_f| "
+        f"{alpha_f:.2f} deg, and the law steers {ours / runs.nominal_delta_peak:.2f} "
+        f"times the nominal model's peak {runs.nominal_delta_peak:.3f} deg"
+    )
+
+
+ROWS: tuple[Row, ...] = (
+    *(
+        Row(
+            f"sec2.7.{name}",
+            printed,
+            "§2.7.2, l. 2638",
+            functools.partial(_linearisation, name),
+            functools.partial(_linearised, what),
+            unit,
+        )
+        for name, printed, what, unit in (
+            ("a_y", PRINTED_A_Y, "d eta'/d y_E (eta' does not contain y_E)", "1/s^2"),
+            ("a_eta", PRINTED_A_ETA, "d eta'/dV = -(C_f + C_r)/(m U)", "1/s"),
+            ("b_v", PRINTED_B_V, "d eta'/d delta = -(C_f + T_f/R_f)/m", "m/s^2/rad"),
+        )
+    ),
+    Row(
+        "table2.4.Cr",
+        None,
+        "Table 2.4, l. 2622-2632; eqs 2.87-2.92, l. 2548-2575",
+        _tire_scale,
+        _fits_both,
+        "1/deg",
+    ),
+    Row(
+        "table2.4.Cr.axle_load",
+        None,
+        "eqs 2.88-2.92, l. 2564-2572; l. 2638",
+        _tire_scale_at_axle_loads,
+        _fits_both_at_axle_loads,
+        "1/deg",
+    ),
+    Row(
+        "eq2.77.psi12_rank",
+        None,
+        "eqs 2.77-2.81, Theorem 2.8, l. 2405-2447",
+        _psi12_rank,
+        _psi12_invertible,
+    ),
+    *(
+        Row(
+            f"sec2.7.nominal.{name}_final",
+            X_FINAL[i],
+            "l. 2620",
+            functools.partial(_nominal_final, i),
+            functools.partial(_meets_the_constraint, i),
+            unit,
+        )
+        for i, (name, unit) in enumerate((("yE", "m"), ("eta", "m/s")))
+    ),
+    Row(
+        "fig2.9.yE_final",
+        X_FINAL[0],  # read as the constraint
+        "Fig. 2.9, Fig. 2.11",
+        functools.partial(_lateral_final, 0),
+        _yE_ends_on_target,
+        "m",
+    ),
+    Row(
+        "fig2.11.yE_max",
+        _rd(_TY - _KY / 2),  # the middle of the top tick interval
+        "Fig. 2.11, l. 2691-2704",
+        functools.partial(_lateral_max, 0),
+        _yE_in_the_top_tick,
+        "m",
+    ),
+    Row(
+        "fig2.9.eta_final",
+        X_FINAL[1],  # read as the constraint
+        "Fig. 2.9",
+        functools.partial(_lateral_final, 1),
+        _eta_ends_on_target,
+        "m/s",
+    ),
+    Row(
+        "fig2.9.eta_peak",
+        None,
+        "Fig. 2.9",
+        functools.partial(_lateral_max, 1),
+        _eta_peak_has_no_reading,
+        "m/s",
+    ),
+    Row(
+        "fig2.9.axis_min",
+        _rd(_B9 + _K9 / 2),  # the middle of the bottom tick interval
+        "Fig. 2.9, l. 2649-2659",
+        _lateral_min,
+        _dips_into_the_bottom_tick,
+        "m, m/s",
+    ),
+    Row(
+        "fig2.10.U_min",
+        _rd(_B10 + _K10 / 2),  # the middle of the bottom tick interval
+        "Fig. 2.10, l. 2665-2684",
+        _U_min,
+        _U_in_the_bottom_tick,
+        "m/s",
+    ),
+    Row(
+        "fig2.11.xE_final",
+        _rd(_TX - _KX / 2),  # the middle of the top tick interval
+        "Fig. 2.11, l. 2705",
+        _xE_final,
+        _xE_in_the_top_tick,
+        "m",
+    ),
+    Row(
+        "sec2.7.nonlinear.delta_peak", None, "§2.7.2", _delta_peak, _steering_has_no_reading, "deg"
+    ),
+)
 
 
 def entries() -> list[Entry]:
-    runs = lane_change_runs()
-    return (
-        _coefficients(runs) + _fundamental_matrix(runs) + _nominal_run(runs) + _nonlinear_run(runs)
-    )
+    return evaluate(ROWS, lane_change_runs())

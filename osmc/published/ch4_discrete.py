@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, partial
 
 import numpy as np
 
@@ -43,12 +43,15 @@ from osmc.disturbances import FunctionDisturbance, ZeroDisturbance
 from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
+    Row,
+    Verdict,
+    evaluate,
     explain,
     judge_interval,
     judge_printed,
     most_serious_error,
     printed_tolerance,
-    reading_entry,
+    reading_entries,
 )
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
@@ -297,18 +300,6 @@ def _diag(M: np.ndarray) -> str:
     return "diag(" + ", ".join(f"{v:g}" for v in np.diag(M)) + ")"
 
 
-def _matrix_entry(key: str, printed, ours, source: str, what: str) -> Entry:
-    ok = judge_printed([str(p) for p in _flat(printed)], np.ravel(ours))
-    return Entry(
-        key=key,
-        printed=np.asarray(printed, dtype=float).tolist(),
-        ours=np.asarray(ours, dtype=float).tolist(),
-        status="match" if ok else "mismatch",
-        reason=what + ("; agrees to the printed digits" if ok else "; differs beyond them"),
-        source=source,
-    )
-
-
 def _reading(fig: int, name: str) -> tuple[float, float, str]:
     """The plotted extreme ``name`` (``<signal>_min`` or ``<signal>_max``) of Fig. 4.<fig>
     in the outermost tick interval [lo, hi] on its side of the axis: the interval, how."""
@@ -319,23 +310,41 @@ def _reading(fig: int, name: str) -> tuple[float, float, str]:
     return lo, hi, f"read off the axis as the outermost tick interval [{lo:g}, {hi:g}]"
 
 
+def _read_off(fig: int, name: str) -> float:
+    """The reading of a plotted extreme: the middle of its :func:`_reading` interval."""
+    lo, hi, _ = _reading(fig, name)
+    return 0.5 * (lo + hi)
+
+
 def _ends_on_zero(tick: float) -> tuple[float, float, str]:
     """A curve that ends on the zero line: 0 within half the axis's tick spacing."""
     how = f"the curve ends on 0 (within half the tick spacing {tick:g})"
     return -0.5 * tick, 0.5 * tick, how
 
 
-def _figure_entry(
-    key: str,
+def _extreme_of(ro: Rollout, name: str) -> float:
+    """The extreme ``name`` (``<signal>_min`` or ``<signal>_max``) of a run's signal or state."""
+    signal, extreme = name.split("_")
+    values = ro.x[:, _STATES.index(signal)] if signal in _STATES else ro.signal(signal)
+    return float(np.min(values) if extreme == "min" else np.max(values))
+
+
+def _digits(what: str, printed, ours, runs) -> Verdict:
+    """Printed digits (a vector or matrix of them) against ours."""
+    ok = judge_printed([str(p) for p in _flat(printed)], np.ravel(ours))
+    return ("match" if ok else "mismatch"), (
+        what + ("; agrees to the printed digits" if ok else "; differs beyond them")
+    )
+
+
+def _figure_verdict(
     reading: tuple[float, float, str],
     ours: float,
-    source: str,
     what: str,
     *,
     evidence: str = "",
     note: str = "",
-    unit: str = "",
-) -> Entry:
+) -> Verdict:
     """A figure reading judged by :func:`judge_interval` on the reading's interval:
     figure-only inside; outside, mismatch, or thesis-error when ``evidence`` (a computed
     reason why the figure is wrong) is given."""
@@ -353,58 +362,9 @@ def _figure_entry(
             reason += f"; {evidence}"
     if note:
         reason += f"; {note}"
-    return Entry(
-        key=key,
-        printed=read,
-        ours=float(ours),
-        status=status,
-        reason=reason,
-        source=source,
-        unit=unit,
-    )
+    return status, reason
 
 
-# ----------------------------------------------------------------------- eqs 4.36-4.37
-def _sampled_pairs() -> list[Entry]:
-    printed = {
-        "eq4.36": (0.05, (("1", "0.05"), ("0", "1")), ("0.00125", "0.05"), 4655),
-        "eq4.37": (0.01, (("1", "0.01"), ("0", "1")), ("0.00005", "0.01"), 4663),
-    }
-    out = []
-    for eq, (T, F_p, G_p, line) in printed.items():
-        F, G, _ = sampled_pair(DoubleIntegrator(), T)
-        what = f"exact ZOH of the double integrator (4.35) at T = {T} s (expm, Van Loan)"
-        out.append(_matrix_entry(f"{eq}.F", F_p, F, f"eq. {eq[2:]}, l. {line}", what))
-        out.append(_matrix_entry(f"{eq}.G", G_p, G.ravel(), f"eq. {eq[2:]}, l. {line}", what))
-    return out
-
-
-# ----------------------------------------------------------------------------- Table 4.1
-def _table_4_1() -> list[Entry]:
-    out = []
-    for i, printed in K_TABLE_4_1.items():
-        d = table_4_1_design(i)
-        K = d.K.ravel()
-        ok = judge_printed(list(printed), K)
-        out.append(
-            Entry(
-                key=f"table4.1.controller{i}.K",
-                printed=[float(p) for p in printed],
-                ours=K.tolist(),
-                status="match" if ok else "mismatch",
-                reason=(
-                    f"DARE with cross term (4.32) for T = {d.T}, r = {d.r}, C = "
-                    f"{d.C.ravel().tolist()}, Q = {_diag(d.Q)}, R = {d.R:g}; v = -K [x; phi]; "
-                    + ("agrees to the printed digits" if ok else "differs beyond them")
-                ),
-                source="Table 4.1, l. 4710",
-            )
-        )
-    return out
-
-
-# --------------------------------------------------------------------- Figs 4.1-4.9
-_FIG_LINES = {1: 4741, 2: 4765, 3: 4790, 4: 4819, 5: 4842, 6: 4868, 7: 4890, 8: 4906, 9: 4931}
 # Rollouts that agree to this relative tolerance are the same response (the two
 # controllers' floating-point operations differ only by the scaling, so they agree to
 # rounding; 1e-9 leaves room for other BLAS builds).
@@ -454,273 +414,6 @@ def _invariance_evidence() -> str:
     )
 
 
-def _observables(ro: Rollout) -> dict[str, float]:
-    s, u = ro.signal("s"), ro.signal("u")
-    return {
-        "x1_final": float(ro.x[-1, 0]),
-        "x2_final": float(ro.x[-1, 1]),
-        "x2_min": float(np.min(ro.x[:, 1])),
-        "s_max": float(np.max(s)),
-        "s_min": float(np.min(s)),
-        "u_min": float(np.min(u)),
-        "u_max": float(np.max(u)),
-    }
-
-
-def _s_min_note(d: RateBoundedOdsmc, fig: int) -> str:
-    """Figs 4.2 and 4.8: why the plotted minimum of s is not ours."""
-    if fig not in (2, 8):
-        return ""
-    return (
-        f"the plotted minimum sits at -eps T = {-d.epsilon * d.T:g}, while the disturbance "
-        "term CG (d_k - d_(k-1)) of 4.16 carries s below it, down to at most "
-        f"-(eps + |CG| delta_d) T = {-d.band:.4g} (Theorem 4.1)"
-    )
-
-
-def _figs_4_1_to_4_9(rollout=fig_4_1_to_4_9_rollout) -> list[Entry]:
-    """The rows of Figs 4.1-4.9 from the runs ``rollout(i)`` of controllers i = 1-3
-    (default: the published law; :func:`_sign_at_zero` passes sign(0) = 1)."""
-    out = []
-    for i, (fx, fs, fu) in FIGS_BY_CONTROLLER.items():
-        d = table_4_1_design(i)
-        ro = rollout(i)
-        obs = _observables(ro)
-        evidence = _invariance_evidence() if i == 2 else ""
-        x0 = ", ".join(f"{v:g}" for v in X0_4_35)
-        label = (
-            f"controller {i} (T = {d.T} s), {DURATION_FIGS_4_1_TO_4_9:g} s from x = ({x0}) "
-            "under eq. 4.38"
-        )
-        for fig, names in ((fx, ("x2_min",)), (fs, ("s_max", "s_min")), (fu, ("u_min", "u_max"))):
-            for name in names:
-                sig = name.split("_")[0]
-                out.append(
-                    _figure_entry(
-                        f"fig4.{fig}.{name}",
-                        _reading(fig, name),
-                        obs[name],
-                        f"Fig. 4.{fig}, l. {_FIG_LINES[fig]}",
-                        f"{'max' if name.endswith('max') else 'min'} of {sig} for {label}",
-                        evidence=evidence,
-                        note=_s_min_note(d, fig) if name == "s_min" else "",
-                    )
-                )
-        # The state's final value: the curves settle on 0 (tick spacing 0.2).
-        for j in (1, 2):
-            out.append(
-                _figure_entry(
-                    f"fig4.{fx}.x{j}_final",
-                    _ends_on_zero(0.2),
-                    obs[f"x{j}_final"],
-                    f"Fig. 4.{fx}, l. {_FIG_LINES[fx]}",
-                    f"x{j}({DURATION_FIGS_4_1_TO_4_9:g} s) for {label}",
-                    evidence=evidence,
-                )
-            )
-        # The quasi-sliding band: theory (4.17) vs simulation.
-        s = ro.signal("s")
-        k_in = first_entry_step(s, d.band, start=1)
-        sim_band = float(np.max(np.abs(s[k_in:])))
-        status = judge_interval(sim_band, 0.0, d.band)
-        out.append(
-            Entry(
-                key=f"fig4.{fs}.s_band",
-                printed=None,
-                ours=sim_band,
-                status=status,
-                reason=(
-                    f"max |s_k| from the step k = {k_in} where s first enters Omega on, "
-                    f"judged on [0, {d.band:.6g}]: Theorem 4.1 predicts (eps + |CG| delta_d) T "
-                    f"= {d.band:.6g} (delta_d = {d.delta_d:g}, eq. 4.39); the simulation "
-                    + ("stays inside" if status == "figure-only" else "leaves it")
-                    + f"; s_1 = CG d_0 = {s[1]:.6g} because d_(-1) is not measured (taken as 0)"
-                ),
-                source=f"Fig. 4.{fs}, l. {_FIG_LINES[fs]}; eq. 4.17",
-            )
-        )
-    return out
-
-
-# -------------------------------------------------------------------- eqs 4.87-4.90
-def _eqs_4_87_to_4_90() -> list[Entry]:
-    d = state_dependent_design()
-    out = [
-        _matrix_entry(
-            "eq4.87.N",
-            (("10", "0"), ("12", "1")),
-            d.N,
-            "§4.3.4, l. 5445-5447",
-            "controllable canonical transformation z = N x (rows h, h F with h G = 0, h F G = 1)",
-        ),
-        _matrix_entry(
-            "eq4.87.Q_hat",
-            (("14.41", "-12"), ("-12", "10")),
-            d.Q_hat,
-            "§4.3.4, l. 5463-5465",
-            f"Q_hat = N^-T Q N^-1 with Q = {_diag(d.Q)}",
-        ),
-        _matrix_entry(
-            "eq4.87.K",
-            ("-0.8315",),
-            d.K.ravel(),
-            "§4.3.4, l. 5466",
-            "LQR of the reduced system (4.66)-(4.70) with the cross term Q_hat12",
-        ),
-        _matrix_entry(
-            "eq4.87.C_star",
-            ("3.6855", "1"),
-            d.C_star.ravel(),
-            "§4.3.4, l. 5468",
-            "C* = [K, 1] N (4.71)",
-        ),
-        _matrix_entry(
-            "eq4.88.Psi",
-            (("1.2", "0.1"), ("-4.4226", "-0.3685")),
-            d.Psi,
-            "eq. 4.88, l. 5477",
-            "Psi = F - G (C*G)^-1 C*F",
-        ),
-    ]
-    res = printed_p_residuals()
-    P_printed = np.array(P_4_89, dtype=float)
-    P_t = discrete_lyapunov_solution(d.Psi, transposed=True)  # Psi P Psi' - P = -I
-    p_ok = judge_printed(_flat(P_4_89), d.P.ravel())
-    t_ok = judge_printed(_flat(P_4_89), P_t.ravel())
-    # The class of the printed P: the most serious over its entries that do not round.
-    p_explained = [
-        explain(p, o)
-        for p, o in zip(_flat(P_4_89), d.P.ravel(), strict=True)
-        if not judge_printed(p, o)
-    ]
-    if p_ok:
-        p_status = "match"
-    elif res["stated"] > res["stated_rounding"]:
-        p_status = most_serious_error(c for c, _ in p_explained)
-    else:
-        p_status = "mismatch"
-    out.append(
-        Entry(
-            key="eq4.89.P",
-            printed=P_printed.tolist(),
-            ours=d.P.tolist(),
-            status=p_status,
-            reason=(
-                "ours solves the stated Psi'P Psi - P = -I; the printed P "
-                + ("agrees with ours to the printed digits" if p_ok else "differs from ours")
-                + f" and leaves a residual (max abs) of {res['stated']:.4g} in it, against "
-                f"{res['stated_rounding']:.2g} that rounding P to the printed digits can cause "
-                f"(criterion: thesis-error above that bound); in the transposed "
-                f"Psi P Psi' - P = -I it leaves {res['transposed']:.2g} (rounding bound "
-                f"{res['transposed_rounding']:.2g}), "
-                + (
-                    "so it solves the wrong equation"
-                    if res["transposed"] <= res["transposed_rounding"]
-                    else "so it solves neither"
-                )
-                + (
-                    "; thesis-error (wrong equation solved): the printed P is not a solution of "
-                    "the stated equation, and no entry is a rounding slip or a typo of ours"
-                    if p_status == "thesis-error"
-                    else "".join(f"; {why}" for c, why in p_explained if c == p_status)
-                )
-            ),
-            source="eq. 4.89, l. 5485",
-        )
-    )
-    out.append(
-        Entry(
-            key="eq4.89.P_transposed",
-            printed=P_printed.tolist(),
-            ours=P_t.tolist(),
-            status="match" if t_ok else "mismatch",
-            reason=(
-                "the solution of the transposed equation Psi P Psi' - P = -I (MATLAB "
-                "dlyap(Psi, I)); "
-                + ("reproduces the printed digits" if t_ok else "differs beyond them")
-            ),
-            source="eq. 4.89, l. 5485",
-        )
-    )
-    b_t = theorem_4_8_bound(P_t, d.G)
-    b_t_ok = judge_printed(Q_BOUND_4_90, b_t)
-    worst_q = vertex_spectral_radius(d.Psi, d.G, d.q_bound)
-    if judge_printed(Q_BOUND_4_90, d.q_bound):
-        b_status, b_why = "match", ""
-    elif p_status == "thesis-error" and b_t_ok:
-        b_status, b_why = explain(Q_BOUND_4_90, d.q_bound)
-    else:
-        b_status, b_why = "mismatch", ""
-    out.append(
-        Entry(
-            key="eq4.90.bound",
-            printed=float(Q_BOUND_4_90),
-            ours=d.q_bound,
-            status=b_status,
-            reason=(
-                "sqrt(1/|G'PG|) with the P of the stated Lyapunov equation; the printed "
-                f"{Q_BOUND_4_90} "
-                + (
-                    "is the formula with the printed (transposed-equation) P of eq4.89.P "
-                    f"(eq4.90.bound_transposed = {b_t:.4f})"
-                    if b_t_ok
-                    else f"is not the formula with the transposed P either ({b_t:.4f})"
-                )
-                + f". At |q_i| = {d.q_bound:.4f} a constant q at the worst box vertex gives "
-                f"Psi + G q' the spectral radius {worst_q:.4f}"
-                + (
-                    " > 1, so the formula is no certificate either (the proof 4.86 drops "
-                    "2 x'Psi'PG d)"
-                    if worst_q > 1.0
-                    else " <= 1"
-                )
-                + (
-                    "; thesis-error (wrong equation solved): the printed bound comes from the "
-                    "P of the transposed equation"
-                    + ("; bound not a certificate" if worst_q > 1.0 else "")
-                    if b_status == "thesis-error"
-                    else (f"; {b_why}" if b_why else "")
-                )
-            ),
-            source="eq. 4.90, l. 5493",
-        )
-    )
-    out.append(
-        Entry(
-            key="eq4.90.bound_transposed",
-            printed=float(Q_BOUND_4_90),
-            ours=b_t,
-            status="match" if b_t_ok else "mismatch",
-            reason="sqrt(1/|G'PG|) with the transposed-equation P: how the printed value arose",
-            source="eq. 4.90, l. 5493",
-        )
-    )
-    q_cert = common_lyapunov_box_bound(d.Psi, d.G, d.P)
-    certified = q_cert > Q_BOUND_4_87
-    out.append(
-        Entry(
-            key="eq4.90.bound_certified",
-            printed=float(Q_BOUND_4_90),
-            ours=q_cert,
-            status="not-reproducible",
-            reason=(
-                "corrected variant (not in the text): the corrected Theorem 4.8, the largest "
-                "q for which x'Px (stated P) decreases for every time-varying q_k in the box "
-                f"|q_i| <= q (exact vertex test) is {q_cert:.4f}; the example's q = "
-                f"{Q_BOUND_4_87:g} is "
-                + (
-                    "certified, so the conclusion of 4.90 holds although the printed bound "
-                    "is not what the theorem computes"
-                    if certified
-                    else "not certified"
-                )
-            ),
-            source="eq. 4.90, l. 5493; Theorem 4.8",
-        )
-    )
-    return out
-
-
 def _rounding_bound(A: np.ndarray, half_unit: float) -> float:
     """The largest change of max |A'PA - P + I| when every entry of P moves by at most
     ``half_unit``: |(A'EA)_kl| <= half_unit c_k c_l with c the column sums of |A|, plus
@@ -743,112 +436,6 @@ def printed_p_residuals() -> dict[str, float]:
         "stated_rounding": _rounding_bound(Psi, half),
         "transposed_rounding": _rounding_bound(Psi.T, half),
     }
-
-
-# ------------------------------------------------------------------- Figs 4.10-4.12
-def _figs_4_10_to_4_12() -> list[Entry]:
-    ro = fig_4_10_to_4_12_rollout()
-    s, delta, u = ro.signal("s"), ro.signal("delta"), ro.signal("u")
-    k_in = first_entry_step(s, delta)
-    exits = int(np.sum(np.abs(s[k_in:]) > delta[k_in:]))
-    T = float(ro.metadata["control_dt"])
-    steps = len(ro.t) - 1
-    q_sim = ", ".join(f"{v:g}" for v in Q_SIM_4_87)
-    x0 = ", ".join(f"{v:g}" for v in X0_4_87)
-    label = f"law 4.74 on eq. 4.87, d = [{q_sim}] x, from x = ({x0})"
-    note = f"time axis uses T = {T} s per step (not given)"
-    x2_lo, x2_hi, _ = _reading(10, "x2_min")  # Fig. 4.10's lowest tick interval
-    variants = fig_4_10_x2_min_variants()
-    best = max(variants, key=variants.__getitem__)
-    x2_note = (
-        f"the highest min x2 over {len(variants)} variants (layer 4.76 with q = "
-        f"{state_dependent_design().q:g} or 0, d = +-[{q_sim}] x or 0) is "
-        f"{variants[best]:.4g} ({best}), "
-        + (
-            f"below {x2_lo:g} as well"
-            if variants[best] < x2_lo
-            else f"{'inside' if variants[best] <= x2_hi else 'above'} the reading"
-        )
-    )
-    out = [
-        _figure_entry(
-            "fig4.10.x1_max",
-            _reading(10, "x1_max"),
-            float(np.max(ro.x[:, 0])),
-            "Fig. 4.10, l. 5522",
-            f"max of x1, {label}",
-        ),
-        _figure_entry(
-            "fig4.10.x2_min",
-            _reading(10, "x2_min"),
-            float(np.min(ro.x[:, 1])),
-            "Fig. 4.10, l. 5522",
-            f"min of x2, {label}",
-            note=x2_note,
-        ),
-    ]
-    for j in (1, 2):
-        out.append(
-            _figure_entry(
-                f"fig4.10.x{j}_final",
-                _ends_on_zero(0.5),
-                float(ro.x[-1, j - 1]),
-                "Fig. 4.10, l. 5522",
-                f"x{j} at the end of the plot (step {steps})",
-                note=note,
-            )
-        )
-    out.append(
-        _figure_entry(
-            "fig4.11.s_max",
-            _reading(11, "s_max"),
-            float(np.max(np.abs(s))),
-            "Fig. 4.11, l. 5560",
-            f"max |s_k| (= |C* x_0| = {abs(s[0]):.5g}), {label}",
-        )
-    )
-    out.append(
-        Entry(
-            key="fig4.11.exits_after_entry",
-            printed=0,
-            ours=exits,
-            status="match" if exits == 0 else "mismatch",
-            reason=(
-                f"samples with |s_k| > delta_k after s first enters the layer (step {k_in}); "
-                "the text (l. 5529) says s_k converges to the layer and then to zero"
-            ),
-            source="Fig. 4.11, l. 5528-5531",
-        )
-    )
-    out.append(
-        _figure_entry(
-            "fig4.11.s_final",
-            _ends_on_zero(0.5),
-            float(abs(s[-1])),
-            "Fig. 4.11, l. 5560",
-            f"|s_k| at the end of the plot (step {steps})",
-            note=note,
-        )
-    )
-    out.append(
-        _figure_entry(
-            "fig4.12.u_min",
-            _reading(12, "u_min"),
-            float(np.min(u)),
-            "Fig. 4.12, l. 5583",
-            f"min of u_k (u_0), {label}",
-        )
-    )
-    out.append(
-        _figure_entry(
-            "fig4.12.u_max",
-            _reading(12, "u_max"),
-            float(np.max(u)),
-            "Fig. 4.12, l. 5583",
-            f"max of u_k, {label}",
-        )
-    )
-    return out
 
 
 # ---------------------------------------------------------- sensitivity: sign(0)
@@ -893,40 +480,590 @@ def sign0_is_1_rollout(i: int) -> Rollout:
     )
 
 
-def _sign_at_zero() -> list[Entry]:
-    """Fig. 4.8's rows, and every other row of Figs 4.1-4.9 whose verdict sign(0) changes,
-    under sign(0) = 1."""
-    base = _figs_4_1_to_4_9()
-    alt = {e.key: e for e in _figs_4_1_to_4_9(sign0_is_1_rollout)}
-    out = []
-    for e in base:
-        a = alt[e.key]
-        if not (e.key.startswith("fig4.8.") or a.status != e.status):
-            continue
-        i = next(c for c, figs in FIGS_BY_CONTROLLER.items() if int(e.key.split(".")[1]) in figs)
-        s0 = fig_4_1_to_4_9_rollout(i).signal("s")[0]
-        out.append(
-            reading_entry(
-                e,
-                "sign0_is_1",
-                a,
-                reading=f"sign(0) = 1 in 4.15 (eq. 2.5's sgn), at s_0 = {s0:g}",
-                base_name="sign0_is_0",
-                base_reading="sign(0) = 0 (eq. 1.3's sgn, MATLAB's sign)",
-                supported="both",
-                evidence=_SIGN0_TEXT,
-                detail=f"|difference| {abs(a.ours - e.ours):.2g}",
+# ---------------------------------------------------------------- the catalogue: §4.2.3
+# Eqs 4.36-4.37: eq -> (T, F, G, line), as printed.
+_SAMPLED_PAIRS = {
+    "eq4.36": (0.05, (("1", "0.05"), ("0", "1")), ("0.00125", "0.05"), 4655),
+    "eq4.37": (0.01, (("1", "0.01"), ("0", "1")), ("0.00005", "0.01"), 4663),
+}
+_FIG_LINES = {1: 4741, 2: 4765, 3: 4790, 4: 4819, 5: 4842, 6: 4868, 7: 4890, 8: 4906, 9: 4931}
+
+
+@dataclass(frozen=True)
+class Runs:
+    """What the rows of §4.2.3 are computed from: the sampled pairs of eqs 4.36-4.37, each
+    controller's design and its run of Figs 4.1-4.9 (under one reading of sign(0)), and the
+    evidence against Controller 2's figures (from the base runs)."""
+
+    sampled: Mapping[float, Mapping[str, np.ndarray]]  # T -> {"F": F, "G": G as a vector}
+    designs: Mapping[int, RateBoundedOdsmc]
+    rollouts: Mapping[int, Rollout]
+    invariance: str  # the thesis-error evidence for Controller 2's figures, '' when none
+
+    def evidence(self, i: int) -> str:
+        return self.invariance if i == 2 else ""
+
+    def label(self, i: int) -> str:
+        x0 = ", ".join(f"{v:g}" for v in X0_4_35)
+        return (
+            f"controller {i} (T = {self.designs[i].T} s), {DURATION_FIGS_4_1_TO_4_9:g} s from "
+            f"x = ({x0}) under eq. 4.38"
+        )
+
+    def band_entry(self, i: int) -> int:
+        """The step where s first enters the band Omega of Theorem 4.1 (after s_0)."""
+        return first_entry_step(self.rollouts[i].signal("s"), self.designs[i].band, start=1)
+
+
+def _sampled_pair(T: float) -> dict[str, np.ndarray]:
+    F, G, _ = sampled_pair(DoubleIntegrator(), T)
+    return {"F": F, "G": G.ravel()}
+
+
+@cache
+def runs(sign0_is_1: bool = False) -> Runs:
+    """The runs of §4.2.3: the published law (sign(0) = 0), or sign(0) = 1."""
+    rollout = sign0_is_1_rollout if sign0_is_1 else fig_4_1_to_4_9_rollout
+    return Runs(
+        sampled={T: _sampled_pair(T) for T, *_ in _SAMPLED_PAIRS.values()},
+        designs={i: table_4_1_design(i) for i in CONTROLLERS},
+        rollouts={i: rollout(i) for i in CONTROLLERS},
+        invariance=_invariance_evidence(),
+    )
+
+
+# -- how ours is computed
+def _sampled(T: float, part: str, runs: Runs) -> list:
+    return np.asarray(runs.sampled[T][part], dtype=float).tolist()
+
+
+def _gain(i: int, runs: Runs) -> list[float]:
+    return runs.designs[i].K.ravel().tolist()
+
+
+def _extreme(i: int, name: str, runs: Runs) -> float:
+    return _extreme_of(runs.rollouts[i], name)
+
+
+def _final_state(i: int, j: int, runs: Runs) -> float:
+    return float(runs.rollouts[i].x[-1, j - 1])
+
+
+def _band_max(i: int, runs: Runs) -> float:
+    """max |s_k| from the step where s first enters the band on."""
+    return float(np.max(np.abs(runs.rollouts[i].signal("s")[runs.band_entry(i) :])))
+
+
+# -- how it is judged
+def _judge_gain(i: int, printed, ours, runs: Runs) -> Verdict:
+    d = runs.designs[i]
+    what = (
+        f"DARE with cross term (4.32) for T = {d.T}, r = {d.r}, C = {d.C.ravel().tolist()}, "
+        f"Q = {_diag(d.Q)}, R = {d.R:g}; v = -K [x; phi]"
+    )
+    return _digits(what, printed, ours, runs)
+
+
+def _s_min_note(d: RateBoundedOdsmc, fig: int) -> str:
+    """Figs 4.2 and 4.8: why the plotted minimum of s is not ours."""
+    if fig not in (2, 8):
+        return ""
+    return (
+        f"the plotted minimum sits at -eps T = {-d.epsilon * d.T:g}, while the disturbance "
+        "term CG (d_k - d_(k-1)) of 4.16 carries s below it, down to at most "
+        f"-(eps + |CG| delta_d) T = {-d.band:.4g} (Theorem 4.1)"
+    )
+
+
+def _judge_extreme(i: int, fig: int, name: str, printed, ours, runs: Runs) -> Verdict:
+    """A plotted extreme against the outermost tick interval on its side of the axis."""
+    what = f"{'max' if name.endswith('max') else 'min'} of {name.split('_')[0]} for {runs.label(i)}"
+    note = _s_min_note(runs.designs[i], fig) if name == "s_min" else ""
+    return _figure_verdict(_reading(fig, name), ours, what, evidence=runs.evidence(i), note=note)
+
+
+def _judge_settles(i: int, j: int, printed, ours, runs: Runs) -> Verdict:
+    """The state's final value: the curves settle on 0 (tick spacing 0.2)."""
+    what = f"x{j}({DURATION_FIGS_4_1_TO_4_9:g} s) for {runs.label(i)}"
+    return _figure_verdict(_ends_on_zero(0.2), ours, what, evidence=runs.evidence(i))
+
+
+def _judge_band(i: int, printed, ours, runs: Runs) -> Verdict:
+    """The quasi-sliding band: theory (4.17) vs simulation."""
+    d, s = runs.designs[i], runs.rollouts[i].signal("s")
+    status = judge_interval(ours, 0.0, d.band)
+    return status, (
+        f"max |s_k| from the step k = {runs.band_entry(i)} where s first enters Omega on, "
+        f"judged on [0, {d.band:.6g}]: Theorem 4.1 predicts (eps + |CG| delta_d) T "
+        f"= {d.band:.6g} (delta_d = {d.delta_d:g}, eq. 4.39); the simulation "
+        + ("stays inside" if status == "figure-only" else "leaves it")
+        + f"; s_1 = CG d_0 = {s[1]:.6g} because d_(-1) is not measured (taken as 0)"
+    )
+
+
+def _fig_source(fig: int) -> str:
+    return f"Fig. 4.{fig}, l. {_FIG_LINES[fig]}"
+
+
+EQ_4_36_4_37_ROWS: tuple[Row, ...] = tuple(
+    Row(
+        f"{eq}.{part}",
+        printed,
+        f"eq. {eq[2:]}, l. {line}",
+        partial(_sampled, T, part),
+        partial(
+            _digits, f"exact ZOH of the double integrator (4.35) at T = {T} s (expm, Van Loan)"
+        ),
+    )
+    for eq, (T, F, G, line) in _SAMPLED_PAIRS.items()
+    for part, printed in (("F", F), ("G", G))
+)
+TABLE_4_1_ROWS: tuple[Row, ...] = tuple(
+    Row(
+        f"table4.1.controller{i}.K",
+        printed,
+        "Table 4.1, l. 4710",
+        partial(_gain, i),
+        partial(_judge_gain, i),
+    )
+    for i, printed in K_TABLE_4_1.items()
+)
+# Each controller's rows: the extremes of its x, s and u figures, where its states end,
+# and its quasi-sliding band.
+FIGURE_4_1_TO_4_9_ROWS: tuple[Row, ...] = tuple(
+    row
+    for i, (fx, fs, fu) in FIGS_BY_CONTROLLER.items()
+    for row in (
+        *(
+            Row(
+                f"fig4.{fig}.{name}",
+                _read_off(fig, name),
+                _fig_source(fig),
+                partial(_extreme, i, name),
+                partial(_judge_extreme, i, fig, name),
             )
+            for fig, name in (
+                (fx, "x2_min"),
+                (fs, "s_max"),
+                (fs, "s_min"),
+                (fu, "u_min"),
+                (fu, "u_max"),
+            )
+        ),
+        *(
+            Row(
+                f"fig4.{fx}.x{j}_final",
+                0.0,  # the curves settle on 0
+                _fig_source(fx),
+                partial(_final_state, i, j),
+                partial(_judge_settles, i, j),
+            )
+            for j in (1, 2)
+        ),
+        Row(
+            f"fig4.{fs}.s_band",
+            None,
+            f"{_fig_source(fs)}; eq. 4.17",
+            partial(_band_max, i),
+            partial(_judge_band, i),
+        ),
+    )
+)
+
+
+def _sign_at_zero(base: list[Entry], alternative: list[Entry]) -> list[Entry]:
+    """Fig. 4.8's rows, and every other row of Figs 4.1-4.9 whose verdict sign(0) changes,
+    under sign(0) = 1 (``alternative``: the rows of ``base`` on the runs with sign(0) = 1)."""
+    changed = {a.key for a, e in zip(alternative, base, strict=True) if a.status != e.status}
+    out = []
+    for i, figs in FIGS_BY_CONTROLLER.items():
+        rows = [
+            e
+            for e in base
+            if int(e.key.split(".")[1]) in figs
+            and (e.key.startswith("fig4.8.") or e.key in changed)
+        ]
+        s0 = runs().rollouts[i].signal("s")[0]
+        out += reading_entries(
+            rows,
+            alternative,
+            "sign0_is_1",
+            reading=f"sign(0) = 1 in 4.15 (eq. 2.5's sgn), at s_0 = {s0:g}",
+            base_name="sign0_is_0",
+            base_reading="sign(0) = 0 (eq. 1.3's sgn, MATLAB's sign)",
+            supported="both",
+            evidence=_SIGN0_TEXT,
         )
     return out
 
 
+# ---------------------------------------------------------------- the catalogue: §4.3.4
+_Q_SIM = ", ".join(f"{v:g}" for v in Q_SIM_4_87)
+_LAW_4_74 = (
+    f"law 4.74 on eq. 4.87, d = [{_Q_SIM}] x, from x = ({', '.join(f'{v:g}' for v in X0_4_87)})"
+)
+
+
+@dataclass(frozen=True)
+class StateDependentRuns:
+    """What the rows of §4.3.4 are computed from: the design for eq. 4.87, the P of the
+    transposed Lyapunov equation, the printed P's residuals, the run of Figs 4.10-4.12 and
+    the min x2 of the variants of the law and the disturbance."""
+
+    design: StateDependentOdsmc
+    P_t: np.ndarray  # solves the transposed Psi P Psi' - P = -I (MATLAB dlyap(Psi, I))
+    bound_t: float  # sqrt(1/|G'PG|) with P_t
+    residuals: Mapping[str, float]  # printed_p_residuals()
+    rollout: Rollout
+    x2_min_variants: Mapping[str, float]
+
+    @property
+    def p_explained(self) -> list[tuple[str, str]]:
+        """The class and clause of each entry of the printed P that does not round from ours."""
+        return [
+            explain(p, o)
+            for p, o in zip(_flat(P_4_89), self.design.P.ravel(), strict=True)
+            if not judge_printed(p, o)
+        ]
+
+    @property
+    def p_status(self) -> str:
+        """The status of the printed P: the most serious class over its entries that do not
+        round, when its residual in the stated equation exceeds the rounding bound."""
+        res = self.residuals
+        if judge_printed(_flat(P_4_89), self.design.P.ravel()):
+            return "match"
+        if res["stated"] > res["stated_rounding"]:
+            return most_serious_error(c for c, _ in self.p_explained)
+        return "mismatch"
+
+    @property
+    def entry_step(self) -> int:
+        """The step where s first enters the layer delta."""
+        return first_entry_step(self.rollout.signal("s"), self.rollout.signal("delta"))
+
+
+@cache
+def state_dependent_runs() -> StateDependentRuns:
+    d = state_dependent_design()
+    P_t = discrete_lyapunov_solution(d.Psi, transposed=True)
+    return StateDependentRuns(
+        design=d,
+        P_t=P_t,
+        bound_t=theorem_4_8_bound(P_t, d.G),
+        residuals=printed_p_residuals(),
+        rollout=fig_4_10_to_4_12_rollout(),
+        x2_min_variants=fig_4_10_x2_min_variants(),
+    )
+
+
+# -- how ours is computed
+def _design_value(name: str, runs: StateDependentRuns) -> float | list:
+    """A number or matrix of the design, as printed (a one-row matrix as a flat list)."""
+    value = np.asarray(getattr(runs.design, name), dtype=float)
+    return (value.ravel() if value.ndim == 2 and value.shape[0] == 1 else value).tolist()
+
+
+def _transposed_P(runs: StateDependentRuns) -> list:
+    return runs.P_t.tolist()
+
+
+def _q_bound_transposed(runs: StateDependentRuns) -> float:
+    return runs.bound_t
+
+
+def _q_certified(runs: StateDependentRuns) -> float:
+    d = runs.design
+    return common_lyapunov_box_bound(d.Psi, d.G, d.P)
+
+
+def _plotted_extreme(name: str, runs: StateDependentRuns) -> float:
+    return _extreme_of(runs.rollout, name)
+
+
+def _plot_end_state(j: int, runs: StateDependentRuns) -> float:
+    return float(runs.rollout.x[-1, j - 1])
+
+
+def _s_peak(runs: StateDependentRuns) -> float:
+    return float(np.max(np.abs(runs.rollout.signal("s"))))
+
+
+def _exits_after_entry(runs: StateDependentRuns) -> int:
+    """Samples with |s_k| > delta_k after s first enters the layer."""
+    s, delta, k_in = runs.rollout.signal("s"), runs.rollout.signal("delta"), runs.entry_step
+    return int(np.sum(np.abs(s[k_in:]) > delta[k_in:]))
+
+
+def _s_end(runs: StateDependentRuns) -> float:
+    return float(abs(runs.rollout.signal("s")[-1]))
+
+
+# -- how it is judged
+def _judge_P(printed, ours, runs: StateDependentRuns) -> Verdict:
+    """The printed P against the solution of the stated equation; its residuals in the
+    stated and the transposed equation against what rounding P can cause."""
+    res, status = runs.residuals, runs.p_status
+    p_ok = judge_printed(_flat(printed), runs.design.P.ravel())
+    return status, (
+        "ours solves the stated Psi'P Psi - P = -I; the printed P "
+        + ("agrees with ours to the printed digits" if p_ok else "differs from ours")
+        + f" and leaves a residual (max abs) of {res['stated']:.4g} in it, against "
+        f"{res['stated_rounding']:.2g} that rounding P to the printed digits can cause "
+        f"(criterion: thesis-error above that bound); in the transposed "
+        f"Psi P Psi' - P = -I it leaves {res['transposed']:.2g} (rounding bound "
+        f"{res['transposed_rounding']:.2g}), "
+        + (
+            "so it solves the wrong equation"
+            if res["transposed"] <= res["transposed_rounding"]
+            else "so it solves neither"
+        )
+        + (
+            "; thesis-error (wrong equation solved): the printed P is not a solution of "
+            "the stated equation, and no entry is a rounding slip or a typo of ours"
+            if status == "thesis-error"
+            else "".join(f"; {why}" for c, why in runs.p_explained if c == status)
+        )
+    )
+
+
+def _judge_P_transposed(printed, ours, runs: StateDependentRuns) -> Verdict:
+    ok = judge_printed(_flat(printed), runs.P_t.ravel())
+    return ("match" if ok else "mismatch"), (
+        "the solution of the transposed equation Psi P Psi' - P = -I (MATLAB "
+        "dlyap(Psi, I)); " + ("reproduces the printed digits" if ok else "differs beyond them")
+    )
+
+
+def _judge_bound(printed: str, ours: float, runs: StateDependentRuns) -> Verdict:
+    """The printed bound against the formula of Theorem 4.8 with the stated P, and whether
+    the formula certifies anything at the worst vertex of the box."""
+    d, b_t = runs.design, runs.bound_t
+    b_t_ok = judge_printed(printed, b_t)
+    worst_q = vertex_spectral_radius(d.Psi, d.G, ours)
+    if judge_printed(printed, ours):
+        status, why = "match", ""
+    elif runs.p_status == "thesis-error" and b_t_ok:
+        status, why = explain(printed, ours)
+    else:
+        status, why = "mismatch", ""
+    return status, (
+        "sqrt(1/|G'PG|) with the P of the stated Lyapunov equation; the printed "
+        f"{printed} "
+        + (
+            "is the formula with the printed (transposed-equation) P of eq4.89.P "
+            f"(eq4.90.bound_transposed = {b_t:.4f})"
+            if b_t_ok
+            else f"is not the formula with the transposed P either ({b_t:.4f})"
+        )
+        + f". At |q_i| = {ours:.4f} a constant q at the worst box vertex gives "
+        f"Psi + G q' the spectral radius {worst_q:.4f}"
+        + (
+            " > 1, so the formula is no certificate either (the proof 4.86 drops 2 x'Psi'PG d)"
+            if worst_q > 1.0
+            else " <= 1"
+        )
+        + (
+            "; thesis-error (wrong equation solved): the printed bound comes from the "
+            "P of the transposed equation" + ("; bound not a certificate" if worst_q > 1.0 else "")
+            if status == "thesis-error"
+            else (f"; {why}" if why else "")
+        )
+    )
+
+
+def _judge_bound_transposed(printed: str, ours: float, runs: StateDependentRuns) -> Verdict:
+    return ("match" if judge_printed(printed, ours) else "mismatch"), (
+        "sqrt(1/|G'PG|) with the transposed-equation P: how the printed value arose"
+    )
+
+
+def _judge_certified(printed: str, ours: float, runs: StateDependentRuns) -> Verdict:
+    """Corrected variant (not in the text): the box the corrected Theorem 4.8 certifies."""
+    return "not-reproducible", (
+        "corrected variant (not in the text): the corrected Theorem 4.8, the largest "
+        "q for which x'Px (stated P) decreases for every time-varying q_k in the box "
+        f"|q_i| <= q (exact vertex test) is {ours:.4f}; the example's q = "
+        f"{Q_BOUND_4_87:g} is "
+        + (
+            "certified, so the conclusion of 4.90 holds although the printed bound "
+            "is not what the theorem computes"
+            if ours > Q_BOUND_4_87
+            else "not certified"
+        )
+    )
+
+
+def _judge_plotted(fig: int, name: str, what: str, printed, ours, runs) -> Verdict:
+    """A plotted extreme of Figs 4.10-4.12 against the outermost tick interval on its side."""
+    return _figure_verdict(_reading(fig, name), ours, f"{what}, {_LAW_4_74}")
+
+
+def _judge_x2_min(printed, ours, runs: StateDependentRuns) -> Verdict:
+    """Fig. 4.10's min x2, with the highest min x2 over the variants of the law."""
+    x2_lo, x2_hi, _ = _reading(10, "x2_min")  # Fig. 4.10's lowest tick interval
+    variants = runs.x2_min_variants
+    best = max(variants, key=variants.__getitem__)
+    note = (
+        f"the highest min x2 over {len(variants)} variants (layer 4.76 with q = "
+        f"{runs.design.q:g} or 0, d = +-[{_Q_SIM}] x or 0) is "
+        f"{variants[best]:.4g} ({best}), "
+        + (
+            f"below {x2_lo:g} as well"
+            if variants[best] < x2_lo
+            else f"{'inside' if variants[best] <= x2_hi else 'above'} the reading"
+        )
+    )
+    return _figure_verdict(_reading(10, "x2_min"), ours, f"min of x2, {_LAW_4_74}", note=note)
+
+
+def _judge_plot_end(what: str, printed, ours, runs: StateDependentRuns) -> Verdict:
+    """Where a curve ends: on 0 (tick spacing 0.5)."""
+    ro = runs.rollout
+    note = f"time axis uses T = {float(ro.metadata['control_dt'])} s per step (not given)"
+    what = f"{what} at the end of the plot (step {len(ro.t) - 1})"
+    return _figure_verdict(_ends_on_zero(0.5), ours, what, note=note)
+
+
+def _judge_s_peak(printed, ours, runs: StateDependentRuns) -> Verdict:
+    s0 = abs(runs.rollout.signal("s")[0])
+    return _figure_verdict(
+        _reading(11, "s_max"), ours, f"max |s_k| (= |C* x_0| = {s0:.5g}), {_LAW_4_74}"
+    )
+
+
+def _judge_exits(printed: int, ours: int, runs: StateDependentRuns) -> Verdict:
+    return ("match" if ours == 0 else "mismatch"), (
+        f"samples with |s_k| > delta_k after s first enters the layer (step {runs.entry_step}); "
+        "the text (l. 5529) says s_k converges to the layer and then to zero"
+    )
+
+
+SEC_4_3_4_ROWS: tuple[Row, ...] = (
+    Row(
+        "eq4.87.N",
+        (("10", "0"), ("12", "1")),
+        "§4.3.4, l. 5445-5447",
+        partial(_design_value, "N"),
+        partial(
+            _digits,
+            "controllable canonical transformation z = N x (rows h, h F with h G = 0, h F G = 1)",
+        ),
+    ),
+    Row(
+        "eq4.87.Q_hat",
+        (("14.41", "-12"), ("-12", "10")),
+        "§4.3.4, l. 5463-5465",
+        partial(_design_value, "Q_hat"),
+        partial(_digits, f"Q_hat = N^-T Q N^-1 with Q = {_diag(Q_4_87)}"),
+    ),
+    Row(
+        "eq4.87.K",
+        ("-0.8315",),
+        "§4.3.4, l. 5466",
+        partial(_design_value, "K"),
+        partial(_digits, "LQR of the reduced system (4.66)-(4.70) with the cross term Q_hat12"),
+    ),
+    Row(
+        "eq4.87.C_star",
+        ("3.6855", "1"),
+        "§4.3.4, l. 5468",
+        partial(_design_value, "C_star"),
+        partial(_digits, "C* = [K, 1] N (4.71)"),
+    ),
+    Row(
+        "eq4.88.Psi",
+        (("1.2", "0.1"), ("-4.4226", "-0.3685")),
+        "eq. 4.88, l. 5477",
+        partial(_design_value, "Psi"),
+        partial(_digits, "Psi = F - G (C*G)^-1 C*F"),
+    ),
+    Row("eq4.89.P", P_4_89, "eq. 4.89, l. 5485", partial(_design_value, "P"), _judge_P),
+    Row("eq4.89.P_transposed", P_4_89, "eq. 4.89, l. 5485", _transposed_P, _judge_P_transposed),
+    Row(
+        "eq4.90.bound",
+        Q_BOUND_4_90,
+        "eq. 4.90, l. 5493",
+        partial(_design_value, "q_bound"),
+        _judge_bound,
+    ),
+    Row(
+        "eq4.90.bound_transposed",
+        Q_BOUND_4_90,
+        "eq. 4.90, l. 5493",
+        _q_bound_transposed,
+        _judge_bound_transposed,
+    ),
+    Row(
+        "eq4.90.bound_certified",
+        Q_BOUND_4_90,
+        "eq. 4.90, l. 5493; Theorem 4.8",
+        _q_certified,
+        _judge_certified,
+    ),
+)
+FIGURE_4_10_TO_4_12_ROWS: tuple[Row, ...] = (
+    Row(
+        "fig4.10.x1_max",
+        _read_off(10, "x1_max"),
+        "Fig. 4.10, l. 5522",
+        partial(_plotted_extreme, "x1_max"),
+        partial(_judge_plotted, 10, "x1_max", "max of x1"),
+    ),
+    Row(
+        "fig4.10.x2_min",
+        _read_off(10, "x2_min"),
+        "Fig. 4.10, l. 5522",
+        partial(_plotted_extreme, "x2_min"),
+        _judge_x2_min,
+    ),
+    *(
+        Row(
+            f"fig4.10.x{j}_final",
+            0.0,  # the curves end on 0
+            "Fig. 4.10, l. 5522",
+            partial(_plot_end_state, j),
+            partial(_judge_plot_end, f"x{j}"),
+        )
+        for j in (1, 2)
+    ),
+    Row("fig4.11.s_max", _read_off(11, "s_max"), "Fig. 4.11, l. 5560", _s_peak, _judge_s_peak),
+    Row(
+        "fig4.11.exits_after_entry",
+        0,
+        "Fig. 4.11, l. 5528-5531",
+        _exits_after_entry,
+        _judge_exits,
+    ),
+    Row(
+        "fig4.11.s_final",
+        0.0,  # |s_k| ends on 0
+        "Fig. 4.11, l. 5560",
+        _s_end,
+        partial(_judge_plot_end, "|s_k|"),
+    ),
+    Row(
+        "fig4.12.u_min",
+        _read_off(12, "u_min"),
+        "Fig. 4.12, l. 5583",
+        partial(_plotted_extreme, "u_min"),
+        partial(_judge_plotted, 12, "u_min", "min of u_k (u_0)"),
+    ),
+    Row(
+        "fig4.12.u_max",
+        _read_off(12, "u_max"),
+        "Fig. 4.12, l. 5583",
+        partial(_plotted_extreme, "u_max"),
+        partial(_judge_plotted, 12, "u_max", "max of u_k"),
+    ),
+)
+
+
 def entries() -> list[Entry]:
+    figures = evaluate(FIGURE_4_1_TO_4_9_ROWS, runs())
     return (
-        _sampled_pairs()
-        + _table_4_1()
-        + _figs_4_1_to_4_9()
-        + _sign_at_zero()
-        + _eqs_4_87_to_4_90()
-        + (_figs_4_10_to_4_12())
+        evaluate(EQ_4_36_4_37_ROWS + TABLE_4_1_ROWS, runs())
+        + figures
+        + _sign_at_zero(figures, evaluate(FIGURE_4_1_TO_4_9_ROWS, runs(sign0_is_1=True)))
+        + evaluate(SEC_4_3_4_ROWS + FIGURE_4_10_TO_4_12_ROWS, state_dependent_runs())
     )

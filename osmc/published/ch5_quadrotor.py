@@ -29,6 +29,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from osmc.controllers.quadrotor_cascade import QuadrotorCascadeControl
+from osmc.design.cascade import sliding_matrix
 from osmc.design.quadrotor_cascade import (
     TABLE_5_4,
     QuadrotorCascadeDesign,
@@ -37,12 +38,13 @@ from osmc.design.quadrotor_cascade import (
 )
 from osmc.metrics import settling_time
 from osmc.parameters import Parameter, defaults, initial_state, state_parameters
-from osmc.published import Entry, judge_interval, reading_entries
+from osmc.published import Entry, Row, Verdict, evaluate, judge_interval, reading_entries
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
     STATE_NAMES,
     Quadrotor,
+    QuadrotorCascadeForm,
     QuadrotorParameters,
     inputs_to_rotor_forces,
     to_cascade,
@@ -276,37 +278,6 @@ def _ends_on(fig: str, signal: str, target: float) -> tuple[float, float, str]:
     return (target - quarter, target + quarter, "[]")
 
 
-def _interval_entry(
-    key: str,
-    fig: str,
-    ours: float,
-    interval: tuple[float, float, str],
-    what: str,
-    *,
-    why_outside: str = "",
-    unit: str = "",
-) -> Entry:
-    """A figure reading as an interval: (lo, hi, kind) with kind '[]', '(]' or '[)' saying
-    which ends belong to it. ``printed`` is the midpoint; judged by :func:`judge_interval`
-    (ours outside is a mismatch)."""
-    lo, hi, kind = interval
-    status = _judge_reading(ours, interval)
-    inside = status == "figure-only"
-    reading = f"{kind[0]}{lo:g}, {hi:g}{kind[1]}"
-    reason = f"{what}: read as {reading}; ours is " + ("inside" if inside else "outside")
-    if not inside and why_outside:
-        reason += f": {why_outside}"
-    return Entry(
-        key=key,
-        printed=0.5 * (lo + hi),
-        ours=float(ours),
-        status=status,
-        reason=reason,
-        source=f"Fig. {fig}, l. {_FIG_LINES[fig]}",
-        unit=unit,
-    )
-
-
 def _judge_reading(ours: float, interval: tuple[float, float, str]) -> str:
     """:func:`judge_interval` on a reading (lo, hi, kind): an open end ('(' or ')') is moved
     to the next float inside, so that ours on it lies outside."""
@@ -329,106 +300,6 @@ def _initial_cascade_norms(u1_0: float) -> tuple[float, float]:
     return math.sqrt(sum(v * v for v in (*x[0:4], *f1))), math.hypot(x[6], x[7])
 
 
-def _design_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    cd, b, data = design.cascade, design.bounds, design.data
-    M_needed = design.initial_required_gain
-    e1_limit = (data.M - data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
-    e1_0, x4_0 = _initial_cascade_norms(obs["u1_0"])
-    # Convergence: x and y end inside their 2 % settling bands (nan: they do not).
-    settle_xy = (obs["x_settling"], obs["y_settling"])
-    converges = all(math.isfinite(v) for v in settle_xy)
-    outcome = (
-        f"the loop converges anyway (x, y inside their 2 % bands from {settle_xy[0]:.2f} s, "
-        f"{settle_xy[1]:.2f} s), so M = {data.M:g} is not shown wrong; the text does not say "
-        f"at which state it took the constant from the state-dependent 5.6, and ours (5.6 at "
-        "Table 5.3's initial state) is that choice"
-        if converges
-        else "and x, y do not settle within the run"
-    )
-    # The judge: 5.6 makes M a function of the state, the table prints a constant. It is a
-    # 5.6 gain where it meets 5.6 along the whole run (match); where it falls short only
-    # until a time after which it holds, and the loop converges, the printed constant is
-    # not shown wrong and ours depends on where 5.6 is evaluated (not-reproducible);
-    # otherwise (it fails at the end, or the loop does not converge) a mismatch.
-    met_from = obs["gain_met_from"]
-    gain_ok = data.M >= max(M_needed, obs["gain_needed_max"])
-    if gain_ok:
-        m_status = "match"
-    elif converges and math.isfinite(met_from):
-        m_status = "not-reproducible"
-    else:
-        m_status = "mismatch"
-    out = [
-        Entry(
-            key="table5.4.M",
-            printed=data.M,
-            ours=M_needed,
-            status=m_status,
-            reason=(
-                "the switching gain 5.6 the text defines, (c1 d1 + c2 d2) ||E1|| + beta3 d4 "
-                f"||x4|| + rho with d1 = k/(g - eta) = {b.d1:.4f}, d2 = {b.d2:.4f} (5.32-5.33), "
-                f"at the initial state of Table 5.3 (||E1|| = {e1_0:.4f} with u1(0) = "
-                f"{obs['u1_0']:g} m/s^2, ||x4|| = {x4_0:g}): the printed constant M = "
-                f"{data.M:g} meets it only for ||E1|| <= {e1_limit:.4f}, "
-                + (
-                    f"which holds along the run (5.6 at most {obs['gain_needed_max']:.4g})"
-                    if gain_ok
-                    else "so the sufficient condition of Theorem 5.1 fails at t = 0"
-                    + (
-                        f" and holds from t = {met_from:.3g} s to the end (5.6 along the run "
-                        f"peaks at {obs['gain_needed_max']:.4g} before)"
-                        if math.isfinite(met_from)
-                        else " and at the end of the run"
-                    )
-                    + "; "
-                    + outcome
-                )
-                + " (the state-dependent variant is tested)"
-            ),
-            source="Table 5.4, l. 6519; eq. 5.6, l. 5925",
-        ),
-        Entry(
-            key="sec5.2.4.gamma_vs_lambda_left",
-            printed=None,
-            ours=[cd.gamma, cd.lambda_left],
-            status="match" if cd.text_condition else "mismatch",
-            reason=(
-                f"[gamma, lambda_left]: the text's condition gamma = max(d1, d2) < "
-                f"lambda_left(-A_n1) (l. 5905) with c = (20, 22, 8), eigenvalues "
-                f"{_fmt_eigs(cd.eigenvalues)} " + ("holds" if cd.text_condition else "fails")
-            ),
-            source="Table 5.4, l. 6518; l. 5905, l. 6484-6488",
-        ),
-        Entry(
-            key="sec5.2.4.lyapunov_ratio",
-            printed=cd.lambda_left,
-            ours=cd.lyapunov_margin,
-            status=(
-                "match"
-                if math.isclose(cd.lyapunov_margin, cd.lambda_left, rel_tol=1e-9)
-                else "thesis-error"
-            ),
-            reason=(
-                "lambda_min(Q)/(2 lambda_max(P)) with Q = I, P A_n1 + A_n1' P = -I: the text "
-                f"says it equals lambda_left(-A_n1) = {cd.lambda_left:g} (l. 5993; judged to a "
-                "relative 1e-9), true only for a normal matrix; "
-                f"for this companion A_n1 it is {cd.lyapunov_margin:.4f} "
-                + ("<" if cd.lyapunov_margin < cd.gamma else ">=")
-                + f" gamma = {cd.gamma:.4f}, so the proof's condition (5.11) "
-                + ("holds" if cd.lyapunov_condition else "does not hold")
-                + " for the quadrotor"
-                + (
-                    ""
-                    if math.isclose(cd.lyapunov_margin, cd.lambda_left, rel_tol=1e-9)
-                    else "; thesis-error (false claim): the stated equality fails for A_n1"
-                )
-            ),
-            source="eq. 5.11, l. 5985-5995; Table 5.4",
-        ),
-    ]
-    return out
-
-
 def _gain_slope(design: QuadrotorCascadeDesign) -> float:
     b, (c1, c2, c3) = design.bounds, design.data.c
     return c1 * b.d1 + c2 * b.d2 + c3 * (b.beta1 * b.d1 + b.beta2 * b.d2)
@@ -437,410 +308,6 @@ def _gain_slope(design: QuadrotorCascadeDesign) -> float:
 def _fmt_eigs(eigs: np.ndarray) -> str:
     vals = sorted({complex(round(v.real, 6), round(abs(v.imag), 6)) for v in eigs}, key=abs)
     return ", ".join(f"{v.real:g}" + (f" +- {v.imag:g}i" if v.imag else "") for v in vals)
-
-
-def _claim_entries(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    data, g = design.data, design.params.gravity
-    bound_530 = g - data.eta
-    yaw_pole = -design.yaw.c
-    slowest_cascade = float(np.max(design.cascade.eigenvalues.real))
-    phi_first = obs["phi_settling"] < min(obs["x_settling"], obs["y_settling"], obs["z_settling"])
-    earlier = [n for n in ("x", "y", "z") if obs[f"{n}_settling"] <= obs["phi_settling"]]
-    later = [n for n in ("x", "y", "z") if n not in earlier]
-    # 5.29 "after some time": from t_eta on to the end, t_eta within the 5 s after which the
-    # text takes T^(phi) of 5.31 time invariant (l. 6580), the same design step.
-    eta_ok = obs["eta_time"] <= _INVARIANT_AFTER  # False for nan (violated at the end)
-    # phi "time invariant after 5 s": inside its 2 % settling band for every t >= 5 s.
-    phi_band_deg = math.degrees(_BAND["phi"])
-    phi_ok = obs["phi_error_max_after_5s_deg"] <= phi_band_deg
-    # "u1 tracks u1d": the curves coincide at Fig. 5.9's resolution (a quarter tick).
-    u1_tick = _TICKS["fig5.9"]["u1"]
-    track_tol = u1_tick / 4.0
-    track_ok = obs["u1_tracking_max"] <= track_tol
-    rate_free = obs["u1_rate_max"] < data.k
-    return [
-        Entry(
-            key="eq5.27.u1_rate_max",
-            printed=data.k,
-            ours=obs["u1_rate_max"],
-            status="match" if obs["u1_rate_max"] <= data.k else "mismatch",
-            reason="max |u1'| over the run against the bound |u1'| <= k of 5.27 "
-            + ("(holds)" if obs["u1_rate_max"] <= data.k else "(violated)"),
-            source="eq. 5.27, l. 6366; Table 5.4",
-            unit="m/s^3",
-        ),
-        Entry(
-            key="eq5.30.thrust_vertical_min",
-            printed=bound_530,
-            ours=obs["thrust_vertical_min"],
-            status="match" if obs["thrust_vertical_min"] >= bound_530 else "mismatch",
-            reason="min over the run of u1 cos(theta) cos(psi) against g - eta of 5.30 (the "
-            "bound behind d1, d2 of 5.32-5.33) "
-            + ("(holds from t = 0)" if obs["thrust_vertical_min"] >= bound_530 else "(violated)"),
-            source="eq. 5.30, l. 6400; Table 5.4 (eta = 1)",
-            unit="m/s^2",
-        ),
-        Entry(
-            key="eq5.29.eta_time",
-            printed=None,
-            ours=obs["eta_time"],
-            status="match" if eta_ok else "mismatch",
-            reason=f"first time from which |u1 - g/(cos theta cos psi)| <= eta = {data.eta:g} "
-            "holds to the end of the run; the text assumes it 'after some time' (5.29), "
-            f"criterion: from at most {_INVARIANT_AFTER:g} s on, when the text takes T^(phi) "
-            "of 5.31 time invariant (l. 6580): " + ("holds" if eta_ok else "fails"),
-            source="eq. 5.29, l. 6394",
-            unit="s",
-        ),
-        Entry(
-            key="fig5.7.phi_settles_first",
-            printed=None,
-            ours=[obs[f"{n}_settling"] for n in ("phi", "x", "y", "z")],
-            status="match" if phi_first else "mismatch",
-            reason=(
-                "2 % settling times [phi, x, y, z] (s): the text says phi converges faster "
-                "than the other states (l. 6578); "
-                + (
-                    "it does"
-                    if phi_first
-                    else f"{' and '.join(earlier) or 'none'} settle first: on its surface the "
-                    f"yaw error decays as exp({yaw_pole:g} t) (c_phi), on theirs the cascade "
-                    "errors as "
-                    f"exp({slowest_cascade:g} t) or faster (c of Table 5.4); "
-                    + (
-                        f"only {', '.join(n + ' (PID)' if n == 'z' else n for n in later)} "
-                        "settles later"
-                        if later
-                        else "none settles later"
-                    )
-                )
-            ),
-            source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6578",
-            unit="s",
-        ),
-        Entry(
-            key="fig5.7.phi_constant_after_5s",
-            printed=None,
-            ours=[obs["phi_dot_max_after_5s"], obs["phi_error_max_after_5s_deg"]],
-            status="match" if phi_ok else "mismatch",
-            reason=f"[max |phi'| (rad/s), max |phi - phi_d| (deg)] for t >= {_INVARIANT_AFTER:g} "
-            f"s: the text takes phi time invariant after {_INVARIANT_AFTER:g} s (l. 6580); "
-            f"criterion: phi stays inside its 2 % settling band ({phi_band_deg:.3g} deg): "
-            + ("holds" if phi_ok else "fails"),
-            source=f"Fig. 5.7, l. {_FIG_LINES['5.7']}; l. 6580",
-        ),
-        Entry(
-            key="fig5.9.u1_tracking",
-            printed=None,
-            ours=obs["u1_tracking_max"],
-            status="match" if track_ok else "mismatch",
-            reason="max |u1 - u1d|: 'u1 successfully tracks u1d with a small time delay' "
-            f"(l. 6584); criterion: at most a quarter of Fig. 5.9's {u1_tick:g} m/s^2 "
-            f"tick ({track_tol:g}), where the two curves coincide: "
-            + ("holds" if track_ok else "fails")
-            + (
-                f"; the rate bound k = {data.k:g} is never reached (max |u1'| = "
-                f"{obs['u1_rate_max']:.4g}, eq5.27.u1_rate_max)"
-                if rate_free
-                else f"; u1' reaches the rate bound k = {data.k:g} (eq5.27.u1_rate_max)"
-            ),
-            source=f"Fig. 5.9, l. {_FIG_LINES['5.9']}; l. 6584",
-            unit="m/s^2",
-        ),
-    ]
-
-
-def _fig_5_6_and_5_7(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    z_lin = linear_altitude_step(design, np.linspace(0.0, DURATION, 50001))
-    z_d = design.data.z_d
-    z_peak = float(np.max(z_lin))
-    z_evidence = (
-        "with u1 = u1d, 5.24 and the Table 5.4 gains make z a linear PID loop whose step "
-        f"response peaks at {z_peak:.3f} m ({100 * (z_peak / z_d - 1):.0f} % overshoot), so "
-        f"a z axis ending at {z_d:g} m is not the response of 5.24 (ours peaks at "
-        f"{obs['z_max']:.3f} m at {obs['z_peak_time']:.2f} s)"
-    )
-    no_overshoot = "ours reaches the target without crossing it"
-    tilt = max(abs(obs["theta_min_deg"]), abs(obs["theta_max_deg"]))
-    big_tilt = (
-        "the reaching phase of the cascade law (s(0) = c1 x1(0), M = 5, sign law) tilts "
-        f"the body by up to {tilt:.1f} deg while x, y converge within "
-        f"{max(obs['x_settling'], obs['y_settling']):.1f} s"
-    )
-    # (key, figure, observable, (lo, hi, kind), what the reading says, evidence, unit)
-    # Final values: "ends on the target" to a quarter of the tick spacing.
-    f6, f7 = "fig5.6", "fig5.7"
-    tick = {name: _axis(fig, name)[2] for fig in (f6, f7) for name in FIGURE_AXES[fig]}
-    phi_d = round(math.degrees(design.data.phi_d), 9)  # deg, without binary noise
-    rows = [
-        (
-            "fig5.6.x_final",
-            "5.6",
-            "x_final",
-            _ends_on(f6, "x", 0.0),
-            f"x(50 s), ends on 0 (ticks {tick['x']:g} m)",
-            "",
-            "m",
-        ),
-        (
-            "fig5.6.y_final",
-            "5.6",
-            "y_final",
-            _ends_on(f6, "y", 0.0),
-            f"y(50 s), ends on 0 (ticks {tick['y']:g} m)",
-            "",
-            "m",
-        ),
-        (
-            "fig5.6.z_final",
-            "5.6",
-            "z_final",
-            _ends_on(f6, "z", z_d),
-            f"z(50 s), ends on z_d (ticks {tick['z']:g} m)",
-            "",
-            "m",
-        ),
-        (
-            "fig5.6.x_max",
-            "5.6",
-            "x_max",
-            _top(f6, "x"),
-            f"max x, {_axis_text(f6, 'x')} with ticks {tick['x']:g} m: the curve rises above "
-            f"x(0) = {X0[0]:g}",
-            no_overshoot,
-            "m",
-        ),
-        (
-            "fig5.6.x_min",
-            "5.6",
-            "x_min",
-            _bottom(f6, "x"),
-            f"min x, {_axis_text(f6, 'x')}: the curve goes below 0",
-            no_overshoot,
-            "m",
-        ),
-        (
-            "fig5.6.y_max",
-            "5.6",
-            "y_max",
-            _top(f6, "y"),
-            f"max y, {_axis_text(f6, 'y')} with ticks {tick['y']:g} m: the curve rises above "
-            f"y(0) = {X0[1]:g}",
-            no_overshoot,
-            "m",
-        ),
-        (
-            "fig5.6.y_min",
-            "5.6",
-            "y_min",
-            _bottom(f6, "y"),
-            f"min y, {_axis_text(f6, 'y')}: the curve goes below 0",
-            no_overshoot,
-            "m",
-        ),
-        (
-            "fig5.6.z_max",
-            "5.6",
-            "z_max",
-            _top(f6, "z"),
-            f"max z, {_axis_text(f6, 'z')} with ticks {tick['z']:g} m",
-            z_evidence,
-            "m",
-        ),
-        (
-            "fig5.7.theta_min_deg",
-            "5.7",
-            "theta_min_deg",
-            _bottom(f7, "theta"),
-            f"min theta, {_axis_text(f7, 'theta')} deg with ticks {tick['theta']:g}",
-            big_tilt,
-            "deg",
-        ),
-        (
-            "fig5.7.theta_max_deg",
-            "5.7",
-            "theta_max_deg",
-            _top(f7, "theta"),
-            f"max theta, {_axis_text(f7, 'theta')} deg",
-            big_tilt,
-            "deg",
-        ),
-        (
-            "fig5.7.psi_min_deg",
-            "5.7",
-            "psi_min_deg",
-            _bottom(f7, "psi"),
-            f"min psi, {_axis_text(f7, 'psi')} deg with ticks {tick['psi']:g}",
-            big_tilt,
-            "deg",
-        ),
-        (
-            "fig5.7.psi_max_deg",
-            "5.7",
-            "psi_max_deg",
-            _top(f7, "psi"),
-            f"max psi, {_axis_text(f7, 'psi')} deg",
-            big_tilt,
-            "deg",
-        ),
-        (
-            "fig5.7.theta_final_deg",
-            "5.7",
-            "theta_final_deg",
-            _ends_on(f7, "theta", 0.0),
-            f"theta(50 s), ends on 0 (ticks {tick['theta']:g} deg)",
-            "",
-            "deg",
-        ),
-        (
-            "fig5.7.psi_final_deg",
-            "5.7",
-            "psi_final_deg",
-            _ends_on(f7, "psi", 0.0),
-            f"psi(50 s), ends on 0 (ticks {tick['psi']:g} deg)",
-            "",
-            "deg",
-        ),
-        (
-            "fig5.7.phi_final_deg",
-            "5.7",
-            "phi_final_deg",
-            _ends_on(f7, "phi", phi_d),
-            f"phi(50 s), ends on phi_d = {phi_d:g} deg (ticks {tick['phi']:g} deg)",
-            "",
-            "deg",
-        ),
-        (
-            "fig5.7.phi_max_deg",
-            "5.7",
-            "phi_max_deg",
-            _top(f7, "phi"),
-            f"max phi, {_axis_text(f7, 'phi')} deg with ticks {tick['phi']:g}",
-            "",
-            "deg",
-        ),
-    ]
-    return [
-        _interval_entry(key, fig, obs[name], iv, what, why_outside=why, unit=unit)
-        for key, fig, name, iv, what, why, unit in rows
-    ]
-
-
-def _fig_5_8(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    p = design.params
-    yaw_force = p.inertia_yaw * design.yaw.M / (4 * p.moment_factor)
-    chatter = (
-        f"the sign laws 5.6 and 5.28 sampled at {CONTROL_DT * 1e3:g} ms chatter (u2, u3 by "
-        f"+-M, u4 by +-M_phi: +-{yaw_force:.3g} N per rotor from yaw alone), so peaks depend "
-        "on the control period; the reaching transient adds the rest"
-    )
-    # (lo, hi, tick) per rotor.
-    axes = {i: _axis("fig5.8", f"F{i}") for i in range(1, 5)}
-    out = []
-    for i, (lo, hi, tick) in axes.items():
-        ax = f"axis [{lo:g}, {hi:g}] N with ticks {tick:g}"
-        out.append(
-            _interval_entry(
-                f"fig5.8.F{i}_max",
-                "5.8",
-                obs[f"F{i}_max"],
-                (hi - tick, hi, "(]"),
-                f"max F{i}, {ax}",
-                why_outside=chatter,
-                unit="N",
-            )
-        )
-        out.append(
-            _interval_entry(
-                f"fig5.8.F{i}_min",
-                "5.8",
-                obs[f"F{i}_min"],
-                (lo, lo + tick, "[)"),
-                f"min F{i}, {ax}",
-                why_outside=chatter,
-                unit="N",
-            )
-        )
-    # t = 0: fixed by the laws (u2, u3 at full switching gain), independent of control_dt.
-    # F_i(0) = a_i + b_i / C (inverse of 5.21): a from (u1, u2, u3), b from u4 at C = 1.
-    u0 = [obs[f"u{i}_0"] for i in range(1, 5)]
-    unit_c = dataclasses.replace(p, moment_factor=1.0)
-    a = inputs_to_rotor_forces([u0[0], u0[1], u0[2], 0.0], unit_c).tolist()
-    b = inputs_to_rotor_forces([0.0, 0.0, 0.0, u0[3]], unit_c).tolist()
-    c_lo, c_hi = _moment_factor_interval(a, b, [ax[:2] for ax in axes.values()])
-    ours0 = [obs[f"F{i}_0"] for i in range(1, 5)]
-    status0 = _judge_all(ours0, [ax[:2] for ax in axes.values()])
-    span = f"C in [{c_lo:.3g}, {c_hi:.3g}] m" if c_lo <= c_hi else "no C > 0"
-    f4_axis = axes[4][0]
-    if a[3] + b[3] / p.moment_factor < f4_axis:
-        c_f4 = abs(b[3]) / (a[3] - f4_axis) if a[3] > f4_axis else math.inf
-        f4_note = (
-            f"; F4(0) = {a[3]:.3f} - {abs(b[3]):.3f}/C N is below the {f4_axis:g} N end of its "
-            f"axis for every C < {c_f4:.3g} m"
-        )
-    else:
-        f4_note = ""
-    out.append(
-        Entry(
-            key="fig5.8.F_t0",
-            printed=None,
-            ours=ours0,
-            status=status0,
-            reason=(
-                "[F1..F4](0) from 5.21 inverted at u(0) = ("
-                + ", ".join(f"{v:.6g}" for v in u0)
-                + ") (independent of the control period); F_i(0) = a_i + b_i / C, and "
-                + f"{span} would put all four inside their axes"
-                + f4_note
-            ),
-            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}; eq. 5.21",
-            unit="N",
-        )
-    )
-    # F4's axis [-10, 10] N with ticks 10: its minimum lies in the lower tick interval.
-    f_min_lo, f_min_hi = axes[4][0], axes[4][0] + axes[4][2]
-    f_min_status = judge_interval(obs["F_min"], f_min_lo, f_min_hi)
-    out.append(
-        Entry(
-            key="fig5.8.F_min",
-            printed=0.5 * (f_min_lo + f_min_hi),
-            ours=obs["F_min"],
-            status=f_min_status,
-            reason=(
-                f"min over rotors and time of F_i (at t = {obs['F_min_time']:.3f} s); Fig. 5.8 "
-                f"shows F4 < 0 (axis [{axes[4][0]:g}, {axes[4][1]:g}] N: read as "
-                f"[{f_min_lo:g}, {f_min_hi:g}]); ours is "
-                + ("inside" if f_min_status == "figure-only" else "outside")
-                + "; the reduced model allows negative thrust, which a fixed-pitch rotor "
-                "cannot give; " + chatter
-            ),
-            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
-            unit="N",
-        )
-    )
-    hover = p.mass * p.gravity / 4.0
-    finals = [obs[f"F{i}_final_mean"] for i in range(1, 5)]
-    # "Ends on the target" to a quarter of each rotor's tick spacing (module docstring).
-    quarter = [ax[2] / 4.0 for ax in axes.values()]
-    final_status = _judge_all(finals, [(hover - q, hover + q) for q in quarter])
-    out.append(
-        Entry(
-            key="fig5.8.F_final_mean",
-            printed=hover,
-            ours=finals,
-            status=final_status,
-            reason=f"mean of F1..F4 over the last second, read as ending on the hover thrust m g "
-            f"/ 4 = {hover:g} N to a quarter of each axis's tick (+-"
-            + ", ".join(f"{q:g}" for q in quarter)
-            + " N); ours "
-            + ("is inside" if final_status == "figure-only" else "is outside")
-            + f"; the sign-law chatter (peak-to-peak up to {obs['F_final_ptp']:.3g} N in that "
-            "second) averages out",
-            source=f"Fig. 5.8, l. {_FIG_LINES['5.8']}",
-            unit="N",
-        )
-    )
-    return out
 
 
 def _moment_factor_interval(
@@ -861,71 +328,629 @@ def _moment_factor_interval(
     return (1.0 / w_hi, 1.0 / w_lo if w_lo > 0.0 else math.inf)
 
 
-def _fig_5_9(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    g, p = design.params.gravity, design.params
-    t = np.linspace(0.0, DURATION, 50001)
-    z = linear_altitude_step(design, t)
-    z_dot = np.gradient(z, t)
-    u1d_lin = g + np.gradient(z_dot, t) + p.drag_z / p.mass * z_dot  # = PID + g (5.24)
-    u1_min_reading = _bottom("fig5.9", "u1")
-    dip = (
-        f"with u1 = u1d the PID loop's u1d = g + z'' + (K3/m) z' has its minimum "
-        f"{float(np.min(u1d_lin)):.3f} m/s^2; going below {u1_min_reading[1]:g} needs a harder "
-        "braking of z than 5.24 with Table 5.4 gives"
-    )
-    axis, tick = _axis_text("fig5.9", "u1"), _axis("fig5.9", "u1")[2]
-    rows = [
-        (
-            "fig5.9.u1_0",
-            obs["u1_0"],
-            _top("fig5.9", "u1"),
-            f"u1(0) = u1d(0) = kz1 z_d + g (l. 6364), {axis} with ticks {tick:g}",
-            "",
-        ),
-        ("fig5.9.u1_min", obs["u1_min"], u1_min_reading, f"min u1, {axis}", dip),
-        (
-            "fig5.9.u1_final",
-            obs["u1_final"],
-            _ends_on("fig5.9", "u1", g),
-            f"u1(50 s), ends on the hover value g (ticks {tick:g})",
-            "",
-        ),
-    ]
-    return [
-        _interval_entry(key, "5.9", ours, iv, what, why_outside=why, unit="m/s^2")
-        for key, ours, iv, what, why in rows
-    ]
-
-
-# ---------------------------------------------------- sensitivity: the switching law
+# ---------------------------------------------------------------------------- the catalogue
+_SOURCE = {f"fig{fig}": f"Fig. {fig}, l. {line}" for fig, line in _FIG_LINES.items()}
+_PLANT = QuadrotorParameters()  # Table 5.3 with C = 1 m, the plant of the run
+_HOVER = _PLANT.mass * _PLANT.gravity / 4.0  # N, each rotor's thrust at hover
+_PHI_D_DEG = round(math.degrees(TABLE_5_4.phi_d), 9)  # deg, without binary noise
+# What the text says lambda_min(Q)/(2 lambda_max(P)) equals (l. 5993): lambda_left(-A_n1)
+# of Table 5.4's c, A_n1 of eq. 5.9 as the design builds it (n = 2).
+_LAMBDA_LEFT = float(
+    np.min((-np.linalg.eigvals(sliding_matrix(TABLE_5_4.c, QuadrotorCascadeForm.n))).real)
+)
+_NO_OVERSHOOT = "ours reaches the target without crossing it"
 # 5.6 and 5.28 print sign; Table 5.4 lists mu = 10, which no equation of §5.2.4 uses. The
 # reading sat10 takes it as the boundary layer of the cascade law, sign(s) -> sat(mu s)
 # (quadrotor_cascade_design's switching_epsilon = 1/mu); the yaw law keeps its sgn.
+_SAT10_EPSILON = 1.0 / TABLE_5_4.mu
 _SAT10 = (
-    "sign(s) of the cascade law 5.6 replaced by sat(mu s) with Table 5.4's mu = 10 (boundary "
-    "layer 0.1; the yaw law 5.28 keeps sgn), held 1 ms"
+    f"sign(s) of the cascade law 5.6 replaced by sat(mu s) with Table 5.4's mu = "
+    f"{TABLE_5_4.mu:g} (boundary layer {_SAT10_EPSILON:g}; the yaw law 5.28 keeps sgn), held "
+    f"{CONTROL_DT * 1e3:g} ms"
 )
-_SIGN_1MS = "the printed sign of 5.6 and sgn of 5.28, held 1 ms (our period)"
+_SIGN_1MS = f"the printed sign of 5.6 and sgn of 5.28, held {CONTROL_DT * 1e3:g} ms (our period)"
 _SWITCHING_TEXT = (
-    "5.6 (l. 5921) and 5.28 (l. 6371) print sign and sgn, and Table 5.4's mu = 10 (l. 6518) "
-    "enters no equation of §5.2.4 (the text names no control period: 1 ms is ours)"
+    f"5.6 (l. 5921) and 5.28 (l. 6371) print sign and sgn, and Table 5.4's mu = "
+    f"{TABLE_5_4.mu:g} (l. 6518) enters no equation of §5.2.4 (the text names no control "
+    f"period: {CONTROL_DT * 1e3:g} ms is ours)"
 )
+
+
+@dataclasses.dataclass(frozen=True)
+class Runs:
+    """What the rows are computed from: a design and what Figs 5.6-5.9 and the text's claims
+    show of its 50 s run (:func:`observables`)."""
+
+    design: QuadrotorCascadeDesign
+    obs: Mapping[str, float]
+
+    def altitude_step(self) -> tuple[np.ndarray, np.ndarray]:
+        """t and z(t) of the linear altitude loop (:func:`linear_altitude_step`) over the
+        figures' 50 s."""
+        t = np.linspace(0.0, DURATION, 50001)
+        return t, linear_altitude_step(self.design, t)
+
+
+@functools.cache
+def runs(switching_epsilon: float = 0.0) -> Runs:
+    """The runs of :func:`closed_loop` with ``switching_epsilon`` (0: the printed sign law)."""
+    design, rollout = closed_loop(switching_epsilon)
+    return Runs(design, observables(design, rollout))
 
 
 @functools.lru_cache(maxsize=1)
 def switching_law_run() -> tuple[QuadrotorCascadeDesign, Rollout]:
     """The design and 50 s rollout of the reading sat10 (:func:`closed_loop` with the
     boundary layer 1/mu of Table 5.4)."""
-    return closed_loop(1.0 / TABLE_5_4.mu)
+    return closed_loop(_SAT10_EPSILON)
 
 
-def _switching_law(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> list[Entry]:
-    """Fig. 5.8's rows under sat10 (the rows whose reasons name the sign-law chatter, and
-    the rest of the figure); no other row of the run changes verdict under it (tested)."""
-    sat_design, sat_run = switching_law_run()
-    return reading_entries(
-        _fig_5_8(design, obs),
-        _fig_5_8(sat_design, observables(sat_design, sat_run)),
+# -- how ours is computed
+def _observed(name: str, runs: Runs) -> float:
+    return runs.obs[name]
+
+
+def _observed_list(names: tuple[str, ...], runs: Runs) -> list[float]:
+    return [runs.obs[name] for name in names]
+
+
+def _required_gain(runs: Runs) -> float:
+    """The switching gain 5.6 at the initial state of Table 5.3."""
+    return runs.design.initial_required_gain
+
+
+def _gamma_and_lambda_left(runs: Runs) -> list[float]:
+    return [runs.design.cascade.gamma, runs.design.cascade.lambda_left]
+
+
+def _lyapunov_margin(runs: Runs) -> float:
+    return runs.design.cascade.lyapunov_margin
+
+
+# -- how it is judged
+def _meets_the_gain_of_5_6(printed: float, ours: float, runs: Runs) -> Verdict:
+    """5.6 makes M a function of the state, the table prints a constant. It is a 5.6 gain
+    where it meets 5.6 along the whole run (match); where it falls short only until a time
+    after which it holds, and the loop converges, the printed constant is not shown wrong
+    and ours depends on where 5.6 is evaluated (not-reproducible); otherwise (it fails at
+    the end, or the loop does not converge) a mismatch."""
+    design, obs = runs.design, runs.obs
+    cd, b, data = design.cascade, design.bounds, design.data
+    e1_limit = (data.M - data.rho) / (cd.M_E if cd.M_E else _gain_slope(design))
+    e1_0, x4_0 = _initial_cascade_norms(obs["u1_0"])
+    # Convergence: x and y end inside their 2 % settling bands (nan: they do not).
+    settle_xy = (obs["x_settling"], obs["y_settling"])
+    converges = all(math.isfinite(v) for v in settle_xy)
+    outcome = (
+        f"the loop converges anyway (x, y inside their 2 % bands from {settle_xy[0]:.2f} s, "
+        f"{settle_xy[1]:.2f} s), so M = {data.M:g} is not shown wrong; the text does not say "
+        f"at which state it took the constant from the state-dependent 5.6, and ours (5.6 at "
+        "Table 5.3's initial state) is that choice"
+        if converges
+        else "and x, y do not settle within the run"
+    )
+    met_from = obs["gain_met_from"]
+    gain_ok = data.M >= max(ours, obs["gain_needed_max"])
+    if gain_ok:
+        status = "match"
+    elif converges and math.isfinite(met_from):
+        status = "not-reproducible"
+    else:
+        status = "mismatch"
+    return status, (
+        "the switching gain 5.6 the text defines, (c1 d1 + c2 d2) ||E1|| + beta3 d4 "
+        f"||x4|| + rho with d1 = k/(g - eta) = {b.d1:.4f}, d2 = {b.d2:.4f} (5.32-5.33), "
+        f"at the initial state of Table 5.3 (||E1|| = {e1_0:.4f} with u1(0) = "
+        f"{obs['u1_0']:g} m/s^2, ||x4|| = {x4_0:g}): the printed constant M = "
+        f"{data.M:g} meets it only for ||E1|| <= {e1_limit:.4f}, "
+        + (
+            f"which holds along the run (5.6 at most {obs['gain_needed_max']:.4g})"
+            if gain_ok
+            else "so the sufficient condition of Theorem 5.1 fails at t = 0"
+            + (
+                f" and holds from t = {met_from:.3g} s to the end (5.6 along the run "
+                f"peaks at {obs['gain_needed_max']:.4g} before)"
+                if math.isfinite(met_from)
+                else " and at the end of the run"
+            )
+            + "; "
+            + outcome
+        )
+        + " (the state-dependent variant is tested)"
+    )
+
+
+def _gamma_below_lambda_left(printed: None, ours: list[float], runs: Runs) -> Verdict:
+    cd = runs.design.cascade
+    c = ", ".join(f"{v:g}" for v in runs.design.data.c)
+    return ("match" if cd.text_condition else "mismatch"), (
+        f"[gamma, lambda_left]: the text's condition gamma = max(d1, d2) < "
+        f"lambda_left(-A_n1) (l. 5905) with c = ({c}), eigenvalues "
+        f"{_fmt_eigs(cd.eigenvalues)} " + ("holds" if cd.text_condition else "fails")
+    )
+
+
+def _equals_lambda_left(printed: float, ours: float, runs: Runs) -> Verdict:
+    cd = runs.design.cascade
+    equal = math.isclose(ours, cd.lambda_left, rel_tol=1e-9)
+    return ("match" if equal else "thesis-error"), (
+        "lambda_min(Q)/(2 lambda_max(P)) with Q = I, P A_n1 + A_n1' P = -I: the text "
+        f"says it equals lambda_left(-A_n1) = {cd.lambda_left:g} (l. 5993; judged to a "
+        "relative 1e-9), true only for a normal matrix; "
+        f"for this companion A_n1 it is {ours:.4f} "
+        + ("<" if ours < cd.gamma else ">=")
+        + f" gamma = {cd.gamma:.4f}, so the proof's condition (5.11) "
+        + ("holds" if cd.lyapunov_condition else "does not hold")
+        + " for the quadrotor"
+        + ("" if equal else "; thesis-error (false claim): the stated equality fails for A_n1")
+    )
+
+
+def _rate_bound_holds(printed: float, ours: float, runs: Runs) -> Verdict:
+    ok = ours <= printed
+    return ("match" if ok else "mismatch"), (
+        "max |u1'| over the run against the bound |u1'| <= k of 5.27 "
+        + ("(holds)" if ok else "(violated)")
+    )
+
+
+def _thrust_bound_holds(printed: float, ours: float, runs: Runs) -> Verdict:
+    ok = ours >= printed
+    return ("match" if ok else "mismatch"), (
+        "min over the run of u1 cos(theta) cos(psi) against g - eta of 5.30 (the bound behind "
+        "d1, d2 of 5.32-5.33) " + ("(holds from t = 0)" if ok else "(violated)")
+    )
+
+
+def _holds_after_some_time(printed: None, ours: float, runs: Runs) -> Verdict:
+    """5.29 "after some time": from t_eta on to the end, t_eta within the 5 s after which
+    the text takes T^(phi) of 5.31 time invariant (l. 6580), the same design step."""
+    ok = ours <= _INVARIANT_AFTER  # False for nan (violated at the end)
+    return ("match" if ok else "mismatch"), (
+        f"first time from which |u1 - g/(cos theta cos psi)| <= eta = {runs.design.data.eta:g} "
+        "holds to the end of the run; the text assumes it 'after some time' (5.29), "
+        f"criterion: from at most {_INVARIANT_AFTER:g} s on, when the text takes T^(phi) "
+        "of 5.31 time invariant (l. 6580): " + ("holds" if ok else "fails")
+    )
+
+
+def _phi_settles_first(printed: None, ours: list[float], runs: Runs) -> Verdict:
+    obs = runs.obs
+    phi_first = obs["phi_settling"] < min(obs["x_settling"], obs["y_settling"], obs["z_settling"])
+    earlier = [n for n in ("x", "y", "z") if obs[f"{n}_settling"] <= obs["phi_settling"]]
+    later = [n for n in ("x", "y", "z") if n not in earlier]
+    yaw_pole = -runs.design.yaw.c
+    slowest_cascade = float(np.max(runs.design.cascade.eigenvalues.real))
+    return ("match" if phi_first else "mismatch"), (
+        "2 % settling times [phi, x, y, z] (s): the text says phi converges faster "
+        "than the other states (l. 6578); "
+        + (
+            "it does"
+            if phi_first
+            else f"{' and '.join(earlier) or 'none'} settle first: on its surface the "
+            f"yaw error decays as exp({yaw_pole:g} t) (c_phi), on theirs the cascade "
+            "errors as "
+            f"exp({slowest_cascade:g} t) or faster (c of Table 5.4); "
+            + (
+                f"only {', '.join(n + ' (PID)' if n == 'z' else n for n in later)} settles later"
+                if later
+                else "none settles later"
+            )
+        )
+    )
+
+
+def _phi_invariant_after_5s(printed: None, ours: list[float], runs: Runs) -> Verdict:
+    """phi "time invariant after 5 s": inside its 2 % settling band for every t >= 5 s."""
+    band_deg = math.degrees(_BAND["phi"])
+    ok = ours[1] <= band_deg
+    return ("match" if ok else "mismatch"), (
+        f"[max |phi'| (rad/s), max |phi - phi_d| (deg)] for t >= {_INVARIANT_AFTER:g} "
+        f"s: the text takes phi time invariant after {_INVARIANT_AFTER:g} s (l. 6580); "
+        f"criterion: phi stays inside its 2 % settling band ({band_deg:.3g} deg): "
+        + ("holds" if ok else "fails")
+    )
+
+
+def _u1_tracks_u1d(printed: None, ours: float, runs: Runs) -> Verdict:
+    """The claim 'u1 tracks u1d': the curves coincide at Fig. 5.9's resolution (a quarter
+    tick)."""
+    k, rate_max = runs.design.data.k, runs.obs["u1_rate_max"]
+    tick = _TICKS["fig5.9"]["u1"]
+    ok = ours <= tick / 4.0
+    return ("match" if ok else "mismatch"), (
+        "max |u1 - u1d|: 'u1 successfully tracks u1d with a small time delay' "
+        f"(l. 6584); criterion: at most a quarter of Fig. 5.9's {tick:g} m/s^2 "
+        f"tick ({tick / 4.0:g}), where the two curves coincide: "
+        + ("holds" if ok else "fails")
+        + (
+            f"; the rate bound k = {k:g} is never reached (max |u1'| = {rate_max:.4g}, "
+            "eq5.27.u1_rate_max)"
+            if rate_max < k
+            else f"; u1' reaches the rate bound k = {k:g} (eq5.27.u1_rate_max)"
+        )
+    )
+
+
+def _read_off(
+    interval: tuple[float, float, str],
+    what: str,
+    why: str | Callable[[Runs], str],
+    printed: float,
+    ours: float,
+    runs: Runs,
+) -> Verdict:
+    """A figure reading as an interval (lo, hi, kind), kind '[]', '(]' or '[)' saying which
+    ends belong to it, judged by :func:`judge_interval` (ours outside is a mismatch, and
+    ``why``, a text or a function of the runs giving it, says why where given)."""
+    lo, hi, kind = interval
+    status = _judge_reading(ours, interval)
+    inside = status == "figure-only"
+    reason = f"{what}: read as {kind[0]}{lo:g}, {hi:g}{kind[1]}; ours is " + (
+        "inside" if inside else "outside"
+    )
+    if not inside and why:
+        reason += ": " + (why(runs) if callable(why) else why)
+    return status, reason
+
+
+def _z_overshoots(runs: Runs) -> str:
+    _, z_lin = runs.altitude_step()
+    z_d, z_peak = runs.design.data.z_d, float(np.max(z_lin))
+    return (
+        "with u1 = u1d, 5.24 and the Table 5.4 gains make z a linear PID loop whose step "
+        f"response peaks at {z_peak:.3f} m ({100 * (z_peak / z_d - 1):.0f} % overshoot), so "
+        f"a z axis ending at {z_d:g} m is not the response of 5.24 (ours peaks at "
+        f"{runs.obs['z_max']:.3f} m at {runs.obs['z_peak_time']:.2f} s)"
+    )
+
+
+def _reaching_tilts(runs: Runs) -> str:
+    obs = runs.obs
+    tilt = max(abs(obs["theta_min_deg"]), abs(obs["theta_max_deg"]))
+    return (
+        f"the reaching phase of the cascade law (s(0) = c1 x1(0), M = {runs.design.data.M:g}, "
+        "sign law) tilts "
+        f"the body by up to {tilt:.1f} deg while x, y converge within "
+        f"{max(obs['x_settling'], obs['y_settling']):.1f} s"
+    )
+
+
+def _chatter(runs: Runs) -> str:
+    p = runs.design.params
+    yaw_force = p.inertia_yaw * runs.design.yaw.M / (4 * p.moment_factor)
+    return (
+        f"the sign laws 5.6 and 5.28 sampled at {CONTROL_DT * 1e3:g} ms chatter (u2, u3 by "
+        f"+-M, u4 by +-M_phi: +-{yaw_force:.3g} N per rotor from yaw alone), so peaks depend "
+        "on the control period; the reaching transient adds the rest"
+    )
+
+
+def _pid_dip(runs: Runs) -> str:
+    p = runs.design.params
+    t, z = runs.altitude_step()
+    z_dot = np.gradient(z, t)
+    u1d_lin = p.gravity + np.gradient(z_dot, t) + p.drag_z / p.mass * z_dot  # = PID + g (5.24)
+    return (
+        f"with u1 = u1d the PID loop's u1d = g + z'' + (K3/m) z' has its minimum "
+        f"{float(np.min(u1d_lin)):.3f} m/s^2; going below {_bottom('fig5.9', 'u1')[1]:g} "
+        "needs a harder braking of z than 5.24 with Table 5.4 gives"
+    )
+
+
+def _forces_at_t0(printed: None, ours: list[float], runs: Runs) -> Verdict:
+    """t = 0: fixed by the laws (u2, u3 at full switching gain), independent of control_dt.
+    F_i(0) = a_i + b_i / C (inverse of 5.21): a from (u1, u2, u3), b from u4 at C = 1."""
+    p = runs.design.params
+    bounds = [FIGURE_AXES["fig5.8"][f"F{i}"] for i in range(1, 5)]
+    u0 = [runs.obs[f"u{i}_0"] for i in range(1, 5)]
+    unit_c = dataclasses.replace(p, moment_factor=1.0)
+    a = inputs_to_rotor_forces([u0[0], u0[1], u0[2], 0.0], unit_c).tolist()
+    b = inputs_to_rotor_forces([0.0, 0.0, 0.0, u0[3]], unit_c).tolist()
+    c_lo, c_hi = _moment_factor_interval(a, b, bounds)
+    span = f"C in [{c_lo:.3g}, {c_hi:.3g}] m" if c_lo <= c_hi else "no C > 0"
+    f4_axis = bounds[3][0]
+    if a[3] + b[3] / p.moment_factor < f4_axis:
+        c_f4 = abs(b[3]) / (a[3] - f4_axis) if a[3] > f4_axis else math.inf
+        f4_note = (
+            f"; F4(0) = {a[3]:.3f} - {abs(b[3]):.3f}/C N is below the {f4_axis:g} N end of its "
+            f"axis for every C < {c_f4:.3g} m"
+        )
+    else:
+        f4_note = ""
+    return _judge_all(ours, bounds), (
+        "[F1..F4](0) from 5.21 inverted at u(0) = ("
+        + ", ".join(f"{v:.6g}" for v in u0)
+        + ") (independent of the control period); F_i(0) = a_i + b_i / C, and "
+        + f"{span} would put all four inside their axes"
+        + f4_note
+    )
+
+
+def _negative_thrust(printed: float, ours: float, runs: Runs) -> Verdict:
+    """F4's axis [-10, 10] N with ticks 10: its minimum lies in the lower tick interval."""
+    lo, hi, tick = _axis("fig5.8", "F4")
+    status = judge_interval(ours, lo, lo + tick)
+    return status, (
+        f"min over rotors and time of F_i (at t = {runs.obs['F_min_time']:.3f} s); Fig. 5.8 "
+        f"shows F4 < 0 (axis [{lo:g}, {hi:g}] N: read as [{lo:g}, {lo + tick:g}]); ours is "
+        + ("inside" if status == "figure-only" else "outside")
+        + "; the reduced model allows negative thrust, which a fixed-pitch rotor "
+        "cannot give; " + _chatter(runs)
+    )
+
+
+def _ends_on_hover(printed: float, ours: list[float], runs: Runs) -> Verdict:
+    """Ending on the target: to a quarter of each rotor's tick spacing (module docstring)."""
+    quarter = [_TICKS["fig5.8"][f"F{i}"] / 4.0 for i in range(1, 5)]
+    status = _judge_all(ours, [(printed - q, printed + q) for q in quarter])
+    return status, (
+        f"mean of F1..F4 over the last second, read as ending on the hover thrust m g "
+        f"/ 4 = {printed:g} N to a quarter of each axis's tick (+-"
+        + ", ".join(f"{q:g}" for q in quarter)
+        + " N); ours "
+        + ("is inside" if status == "figure-only" else "is outside")
+        + f"; the sign-law chatter (peak-to-peak up to {runs.obs['F_final_ptp']:.3g} N in that "
+        "second) averages out"
+    )
+
+
+def _figure_row(
+    key: str,
+    interval: tuple[float, float, str],
+    what: str,
+    *,
+    why: str | Callable[[Runs], str] = "",
+    unit: str,
+) -> Row:
+    """The row of a figure reading of the observable the key ends in (``fig5.6.x_max``:
+    ``x_max``), judged by :func:`_read_off` on ``interval``; printed is its midpoint."""
+    fig, name = key.rsplit(".", 1)
+    return Row(
+        key,
+        _middle(interval),
+        _SOURCE[fig],
+        functools.partial(_observed, name),
+        functools.partial(_read_off, interval, what, why),
+        unit,
+    )
+
+
+def _final_rows(
+    fig: str, unit: str, targets: tuple[tuple[str, float, str], ...]
+) -> tuple[Row, ...]:
+    """The rows of the final values of ``fig``, each (signal, target, how the reason names
+    the target) read as ending on its target; an angle's observable is in deg."""
+    suffix = "_deg" if unit == "deg" else ""
+    return tuple(
+        _figure_row(
+            f"{fig}.{name}_final{suffix}",
+            _ends_on(fig, name, target),
+            f"{name}(50 s), ends on {target_text} ({_ticks(fig, name)} {unit})",
+            unit=unit,
+        )
+        for name, target, target_text in targets
+    )
+
+
+def _middle(interval: tuple[float, float, str]) -> float:
+    return 0.5 * (interval[0] + interval[1])
+
+
+def _ticks(fig: str, signal: str) -> str:
+    """The tick spacing of ``signal``'s axis in ``fig`` as a reason states it."""
+    return f"ticks {_TICKS[fig][signal]:g}"
+
+
+DESIGN_ROWS: tuple[Row, ...] = (
+    Row(
+        "table5.4.M",
+        TABLE_5_4.M,
+        "Table 5.4, l. 6519; eq. 5.6, l. 5925",
+        _required_gain,
+        _meets_the_gain_of_5_6,
+    ),
+    Row(
+        "sec5.2.4.gamma_vs_lambda_left",
+        None,
+        "Table 5.4, l. 6518; l. 5905, l. 6484-6488",
+        _gamma_and_lambda_left,
+        _gamma_below_lambda_left,
+    ),
+    Row(
+        "sec5.2.4.lyapunov_ratio",
+        _LAMBDA_LEFT,
+        "eq. 5.11, l. 5985-5995; Table 5.4",
+        _lyapunov_margin,
+        _equals_lambda_left,
+    ),
+)
+CLAIM_ROWS: tuple[Row, ...] = (
+    Row(
+        "eq5.27.u1_rate_max",
+        TABLE_5_4.k,
+        "eq. 5.27, l. 6366; Table 5.4",
+        functools.partial(_observed, "u1_rate_max"),
+        _rate_bound_holds,
+        "m/s^3",
+    ),
+    Row(
+        "eq5.30.thrust_vertical_min",
+        _PLANT.gravity - TABLE_5_4.eta,
+        "eq. 5.30, l. 6400; Table 5.4 (eta = 1)",
+        functools.partial(_observed, "thrust_vertical_min"),
+        _thrust_bound_holds,
+        "m/s^2",
+    ),
+    Row(
+        "eq5.29.eta_time",
+        None,
+        "eq. 5.29, l. 6394",
+        functools.partial(_observed, "eta_time"),
+        _holds_after_some_time,
+        "s",
+    ),
+    Row(
+        "fig5.7.phi_settles_first",
+        None,
+        f"{_SOURCE['fig5.7']}; l. 6578",
+        functools.partial(_observed_list, tuple(f"{n}_settling" for n in ("phi", "x", "y", "z"))),
+        _phi_settles_first,
+        "s",
+    ),
+    Row(
+        "fig5.7.phi_constant_after_5s",
+        None,
+        f"{_SOURCE['fig5.7']}; l. 6580",
+        functools.partial(_observed_list, ("phi_dot_max_after_5s", "phi_error_max_after_5s_deg")),
+        _phi_invariant_after_5s,
+    ),
+    Row(
+        "fig5.9.u1_tracking",
+        None,
+        f"{_SOURCE['fig5.9']}; l. 6584",
+        functools.partial(_observed, "u1_tracking_max"),
+        _u1_tracks_u1d,
+        "m/s^2",
+    ),
+)
+# The figures' readings (module docstring): an extreme in the outermost tick interval of its
+# axis, a final value on its target to a quarter of the tick spacing.
+FIG_5_6_5_7_ROWS: tuple[Row, ...] = (
+    *_final_rows("fig5.6", "m", (("x", 0.0, "0"), ("y", 0.0, "0"), ("z", TABLE_5_4.z_d, "z_d"))),
+    *(
+        row
+        for name, x0 in (("x", X0[0]), ("y", X0[1]))
+        for row in (
+            _figure_row(
+                f"fig5.6.{name}_max",
+                _top("fig5.6", name),
+                f"max {name}, {_axis_text('fig5.6', name)} with {_ticks('fig5.6', name)} m: the "
+                f"curve rises above {name}(0) = {x0:g}",
+                why=_NO_OVERSHOOT,
+                unit="m",
+            ),
+            _figure_row(
+                f"fig5.6.{name}_min",
+                _bottom("fig5.6", name),
+                f"min {name}, {_axis_text('fig5.6', name)}: the curve goes below 0",
+                why=_NO_OVERSHOOT,
+                unit="m",
+            ),
+        )
+    ),
+    _figure_row(
+        "fig5.6.z_max",
+        _top("fig5.6", "z"),
+        f"max z, {_axis_text('fig5.6', 'z')} with {_ticks('fig5.6', 'z')} m",
+        why=_z_overshoots,
+        unit="m",
+    ),
+    *(
+        row
+        for name in ("theta", "psi")
+        for row in (
+            _figure_row(
+                f"fig5.7.{name}_min_deg",
+                _bottom("fig5.7", name),
+                f"min {name}, {_axis_text('fig5.7', name)} deg with {_ticks('fig5.7', name)}",
+                why=_reaching_tilts,
+                unit="deg",
+            ),
+            _figure_row(
+                f"fig5.7.{name}_max_deg",
+                _top("fig5.7", name),
+                f"max {name}, {_axis_text('fig5.7', name)} deg",
+                why=_reaching_tilts,
+                unit="deg",
+            ),
+        )
+    ),
+    *_final_rows(
+        "fig5.7",
+        "deg",
+        (
+            ("theta", 0.0, "0"),
+            ("psi", 0.0, "0"),
+            ("phi", _PHI_D_DEG, f"phi_d = {_PHI_D_DEG:g} deg"),
+        ),
+    ),
+    _figure_row(
+        "fig5.7.phi_max_deg",
+        _top("fig5.7", "phi"),
+        f"max phi, {_axis_text('fig5.7', 'phi')} deg with {_ticks('fig5.7', 'phi')}",
+        unit="deg",
+    ),
+)
+FIG_5_8_ROWS: tuple[Row, ...] = (
+    *(
+        _figure_row(
+            f"fig5.8.F{i}_{end}",
+            extreme("fig5.8", f"F{i}"),
+            f"{end} F{i}, {_axis_text('fig5.8', f'F{i}')} N with {_ticks('fig5.8', f'F{i}')}",
+            why=_chatter,
+            unit="N",
+        )
+        for i in range(1, 5)
+        for end, extreme in (("max", _top), ("min", _bottom))
+    ),
+    Row(
+        "fig5.8.F_t0",
+        None,
+        f"{_SOURCE['fig5.8']}; eq. 5.21",
+        functools.partial(_observed_list, tuple(f"F{i}_0" for i in range(1, 5))),
+        _forces_at_t0,
+        "N",
+    ),
+    Row(
+        "fig5.8.F_min",
+        _middle(_bottom("fig5.8", "F4")),  # F4's lowest tick interval (judged closed)
+        _SOURCE["fig5.8"],
+        functools.partial(_observed, "F_min"),
+        _negative_thrust,
+        "N",
+    ),
+    Row(
+        "fig5.8.F_final_mean",
+        _HOVER,
+        _SOURCE["fig5.8"],
+        functools.partial(_observed_list, tuple(f"F{i}_final_mean" for i in range(1, 5))),
+        _ends_on_hover,
+        "N",
+    ),
+)
+FIG_5_9_ROWS: tuple[Row, ...] = (
+    _figure_row(
+        "fig5.9.u1_0",
+        _top("fig5.9", "u1"),
+        f"u1(0) = u1d(0) = kz1 z_d + g (l. 6364), {_axis_text('fig5.9', 'u1')} with "
+        f"{_ticks('fig5.9', 'u1')}",
+        unit="m/s^2",
+    ),
+    _figure_row(
+        "fig5.9.u1_min",
+        _bottom("fig5.9", "u1"),
+        f"min u1, {_axis_text('fig5.9', 'u1')}",
+        why=_pid_dip,
+        unit="m/s^2",
+    ),
+    _figure_row(
+        "fig5.9.u1_final",
+        _ends_on("fig5.9", "u1", _PLANT.gravity),
+        f"u1(50 s), ends on the hover value g ({_ticks('fig5.9', 'u1')})",
+        unit="m/s^2",
+    ),
+)
+ROWS: tuple[Row, ...] = DESIGN_ROWS + CLAIM_ROWS + FIG_5_6_5_7_ROWS + FIG_5_8_ROWS + FIG_5_9_ROWS
+
+
+def entries() -> list[Entry]:
+    """The rows on the published run, and Fig. 5.8's rows under the reading sat10 (the rows
+    whose reasons name the sign-law chatter, and the rest of the figure); no other row of
+    the run changes verdict under it (tested)."""
+    return evaluate(ROWS, runs()) + reading_entries(
+        evaluate(FIG_5_8_ROWS, runs()),
+        evaluate(FIG_5_8_ROWS, runs(_SAT10_EPSILON)),
         "sat10",
         detail_format=".3g",
         unit=" N",
@@ -934,17 +959,4 @@ def _switching_law(design: QuadrotorCascadeDesign, obs: dict[str, float]) -> lis
         base_reading=_SIGN_1MS,
         supported="sign_1ms",
         evidence=_SWITCHING_TEXT,
-    )
-
-
-def entries() -> list[Entry]:
-    design, rollout = closed_loop()
-    obs = observables(design, rollout)
-    return (
-        _design_entries(design, obs)
-        + _claim_entries(design, obs)
-        + _fig_5_6_and_5_7(design, obs)
-        + _fig_5_8(design, obs)
-        + _fig_5_9(design, obs)
-        + _switching_law(design, obs)
     )

@@ -43,7 +43,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from functools import cache
+from dataclasses import dataclass
+from functools import cache, partial
 
 import numpy as np
 
@@ -58,7 +59,7 @@ from osmc.design.cascade import (
 from osmc.design.checks import is_hurwitz
 from osmc.metrics import final_value
 from osmc.parameters import Parameter, defaults, state_parameters
-from osmc.published import Entry, judge_interval, judge_printed
+from osmc.published import Entry, Row, Verdict, evaluate, judge_interval, judge_printed
 from osmc.rollout import Rollout, RolloutError
 from osmc.simulate import simulate
 from osmc.systems.tora import (
@@ -280,7 +281,9 @@ def _last_tick(figure: str, signal: str, end: str) -> tuple[float, float]:
     return (lo + tol if end == "bottom" else hi - tol), tol
 
 
-def _fig(key, reading_tol, ours, what, source, *, evidence: str = "") -> Entry:
+def _figure_verdict(
+    reading_tol: tuple[float, float], ours: float, what: str, *, evidence: str = ""
+) -> Verdict:
     """A figure reading ``reading +- tol`` (``reading_tol``) judged by :func:`judge_interval`:
     figure-only inside; outside, mismatch, or thesis-error when ``evidence`` (a computed
     reason why the figure is wrong) is given."""
@@ -288,26 +291,17 @@ def _fig(key, reading_tol, ours, what, source, *, evidence: str = "") -> Entry:
     lo, hi = reading - tol, reading + tol
     status = judge_interval(ours, lo, hi, fail_status="thesis-error" if evidence else "mismatch")
     inside = status == "figure-only"
-    return Entry(
-        key=key,
-        printed=float(reading),
-        ours=float(ours),
-        status=status,
-        reason=(
-            f"{what}; reading {reading:g} +- {tol:g}, i.e. [{lo:g}, {hi:g}] (read from the "
-            "plot's axis ticks, the only content of the figure in the reference text); "
-            + ("ours lies within it" if inside else "ours lies outside it")
-            + (f". {evidence}" if evidence and not inside else "")
-        ),
-        source=source,
+    return status, (
+        f"{what}; reading {reading:g} +- {tol:g}, i.e. [{lo:g}, {hi:g}] (read from the "
+        "plot's axis ticks, the only content of the figure in the reference text); "
+        + ("ours lies within it" if inside else "ours lies outside it")
+        + (f". {evidence}" if evidence and not inside else "")
     )
 
 
-@cache
-def _published_sliding() -> dict[str, float]:
-    """How far the published loop (M = 5) is from a sliding mode: |s(0)|, max |s| over the
-    second half of Fig. 5.3's time axis, and the number of zero crossings of s."""
-    r = rollout("published", FIGURE_DURATION)
+def _sliding(r: Rollout) -> dict[str, float]:
+    """How far a run is from a sliding mode: |s(0)|, max |s| over the second half of its
+    time axis, and the number of zero crossings of s."""
     s = r.signal("s")
     t = r.t_control  # s is a diagnostic, one sample per control period
     late = t >= 0.5 * r.t[-1]
@@ -333,352 +327,466 @@ def _local_d2_ratio(form: ToraCascadeForm) -> float:
     return float(np.linalg.norm(np.linalg.solve(L.T, g)))
 
 
-def _design_entries() -> list[Entry]:
-    pub = design("published")
-    params = ToraParameters()
-    eps = params.epsilon
-    out = [
-        Entry(
-            key="table5.1.epsilon",
-            printed=float(TABLE_5_1_EPSILON),
-            ours=eps,
-            status="match" if judge_printed(TABLE_5_1_EPSILON, eps) else "mismatch",
-            reason="eps = m e / sqrt((I + m e^2)(M_p + m)) from the SPEC's masses "
-            f"(M_p + m = {params.total_mass:g} kg, k = {params.spring:g} N/m, I + m e^2 = "
-            f"{params.rotor_inertia:g} kg m^2, m e = {params.eccentric_moment:g} kg m)",
-            source="Table 5.1, l. 6178",
-        )
-    ]
-    out.append(
-        Entry(
-            key="table5.2.c",
-            printed=list(TABLE_5_2["c"]),
-            ours=None,
-            status="not-reproducible",
-            reason="the text gives no poles and no criterion that fixes c (only A_n1 Hurwitz "
-            "and gamma < lambda_left(-A_n1), l. 5897-5898), so there is nothing to recompute "
-            f"c from; the printed c give A_n1 the eigenvalues {_roots_text(pub.eigenvalues)} "
-            "(sec5.2.3.A_n1.eigenvalues)",
-            source="Table 5.2, l. 6196-6200",
-        )
-    )
-    hurwitz = is_hurwitz(pub.A_n, pub.eigenvalues)  # Re < -n eps ||A_n||_F (checks.py)
-    max_re = float(np.max(pub.eigenvalues.real))
-    out.append(
-        Entry(
-            key="sec5.2.3.A_n1.eigenvalues",
-            printed=None,
-            ours=_cplx(pub.eigenvalues),
-            status="match" if hurwitz else "thesis-error",
-            reason="the text requires A_n1 Hurwitz (l. 5897); with the printed c its "
-            f"eigenvalues [re, im] are {_roots_text(pub.eigenvalues)}: max Re = {max_re:.4g} "
-            + ("< 0, Hurwitz" if hurwitz else ">= 0, not Hurwitz; thesis-error (unstable loop)"),
-            source="l. 5895-5905, Table 5.2",
-        )
-    )
-    ll_ok = pub.text_condition
-    out.append(
-        Entry(
-            key="sec5.2.3.lambda_left",
-            printed=float(D2_BOUND),
-            ours=pub.lambda_left,
-            status="match" if ll_ok else "mismatch",
-            reason=f"claim: gamma = max(d1, d2, beta1 d1 + beta2 d2) < lambda_left(-A_n1) "
-            f"(l. 5897); printed is gamma = {pub.gamma:g}, ours lambda_left = "
-            f"{pub.lambda_left:.6g}, and {pub.gamma:g} "
-            + ("<" if ll_ok else ">=")
-            + f" {pub.lambda_left:.6g}: the claim "
-            + ("holds" if ll_ok else "fails"),
-            source="l. 5897, l. 6174",
-        )
-    )
-    margin_ok = math.isclose(pub.lyapunov_margin, pub.lambda_left, rel_tol=1e-9)
-    out.append(
-        Entry(
-            key="sec5.2.3.lyapunov_margin",
-            printed=None,
-            ours=pub.lyapunov_margin,
-            status="match" if margin_ok else "thesis-error",
-            reason="printed: none; the text claims lambda_min(Q)/(2 lambda_max(P)) = "
-            "lambda_left(-A_n1) for Q = I (l. 6001) without a number (lambda_left = "
-            f"{pub.lambda_left:.6g} for the printed c). Ours, 1/(2 lambda_max(P)) with "
-            f"P A_n1 + A_n1'P = -I, is {pub.lyapunov_margin:.4g}: "
+# ---------------------------------------------------------------------------- the catalogue
+# The states |d2| / ||E1|| is maximised over (x1 in [-X1, X1], x3 in [-X3, X3]; x2 = 0
+# maximises it, x4 does not enter), and the x3 that |df1/dx3| is maximised over.
+_D2_GRID_X1, _D2_GRID_X3 = 3.0, 2.0 * math.pi
+_DF1DX3_GRID = np.linspace(0.0, 2.0 * math.pi, 721)
+# The input u the printed map below 5.18 is tried with, at Table 5.1's state.
+_INPUT_MAP_U = 1.0
+# The label of each figure run's rows.
+_LABELS = {"published": "Table 5.2 as printed", "corrected": "corrected design"}
+
+
+@dataclass(frozen=True)
+class Runs:
+    """What the rows are computed from: Table 5.1's plant and its form 5.18, the published
+    and text-gain designs, each variant's run of Figs 5.3-5.4 and how far the published run
+    is from a sliding mode, and |df1/dx3| over x3."""
+
+    tora: ToraParameters
+    form: ToraCascadeForm
+    published: CascadeSMCDesign
+    text_gain: CascadeSMCDesign
+    rollouts: Mapping[str, Rollout]
+    sliding: Mapping[str, float]  # _sliding of the published run
+    df1dx3: np.ndarray  # |df1/dx3| over _DF1DX3_GRID
+
+    @property
+    def x0(self) -> tuple[float, ...]:
+        """Table 5.1's state in the cascade coordinates."""
+        return to_cascade(TABLE_5_1_X0, self.tora.epsilon)
+
+    @property
+    def no_sliding(self) -> bool:
+        """The published run reaches no sliding mode: |s| grows."""
+        return self.sliding["s_late"] > self.sliding["s0"]
+
+    @property
+    def diverge(self) -> str:
+        """The thesis-error evidence against the published figures, '' when none."""
+        pub = self.published
+        if pub.actual_sliding_hurwitz:
+            return ""
+        return (
+            "thesis-error (unstable loop): the printed design cannot converge: its true "
+            f"sliding dynamics are unstable (max Re = "
+            f"{float(np.max(pub.actual_sliding_eigenvalues.real)):.4g} > 0, "
+            "sec5.2.3.actual_sliding.eigenvalues)"
             + (
-                "equal to lambda_left (relative 1e-9)"
-                if margin_ok
-                else "not lambda_left (the equality holds only for a normal A_n1, not for "
-                "the companion matrix)"
+                f", and M = {TABLE_5_2['M']:g} reaches no sliding mode (table5.2.M)"
+                if self.no_sliding
+                else ""
             )
-            + f", and {'above' if pub.lyapunov_condition else 'below'} gamma = "
-            f"{pub.gamma:g}, so the proof's condition 5.11 "
-            + ("holds" if pub.lyapunov_condition else "fails")
-            + ("" if margin_ok else "; thesis-error (false claim): the stated equality fails"),
-            source="eq. 5.11, l. 5985-6001",
         )
-    )
-    act = pub.actual_sliding_eigenvalues
-    act_max = float(np.max(act.real))
-    out.append(
-        Entry(
-            key="sec5.2.3.actual_sliding.eigenvalues",
-            printed=None,
-            ours=_cplx(act),
-            status="thesis-error" if not pub.actual_sliding_hurwitz else "match",
-            reason=f"d2 = {FICTITIOUS_GAIN:g} eps x3 is a known function of the state, so the "
-            "true dynamics on s = 0 are the zero dynamics of 5.18, not E1' = A_n1 E1; "
-            f"linearised at 0 their eigenvalues [re, im] are the roots of {_poly_text(act)}: "
-            + (
-                f"thesis-error (unstable loop): max Re = {act_max:.4g} >= 0; the text claims "
-                "stability"
-                if not pub.actual_sliding_hurwitz
-                else f"stable (max Re = {act_max:.4g} < 0), as the text claims"
-            ),
-            source="l. 5970-6000, l. 6160-6195",
-        )
-    )
-    # |d2| <= 2.2 ||E1|| (l. 6174): the supremum of |d2| / ||E1|| over a grid of states.
+
+    def x4_dot(self, v: float) -> float:
+        """x4' of the plant at Table 5.1's state under the input v."""
+        plant = ToraPlant(self.tora)
+        return float(plant.f(0.0, np.array(TABLE_5_1_X0), np.array([v]), np.zeros(2))[3])
+
+
+@cache
+def runs() -> Runs:
     form = _form()
-    x1_lim, x3_lim = 3.0, 2.0 * math.pi
-    worst = 0.0
-    for x1 in np.linspace(-x1_lim, x1_lim, 25):
-        for x3 in np.linspace(-x3_lim, x3_lim, 201):
+    rollouts = {v: rollout(v, FIGURE_DURATION) for v in VARIANTS}
+    return Runs(
+        tora=ToraParameters(),
+        form=form,
+        published=design("published"),
+        text_gain=design("text_gain"),
+        rollouts=rollouts,
+        sliding=_sliding(rollouts["published"]),
+        df1dx3=np.array(
+            [abs(form.jacobians((0.0, 0.0, float(x3), 0.0))[2][0][0]) for x3 in _DF1DX3_GRID]
+        ),
+    )
+
+
+# -- how ours is computed
+def _epsilon(runs: Runs) -> float:
+    return runs.tora.epsilon
+
+
+def _not_recomputed(runs: Runs) -> None:
+    return None
+
+
+def _published(name: str, runs: Runs) -> float:
+    """A number of the published design."""
+    return getattr(runs.published, name)
+
+
+def _published_roots(name: str, runs: Runs) -> list[list[float]]:
+    """Eigenvalues of the published design, [re, im] sorted."""
+    return _cplx(getattr(runs.published, name))
+
+
+def _d2_ratio(runs: Runs) -> float:
+    """The supremum of |d2| / ||E1|| over the grid of states."""
+    form, worst = runs.form, 0.0
+    for x1 in np.linspace(-_D2_GRID_X1, _D2_GRID_X1, 25):
+        for x3 in np.linspace(-_D2_GRID_X3, _D2_GRID_X3, 201):
             x = (float(x1), 0.0, float(x3), 0.0)
             e1, e2, e3, _ = error_variables(form, x)
             nE = math.sqrt(e1[0] ** 2 + e2[0] ** 2 + e3[0] ** 2)
             if nE > 1e-9:
                 worst = max(worst, abs(form.known_disturbance(x)[1][0]) / nE)
-    d2_ok = worst <= float(D2_BOUND)
-    out.append(
-        Entry(
-            key="sec5.2.3.d2_bound",
-            printed=float(D2_BOUND),
-            ours=worst,
-            status="match" if d2_ok else "thesis-error",
-            reason=f"claim: |d2| <= {D2_BOUND} ||E1||; ours: max of |d2| / ||E1|| over x1 in "
-            f"[{-x1_lim:g}, {x1_lim:g}], x3 in [{-x3_lim:.4g}, {x3_lim:.4g}] (x2 = 0 maximises "
-            f"it, x4 does not enter) is {worst:.4g} "
-            + ("<=" if d2_ok else ">")
-            + f" {D2_BOUND}, so the claim "
-            + ("holds" if d2_ok else "fails (thesis-error, false claim)")
-            + f" (the sharp value, approached as x -> 0, is {_local_d2_ratio(form):.4g})",
-            source="l. 6166-6174",
+    return worst
+
+
+def _df1dx3_max(runs: Runs) -> float:
+    return float(np.max(runs.df1dx3))
+
+
+def _text_gain_at_x0(runs: Runs) -> float:
+    """The text's own M = (c1 d1 + ...) ||E1|| + beta3 d3 + rho (5.6) at Table 5.1's state."""
+    tg = runs.text_gain
+    e1, e2, e3, _ = error_variables(runs.form, runs.x0)
+    return tg.M_const + tg.M_E * math.sqrt(e1[0] ** 2 + e2[0] ** 2 + e3[0] ** 2)
+
+
+def _input_map_residual(runs: Runs) -> float:
+    """x4' - u when v is computed by the map printed with 5.18."""
+    v = printed_input_map(runs.x0, _INPUT_MAP_U, runs.tora.epsilon)
+    return runs.x4_dot(v) - _INPUT_MAP_U
+
+
+def _z1_final(variant: str, runs: Runs) -> float:
+    return final_value(runs.rollouts[variant], "z1")
+
+
+def _extreme(variant: str, signal: str, end: str, runs: Runs) -> float:
+    """The extreme of ``signal`` at the ``end`` ("bottom" or "top") of its axis."""
+    values = runs.rollouts[variant].signal(signal)
+    return float(np.min(values) if end == "bottom" else np.max(values))
+
+
+# -- how it is judged
+def _judge_epsilon(printed: str, ours: float, runs: Runs) -> Verdict:
+    p = runs.tora
+    return ("match" if judge_printed(printed, ours) else "mismatch"), (
+        "eps = m e / sqrt((I + m e^2)(M_p + m)) from the SPEC's masses "
+        f"(M_p + m = {p.total_mass:g} kg, k = {p.spring:g} N/m, I + m e^2 = "
+        f"{p.rotor_inertia:g} kg m^2, m e = {p.eccentric_moment:g} kg m)"
+    )
+
+
+def _judge_surface(printed, ours, runs: Runs) -> Verdict:
+    return "not-reproducible", (
+        "the text gives no poles and no criterion that fixes c (only A_n1 Hurwitz "
+        "and gamma < lambda_left(-A_n1), l. 5897-5898), so there is nothing to recompute "
+        f"c from; the printed c give A_n1 the eigenvalues "
+        f"{_roots_text(runs.published.eigenvalues)} (sec5.2.3.A_n1.eigenvalues)"
+    )
+
+
+def _judge_hurwitz(printed, ours, runs: Runs) -> Verdict:
+    pub = runs.published
+    hurwitz = is_hurwitz(pub.A_n, pub.eigenvalues)  # Re < -n eps ||A_n||_F (checks.py)
+    max_re = float(np.max(pub.eigenvalues.real))
+    return ("match" if hurwitz else "thesis-error"), (
+        "the text requires A_n1 Hurwitz (l. 5897); with the printed c its "
+        f"eigenvalues [re, im] are {_roots_text(pub.eigenvalues)}: max Re = {max_re:.4g} "
+        + ("< 0, Hurwitz" if hurwitz else ">= 0, not Hurwitz; thesis-error (unstable loop)")
+    )
+
+
+def _judge_text_condition(printed: str, ours: float, runs: Runs) -> Verdict:
+    pub = runs.published
+    ok = pub.text_condition
+    op, verdict = ("<", "holds") if ok else (">=", "fails")
+    return ("match" if ok else "mismatch"), (
+        "claim: gamma = max(d1, d2, beta1 d1 + beta2 d2) < lambda_left(-A_n1) (l. 5897); "
+        f"printed is gamma = {pub.gamma:g}, ours lambda_left = {ours:.6g}, and "
+        f"{pub.gamma:g} {op} {ours:.6g}: the claim {verdict}"
+    )
+
+
+def _judge_lyapunov_margin(printed, ours: float, runs: Runs) -> Verdict:
+    pub = runs.published
+    ok = math.isclose(ours, pub.lambda_left, rel_tol=1e-9)
+    return ("match" if ok else "thesis-error"), (
+        "printed: none; the text claims lambda_min(Q)/(2 lambda_max(P)) = "
+        "lambda_left(-A_n1) for Q = I (l. 6001) without a number (lambda_left = "
+        f"{pub.lambda_left:.6g} for the printed c). Ours, 1/(2 lambda_max(P)) with "
+        f"P A_n1 + A_n1'P = -I, is {ours:.4g}: "
+        + (
+            "equal to lambda_left (relative 1e-9)"
+            if ok
+            else "not lambda_left (the equality holds only for a normal A_n1, not for "
+            "the companion matrix)"
+        )
+        + f", and {'above' if pub.lyapunov_condition else 'below'} gamma = "
+        f"{pub.gamma:g}, so the proof's condition 5.11 "
+        + ("holds" if pub.lyapunov_condition else "fails")
+        + ("" if ok else "; thesis-error (false claim): the stated equality fails")
+    )
+
+
+def _judge_actual_sliding(printed, ours, runs: Runs) -> Verdict:
+    pub = runs.published
+    act = pub.actual_sliding_eigenvalues
+    act_max = float(np.max(act.real))
+    return ("thesis-error" if not pub.actual_sliding_hurwitz else "match"), (
+        f"d2 = {FICTITIOUS_GAIN:g} eps x3 is a known function of the state, so the "
+        "true dynamics on s = 0 are the zero dynamics of 5.18, not E1' = A_n1 E1; "
+        f"linearised at 0 their eigenvalues [re, im] are the roots of {_poly_text(act)}: "
+        + (
+            f"thesis-error (unstable loop): max Re = {act_max:.4g} >= 0; the text claims stability"
+            if not pub.actual_sliding_hurwitz
+            else f"stable (max Re = {act_max:.4g} < 0), as the text claims"
         )
     )
-    x3_grid = np.linspace(0.0, 2.0 * math.pi, 721)
-    j3 = [abs(form.jacobians((0.0, 0.0, float(x3), 0.0))[2][0][0]) for x3 in x3_grid]
-    k3 = int(np.argmax(j3))
-    j3max = float(j3[k3])
-    j3_bound = DF1DX3_BOUND_FACTOR * eps
-    j3_ok = j3max <= j3_bound + 1e-12  # 1e-12: rounding of eps (cos x3 - kappa)
-    out.append(
-        Entry(
-            key="eq5.19.df1dx3_bound",
-            printed=j3_bound,
-            ours=j3max,
-            status="match" if j3_ok else "thesis-error",
-            reason=f"claim: |df1/dx3| = eps |cos x3 - {FICTITIOUS_GAIN:g}| < "
-            f"{DF1DX3_BOUND_FACTOR:g} eps = {j3_bound:g}; ours: the max over x3 in "
-            f"[0, {x3_grid[-1]:.4g}] ({len(x3_grid)} points) is {j3max:.6g}, at x3 = "
-            f"{x3_grid[k3]:.4g}; judged as the non-strict '<=' (to 1e-12, rounding), which "
-            + ("holds" if j3_ok else "fails (thesis-error, false claim)")
-            + (
-                "; the text's strict '<' fails at that x3"
-                if j3_ok and j3max >= j3_bound - 1e-12
-                else ""
-            ),
-            source="eq. 5.19, l. 6151-6166",
-        )
+
+
+def _judge_d2_bound(printed: str, ours: float, runs: Runs) -> Verdict:
+    """|d2| <= 2.2 ||E1|| (l. 6174), judged on the grid's supremum."""
+    ok = ours <= float(printed)
+    return ("match" if ok else "thesis-error"), (
+        f"claim: |d2| <= {printed} ||E1||; ours: max of |d2| / ||E1|| over x1 in "
+        f"[{-_D2_GRID_X1:g}, {_D2_GRID_X1:g}], x3 in [{-_D2_GRID_X3:.4g}, {_D2_GRID_X3:.4g}] "
+        f"(x2 = 0 maximises it, x4 does not enter) is {ours:.4g} "
+        + ("<=" if ok else ">")
+        + f" {printed}, so the claim "
+        + ("holds" if ok else "fails (thesis-error, false claim)")
+        + f" (the sharp value, approached as x -> 0, is {_local_d2_ratio(runs.form):.4g})"
     )
-    tg = design("text_gain")
-    x0 = to_cascade(TABLE_5_1_X0, eps)
-    e1, e2, e3, _ = error_variables(form, x0)
-    M_x0 = tg.M_const + tg.M_E * math.sqrt(e1[0] ** 2 + e2[0] ** 2 + e3[0] ** 2)
-    M_printed = TABLE_5_2["M"]
-    sl = _published_sliding()
-    no_sliding = sl["s_late"] > sl["s0"]
-    if M_printed >= M_x0:
-        m_status = "match"
+
+
+def _judge_df1dx3_bound(printed: float, ours: float, runs: Runs) -> Verdict:
+    """|df1/dx3| < 12 eps (eq. 5.19), judged as the non-strict '<=' to rounding."""
+    k3 = int(np.argmax(runs.df1dx3))
+    ok = ours <= printed + 1e-12  # 1e-12: rounding of eps (cos x3 - kappa)
+    return ("match" if ok else "thesis-error"), (
+        f"claim: |df1/dx3| = eps |cos x3 - {FICTITIOUS_GAIN:g}| < "
+        f"{DF1DX3_BOUND_FACTOR:g} eps = {printed:g}; ours: the max over x3 in "
+        f"[0, {_DF1DX3_GRID[-1]:.4g}] ({len(_DF1DX3_GRID)} points) is {ours:.6g}, at x3 = "
+        f"{_DF1DX3_GRID[k3]:.4g}; judged as the non-strict '<=' (to 1e-12, rounding), which "
+        + ("holds" if ok else "fails (thesis-error, false claim)")
+        + ("; the text's strict '<' fails at that x3" if ok and ours >= printed - 1e-12 else "")
+    )
+
+
+def _judge_switching_gain(printed: float, ours: float, runs: Runs) -> Verdict:
+    """The printed constant M against the text's own M(x0), and whether its run slides."""
+    sl, no_sliding = runs.sliding, runs.no_sliding
+    if printed >= ours:
+        status = "match"
     else:
-        m_status = "thesis-error" if no_sliding else "mismatch"
-    out.append(
-        Entry(
-            key="table5.2.M",
-            printed=M_printed,
-            ours=M_x0,
-            status=m_status,
-            reason="the text's own M = (c1 d1 + c2 d2 + c3 beta1 d1 + c3 beta2 d2) ||E1|| + "
-            f"beta3 d3 + rho (5.6) at Table 5.1's state is {M_x0:.4g}; the printed constant "
-            f"M = {M_printed:g} is "
-            + ("not below it" if M_printed >= M_x0 else "below it")
-            + f", and with it max |s| over t >= {sl['t_late']:g} s is {sl['s_late']:.3g} "
-            + (">" if no_sliding else "<=")
-            + f" |s(0)| = {sl['s0']:.3g} (s crosses 0 {sl['crossings']} times): "
-            + ("no sliding mode is reached" if no_sliding else "s is attracted")
-            + " (criterion: thesis-error when M is below the text's gain and |s| grows)"
-            + (
-                "; thesis-error (premise fails): M is below the gain of the text's own 5.6"
-                if m_status == "thesis-error"
-                else ""
-            ),
-            source="Table 5.2, eq. 5.6, l. 5925",
+        status = "thesis-error" if no_sliding else "mismatch"
+    return status, (
+        "the text's own M = (c1 d1 + c2 d2 + c3 beta1 d1 + c3 beta2 d2) ||E1|| + "
+        f"beta3 d3 + rho (5.6) at Table 5.1's state is {ours:.4g}; the printed constant "
+        f"M = {printed:g} is "
+        + ("not below it" if printed >= ours else "below it")
+        + f", and with it max |s| over t >= {sl['t_late']:g} s is {sl['s_late']:.3g} "
+        + (">" if no_sliding else "<=")
+        + f" |s(0)| = {sl['s0']:.3g} (s crosses 0 {sl['crossings']} times): "
+        + ("no sliding mode is reached" if no_sliding else "s is attracted")
+        + " (criterion: thesis-error when M is below the text's gain and |s| grows)"
+        + (
+            "; thesis-error (premise fails): M is below the gain of the text's own 5.6"
+            if status == "thesis-error"
+            else ""
         )
     )
-    # Printed input map: theta1'' - u when v is computed by the printed formula.
-    plant = ToraPlant(params)
-    u = 1.0
-    v_printed = printed_input_map(x0, u, eps)
-    v_ours = input_map(x0, u, eps)
 
-    def acc(v: float) -> float:
-        return float(plant.f(0.0, np.array(TABLE_5_1_X0), np.array([v]), np.zeros(2))[3])
 
-    res_printed, res_ours = acc(v_printed) - u, acc(v_ours) - u
-    inverse_err = printed_input_map(x0, u, eps) - acc(u)  # the printed map is x4'(v)
-    if abs(res_printed) <= _INPUT_MAP_TOL:
-        map_status = "match"
+def _judge_input_map(printed: float, ours: float, runs: Runs) -> Verdict:
+    """The printed map against the derived one: x4' - u is zero to rounding for the right
+    map; the printed one is x4' as a function of v."""
+    u, eps = _INPUT_MAP_U, runs.tora.epsilon
+    res_ours = runs.x4_dot(input_map(runs.x0, u, eps)) - u
+    inverse_err = printed_input_map(runs.x0, u, eps) - runs.x4_dot(u)
+    if abs(ours) <= _INPUT_MAP_TOL:
+        status = "match"
     else:
-        map_status = "thesis-error" if abs(res_ours) <= _INPUT_MAP_TOL else "mismatch"
-    out.append(
-        Entry(
-            key="eq5.18.input_map",
-            printed=0.0,
-            ours=res_printed,
-            status=map_status,
-            reason=f"x4' - u (should be 0) at Table 5.1's state with u = {u:g} when v is "
-            f"computed by the map printed with 5.18 (l. 6120-6124): {res_printed:.4g}; with "
-            "the derived map v = (1 - eps^2 cos^2 x3) u - eps cos x3 (x1 - (1 + x4^2) eps "
-            "sin x3) it is "
-            f"{res_ours:.1e} (criterion: zero to {_INPUT_MAP_TOL:g}, rounding). The printed "
-            + (
-                f"map is the inverse map (x4' from v: it differs from the plant's x4' at v = "
-                f"{u:g} by {inverse_err:.1e})"
-                if abs(inverse_err) <= _INPUT_MAP_TOL
-                else "map is not the inverse map either"
-            )
-            + (
-                "; thesis-error (wrong equation solved): the printed map does not give x4' = u"
-                if map_status == "thesis-error"
-                else ""
-            ),
-            source="l. 6120-6124",
+        status = "thesis-error" if abs(res_ours) <= _INPUT_MAP_TOL else "mismatch"
+    return status, (
+        f"x4' - u (should be 0) at Table 5.1's state with u = {u:g} when v is "
+        f"computed by the map printed with 5.18 (l. 6120-6124): {ours:.4g}; with "
+        "the derived map v = (1 - eps^2 cos^2 x3) u - eps cos x3 (x1 - (1 + x4^2) eps "
+        "sin x3) it is "
+        f"{res_ours:.1e} (criterion: zero to {_INPUT_MAP_TOL:g}, rounding). The printed "
+        + (
+            f"map is the inverse map (x4' from v: it differs from the plant's x4' at v = "
+            f"{u:g} by {inverse_err:.1e})"
+            if abs(inverse_err) <= _INPUT_MAP_TOL
+            else "map is not the inverse map either"
+        )
+        + (
+            "; thesis-error (wrong equation solved): the printed map does not give x4' = u"
+            if status == "thesis-error"
+            else ""
         )
     )
-    return out
 
 
-def _figure_entries() -> list[Entry]:
-    out: list[Entry] = []
-    pub, tg = design("published"), design("text_gain")
-    eps = ToraParameters().epsilon
-    sl = _published_sliding()
-    unstable = (
-        f"its true sliding dynamics are unstable (max Re = "
-        f"{float(np.max(pub.actual_sliding_eigenvalues.real)):.4g} > 0, "
-        "sec5.2.3.actual_sliding.eigenvalues)"
+def _judge_z1_final(variant: str, printed: float, ours: float, runs: Runs) -> Verdict:
+    what = (
+        f"z1({FIGURE_DURATION:g} s), {_LABELS[variant]}; the text: 'successfully stabilizes'; "
+        "tolerance = one z1 tick. No controller can do better than |x1| amplitude "
+        ">= 1 - eps t (x1'' + x1 = eps sin x3)"
     )
-    diverge = ""
-    if not pub.actual_sliding_hurwitz:
-        diverge = "thesis-error (unstable loop): the printed design cannot converge: " + unstable
-        if sl["s_late"] > sl["s0"]:
-            diverge += f", and M = {TABLE_5_2['M']:g} reaches no sliding mode (table5.2.M)"
-    # x1'' + x1 = eps sin x3 from x1(0) = X0[0], x2(0) = 0 gives x1(pi) <= -x1(0) + 2 eps,
-    # so z1(pi) = x1 - eps sin x3 <= -x1(0) + 3 eps whatever v is.
-    x1_0 = to_cascade(TABLE_5_1_X0, eps)[0]
-    z1_bound = -x1_0 + 3.0 * eps
-    k_pi = round(math.pi / CONTROL_DT)
-    for variant in ("published", "corrected"):
-        r = rollout(variant, FIGURE_DURATION)
-        fig, fig_v = FIGURES[variant]
-        tail = "" if variant == "published" else f".{variant}"
-        stem, fstem = fig + tail, fig_v + tail
-        label = "Table 5.2 as printed" if variant == "published" else "corrected design"
-        z1, th = r.signal("z1"), r.signal("theta1")
-        z1_low = FIGURE_AXES[fig]["z1"][0]
-        z1_pi = float(z1[k_pi])
-        impossible = ""
-        if z1_bound < z1_low and z1_pi <= z1_bound:
-            impossible = (
-                "thesis-error (impossible for any control): "
-                f"from Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
-                f"{z1_bound:g} < {z1_low:g} (x1'' + x1 = eps sin x3; ours "
-                f"z1(pi) = {z1_pi:.4g}), so no response can stay above the lowest tick"
-            )
-        out += [
-            _fig(
-                f"{stem}.z1_final",
-                (0.0, _TICK["z1"]),
-                final_value(r, "z1"),
-                f"z1({FIGURE_DURATION:g} s), {label}; the text: 'successfully stabilizes'; "
-                "tolerance = one z1 tick. No controller can do better than |x1| amplitude "
-                ">= 1 - eps t (x1'' + x1 = eps sin x3)",
-                "Fig. 5.3, l. 6205-6220",
-                evidence=diverge if variant == "published" else "",
-            ),
-            _fig(
-                f"{stem}.z1_min",
-                _last_tick(fig, "z1", "bottom"),
-                float(np.min(z1)),
-                f"min z1 on [0, {FIGURE_DURATION:g}] s, {label}; the lowest z1 tick is {z1_low:g}",
-                "Fig. 5.3",
-                evidence=impossible,
-            ),
-            _fig(
-                f"{stem}.theta1_max",
-                _last_tick(fig, "theta1", "top"),
-                float(np.max(th)),
-                f"max theta1, {label}; between the top two theta1 ticks",
-                "Fig. 5.3",
-            ),
-            _fig(
-                f"{stem}.theta1_min",
-                _last_tick(fig, "theta1", "bottom"),
-                float(np.min(th)),
-                f"min theta1, {label}; between the bottom two theta1 ticks",
-                "Fig. 5.3",
-            ),
-        ]
-        v = r.signal("v")
-        out += [
-            _fig(
-                f"{fstem}.v_max",
-                _last_tick(fig_v, "v", "top"),
-                float(np.max(v)),
-                f"max v, {label}; between the top two v ticks",
-                "Fig. 5.4, l. 6222-6240",
-            ),
-            _fig(
-                f"{fstem}.v_min",
-                _last_tick(fig_v, "v", "bottom"),
-                float(np.min(v)),
-                f"min v, {label}; between the bottom two v ticks",
-                "Fig. 5.4",
-            ),
-        ]
-    r = rollout("text_gain", FIGURE_DURATION)
+    evidence = runs.diverge if variant == "published" else ""
+    return _figure_verdict((printed, _TICK["z1"]), ours, what, evidence=evidence)
+
+
+def _judge_z1_min(variant: str, printed: float, ours: float, runs: Runs) -> Verdict:
+    """x1'' + x1 = eps sin x3 from x1(0) = X0[0], x2(0) = 0 gives x1(pi) <= -x1(0) + 2 eps,
+    so z1(pi) = x1 - eps sin x3 <= -x1(0) + 3 eps whatever v is."""
+    x1_0 = runs.x0[0]
+    z1_bound = -x1_0 + 3.0 * runs.tora.epsilon
+    z1_low = FIGURE_AXES["fig5.3"]["z1"][0]
+    z1_pi = float(runs.rollouts[variant].signal("z1")[round(math.pi / CONTROL_DT)])
+    impossible = ""
+    if z1_bound < z1_low and z1_pi <= z1_bound:
+        impossible = (
+            "thesis-error (impossible for any control): "
+            f"from Table 5.1's state any v gives z1(pi) <= -{x1_0:g} + 3 eps = "
+            f"{z1_bound:g} < {z1_low:g} (x1'' + x1 = eps sin x3; ours "
+            f"z1(pi) = {z1_pi:.4g}), so no response can stay above the lowest tick"
+        )
+    what = (
+        f"min z1 on [0, {FIGURE_DURATION:g}] s, {_LABELS[variant]}; the lowest z1 tick is "
+        f"{z1_low:g}"
+    )
+    return _figure_verdict(_last_tick("fig5.3", "z1", "bottom"), ours, what, evidence=impossible)
+
+
+def _judge_near_end(
+    variant: str, fig: str, signal: str, end: str, printed: float, ours: float, runs: Runs
+) -> Verdict:
+    """An extreme of ``signal`` between the two ticks at the ``end`` of its axis."""
+    what = (
+        f"{'max' if end == 'top' else 'min'} {signal}, {_LABELS[variant]}; between the {end} "
+        f"two {signal} ticks"
+    )
+    return _figure_verdict(_last_tick(fig, signal, end), ours, what)
+
+
+def _judge_text_gain(printed: float, ours: float, runs: Runs) -> Verdict:
+    """The printed c with the text's own M(x): the sliding mode is reached, and the state
+    does not converge."""
+    r, tg = runs.rollouts["text_gain"], runs.text_gain
     s = np.abs(r.signal("s"))
     k = int(np.argmax(s < 0.05))
-    out.append(
-        _fig(
-            f"{FIGURES['text_gain'][0]}.text_gain.z1_final",
-            (0.0, _TICK["z1"]),
-            final_value(r, "z1"),
-            f"z1({FIGURE_DURATION:g} s) with the printed c and the text's own M(x) of 5.6 "
-            f"instead of M = {TABLE_5_2['M']:g}: the sliding mode is reached at t = "
-            f"{r.t[k]:.3g} s and |s| <= {float(np.max(s[k:])):.2g} after, yet the state does "
-            "not converge",
-            "Fig. 5.3, eq. 5.6",
-            evidence=(
-                "thesis-error (unstable loop): the true sliding dynamics of the printed c are "
-                "unstable "
-                f"(max Re = {float(np.max(tg.actual_sliding_eigenvalues.real)):.4g} > 0, "
-                "sec5.2.3.actual_sliding.eigenvalues)."
-                if not tg.actual_sliding_hurwitz
-                else ""
+    what = (
+        f"z1({FIGURE_DURATION:g} s) with the printed c and the text's own M(x) of 5.6 "
+        f"instead of M = {TABLE_5_2['M']:g}: the sliding mode is reached at t = "
+        f"{r.t[k]:.3g} s and |s| <= {float(np.max(s[k:])):.2g} after, yet the state does "
+        "not converge"
+    )
+    evidence = (
+        "thesis-error (unstable loop): the true sliding dynamics of the printed c are "
+        "unstable "
+        f"(max Re = {float(np.max(tg.actual_sliding_eigenvalues.real)):.4g} > 0, "
+        "sec5.2.3.actual_sliding.eigenvalues)."
+        if not tg.actual_sliding_hurwitz
+        else ""
+    )
+    return _figure_verdict((printed, _TICK["z1"]), ours, what, evidence=evidence)
+
+
+def _key(variant: str, fig: str, name: str) -> str:
+    """The key of a figure row: ``<fig>.<name>`` for the published run, else
+    ``<fig>.<variant>.<name>``."""
+    return f"{fig}.{name}" if variant == "published" else f"{fig}.{variant}.{name}"
+
+
+ROWS: tuple[Row, ...] = (
+    Row("table5.1.epsilon", TABLE_5_1_EPSILON, "Table 5.1, l. 6178", _epsilon, _judge_epsilon),
+    Row("table5.2.c", TABLE_5_2["c"], "Table 5.2, l. 6196-6200", _not_recomputed, _judge_surface),
+    Row(
+        "sec5.2.3.A_n1.eigenvalues",
+        None,
+        "l. 5895-5905, Table 5.2",
+        partial(_published_roots, "eigenvalues"),
+        _judge_hurwitz,
+    ),
+    Row(
+        "sec5.2.3.lambda_left",
+        D2_BOUND,  # gamma = d2
+        "l. 5897, l. 6174",
+        partial(_published, "lambda_left"),
+        _judge_text_condition,
+    ),
+    Row(
+        "sec5.2.3.lyapunov_margin",
+        None,
+        "eq. 5.11, l. 5985-6001",
+        partial(_published, "lyapunov_margin"),
+        _judge_lyapunov_margin,
+    ),
+    Row(
+        "sec5.2.3.actual_sliding.eigenvalues",
+        None,
+        "l. 5970-6000, l. 6160-6195",
+        partial(_published_roots, "actual_sliding_eigenvalues"),
+        _judge_actual_sliding,
+    ),
+    Row("sec5.2.3.d2_bound", D2_BOUND, "l. 6166-6174", _d2_ratio, _judge_d2_bound),
+    Row(
+        "eq5.19.df1dx3_bound",
+        DF1DX3_BOUND_FACTOR * ToraParameters().epsilon,  # 12 eps
+        "eq. 5.19, l. 6151-6166",
+        _df1dx3_max,
+        _judge_df1dx3_bound,
+    ),
+    Row(
+        "table5.2.M",
+        TABLE_5_2["M"],
+        "Table 5.2, eq. 5.6, l. 5925",
+        _text_gain_at_x0,
+        _judge_switching_gain,
+    ),
+    Row("eq5.18.input_map", 0.0, "l. 6120-6124", _input_map_residual, _judge_input_map),
+    # Figs 5.3-5.4 of the published run and the corrected variant's (keys <fig>.corrected.*).
+    *(
+        row
+        for variant in _LABELS
+        for row in (
+            Row(
+                _key(variant, "fig5.3", "z1_final"),
+                0.0,  # the claim: stabilised
+                "Fig. 5.3, l. 6205-6220",
+                partial(_z1_final, variant),
+                partial(_judge_z1_final, variant),
+            ),
+            Row(
+                _key(variant, "fig5.3", "z1_min"),
+                _last_tick("fig5.3", "z1", "bottom")[0],
+                "Fig. 5.3",
+                partial(_extreme, variant, "z1", "bottom"),
+                partial(_judge_z1_min, variant),
+            ),
+            *(
+                Row(
+                    _key(variant, fig, f"{signal}_{'max' if end == 'top' else 'min'}"),
+                    _last_tick(fig, signal, end)[0],
+                    source,
+                    partial(_extreme, variant, signal, end),
+                    partial(_judge_near_end, variant, fig, signal, end),
+                )
+                for fig, signal, end, source in (
+                    ("fig5.3", "theta1", "top", "Fig. 5.3"),
+                    ("fig5.3", "theta1", "bottom", "Fig. 5.3"),
+                    ("fig5.4", "v", "top", "Fig. 5.4, l. 6222-6240"),
+                    ("fig5.4", "v", "bottom", "Fig. 5.4"),
+                )
             ),
         )
-    )
-    return out
+    ),
+    Row(
+        _key("text_gain", "fig5.3", "z1_final"),
+        0.0,
+        "Fig. 5.3, eq. 5.6",
+        partial(_z1_final, "text_gain"),
+        _judge_text_gain,
+    ),
+)
 
 
 def entries() -> list[Entry]:
-    return _design_entries() + _figure_entries()
+    return evaluate(ROWS, runs())

@@ -392,7 +392,7 @@ def test_figure_readings_are_outermost_tick_intervals_of_the_printed_axes():
 # --------------------------------------------------------- sensitivity: sign(0)
 def test_sign_at_zero_rows_pin_the_verdicts_under_both_readings():
     from osmc.published import ch4_discrete as ch4
-    from osmc.published import parse_reading
+    from osmc.published import evaluate, parse_reading
 
     got = {e.key: e for e in entries()}
     tail = ".reading.sign0_is_1"
@@ -421,7 +421,7 @@ def test_sign_at_zero_rows_pin_the_verdicts_under_both_readings():
         assert got[key].status == got[key + tail].status == status
         assert got[key + tail].ours == pytest.approx(got[key].ours, abs=1e-12)
     # No other row of Figs 4.1-4.9 changes verdict under sign(0) = 1.
-    alt_rows = {e.key: e for e in ch4._figs_4_1_to_4_9(ch4.sign0_is_1_rollout)}
+    alt_rows = {e.key: e for e in evaluate(ch4.FIGURE_4_1_TO_4_9_ROWS, ch4.runs(sign0_is_1=True))}
     changed = sorted(k for k, e in alt_rows.items() if e.status != got[k].status)
     assert changed == ["fig4.3.u_min", "fig4.8.s_max"]
     parts = parse_reading("fig4.8.s_max" + tail, got["fig4.8.s_max" + tail].reason)

@@ -321,12 +321,12 @@ def _ch3_readings():
 
 
 def test_control_period_rows_pin_each_verdict_under_both_readings(published):
-    from osmc.published import parse_reading
+    from osmc.published import evaluate, parse_reading
 
     rows = _ch3_readings()
     readings = sorted(k for k in published if ".reading." in k)
     assert readings == sorted(f"{k}.reading.continuous" for k in rows)
-    recomputed = {e.key: e for e in ch3._figure_entries(ch3.continuous_rollout)}
+    recomputed = {e.key: e for e in evaluate(ch3.FIGURE_ROWS, ch3.figure_runs(continuous=True))}
     for key, (interval, verdict, inside) in rows.items():
         base, alt = published[key], published[f"{key}.reading.continuous"]
         assert base.status == verdict and alt.status == verdict, key

@@ -22,7 +22,7 @@ from osmc.design.quadrotor_cascade import (
     required_switching_gain,
 )
 from osmc.parameters import defaults
-from osmc.published import ch5_quadrotor
+from osmc.published import ch5_quadrotor, evaluate
 from osmc.simulate import simulate
 from osmc.systems.quadrotor import (
     ROTOR_POSITIONS,
@@ -435,6 +435,12 @@ def published_run():
     return ch5_quadrotor.closed_loop()
 
 
+def _entries(rows, design, obs) -> dict:
+    """The entries of a group of ch5_quadrotor's rows on ``design`` and the observables
+    ``obs`` of its run (edited, to see a verdict change with its evidence), by key."""
+    return {e.key: e for e in evaluate(rows, ch5_quadrotor.Runs(design, obs))}
+
+
 def test_closed_loop_reaches_the_target(published_run):
     design, r = published_run
     xf = r.x[-1]
@@ -549,7 +555,7 @@ def test_claim_statuses_follow_their_criteria(published_run):
     is its stated criterion on the run, and changes when the evidence does."""
     design, r = published_run
     obs = ch5_quadrotor.observables(design, r)
-    es = {e.key: e for e in ch5_quadrotor._claim_entries(design, obs)}
+    es = _entries(ch5_quadrotor.CLAIM_ROWS, design, obs)
     # 5.29 holds from eta_time to the end (and not just before), within the text's 5 s.
     tc, u1 = r.t_control, r.signal("u1")
     gap = np.abs(u1 - P.gravity / (np.cos(r.x[:-1, 3]) * np.cos(r.x[:-1, 4])))
@@ -567,9 +573,9 @@ def test_claim_statuses_follow_their_criteria(published_run):
         "phi_error_max_after_5s_deg": 1.3,
         "u1_tracking_max": 0.3,
     }
-    flipped = {e.key: e.status for e in ch5_quadrotor._claim_entries(design, worse)}
+    flipped = _entries(ch5_quadrotor.CLAIM_ROWS, design, worse)
     for key in ("eq5.29.eta_time", "fig5.7.phi_constant_after_5s", "fig5.9.u1_tracking"):
-        assert flipped[key] == "mismatch"
+        assert flipped[key].status == "mismatch"
 
 
 def test_figure_readings_are_judged_on_their_intervals(published_run):
@@ -581,19 +587,20 @@ def test_figure_readings_are_judged_on_their_intervals(published_run):
     obs = ch5_quadrotor.observables(design, r)
 
     def f_min(value):
-        es = ch5_quadrotor._fig_5_8(design, {**obs, "F_min": value})
-        return next(e for e in es if e.key == "fig5.8.F_min").status
+        return _entries(ch5_quadrotor.FIG_5_8_ROWS, design, {**obs, "F_min": value})[
+            "fig5.8.F_min"
+        ].status
 
     # F4's axis [-10, 10] N, ticks 10: its minimum read as [-10, 0]; ours is below it.
     assert obs["F_min"] < -10.0 and f_min(obs["F_min"]) == "mismatch"
     assert f_min(-5.0) == "figure-only" and f_min(1.0) == "mismatch"
     # Final rotor means on m g / 4 to a quarter tick (2.5 N; 1.25 N for F3's 5 N ticks).
-    es = {e.key: e for e in ch5_quadrotor._fig_5_8(design, obs)}
+    es = _entries(ch5_quadrotor.FIG_5_8_ROWS, design, obs)
     hover = P.mass * P.gravity / 4.0
     assert np.max(np.abs(np.array(es["fig5.8.F_final_mean"].ours) - hover)) <= 1.25
     assert es["fig5.8.F_final_mean"].status == "figure-only"
-    off = ch5_quadrotor._fig_5_8(design, {**obs, "F3_final_mean": hover + 1.3})
-    assert next(e for e in off if e.key == "fig5.8.F_final_mean").status == "mismatch"
+    off = _entries(ch5_quadrotor.FIG_5_8_ROWS, design, {**obs, "F3_final_mean": hover + 1.3})
+    assert off["fig5.8.F_final_mean"].status == "mismatch"
 
 
 def test_leaving_the_euler_chart_stops_with_time_state_and_partial_rollout():
@@ -660,20 +667,16 @@ def test_table_M_meets_the_texts_gain_from_an_early_time_on(published_run):
     assert needed(k_met - 10) > TABLE_5_4.M >= max(needed(k) for k in range(k_met, len(tc), 97))
     assert 0.0 < t_met < min(obs["x_settling"], obs["y_settling"])
     assert obs["gain_needed_max"] > design.initial_required_gain > TABLE_5_4.M
-    m = {e.key: e for e in ch5_quadrotor._design_entries(design, obs)}["table5.4.M"]
+    m = _entries(ch5_quadrotor.DESIGN_ROWS, design, obs)["table5.4.M"]
     assert m.status == "not-reproducible" and "not shown wrong" in m.reason
     assert f"holds from t = {t_met:.3g} s" in m.reason
     # The judge: with a constant at or above 5.6's maximum along the run it is a match, and
     # a run that did not converge would make it a mismatch.
     high = dict(obs, gain_needed_max=TABLE_5_4.M - 1.0)
     lifted = dataclasses.replace(design, initial_required_gain=TABLE_5_4.M - 1.0)
-    assert {e.key: e for e in ch5_quadrotor._design_entries(lifted, high)}[
-        "table5.4.M"
-    ].status == "match"
+    assert _entries(ch5_quadrotor.DESIGN_ROWS, lifted, high)["table5.4.M"].status == "match"
     stuck = dict(obs, x_settling=float("nan"))
-    assert {e.key: e for e in ch5_quadrotor._design_entries(design, stuck)}[
-        "table5.4.M"
-    ].status == "mismatch"
+    assert _entries(ch5_quadrotor.DESIGN_ROWS, design, stuck)["table5.4.M"].status == "mismatch"
 
 
 # ------------------------------------------------ sensitivity: the switching law
@@ -723,13 +726,11 @@ def test_switching_law_rows_pin_each_verdict_under_both_readings():
     assert es["fig5.8.F_final_mean" + tail].status == "figure-only"
     # No row outside Fig. 5.8 changes verdict under sat10.
     obs = ch5_quadrotor.observables(sat_design, sat_run)
-    others = (
-        ch5_quadrotor._design_entries(sat_design, obs)
-        + ch5_quadrotor._claim_entries(sat_design, obs)
-        + ch5_quadrotor._fig_5_6_and_5_7(sat_design, obs)
-        + ch5_quadrotor._fig_5_9(sat_design, obs)
+    q = ch5_quadrotor
+    others = _entries(
+        q.DESIGN_ROWS + q.CLAIM_ROWS + q.FIG_5_6_5_7_ROWS + q.FIG_5_9_ROWS, sat_design, obs
     )
-    assert [e.key for e in others if e.status != es[e.key].status] == []
+    assert [k for k, e in others.items() if e.status != es[k].status] == []
     parts = parse_reading("fig5.8.F1_max" + tail, es["fig5.8.F1_max" + tail].reason)
     assert parts["base_reading"] == "sign_1ms" and parts["supported"] == "sign_1ms"
     assert "l. 5921" in parts["evidence"] and "l. 6518" in parts["evidence"]
