@@ -82,8 +82,11 @@ from osmc.metrics import peak_abs, quadratic_cost, settling_time
 from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
+    Row,
+    Verdict,
     control_period_entry,
     error_class,
+    evaluate,
     judge_interval,
     judge_printed,
     printed_tolerance,
@@ -420,187 +423,160 @@ def white_noise_i2(name: str, intensity: float = NOISE_INTENSITY) -> float:
     return (DURATION - I2_START) * stationary_cost_rate(A_cl, E, Qw, intensity=intensity)
 
 
-# --------------------------------------------------------------------- entries
-def _eq_2_54() -> list[Entry]:
-    K = designs().optimal.K[0]
-    printed = ("10", "10.9545")  # u_opt = -10 x1 - 10.9545 x2 (l. 1944)
-    out = []
-    for i, p in enumerate(printed):
-        ok = judge_printed(p, K[i])
-        out.append(
-            Entry(
-                key=f"eq2.54.k{i + 1}",
-                printed=float(p),
-                ours=float(K[i]),
-                status="match" if ok else "mismatch",
-                reason="LQR gain of eq. 2.53 (Q = diag(100,100), R = 1), u = -Kx; "
-                + ("agrees to the printed digits" if ok else "differs beyond the printed digits"),
-                source="eq. 2.54, l. 1944",
-            )
-        )
-    return out
+def _relative_gap(a, b) -> float:
+    """max |a_i - b_i| / max |b_i|: how far two columns of a table are from equal."""
+    return max(abs(x - y) for x, y in zip(a, b, strict=True)) / max(abs(y) for y in b)
 
 
-def _table_2_1() -> list[Entry]:
-    d = designs()
-    osmc, search, search_u = d.osmc, d.search, d.search_with_control
+def _noise_reason() -> str:
+    return (
+        f"our noise: held Gaussian, sample time {NOISE_SAMPLE_TIME:g} s, intensity "
+        f"{NOISE_INTENSITY:g} (std {NOISE_STD:.3g}), clipped at {NOISE_BOUND:g}, seeds 0-9 "
+        "(the text gives none of these)"
+    )
+
+
+# ---------------------------------------------------------------------------- the catalogue
+# ------------------------------------------------------- eq. 2.54 and Table 2.1: the designs
+_TABLE_2_1_SOURCE = "Table 2.1, l. 1903-1908"
+_EQ_2_54_K = ("10", "10.9545")  # u_opt = -10 x1 - 10.9545 x2 (l. 1944)
+_TABLE_2_1_K = ("-10", "175.0455", "-186")  # k1, k2, k3
+# E[I] of (2.51) at the optimal gains is evaluated for these c1 (no step of §2.5.2 gives
+# c1) and these M (a grid spanning the search interval).
+_C1_GRID = (-1.0, 0.0, 1.0, 5.0)
+_FLAT_M = (SEARCH_M_BOUNDS[0] + 0.5, OSMC_M, 100.0, SEARCH_M_BOUNDS[1])
+
+
+@dataclass(frozen=True)
+class DesignRuns:
+    """What the eq. 2.54 and Table 2.1 rows are computed from: the designs, E[I] of (2.51)
+    at the optimal gains designed with each c1 of _C1_GRID and each M of _FLAT_M, and the
+    loop of the printed k read in eq. 2.26's own convention."""
+
+    designs: DoubleIntegratorDesigns
+    costs_c1: tuple[float, ...]
+    costs_M: tuple[float, ...]
+    text_row: np.ndarray  # u = -text_row . [x; phi] with the printed k in eq. 2.26
+    text_eigenvalue: float  # the largest real part of that loop's eigenvalues
+    text_unstable: bool  # beyond rounding: Re lambda > n eps ||A||_F (hurwitz_tolerance)
+
+    @property
+    def spread_M(self) -> float:
+        """The relative spread of E[I] over _FLAT_M."""
+        return (max(self.costs_M) - min(self.costs_M)) / min(self.costs_M)
+
+    @property
+    def flat(self) -> bool:
+        """E[I] at the optimal gains does not depend on M: the OSMC loop is the LQR loop."""
+        return self.spread_M < 1e-6
+
+
+def _cost_at_optimal_gains(A: np.ndarray, B: np.ndarray, C, M: float) -> float:
+    """E[I] of (2.51) at the gains k of the OSMC design with surface C and gain M."""
+    k = osmc_lqr(A, B, C, M=M, epsilon=EPSILON, Q=Q_2_53).k
+    return expected_state_cost(A, B, C, M=M, epsilon=EPSILON, k=k, Q=Q_2_53)
+
+
+@functools.cache
+def design_runs() -> DesignRuns:
     A, B, _ = DoubleIntegrator().matrices()
-    src = "Table 2.1, l. 1903-1908"
-    out = []
-    # c1: no step of §2.5.2 produces it; at the optimal gains (2.51) does not depend on it.
-    costs_c1 = []
-    for c1 in (-1.0, 0.0, 1.0, 5.0):
-        design_c1 = osmc_lqr(A, B, (c1, 1.0), M=OSMC_M, epsilon=EPSILON, Q=Q_2_53)
-        costs_c1.append(
-            expected_state_cost(A, B, (c1, 1.0), M=OSMC_M, epsilon=EPSILON, k=design_c1.k, Q=Q_2_53)
-        )
-    spread = max(costs_c1) - min(costs_c1)
-    out.append(
-        Entry(
-            key="table2.1.c1",
-            printed=0.0,
-            ours=None,
-            status="not-reproducible",
-            reason=(
-                "no step of §2.5.2 determines c1 (Step 2 gives the k_i, Step 3 M/eps); at the "
-                "optimal gains E[I] of (2.51) is the same for c1 in {-1, 0, 1, 5} (spread "
-                f"{spread:.1e} of {costs_c1[1]:.6g}), since the loop is then the LQR loop; "
-                "c1 = 0 is taken as a design input"
-            ),
-            source=src,
-        )
-    )
-    c2 = 1.0 / float(B[-1, 0])  # c_n = 1 / b_n makes CB = 1 (l. 1735)
-    out.append(
-        Entry(
-            key="table2.1.c2",
-            printed=1.0,
-            ours=c2,
-            status="match" if judge_printed("1", c2) else "mismatch",
-            reason="c_n chosen so that CB = 1 (l. 1735): c2 = 1 / b2",
-            source=src,
-        )
-    )
-    # Evidence for M: E[I] of (2.51) at the optimal gains designed with each M of a grid
-    # spanning the search interval (flat in M: the OSMC loop is then the LQR loop).
-    flat_M = (SEARCH_M_BOUNDS[0] + 0.5, OSMC_M, 100.0, SEARCH_M_BOUNDS[1])
-    flat_cost = [
-        expected_state_cost(
-            A,
-            B,
-            OSMC_C,
-            M=m,
-            epsilon=EPSILON,
-            k=osmc_lqr(A, B, OSMC_C, M=m, epsilon=EPSILON, Q=Q_2_53).k,
-            Q=Q_2_53,
-        )
-        for m in flat_M
-    ]
-    flat_spread = (max(flat_cost) - min(flat_cost)) / min(flat_cost)
-    flat = flat_spread < 1e-6
-    if judge_printed("18.6", search.M):
-        status_M = "match"
-    elif search.at_bound and flat:
-        status_M = error_class("18.6", search.M)  # no stated criterion singles out an M
-    else:
-        status_M = "mismatch"
-    out.append(
-        Entry(
-            key="table2.1.M",
-            printed=18.6,
-            ours=search.M,
-            status=status_M,
-            reason=(
-                "Steps 1-4 of §2.5.2 from M0 = 18.6 with criterion (2.51) (Qhat = Q, long-T "
-                f"rate): {search.message}. With the Step-2 gains held, (2.51) falls from "
-                f"{search.history[0][1]:.6g} at M = {search.history[0][0]:g} to "
-                f"{search.history[1][1]:.3g} at M = {search.history[1][0]:g}, so Step 3 returns "
-                + ("the upper end" if search.at_bound else "an interior point")
-                + f" of the search interval ({SEARCH_M_BOUNDS[0]:g}, {SEARCH_M_BOUNDS[1]:g}); "
-                "at the optimal gains E[I] of (2.51) is "
-                + ", ".join(f"{c:.6g}" for c in flat_cost)
-                + " W for M = "
-                + ", ".join(f"{m:g}" for m in flat_M)
-                + f" (relative spread {flat_spread:.1e}: the OSMC loop is the LQR loop), "
-                "so no stated criterion singles out 18.6 (independent of the noise intensity, "
-                "which only scales E[I]). Adding R u^2 to the criterion makes every M a fixed "
-                f"point ({search_u.message}). 18.6 is kept as the design input of k1..k3"
-                + (
-                    "; thesis-error (procedure cannot give it): the stated search cannot "
-                    "return 18.6, nor any other interior M"
-                    if status_M == "thesis-error"
-                    else ""
-                )
-            ),
-            source=src,
-        )
-    )
-    printed_k = ("-10", "175.0455", "-186")
-    k = osmc.k
-    # The printed triple read in eq. 2.26's own convention: its control row and loop.
-    k_text = [float(p) for p in printed_k]
-    row_text = (osmc.system.C_hat[0] + np.asarray(k_text)) / osmc.CB  # u = -row . [x; phi]
-    terms = ("x1", "x2", "phi")
+    d = designs()
+    k_text = [float(p) for p in _TABLE_2_1_K]
     A_text, _ = closed_loop_matrix(A, B, OSMC_C, M=OSMC_M, epsilon=EPSILON, k=k_text)
-    lam_text = float(np.max(np.linalg.eigvals(A_text).real))
-    # Unstable beyond rounding: Re lambda > n eps ||A||_F (checks.hurwitz_tolerance).
-    unstable_text = lam_text > hurwitz_tolerance(A_text)
-    for i, p in enumerate(printed_k):
-        ok_value = judge_printed(p, k[i])
-        ok_magnitude = judge_printed(p.lstrip("-"), abs(k[i]))
-        if ok_value:
-            status, why = "match", "agrees to the printed digits"
-        elif ok_magnitude:
-            # Evidence: in eq. 2.26's convention the printed triple destabilises the loop.
-            status = (
-                error_class(p, k[i], conventions=[lambda v: -v]) if unstable_text else "mismatch"
-            )
-            why = (
-                (
-                    "convention: the printed k are for -phi (s = Cx - phi, the form of eq. "
-                    "2.28, whose dx_n carries -(M/eps) x_n + (M/eps) x_(n+1)); "
-                    if status == "convention"
-                    else ""
-                )
-                + "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
-                "are those of phĩ = -phi (see table2.1.k.negated_phi); read in eq. 2.26's own "
-                f"convention the printed triple gives u = {_linear_form(-row_text, terms)}, "
-                + ("an unstable" if unstable_text else "a stable")
-                + f" loop (largest eigenvalue real part {lam_text:+.4g})"
-            )
-        else:
-            status, why = "mismatch", "differs beyond the printed digits"
-        out.append(
-            Entry(
-                key=f"table2.1.k{i + 1}",
-                printed=float(p),
-                ours=float(k[i]),
-                status=status,
-                reason=(
-                    "phi' = k1 x1 + k2 x2 + k3 phi (2.26) with s = C x + phi (2.17), k = "
-                    "-Rbar^-1 (Bbar'P + Nbar') of the transformed LQR problem (Riccati residual "
-                    f"{osmc.residual_norm:.1e}), M = 18.6, eps = 0.1: " + why
-                ),
-                source=src,
-            )
-        )
-    neg = osmc.negated_phi_gains()
-    ok = judge_printed(list(printed_k), neg)
-    out.append(
-        Entry(
-            key="table2.1.k.negated_phi",
-            printed=[float(p) for p in printed_k],
-            ours=neg.tolist(),
-            status="match" if ok else "mismatch",
-            reason=(
-                "the same law in the variable phĩ = -phi (surface s = C x - phĩ): "
-                "phĩ' = -k1 x1 - k2 x2 + k3 phĩ; "
-                + ("agrees to the printed digits" if ok else "differs beyond the printed digits")
-            ),
-            source=src,
+    text_eigenvalue = float(np.max(np.linalg.eigvals(A_text).real))
+    return DesignRuns(
+        designs=d,
+        costs_c1=tuple(_cost_at_optimal_gains(A, B, (c1, 1.0), OSMC_M) for c1 in _C1_GRID),
+        costs_M=tuple(_cost_at_optimal_gains(A, B, OSMC_C, m) for m in _FLAT_M),
+        text_row=(d.osmc.system.C_hat[0] + np.asarray(k_text)) / d.osmc.CB,
+        text_eigenvalue=text_eigenvalue,
+        text_unstable=text_eigenvalue > hurwitz_tolerance(A_text),
+    )
+
+
+# -- how ours is computed
+def _lqr_gain(i: int, runs: DesignRuns) -> float:
+    return float(runs.designs.optimal.K[0][i])
+
+
+def _no_c1(runs: DesignRuns) -> None:
+    """No step of §2.5.2 produces c1."""
+    return None
+
+
+def _c2(runs: DesignRuns) -> float:
+    _, B, _ = DoubleIntegrator().matrices()
+    return 1.0 / float(B[-1, 0])  # c_n = 1 / b_n makes CB = 1 (l. 1735)
+
+
+def _searched_M(runs: DesignRuns) -> float:
+    return runs.designs.search.M
+
+
+def _osmc_gain(i: int, runs: DesignRuns) -> float:
+    return float(runs.designs.osmc.k[i])
+
+
+def _negated_phi_gains(runs: DesignRuns) -> list[float]:
+    return runs.designs.osmc.negated_phi_gains().tolist()
+
+
+# -- how it is judged
+def _agrees_to_digits(what: str, printed, ours, runs) -> Verdict:
+    ok = judge_printed(printed, ours)
+    return ("match" if ok else "mismatch"), what + (
+        "agrees to the printed digits" if ok else "differs beyond the printed digits"
+    )
+
+
+def _c1_not_determined(printed: float, ours: None, runs: DesignRuns) -> Verdict:
+    """At the optimal gains (2.51) does not depend on c1."""
+    spread = max(runs.costs_c1) - min(runs.costs_c1)
+    grid = ", ".join(f"{c:g}" for c in _C1_GRID)
+    return "not-reproducible", (
+        "no step of §2.5.2 determines c1 (Step 2 gives the k_i, Step 3 M/eps); at the "
+        f"optimal gains E[I] of (2.51) is the same for c1 in {{{grid}}} (spread "
+        f"{spread:.1e} of {runs.costs_c1[1]:.6g}), since the loop is then the LQR loop; "
+        "c1 = 0 is taken as a design input"
+    )
+
+
+def _cb_is_one(printed: str, ours: float, runs: DesignRuns) -> Verdict:
+    return ("match" if judge_printed(printed, ours) else "mismatch"), (
+        "c_n chosen so that CB = 1 (l. 1735): c2 = 1 / b2"
+    )
+
+
+def _search_returns_M(printed: str, ours: float, runs: DesignRuns) -> Verdict:
+    search, search_u = runs.designs.search, runs.designs.search_with_control
+    if judge_printed(printed, ours):
+        status = "match"
+    elif search.at_bound and runs.flat:
+        status = error_class(printed, ours)  # no stated criterion singles out an M
+    else:
+        status = "mismatch"
+    return status, (
+        f"Steps 1-4 of §2.5.2 from M0 = {OSMC_M:g} with criterion (2.51) (Qhat = Q, long-T "
+        f"rate): {search.message}. With the Step-2 gains held, (2.51) falls from "
+        f"{search.history[0][1]:.6g} at M = {search.history[0][0]:g} to "
+        f"{search.history[1][1]:.3g} at M = {search.history[1][0]:g}, so Step 3 returns "
+        + ("the upper end" if search.at_bound else "an interior point")
+        + f" of the search interval ({SEARCH_M_BOUNDS[0]:g}, {SEARCH_M_BOUNDS[1]:g}); "
+        "at the optimal gains E[I] of (2.51) is "
+        + ", ".join(f"{c:.6g}" for c in runs.costs_M)
+        + " W for M = "
+        + ", ".join(f"{m:g}" for m in _FLAT_M)
+        + f" (relative spread {runs.spread_M:.1e}: the OSMC loop is the LQR loop), "
+        f"so no stated criterion singles out {OSMC_M:g} (independent of the noise intensity, "
+        "which only scales E[I]). Adding R u^2 to the criterion makes every M a fixed "
+        f"point ({search_u.message}). {OSMC_M:g} is kept as the design input of k1..k3"
+        + (
+            "; thesis-error (procedure cannot give it): the stated search cannot "
+            f"return {OSMC_M:g}, nor any other interior M"
+            if status == "thesis-error"
+            else ""
         )
     )
-    return out
 
 
 def _linear_form(coefficients, names) -> str:
@@ -614,74 +590,194 @@ def _linear_form(coefficients, names) -> str:
     return text
 
 
-def _noise_reason() -> str:
-    return (
-        f"our noise: held Gaussian, sample time {NOISE_SAMPLE_TIME:g} s, intensity "
-        f"{NOISE_INTENSITY:g} (std {NOISE_STD:.3g}), clipped at {NOISE_BOUND:g}, seeds 0-9 "
-        "(the text gives none of these)"
+def _phi_rate_gain(printed: str, ours: float, runs: DesignRuns) -> Verdict:
+    """k_i of eq. 2.26. A printed k of our magnitude and the opposite sign is the gain of
+    -phi: a convention, where the evidence stands that the printed triple read in eq.
+    2.26's own convention destabilises the loop."""
+    if judge_printed(printed, ours):
+        status, why = "match", "agrees to the printed digits"
+    elif judge_printed(printed.lstrip("-"), abs(ours)):
+        unstable = runs.text_unstable
+        status = error_class(printed, ours, conventions=[lambda v: -v]) if unstable else "mismatch"
+        why = (
+            (
+                "convention: the printed k are for -phi (s = Cx - phi, the form of eq. "
+                "2.28, whose dx_n carries -(M/eps) x_n + (M/eps) x_(n+1)); "
+                if status == "convention"
+                else ""
+            )
+            + "magnitude agrees to the printed digits, sign opposite: the printed k1, k2 "
+            "are those of phĩ = -phi (see table2.1.k.negated_phi); read in eq. 2.26's own "
+            f"convention the printed triple gives u = "
+            f"{_linear_form(-runs.text_row, ('x1', 'x2', 'phi'))}, "
+            + ("an unstable" if unstable else "a stable")
+            + f" loop (largest eigenvalue real part {runs.text_eigenvalue:+.4g})"
+        )
+    else:
+        status, why = "mismatch", "differs beyond the printed digits"
+    return status, (
+        "phi' = k1 x1 + k2 x2 + k3 phi (2.26) with s = C x + phi (2.17), k = "
+        "-Rbar^-1 (Bbar'P + Nbar') of the transformed LQR problem (Riccati residual "
+        f"{runs.designs.osmc.residual_norm:.1e}), M = {OSMC_M:g}, eps = {EPSILON:g}: " + why
     )
 
 
-def _tables() -> list[Entry]:
-    study = cost_study()
-    d = designs()
-    out = []
-    bound = d.finite_horizon_cost  # min noise-free I1 over [0, 20] s of any control
-    free_i1 = {name: i1(study.noise_free[name]) for name in CONTROLLERS}
-    free_i2 = {name: i2(study.noise_free[name]) for name in CONTROLLERS}
-    same = _relative_gap(study.I1["osmc"], study.I1["optimal"])
-    for name in _PUBLISHED:
-        col = _COLUMN[name]
-        for table, printed, printed_mean, fn in (
-            ("2.2", _TABLE_2_2, _TABLE_2_2_MEAN, "I1"),
-            ("2.3", _TABLE_2_3, _TABLE_2_3_MEAN, "I2"),
-        ):
-            values = getattr(study, fn)[name]
-            mean = float(np.mean(values))
-            sem = float(np.std(values, ddof=1) / math.sqrt(len(values)))
-            src = f"Table {table}, column '{col}', l. {2136 if table == '2.2' else 2183}-"
-            src += f"{2147 if table == '2.2' else 2194}"
-            out.append(
-                Entry(
-                    key=f"table{table}.{name}",
-                    printed=[float(p) for p in printed[name]],
-                    ours=list(values),
-                    status="not-reproducible",
-                    reason=(
-                        f"{fn} per realisation; the realisations cannot be recovered; "
-                        + _noise_reason()
-                    ),
-                    source=src,
-                )
-            )
-            status, why = _judge_mean(fn, name, mean, sem, printed_mean[name], bound, free_i1)
-            why = f"noise: {NOISE.describe()} (module docstring); " + why
-            if fn == "I2" and name in ("optimal", "smc"):
-                why += "; " + _identified_noise()
-            if fn == "I2":
-                white = white_noise_i2(name)
-                implied = float(printed_mean[name]) / white_noise_i2(name, 1.0)
-                why += (
-                    f"; white-noise limit with W = {NOISE_INTENSITY:g}: {white:.4g} (the printed "
-                    f"mean implies W = {implied:.4g}); noise-free I2 {free_i2[name]:.1e} (the "
-                    "[10, 20] s window of (2.57) holds noise only)"
-                )
-            if name == "osmc":
-                why += (
-                    "; our OSMC rollouts equal the optimal control's to "
-                    f"{same:.1e} (relative): inside the layer u = -K_lqr x identically"
-                )
-            out.append(
-                Entry(
-                    key=f"table{table}.{name}.mean",
-                    printed=float(printed_mean[name]),
-                    ours=mean,
-                    status=status,
-                    reason=f"mean of 10 (standard error {sem:.2g}): {why}",
-                    source=src,
-                )
-            )
-    return out
+DESIGN_ROWS: tuple[Row, ...] = (
+    *(
+        Row(
+            f"eq2.54.k{i + 1}",
+            printed,
+            "eq. 2.54, l. 1944",
+            functools.partial(_lqr_gain, i),
+            functools.partial(
+                _agrees_to_digits, "LQR gain of eq. 2.53 (Q = diag(100,100), R = 1), u = -Kx; "
+            ),
+        )
+        for i, printed in enumerate(_EQ_2_54_K)
+    ),
+    Row("table2.1.c1", 0.0, _TABLE_2_1_SOURCE, _no_c1, _c1_not_determined),
+    Row("table2.1.c2", "1", _TABLE_2_1_SOURCE, _c2, _cb_is_one),
+    Row("table2.1.M", "18.6", _TABLE_2_1_SOURCE, _searched_M, _search_returns_M),
+    *(
+        Row(
+            f"table2.1.k{i + 1}",
+            printed,
+            _TABLE_2_1_SOURCE,
+            functools.partial(_osmc_gain, i),
+            _phi_rate_gain,
+        )
+        for i, printed in enumerate(_TABLE_2_1_K)
+    ),
+    Row(
+        "table2.1.k.negated_phi",
+        list(_TABLE_2_1_K),
+        _TABLE_2_1_SOURCE,
+        _negated_phi_gains,
+        functools.partial(
+            _agrees_to_digits,
+            "the same law in the variable phĩ = -phi (surface s = C x - phĩ): "
+            "phĩ' = -k1 x1 - k2 x2 + k3 phĩ; ",
+        ),
+    ),
+)
+
+
+# ---------------------------------------- Tables 2.2-2.3 and the observations about them
+# Each cost's table: its number, printed columns and means, and lines.
+_TABLES = {
+    "I1": ("2.2", _TABLE_2_2, _TABLE_2_2_MEAN, (2136, 2147)),
+    "I2": ("2.3", _TABLE_2_3, _TABLE_2_3_MEAN, (2183, 2194)),
+}
+_OBSERVATION_1 = "§2.5.3 observation 1, l. 2127-2132"
+_OBSERVATION_2 = "§2.5.3 observation 2, l. 2151-2155"
+# 'the performance of the optimal SMC is quite close to that of the optimal control': the
+# ratio of the printed mean I1s.
+_I1_RATIO = float(_TABLE_2_2_MEAN["osmc"]) / float(_TABLE_2_2_MEAN["optimal"])
+_I2_RATIO = "0.0597"  # "only 5.97%" (l. 2153)
+
+
+@dataclass(frozen=True)
+class CostRuns:
+    """What the rows of Tables 2.2-2.3 and of the observations about them are computed
+    from: the cost study under one noise model, the designs, and each controller's
+    noise-free I1 and I2."""
+
+    model: NoiseModel
+    study: CostStudy
+    designs: DoubleIntegratorDesigns
+    free_i1: dict[str, float]
+    free_i2: dict[str, float]
+
+    @property
+    def bound(self) -> float:
+        """The minimum of the noise-free I1 over [0, 20] s of any control."""
+        return self.designs.finite_horizon_cost
+
+    @property
+    def noise_max(self) -> float:
+        """max |xi| over the ten realisations."""
+        return max(self.study.noise_max)
+
+    @property
+    def inside(self) -> bool:
+        """|xi| < M: the OSMC never leaves its boundary layer."""
+        return self.noise_max < OSMC_M
+
+    def values(self, fn: str, name: str) -> tuple[float, ...]:
+        return getattr(self.study, fn)[name]
+
+    def mean(self, fn: str, name: str) -> float:
+        return self.study.mean(fn, name)
+
+    def means(self, fn: str) -> dict[str, float]:
+        return {name: self.mean(fn, name) for name in CONTROLLERS}
+
+    def standard_error(self, fn: str, name: str) -> float:
+        values = self.values(fn, name)
+        return float(np.std(values, ddof=1) / math.sqrt(len(values)))
+
+    def same(self, fn: str) -> float:
+        """How far the OSMC's ten values of ``fn`` are from the optimal control's."""
+        return _relative_gap(self.values(fn, "osmc"), self.values(fn, "optimal"))
+
+    @property
+    def osmc_ties(self) -> bool:
+        """The OSMC's mean I1 equals the optimal control's (the same loop)."""
+        m1_opt = self.mean("I1", "optimal")
+        return abs(self.mean("I1", "osmc") - m1_opt) <= 1e-9 * m1_opt
+
+
+@functools.cache
+def cost_runs(model: NoiseModel = NOISE) -> CostRuns:
+    """The runs of the cost rows under ``model``; NOISE is :func:`cost_study`'s default
+    call, whose cache the figure runs and the tests share."""
+    study = cost_study() if model == NOISE else cost_study(model)
+    return CostRuns(
+        model=model,
+        study=study,
+        designs=designs(),
+        free_i1={name: i1(study.noise_free[name]) for name in CONTROLLERS},
+        free_i2={name: i2(study.noise_free[name]) for name in CONTROLLERS},
+    )
+
+
+def _table_source(fn: str, name: str) -> str:
+    table, _, _, (first, last) = _TABLES[fn]
+    return f"Table {table}, column '{_COLUMN[name]}', l. {first}-{last}"
+
+
+# -- how ours is computed
+def _realisations(fn: str, name: str, runs: CostRuns) -> list[float]:
+    return list(runs.values(fn, name))
+
+
+def _mean(fn: str, name: str, runs: CostRuns) -> float:
+    return runs.mean(fn, name)
+
+
+def _optimal_is_best(runs: CostRuns) -> bool:
+    m1 = runs.means("I1")
+    return bool(m1["optimal"] <= min(m1["smc"], m1["osmc"]) or runs.osmc_ties)
+
+
+def _smc_is_worst(runs: CostRuns) -> bool:
+    m1 = runs.means("I1")
+    return bool(m1["smc"] >= max(m1["optimal"], m1["osmc"]))
+
+
+def _over_optimal(fn: str, name: str, runs: CostRuns) -> float:
+    return runs.mean(fn, name) / runs.mean(fn, "optimal")
+
+
+def _noise_max(runs: CostRuns) -> float:
+    return runs.noise_max
+
+
+# -- how it is judged
+def _unrecoverable(fn: str, printed, ours, runs: CostRuns) -> Verdict:
+    return "not-reproducible", (
+        f"{fn} per realisation; the realisations cannot be recovered; " + _noise_reason()
+    )
 
 
 def _identified_noise() -> str:
@@ -698,25 +794,22 @@ def _identified_noise() -> str:
 def _judge_mean(
     fn: str,
     name: str,
-    mean: float,
-    sem: float,
     printed: str,
-    bound: float,
-    free_i1: dict[str, float],
-    study: CostStudy | None = None,
+    mean: float,
+    runs: CostRuns,
     noise_label: str = "our noise model",
-) -> tuple[str, str]:
-    """Status and reason of a Table 2.2/2.3 mean; ``bound`` is the minimum noise-free I1
-    over [0, 20] s of any control, ``free_i1`` our noise-free I1 per controller, ``study``
-    the realisations the mean comes from (default: :func:`cost_study` under :data:`NOISE`)
-    and ``noise_label`` how the reason names their noise."""
+) -> Verdict:
+    """Status and reason of a Table 2.2/2.3 mean ``mean`` of the realisations of ``runs``
+    (the rows here: :func:`cost_runs` under :data:`NOISE`); ``noise_label`` is how the
+    reason names their noise."""
     p = float(printed)
-    z = abs(mean - p) / sem
+    z = abs(mean - p) / runs.standard_error(fn, name)
     noise_model = (
         f"{z:.1f} standard errors from the printed mean under {noise_label}; the value "
         "scales with the noise intensity and (for the SMC) its spectrum near 150 rad/s"
     )
     if fn == "I1" and name in ("optimal", "osmc"):
+        bound = runs.bound
         gap = bound - max(float(v) for v in _TABLE_2_2[name])
         # Evidence: the printed mean lies below a bound that E[I1] cannot undercut.
         below = p < bound
@@ -733,9 +826,10 @@ def _judge_mean(
             + ("" if below else "; " + noise_model)
         )
     if fn == "I1":
-        above = free_i1[name] > p
+        free = runs.free_i1[name]
+        above = free > p
         return ("mismatch" if above else "not-reproducible"), (
-            f"our noise-free I1 is {free_i1[name]:.2f}, "
+            f"our noise-free I1 is {free:.2f}, "
             + (
                 f"already > printed {p:g}; the noise adds to it (the law cancels xi, paying "
                 "~(1/2)∫xi^2)"
@@ -744,14 +838,13 @@ def _judge_mean(
             )
         )
     if name == "osmc":
-        study = study or cost_study()
-        opt = float(np.mean(study.I2["optimal"]))
+        opt = runs.mean("I2", "optimal")
         p_opt = _TABLE_2_3_MEAN["optimal"]
-        same_i2 = _relative_gap(study.I2["osmc"], study.I2["optimal"])
+        same_i2 = runs.same("I2")
         # Evidence: with |xi| < M our OSMC and optimal rollouts coincide (any realisation),
         # so the printed OSMC and optimal means would have to be equal; they differ beyond
         # their printed digits.
-        same_loop = same_i2 < 1e-6 and max(study.noise_max) < OSMC_M
+        same_loop = same_i2 < 1e-6 and runs.inside
         printed_differ = abs(p - float(p_opt)) > printed_tolerance(printed) + printed_tolerance(
             p_opt
         )
@@ -760,144 +853,192 @@ def _judge_mean(
             f"ours is {mean / opt:.4f} of the optimal control's I2 (our ten I2 of the two "
             f"controls differ by {same_i2:.1e} relative; printed {p:g} vs {p_opt}, i.e. "
             f"{p / float(p_opt):.2%}), as for any noise with |xi| < M = {OSMC_M:g} (ours: "
-            f"max |xi| {max(study.noise_max):.3g}): s(0) = 0 and Theorem 2.1 keep |s| < eps, "
+            f"max |xi| {runs.noise_max:.3g}): s(0) = 0 and Theorem 2.1 keep |s| < eps, "
             "where the OSMC control is u = -K_lqr x exactly" + ("" if wrong else "; " + noise_model)
         )
     return "not-reproducible", noise_model
 
 
-def _relative_gap(a, b) -> float:
-    """max |a_i - b_i| / max |b_i|: how far two columns of a table are from equal."""
-    return max(abs(x - y) for x, y in zip(a, b, strict=True)) / max(abs(y) for y in b)
+def _mean_verdict(fn: str, name: str, printed: str, ours: float, runs: CostRuns) -> Verdict:
+    status, why = _judge_mean(fn, name, printed, ours, runs)
+    why = f"noise: {runs.model.describe()} (module docstring); " + why
+    if fn == "I2" and name in ("optimal", "smc"):
+        why += "; " + _identified_noise()
+    if fn == "I2":
+        white = white_noise_i2(name)
+        implied = float(printed) / white_noise_i2(name, 1.0)
+        why += (
+            f"; white-noise limit with W = {NOISE_INTENSITY:g}: {white:.4g} (the printed "
+            f"mean implies W = {implied:.4g}); noise-free I2 {runs.free_i2[name]:.1e} (the "
+            "[10, 20] s window of (2.57) holds noise only)"
+        )
+    if name == "osmc":
+        why += (
+            "; our OSMC rollouts equal the optimal control's to "
+            f"{runs.same('I1'):.1e} (relative): inside the layer u = -K_lqr x identically"
+        )
+    return status, f"mean of 10 (standard error {runs.standard_error(fn, name):.2g}): {why}"
 
 
-def _claims() -> list[Entry]:
-    study = cost_study()
-    m1 = {n: study.mean("I1", n) for n in CONTROLLERS}
-    m2 = {n: study.mean("I2", n) for n in CONTROLLERS}
-    src1 = "§2.5.3 observation 1, l. 2127-2132"
-    src2 = "§2.5.3 observation 2, l. 2151-2155"
-    tie = abs(m1["osmc"] - m1["optimal"]) <= 1e-9 * m1["optimal"]
-    out = [
-        Entry(
-            key="sec2.5.3.I1_optimal_best",
-            printed=True,
-            ours=bool(m1["optimal"] <= min(m1["smc"], m1["osmc"]) or tie),
-            status="match"
-            if (m1["optimal"] <= m1["smc"] and (tie or m1["optimal"] < m1["osmc"]))
-            else "mismatch",
-            reason=(
-                f"mean I1: optimal {m1['optimal']:.2f}, SMC {m1['smc']:.2f}, OSMC "
-                f"{m1['osmc']:.2f}"
-                + (" (OSMC ties: it is the same loop)" if tie else "")
-                + "; "
-                + _noise_reason()
-            ),
-            source=src1,
-        ),
-        Entry(
-            key="sec2.5.3.I1_smc_worst",
-            printed=True,
-            ours=bool(m1["smc"] >= max(m1["optimal"], m1["osmc"])),
-            status="match" if m1["smc"] >= max(m1["optimal"], m1["osmc"]) else "mismatch",
-            reason=f"mean I1 of the SMC {m1['smc']:.2f} vs {m1['optimal']:.2f} / {m1['osmc']:.2f}",
-            source=src1,
-        ),
-    ]
-    # Evidence for both ratios: our OSMC and optimal rollouts coincide realisation by
-    # realisation (the same loop inside the layer, which |xi| < M never leaves), so the
-    # ratio is 1 for any noise with |xi| < M, whatever its model.
-    same_i1 = _relative_gap(study.I1["osmc"], study.I1["optimal"])
-    same_i2 = _relative_gap(study.I2["osmc"], study.I2["optimal"])
-    inside = max(study.noise_max) < OSMC_M
+def _optimal_best_verdict(printed: bool, ours: bool, runs: CostRuns) -> Verdict:
+    m1 = runs.means("I1")
+    tie = runs.osmc_ties
+    ok = m1["optimal"] <= m1["smc"] and (tie or m1["optimal"] < m1["osmc"])
+    return ("match" if ok else "mismatch"), (
+        f"mean I1: optimal {m1['optimal']:.2f}, SMC {m1['smc']:.2f}, OSMC "
+        f"{m1['osmc']:.2f}"
+        + (" (OSMC ties: it is the same loop)" if tie else "")
+        + "; "
+        + _noise_reason()
+    )
+
+
+def _smc_worst_verdict(printed: bool, ours: bool, runs: CostRuns) -> Verdict:
+    m1 = runs.means("I1")
+    return ("match" if ours else "mismatch"), (
+        f"mean I1 of the SMC {m1['smc']:.2f} vs {m1['optimal']:.2f} / {m1['osmc']:.2f}"
+    )
+
+
+def _quite_close(printed: float, ours: float, runs: CostRuns) -> Verdict:
+    """The ratio of the printed means against ours. Evidence for both ratios: our OSMC and
+    optimal rollouts coincide realisation by realisation (the same loop inside the layer,
+    which |xi| < M never leaves), so the ratio is 1 for any noise with |xi| < M, whatever
+    its model."""
     p_osmc, p_opt = _TABLE_2_2_MEAN["osmc"], _TABLE_2_2_MEAN["optimal"]
-    ratio_i1 = m1["osmc"] / m1["optimal"]
-    printed_r1 = float(p_osmc) / float(p_opt)
     # The printed ratio's uncertainty from the printed digits of the two means.
-    tol_r1 = printed_r1 * (
+    tol = _I1_RATIO * (
         printed_tolerance(p_osmc) / float(p_osmc) + printed_tolerance(p_opt) / float(p_opt)
     )
-    if abs(ratio_i1 - printed_r1) <= tol_r1:
-        status_r1 = "match"
-    elif same_i1 < 1e-9 and inside and abs(printed_r1 - 1.0) > tol_r1:
-        status_r1 = "thesis-error"  # a ratio of two printed means: no digits of its own
+    same_i1 = runs.same("I1")
+    if abs(ours - _I1_RATIO) <= tol:
+        status = "match"
+    elif same_i1 < 1e-9 and runs.inside and abs(_I1_RATIO - 1.0) > tol:
+        status = "thesis-error"  # a ratio of two printed means: no digits of its own
     else:
-        status_r1 = "not-reproducible"
-    out.append(
-        Entry(
-            key="sec2.5.3.I1_osmc_over_optimal",
-            printed=round(printed_r1, 4),
-            ours=ratio_i1,
-            status=status_r1,
-            reason=(
-                "'the performance of the optimal SMC is quite close to that of the optimal "
-                f"control' (printed ratio {p_osmc}/{p_opt} = {printed_r1:.4f} +- "
-                f"{tol_r1:.1e} from the printed digits): ours {ratio_i1:.6f} (our ten I1 of "
-                f"the two controls differ by {same_i1:.1e} relative, max |xi| "
-                f"{max(study.noise_max):.3g} < M = {OSMC_M:g}); the claim holds, but the "
-                "printed difference cannot: the OSMC of (2.20)/(2.26) with the Table 2.1 "
-                "gains is the optimal control's loop inside the boundary layer"
-                + (
-                    "; thesis-error (same loop): the two printed means of one loop differ "
-                    "beyond their digits"
-                    if status_r1 == "thesis-error"
-                    else ""
-                )
-            ),
-            source=src1,
+        status = "not-reproducible"
+    return status, (
+        "'the performance of the optimal SMC is quite close to that of the optimal "
+        f"control' (printed ratio {p_osmc}/{p_opt} = {_I1_RATIO:.4f} +- "
+        f"{tol:.1e} from the printed digits): ours {ours:.6f} (our ten I1 of "
+        f"the two controls differ by {same_i1:.1e} relative, max |xi| "
+        f"{runs.noise_max:.3g} < M = {OSMC_M:g}); the claim holds, "
+        + (
+            "and so does the printed difference"
+            if status == "match"
+            else "but the printed difference cannot: the OSMC of (2.20)/(2.26) with the "
+            "Table 2.1 gains is the optimal control's loop inside the boundary layer"
+        )
+        + (
+            "; thesis-error (same loop): the two printed means of one loop differ "
+            "beyond their digits"
+            if status == "thesis-error"
+            else ""
         )
     )
-    ratio_i2 = m2["osmc"] / m2["optimal"]
-    printed_r2 = "0.0597"  # "only 5.97%" (l. 2153)
-    if judge_printed(printed_r2, ratio_i2):
-        status_r2 = "match"
-    elif same_i2 < 1e-6 and inside:
-        status_r2 = error_class(printed_r2, ratio_i2)
-    else:
-        status_r2 = "not-reproducible"
-    out.append(
-        Entry(
-            key="sec2.5.3.I2_osmc_over_optimal",
-            printed=float(printed_r2),
-            ours=ratio_i2,
-            status=status_r2,
-            reason=(
-                "'the average I2 of the optimal SMC is only 5.97% of that of the optimal "
-                f"control': ours {ratio_i2:.4f} (our ten I2 of the two controls differ by "
-                f"{same_i2:.1e} relative); the OSMC of (2.20)/(2.26) with these gains is "
-                f"u = -K_lqr x for |s| <= eps, and |xi| < {NOISE_BOUND:g} < M = {OSMC_M:g} "
-                f"keeps |s| < eps (Theorem 2.1; ours: max |xi| {max(study.noise_max):.3g})"
-                + (
-                    "; thesis-error (same loop): the ratio of one loop's I2 to itself is 1"
-                    if status_r2 == "thesis-error"
-                    else ""
-                )
-            ),
-            source=src2,
-        )
-    )
-    ratio_v = m2["osmc_on_surface"] / m2["optimal"]
-    ratio_v1 = m1["osmc_on_surface"] / m1["optimal"]
-    out.append(
-        Entry(
-            key="sec2.5.3.I2_osmc_over_optimal.on_surface_variant",
-            printed=0.0597,
-            ours=ratio_v,
-            status="not-reproducible",
-            reason=(
-                "corrected variant (not in the text): the phi-rate law evaluated on s = 0 "
-                "(on_surface_rate_gains, phi' = "
-                + ", ".join(f"{v:.6g}" for v in designs().osmc_on_surface_k)
-                + f" . [x; phi]), same nominal response; its I2 is {ratio_v:.4f} of the optimal "
-                f"control's and its I1 {ratio_v1:.4f} of it, so 'much more robust' holds for "
-                "it; the numbers depend on " + _noise_reason()
-            ),
-            source=src2,
-        )
-    )
-    return out
 
 
+def _much_more_robust(printed: str, ours: float, runs: CostRuns) -> Verdict:
+    same_i2 = runs.same("I2")
+    if judge_printed(printed, ours):
+        status = "match"
+    elif same_i2 < 1e-6 and runs.inside:
+        status = error_class(printed, ours)
+    else:
+        status = "not-reproducible"
+    return status, (
+        "'the average I2 of the optimal SMC is only 5.97% of that of the optimal "
+        f"control': ours {ours:.4f} (our ten I2 of the two controls differ by "
+        f"{same_i2:.1e} relative); the OSMC of (2.20)/(2.26) with these gains is "
+        f"u = -K_lqr x for |s| <= eps, and |xi| < {NOISE_BOUND:g} < M = {OSMC_M:g} "
+        f"keeps |s| < eps (Theorem 2.1; ours: max |xi| {runs.noise_max:.3g})"
+        + (
+            "; thesis-error (same loop): the ratio of one loop's I2 to itself is 1"
+            if status == "thesis-error"
+            else ""
+        )
+    )
+
+
+def _corrected_variant_robust(printed: float, ours: float, runs: CostRuns) -> Verdict:
+    ratio_i1 = _over_optimal("I1", "osmc_on_surface", runs)
+    return "not-reproducible", (
+        "corrected variant (not in the text): the phi-rate law evaluated on s = 0 "
+        "(on_surface_rate_gains, phi' = "
+        + ", ".join(f"{v:.6g}" for v in runs.designs.osmc_on_surface_k)
+        + f" . [x; phi]), same nominal response; its I2 is {ours:.4f} of the optimal "
+        f"control's and its I1 {ratio_i1:.4f} of it, so 'much more robust' holds for "
+        "it; the numbers depend on " + _noise_reason()
+    )
+
+
+def _below_bound(printed: float, ours: float, runs: CostRuns) -> Verdict:
+    return ("match" if ours < printed else "mismatch"), (
+        f"max |xi| over the ten realisations against 'less than {printed:g}' (l. 1965); "
+        + _noise_reason()
+    )
+
+
+COST_ROWS: tuple[Row, ...] = (
+    # Per column: the ten realisations, then their mean.
+    *(
+        row
+        for name in _PUBLISHED
+        for fn, (table, column, means, _) in _TABLES.items()
+        for row in (
+            Row(
+                f"table{table}.{name}",
+                column[name],
+                _table_source(fn, name),
+                functools.partial(_realisations, fn, name),
+                functools.partial(_unrecoverable, fn),
+            ),
+            Row(
+                f"table{table}.{name}.mean",
+                means[name],
+                _table_source(fn, name),
+                functools.partial(_mean, fn, name),
+                functools.partial(_mean_verdict, fn, name),
+            ),
+        )
+    ),
+    Row("sec2.5.3.I1_optimal_best", True, _OBSERVATION_1, _optimal_is_best, _optimal_best_verdict),
+    Row("sec2.5.3.I1_smc_worst", True, _OBSERVATION_1, _smc_is_worst, _smc_worst_verdict),
+    Row(
+        "sec2.5.3.I1_osmc_over_optimal",
+        round(_I1_RATIO, 4),
+        _OBSERVATION_1,
+        functools.partial(_over_optimal, "I1", "osmc"),
+        _quite_close,
+    ),
+    Row(
+        "sec2.5.3.I2_osmc_over_optimal",
+        _I2_RATIO,
+        _OBSERVATION_2,
+        functools.partial(_over_optimal, "I2", "osmc"),
+        _much_more_robust,
+    ),
+    Row(
+        "sec2.5.3.I2_osmc_over_optimal.on_surface_variant",
+        _I2_RATIO,
+        _OBSERVATION_2,
+        functools.partial(_over_optimal, "I2", "osmc_on_surface"),
+        _corrected_variant_robust,
+    ),
+)
+# Fig. 2.2: the noise realisations stay below 15 (the cost study's noise).
+FIG_2_2_ROWS: tuple[Row, ...] = (
+    Row(
+        "fig2.2.noise_max",
+        NOISE_BOUND,
+        "Fig. 2.2, l. 1963-1967",
+        _noise_max,
+        _below_bound,
+    ),
+)
+
+
+# ------------------------------------------------------------------- Figs 2.3-2.6
 # Figure readings (Figs 2.3-2.6): only the axis tick labels survive in the reference text.
 # As in ch3_inverted_pendulum, a figure's automatic axis limits are the nearest ticks that
 # enclose its data, so an extreme lies in the outermost tick interval of its axis. Where the
@@ -918,187 +1059,54 @@ _NEAR_FROM = 6.0  # s, "After 6 seconds, when x1 is around the origin" (l. 2022)
 # (the text gives no criterion); each reason states the thresholds giving the same verdict.
 _MUCH_LARGER = 0.5
 
+# The figure of each published controller's run and where it stands.
+_FIGURE = {name: FIGURES[name][0] for name in _PUBLISHED}
+_FIGURE_SOURCE = {
+    name: f"Fig. {_FIGURE[name][3:]}, l. {line}"
+    for name, line in (("optimal", 2014), ("smc", 2061), ("osmc", 2087))
+}
+_FIG_2_6 = "Fig. 2.6, l. 2104; observations l. 2016-2028"
+_TICKS_ONLY = "the extracted text holds the axis tick labels only"
 
-def _figures(fig: dict[str, Rollout] | None = None) -> list[Entry]:
-    """The figure rows, from the seed-0 rollouts ``fig`` (default: the cost study's, the 1 ms
-    hold; :func:`_control_period` passes the continuous-time evaluation)."""
-    study = cost_study()
-    fig = study.figure if fig is None else fig
-    out = []
-    axis = "the extracted text holds the axis tick labels only"
-    for name in _PUBLISHED:
-        (key,) = FIGURES[name]
-        axes = FIGURE_AXES[key]
-        r = fig[name]
-        t, x1 = r.t, r.signal("x1")
-        src = f"Fig. {key[3:]}, l. {dict(optimal=2014, smc=2061, osmc=2087)[name]}"
-        q = 0.25 * _X1_TICK
-        out.append(
-            _fig(
-                f"{key}.x1_final",
-                -q,
-                q,
-                float(x1[-1]),
-                f"x1 at 20 s: the curve ends at the origin, read to a quarter of the x1 axis's "
-                f"tick {_X1_TICK:g} (as ch3_inverted_pendulum reads final values); " + axis,
-                src,
-            )
-        )
-        x2_peak, t2 = peak_abs(r, "x2")
-        x2_lo, x2_hi = axes["x2"]
-        out.append(
-            _fig(
-                f"{key}.x2_peak",
-                0.0,
-                -x2_lo,
-                x2_peak,
-                f"max |x2| (at {t2:.3g} s): x2 axis {x2_lo:g}..{x2_hi:g} with ticks "
-                f"{_X2_TICK:g}, so min x2 lies in the outermost tick interval [{x2_lo:g}, "
-                f"{x2_lo + _X2_TICK:g}), the whole half-axis (one tick per half-axis: no finer "
-                "reading exists); " + axis,
-                src,
-            )
-        )
-        u_peak, t_peak = peak_abs(r, "u")
-        (u_lo, u_hi), u_tick = axes["u"], _U_TICK
-        # max |u| = -min u here (min u lies in [u_lo, u_lo + tick), max u in (0, u_hi]).
-        lo_u = max(0.0, -(u_lo + u_tick))
-        out.append(
-            _fig(
-                f"{key}.u_peak",
-                lo_u,
-                -u_lo,
-                u_peak,
-                f"max |u| (at {t_peak:.3g} s): u axis {u_lo:g}..{u_hi:g} with ticks {u_tick:g}, "
-                f"so min u lies in the outermost tick interval [{u_lo:g}, {u_lo + u_tick:g})"
-                + (" (the whole half-axis: no finer reading exists)" if lo_u == 0.0 else "")
-                + f" and max u <= {u_hi:g}; "
-                + axis,
-                src,
-            )
-        )
-        if name != "optimal":
-            s = r.signal("s")
-            start = 0.0
-            if name == "smc":
-                start = float(t[int(np.argmax(np.abs(s) <= EPSILON))])
-            mask = r.t_control >= start
-            s_max = float(np.max(np.abs(s[mask])))
-            ok = s_max <= EPSILON
-            out.append(
-                Entry(
-                    key=f"{key}.s_bound",
-                    printed=EPSILON,
-                    ours=s_max,
-                    status="match" if ok else "mismatch",
-                    reason=(
-                        f"max |s| from t = {start:.3g} s to 20 s against Theorem 2.1's "
-                        f"|s| < eps = {EPSILON:g} "
-                        + (
-                            f"(the SMC's reaching time: s(0) = {float(s[0]):.3g})"
-                            if name == "smc"
-                            else f"(s(0) = {float(s[0]):.3g}: no reaching phase)"
-                        )
-                    ),
-                    source="Theorem 2.1, l. 1387-1392; " + src,
-                )
-            )
-    # Fig. 2.6: the three x1 responses, and the text's two observations about it.
-    src = "Fig. 2.6, l. 2104; observations l. 2016-2028"
-    for name in _PUBLISHED:
-        r = fig[name]
-        x1 = r.signal("x1")
-        ts = settling_time(r.t, x1, band=SETTLING_BAND)
-        # Observation 2 bounds the settling time above; observation 1 (about the optimal
-        # control and the OSMC, whose curves it compares) bounds it below.
-        lo = _FAR_UNTIL if name in ("optimal", "osmc") else 0.0
-        band_lo = float(np.max(np.abs(x1[r_mask(r, _NEAR_FROM, DURATION)])))
-        band_hi = float(np.max(np.abs(x1[r_mask(r, lo, DURATION)])))
-        out.append(
-            _fig(
-                f"fig2.6.{name}.x1_settling",
-                lo,
-                _NEAR_FROM,
-                ts,
-                f"first time after which |x1| <= {SETTLING_BAND:g} to the end: 'After "
-                f"{_NEAR_FROM:g} seconds, when x1 is around the origin' bounds it above"
-                + (
-                    f", 'Before {_FAR_UNTIL:g} seconds, when x1 is far from the origin' below"
-                    if lo > 0.0
-                    else " (observation 1 compares the other two curves: no lower bound)"
-                )
-                + f"; band {SETTLING_BAND:g} is ours (the text gives none): the verdict is the "
-                f"same for any band in [{band_lo:.3g}, "
-                + (f"{band_hi:.3g})" if lo > 0.0 else "inf)"),
-                src,
-            )
-        )
-    early = r_mask(fig["optimal"], 0.0, _FAR_UNTIL)
-    diff = float(
-        np.max(np.abs(fig["osmc"].signal("x1")[early] - fig["optimal"].signal("x1")[early]))
-    )
-    q = 0.25 * _FIG_2_6_TICK
-    out.append(
-        _fig(
-            "fig2.6.osmc_minus_optimal_x1_before_2s",
-            0.0,
-            q,
-            diff,
-            f"max |x1_osmc - x1_opt| on [0, {_FAR_UNTIL:g}] s: 'very close', read as within a "
-            f"quarter of Fig. 2.6's tick {_FIG_2_6_TICK:g} (the resolution of the x1_final "
-            "readings; the text gives no criterion)",
-            src,
-            reading=0.0,
-        )
-    )
-    late = r_mask(fig["optimal"], _NEAR_FROM, DURATION)
-    spread = {n: float(np.std(fig[n].signal("x1")[late])) for n in _PUBLISHED}
-    ratios = {n: spread[n] / spread["optimal"] for n in ("smc", "osmc")}
-    same_x1 = _relative_gap(fig["osmc"].signal("x1"), fig["optimal"].signal("x1"))
-    for name in ("smc", "osmc"):
-        ratio = ratios[name]
-        ok = ratio < _MUCH_LARGER
-        # Evidence for a thesis-error: the OSMC's x1 is the optimal control's (same loop).
-        fail = "thesis-error" if name == "osmc" and same_x1 < 1e-9 else "mismatch"
-        out.append(
-            Entry(
-                key=f"fig2.6.{name}_over_optimal_x1_spread_after_6s",
-                printed=True,
-                ours=bool(ok),
-                status="match" if ok else fail,
-                reason=(
-                    "'after 6 seconds the variation of the response of the optimal control is "
-                    f"much larger than those of the other two': std of x1 on [{_NEAR_FROM:g}, "
-                    f"{DURATION:g}] s, {name} {spread[name]:.3g} vs optimal "
-                    f"{spread['optimal']:.3g} (ratio {ratio:.3g}); 'much larger' read as ratio "
-                    f"< {_MUCH_LARGER:g} (ours; the text gives no criterion): the verdicts of "
-                    f"both curves are the same for any threshold in ({ratios['smc']:.3g}, "
-                    f"{ratios['osmc']:.3g}]"
-                    + (
-                        "; thesis-error (same loop): the OSMC loop is the LQR loop inside "
-                        f"the layer (x1 curves equal to "
-                        f"{same_x1:.1e} relative)"
-                        if not ok and fail == "thesis-error"
-                        else ""
-                    )
-                ),
-                source=src,
-            )
-        )
-    # Fig. 2.2: the noise realisation stays below 15.
-    nmax = max(study.noise_max)
-    out.append(
-        Entry(
-            key="fig2.2.noise_max",
-            printed=NOISE_BOUND,
-            ours=nmax,
-            status="match" if nmax < NOISE_BOUND else "mismatch",
-            reason=f"max |xi| over the ten realisations against 'less than {NOISE_BOUND:g}' "
-            "(l. 1965); " + _noise_reason(),
-            source="Fig. 2.2, l. 1963-1967",
-        )
-    )
-    return out
+
+@dataclass(frozen=True)
+class FigureRuns:
+    """What the figure rows are computed from: the seed-0 run of each published controller,
+    the cost study's (the 1 ms hold) or the continuous-time evaluation of its law."""
+
+    rollouts: dict[str, Rollout]
+
+    def peak(self, name: str, signal: str) -> tuple[float, float]:
+        """max |signal| of ``name``'s run and its time."""
+        return peak_abs(self.rollouts[name], signal)
+
+    def bound_from(self, name: str) -> float:
+        """Where Theorem 2.1's |s| < eps applies: after the SMC's reaching phase (its
+        first sample inside the layer), from 0 for the OSMC (s(0) = 0)."""
+        if name != "smc":
+            return 0.0
+        r = self.rollouts[name]
+        return float(r.t[int(np.argmax(np.abs(r.signal("s")) <= EPSILON))])
+
+    def x1_max(self, name: str, t_start: float) -> float:
+        """max |x1| of ``name``'s run from ``t_start`` to the end."""
+        r = self.rollouts[name]
+        return float(np.max(np.abs(r.signal("x1")[r_mask(r, t_start, DURATION)])))
+
+    def spread(self, name: str) -> float:
+        """The std of x1 after _NEAR_FROM (the instants of the optimal control's run)."""
+        late = r_mask(self.rollouts["optimal"], _NEAR_FROM, DURATION)
+        return float(np.std(self.rollouts[name].signal("x1")[late]))
+
+    def spread_ratio(self, name: str) -> float:
+        return self.spread(name) / self.spread("optimal")
+
+
+@functools.cache
+def figure_runs(continuous: bool = False) -> FigureRuns:
+    """The seed-0 runs of Figs 2.3-2.6: the cost study's, or (``continuous``) those of
+    :func:`continuous_figure_runs`."""
+    return FigureRuns(continuous_figure_runs() if continuous else cost_study().figure)
 
 
 def r_mask(r: Rollout, t_start: float, t_end: float) -> np.ndarray:
@@ -1106,21 +1114,242 @@ def r_mask(r: Rollout, t_start: float, t_end: float) -> np.ndarray:
     return (r.t >= t_start - 1e-12) & (r.t <= t_end + 1e-12)
 
 
-def _fig(
-    key: str, lo: float, hi: float, ours: float, why: str, src: str, reading: float | None = None
-) -> Entry:
-    """A figure reading [lo, hi] judged by :func:`judge_interval`; ``printed`` is
-    ``reading`` (default: the interval's midpoint)."""
+# The readings [lo, hi] of the figure rows; a row's printed value is its reading's midpoint
+# (the 'very close' row's is 0, the difference the text implies).
+_X1_FINAL = (-0.25 * _X1_TICK, 0.25 * _X1_TICK)  # a quarter tick around the origin
+_VERY_CLOSE = (0.0, 0.25 * _FIG_2_6_TICK)  # a quarter of Fig. 2.6's tick
+
+
+def _x2_peak_reading(name: str) -> tuple[float, float]:
+    """max |x2|: min x2 lies in the outermost tick interval of the x2 axis, here the whole
+    half-axis."""
+    return 0.0, -FIGURE_AXES[_FIGURE[name]]["x2"][0]
+
+
+def _u_peak_reading(name: str) -> tuple[float, float]:
+    """max |u| = -min u here (min u lies in [u_lo, u_lo + tick), max u in (0, u_hi])."""
+    u_lo = FIGURE_AXES[_FIGURE[name]]["u"][0]
+    return max(0.0, -(u_lo + _U_TICK)), -u_lo
+
+
+def _settling_reading(name: str) -> tuple[float, float]:
+    """Observation 2 bounds the settling time above; observation 1 (about the optimal
+    control and the OSMC, whose curves it compares) bounds it below."""
+    return (_FAR_UNTIL if name in ("optimal", "osmc") else 0.0), _NEAR_FROM
+
+
+def _midpoint(lo: float, hi: float) -> float:
+    return 0.5 * (lo + hi)
+
+
+# -- how ours is computed
+def _x1_final(name: str, runs: FigureRuns) -> float:
+    return float(runs.rollouts[name].signal("x1")[-1])
+
+
+def _peak(signal: str, name: str, runs: FigureRuns) -> float:
+    return float(runs.peak(name, signal)[0])
+
+
+def _s_max(name: str, runs: FigureRuns) -> float:
+    r = runs.rollouts[name]
+    return float(np.max(np.abs(r.signal("s")[r.t_control >= runs.bound_from(name)])))
+
+
+def _settling(name: str, runs: FigureRuns) -> float:
+    r = runs.rollouts[name]
+    return float(settling_time(r.t, r.signal("x1"), band=SETTLING_BAND))
+
+
+def _early_gap(runs: FigureRuns) -> float:
+    opt, osmc = runs.rollouts["optimal"], runs.rollouts["osmc"]
+    early = r_mask(opt, 0.0, _FAR_UNTIL)
+    return float(np.max(np.abs(osmc.signal("x1")[early] - opt.signal("x1")[early])))
+
+
+def _spread_smaller(name: str, runs: FigureRuns) -> bool:
+    return bool(runs.spread_ratio(name) < _MUCH_LARGER)
+
+
+# -- how it is judged
+def _in_reading(lo: float, hi: float, ours: float, why: str) -> Verdict:
+    """A figure reading [lo, hi] judged by :func:`judge_interval`; ``why`` says where it
+    comes from."""
     status = judge_interval(ours, lo, hi)
-    return Entry(
-        key=key,
-        printed=0.5 * (lo + hi) if reading is None else reading,
-        ours=float(ours),
-        status=status,
-        reason=f"{why}; reading [{lo:g}, {hi:g}], ours "
-        + ("inside" if status == "figure-only" else "outside"),
-        source=src,
+    return status, f"{why}; reading [{lo:g}, {hi:g}], ours " + (
+        "inside" if status == "figure-only" else "outside"
     )
+
+
+def _at_origin(printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    return _in_reading(
+        *_X1_FINAL,
+        ours,
+        f"x1 at 20 s: the curve ends at the origin, read to a quarter of the x1 axis's "
+        f"tick {_X1_TICK:g} (as ch3_inverted_pendulum reads final values); " + _TICKS_ONLY,
+    )
+
+
+def _x2_peak_in_axis(name: str, printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    x2_lo, x2_hi = FIGURE_AXES[_FIGURE[name]]["x2"]
+    return _in_reading(
+        *_x2_peak_reading(name),
+        ours,
+        f"max |x2| (at {runs.peak(name, 'x2')[1]:.3g} s): x2 axis {x2_lo:g}..{x2_hi:g} with "
+        f"ticks {_X2_TICK:g}, so min x2 lies in the outermost tick interval [{x2_lo:g}, "
+        f"{x2_lo + _X2_TICK:g}), the whole half-axis (one tick per half-axis: no finer "
+        "reading exists); " + _TICKS_ONLY,
+    )
+
+
+def _u_peak_in_axis(name: str, printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    u_lo, u_hi = FIGURE_AXES[_FIGURE[name]]["u"]
+    lo, hi = _u_peak_reading(name)
+    return _in_reading(
+        lo,
+        hi,
+        ours,
+        f"max |u| (at {runs.peak(name, 'u')[1]:.3g} s): u axis {u_lo:g}..{u_hi:g} with ticks "
+        f"{_U_TICK:g}, so min u lies in the outermost tick interval [{u_lo:g}, "
+        f"{u_lo + _U_TICK:g})"
+        + (" (the whole half-axis: no finer reading exists)" if lo == 0.0 else "")
+        + f" and max u <= {u_hi:g}; "
+        + _TICKS_ONLY,
+    )
+
+
+def _inside_layer(name: str, printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    """Theorem 2.1: |s| < eps once inside the layer."""
+    start, s0 = runs.bound_from(name), float(runs.rollouts[name].signal("s")[0])
+    return ("match" if ours <= printed else "mismatch"), (
+        f"max |s| from t = {start:.3g} s to 20 s against Theorem 2.1's |s| < eps = "
+        f"{printed:g} "
+        + (
+            f"(the SMC's reaching time: s(0) = {s0:.3g})"
+            if name == "smc"
+            else f"(s(0) = {s0:.3g}: no reaching phase)"
+        )
+    )
+
+
+def _settles_between(name: str, printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    lo, hi = _settling_reading(name)
+    band_lo, band_hi = runs.x1_max(name, _NEAR_FROM), runs.x1_max(name, lo)
+    return _in_reading(
+        lo,
+        hi,
+        ours,
+        f"first time after which |x1| <= {SETTLING_BAND:g} to the end: 'After "
+        f"{_NEAR_FROM:g} seconds, when x1 is around the origin' bounds it above"
+        + (
+            f", 'Before {_FAR_UNTIL:g} seconds, when x1 is far from the origin' below"
+            if lo > 0.0
+            else " (observation 1 compares the other two curves: no lower bound)"
+        )
+        + f"; band {SETTLING_BAND:g} is ours (the text gives none): the verdict is the "
+        f"same for any band in [{band_lo:.3g}, " + (f"{band_hi:.3g})" if lo > 0.0 else "inf)"),
+    )
+
+
+def _very_close(printed: float, ours: float, runs: FigureRuns) -> Verdict:
+    return _in_reading(
+        *_VERY_CLOSE,
+        ours,
+        f"max |x1_osmc - x1_opt| on [0, {_FAR_UNTIL:g}] s: 'very close', read as within a "
+        f"quarter of Fig. 2.6's tick {_FIG_2_6_TICK:g} (the resolution of the x1_final "
+        "readings; the text gives no criterion)",
+    )
+
+
+def _much_larger(name: str, printed: bool, ours: bool, runs: FigureRuns) -> Verdict:
+    # Evidence for a thesis-error: the OSMC's x1 is the optimal control's (same loop).
+    same_x1 = _relative_gap(
+        runs.rollouts["osmc"].signal("x1"), runs.rollouts["optimal"].signal("x1")
+    )
+    fail = "thesis-error" if name == "osmc" and same_x1 < 1e-9 else "mismatch"
+    ratios = {n: runs.spread_ratio(n) for n in ("smc", "osmc")}
+    return ("match" if ours else fail), (
+        "'after 6 seconds the variation of the response of the optimal control is "
+        f"much larger than those of the other two': std of x1 on [{_NEAR_FROM:g}, "
+        f"{DURATION:g}] s, {name} {runs.spread(name):.3g} vs optimal "
+        f"{runs.spread('optimal'):.3g} (ratio {ratios[name]:.3g}); 'much larger' read as "
+        f"ratio < {_MUCH_LARGER:g} (ours; the text gives no criterion): the verdicts of "
+        f"both curves are the same for any threshold in ({ratios['smc']:.3g}, "
+        f"{ratios['osmc']:.3g}]"
+        + (
+            "; thesis-error (same loop): the OSMC loop is the LQR loop inside "
+            f"the layer (x1 curves equal to {same_x1:.1e} relative)"
+            if not ours and fail == "thesis-error"
+            else ""
+        )
+    )
+
+
+FIGURE_ROWS: tuple[Row, ...] = (
+    # Figs 2.3-2.5: each controller's x1, x2, u and (the sliding-mode laws) s.
+    *(
+        row
+        for name in _PUBLISHED
+        for row in (
+            Row(
+                f"{_FIGURE[name]}.x1_final",
+                _midpoint(*_X1_FINAL),
+                _FIGURE_SOURCE[name],
+                functools.partial(_x1_final, name),
+                _at_origin,
+            ),
+            Row(
+                f"{_FIGURE[name]}.x2_peak",
+                _midpoint(*_x2_peak_reading(name)),
+                _FIGURE_SOURCE[name],
+                functools.partial(_peak, "x2", name),
+                functools.partial(_x2_peak_in_axis, name),
+            ),
+            Row(
+                f"{_FIGURE[name]}.u_peak",
+                _midpoint(*_u_peak_reading(name)),
+                _FIGURE_SOURCE[name],
+                functools.partial(_peak, "u", name),
+                functools.partial(_u_peak_in_axis, name),
+            ),
+            *(
+                ()
+                if name == "optimal"
+                else (
+                    Row(
+                        f"{_FIGURE[name]}.s_bound",
+                        EPSILON,
+                        "Theorem 2.1, l. 1387-1392; " + _FIGURE_SOURCE[name],
+                        functools.partial(_s_max, name),
+                        functools.partial(_inside_layer, name),
+                    ),
+                )
+            ),
+        )
+    ),
+    # Fig. 2.6: the three x1 responses, and the text's two observations about it.
+    *(
+        Row(
+            f"fig2.6.{name}.x1_settling",
+            _midpoint(*_settling_reading(name)),
+            _FIG_2_6,
+            functools.partial(_settling, name),
+            functools.partial(_settles_between, name),
+        )
+        for name in _PUBLISHED
+    ),
+    Row("fig2.6.osmc_minus_optimal_x1_before_2s", 0.0, _FIG_2_6, _early_gap, _very_close),
+    *(
+        Row(
+            f"fig2.6.{name}_over_optimal_x1_spread_after_6s",
+            True,
+            _FIG_2_6,
+            functools.partial(_spread_smaller, name),
+            functools.partial(_much_larger, name),
+        )
+        for name in ("smc", "osmc")
+    ),
+)
 
 
 # ------------------------------------------------------- sensitivity: control period
@@ -1146,7 +1375,6 @@ _CONTINUOUS_TEXT = (
     "l. 1916, in the chapter on continuous-time systems, l. 1027-1032) and the text names "
     "no control period"
 )
-_NOT_TRAJECTORY = ("fig2.2.noise_max",)  # the noise alone: no run's period changes it
 
 
 @functools.cache
@@ -1192,45 +1420,48 @@ def hold_convergence() -> dict[float, float]:
     return out
 
 
-def _control_period() -> list[Entry]:
-    """Figs 2.3-2.6 under the continuous-time evaluation (one reading row per figure row)
-    and the summary row: the 1 ms hold's largest trajectory difference and its order."""
-    base = [e for e in _figures() if e.key not in _NOT_TRAJECTORY]
-    cont = continuous_figure_runs()
-    alt = {e.key: e for e in _figures(cont)}
-    out = reading_entries(
-        base,
-        list(alt.values()),
-        "continuous",
+def _control_period(base: list[Entry], continuous: list[Entry]) -> Entry:
+    """The summary row: the 1 ms hold's largest trajectory difference and its order;
+    ``base`` and ``continuous`` are the figure rows under the two readings."""
+    hold, cont = figure_runs().rollouts, figure_runs(continuous=True).rollouts
+    return control_period_entry(
+        "sec2.5.3.control_period",
+        section="§2.5.3",
+        pairs={n: (hold[n], cont[n]) for n in _PUBLISHED},
+        state_names=DoubleIntegrator.state_names,
+        resolution=_X_RESOLUTION,
+        resolution_text=f"x1 {_X_RESOLUTION[0]:g} of Fig. 2.6, x2 {_X_RESOLUTION[1]:g} of "
+        "Figs 2.3-2.5",
+        control_dt=CONTROL_DT,
+        fit=hold_convergence(),
+        fit_window=FIT_WINDOW,
+        flips=sum(a.status != e.status for e, a in zip(base, continuous, strict=True)),
+        n_rows=len(base),
         reading=_CONTINUOUS,
-        base_name="hold_1ms",
-        base_reading=_HOLD,
-        supported="continuous",
         evidence=_CONTINUOUS_TEXT,
+        source="§2.5.3, l. 1916-1948; Figs 2.3-2.6",
+        note="Tables 2.2-2.3 are not rerun (40 runs); ",
     )
-    hold = cost_study().figure
-    out.append(
-        control_period_entry(
-            "sec2.5.3.control_period",
-            section="§2.5.3",
-            pairs={n: (hold[n], cont[n]) for n in _PUBLISHED},
-            state_names=DoubleIntegrator.state_names,
-            resolution=_X_RESOLUTION,
-            resolution_text=f"x1 {_X_RESOLUTION[0]:g} of Fig. 2.6, x2 {_X_RESOLUTION[1]:g} of "
-            "Figs 2.3-2.5",
-            control_dt=CONTROL_DT,
-            fit=hold_convergence(),
-            fit_window=FIT_WINDOW,
-            flips=sum(alt[e.key].status != e.status for e in base),
-            n_rows=len(base),
-            reading=_CONTINUOUS,
-            evidence=_CONTINUOUS_TEXT,
-            source="§2.5.3, l. 1916-1948; Figs 2.3-2.6",
-            note="Tables 2.2-2.3 are not rerun (40 runs); ",
-        )
-    )
-    return out
 
 
 def entries() -> list[Entry]:
-    return _eq_2_54() + _table_2_1() + _tables() + _claims() + _figures() + _control_period()
+    figures = evaluate(FIGURE_ROWS, figure_runs())
+    continuous = evaluate(FIGURE_ROWS, figure_runs(continuous=True))
+    return [
+        *evaluate(DESIGN_ROWS, design_runs()),
+        *evaluate(COST_ROWS, cost_runs()),
+        *figures,
+        *evaluate(FIG_2_2_ROWS, cost_runs()),
+        # Figs 2.3-2.6 under the continuous-time evaluation of the laws.
+        *reading_entries(
+            figures,
+            continuous,
+            "continuous",
+            reading=_CONTINUOUS,
+            base_name="hold_1ms",
+            base_reading=_HOLD,
+            supported="continuous",
+            evidence=_CONTINUOUS_TEXT,
+        ),
+        _control_period(figures, continuous),
+    ]

@@ -49,7 +49,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.special
 
-from osmc.published import Entry
+from osmc.published import Entry, Row, Verdict, evaluate
 from osmc.published import ch2_double_integrator as ch2
 from osmc.systems.double_integrator import DoubleIntegrator
 
@@ -389,78 +389,106 @@ def _slug(distribution: str) -> str:
     return distribution.replace(" ", "_")
 
 
-def _fit_entry(fit: NoiseFit) -> Entry:
-    b = fit.best
+# ---------------------------------------------------------------------------- the catalogue
+@dataclass(frozen=True)
+class Runs:
+    """What the fit row is computed from: the identification and the best fit the 1 ms
+    simulation can run."""
+
+    fit: NoiseFit
+    simulable: ScanRow
+
+
+@functools.cache
+def runs() -> Runs:
+    return Runs(fit=identify(), simulable=simulable_fit())
+
+
+# -- how ours is computed
+def _fitted_means(runs: Runs) -> list[float]:
+    return [runs.fit.best.mean_optimal, runs.fit.best.mean_smc]
+
+
+# -- how it is judged
+def _fits_both(printed: list[str], ours: list[float], runs: Runs) -> Verdict:
+    """Both printed means within one standard error, with a distribution that keeps
+    |xi| < 15."""
+    fit, b, s = runs.fit, runs.fit.best, runs.simulable
     within = [r.hold_time for r in fit.rows if max(abs(r.z_optimal), abs(r.z_smc)) <= 1.0]
     feasible = [d for d in fit.distributions if d.bound_holds]
     ok = max(abs(b.z_optimal), abs(b.z_smc)) <= 1.0 and bool(feasible)
     dists = "; ".join(
         f"{d.distribution} ({d.parameter} {d.value:.4g}): {d.why}" for d in fit.distributions
     )
-    s = simulable_fit()
-    return Entry(
-        key="table2.3.noise.fit",
-        printed=[float(ch2._TABLE_2_3_MEAN[n]) for n in _LINEAR],
-        ours=[b.mean_optimal, b.mean_smc],
-        status="match" if ok else "not-reproducible",
-        reason=(
-            f"expected mean I2 of the optimal control and the SMC under the best-fitting held "
-            f"noise of the family (hold times {FAMILY_HOLD_TIMES[0] * 1e3:g}-"
-            f"{FAMILY_HOLD_TIMES[-1] * 1e3:g} ms, W by least squares on both printed means): "
-            f"hold time {b.hold_time * 1e3:.3g} ms, W = {b.intensity:.4g} (sample std "
-            f"{math.sqrt(fit.variance):.3g}), {b.z_optimal:+.2f} and {b.z_smc:+.2f} standard "
-            f"errors from the printed means (criterion: both within 1); hold times within 1 "
-            f"standard error of both: {min(within) * 1e3:.3g}-{max(within) * 1e3:.3g} ms "
-            f"(the ratio I2_smc / I2_opt, {b.ratio:.4f} at the fit, printed "
-            f"{float(ch2._TABLE_2_3_MEAN['smc']) / float(ch2._TABLE_2_3_MEAN['optimal']):.4f}, "
-            f"falls from {fit.rows[0].ratio:.4f} at {fit.rows[0].hold_time * 1e3:g} ms to "
-            f"{fit.rows[-1].ratio:.4f} at {fit.rows[-1].hold_time * 1e3:g} ms); |s| >= eps "
-            f"with probability {fit.layer_fraction:.1e} (the SMC's loop is linear); by "
-            f"distribution: {dists}; the 1 ms simulation runs the nearest whole multiple, "
-            f"{s.hold_time * 1e3:g} ms (W = {s.intensity:.4g}, {s.z_optimal:+.2f} and "
-            f"{s.z_smc:+.2f} standard errors)"
-        ),
-        source="Table 2.3 means, l. 2194; the noise, l. 1965-1970 and Fig. 2.2",
+    return ("match" if ok else "not-reproducible"), (
+        f"expected mean I2 of the optimal control and the SMC under the best-fitting held "
+        f"noise of the family (hold times {FAMILY_HOLD_TIMES[0] * 1e3:g}-"
+        f"{FAMILY_HOLD_TIMES[-1] * 1e3:g} ms, W by least squares on both printed means): "
+        f"hold time {b.hold_time * 1e3:.3g} ms, W = {b.intensity:.4g} (sample std "
+        f"{math.sqrt(fit.variance):.3g}), {b.z_optimal:+.2f} and {b.z_smc:+.2f} standard "
+        f"errors from the printed means (criterion: both within 1); hold times within 1 "
+        f"standard error of both: {min(within) * 1e3:.3g}-{max(within) * 1e3:.3g} ms "
+        f"(the ratio I2_smc / I2_opt, {b.ratio:.4f} at the fit, printed "
+        f"{float(printed[1]) / float(printed[0]):.4f}, "
+        f"falls from {fit.rows[0].ratio:.4f} at {fit.rows[0].hold_time * 1e3:g} ms to "
+        f"{fit.rows[-1].ratio:.4f} at {fit.rows[-1].hold_time * 1e3:g} ms); |s| >= eps "
+        f"with probability {fit.layer_fraction:.1e} (the SMC's loop is linear); by "
+        f"distribution: {dists}; the 1 ms simulation runs the nearest whole multiple, "
+        f"{s.hold_time * 1e3:g} ms (W = {s.intensity:.4g}, {s.z_optimal:+.2f} and "
+        f"{s.z_smc:+.2f} standard errors)"
     )
 
 
-def _prediction_entries() -> list[Entry]:
-    d = ch2.designs()
-    bound = d.finite_horizon_cost
-    out = []
-    for dist, model in fitted_models().items():
-        study = ch2.cost_study(model)
-        free_i1 = {n: ch2.i1(study.noise_free[n]) for n in ch2.CONTROLLERS}
-        for name in ch2._PUBLISHED:
-            for table, fn, printed in (
-                ("2.2", "I1", ch2._TABLE_2_2_MEAN),
-                ("2.3", "I2", ch2._TABLE_2_3_MEAN),
-            ):
-                values = getattr(study, fn)[name]
-                mean = float(np.mean(values))
-                sem = float(np.std(values, ddof=1) / math.sqrt(len(values)))
-                status, why = ch2._judge_mean(
-                    fn, name, mean, sem, printed[name], bound, free_i1, study, "this noise"
-                )
-                col = [float(v) for v in (ch2._TABLE_2_2 if fn == "I1" else ch2._TABLE_2_3)[name]]
-                spread = float(np.std(values, ddof=1))
-                out.append(
-                    Entry(
-                        key=f"table{table}.{name}.mean.fitted_{_slug(dist)}",
-                        printed=float(printed[name]),
-                        ours=mean,
-                        status=status,
-                        reason=(
-                            f"mean of 10 under the identified noise, {model.describe()} "
-                            f"(table2.3.noise.fit; max |xi| {max(study.noise_max):.3g}); "
-                            f"standard error {sem:.2g}; spread of the ten {spread:.3g} against "
-                            f"the printed column's {float(np.std(col, ddof=1)):.3g}: {why}"
-                        ),
-                        source=f"Table {table}, l. {2136 if table == '2.2' else 2183}",
-                    )
-                )
-    return out
+def _predicted_mean(fn: str, name: str, printed: str, ours: float, runs: ch2.CostRuns) -> Verdict:
+    """A Table 2.2/2.3 mean under an identified noise, judged as the mean under ours is
+    (:func:`osmc.published.ch2_double_integrator._judge_mean`), with the spread of the ten
+    against the printed column's."""
+    status, why = ch2._judge_mean(fn, name, printed, ours, runs, "this noise")
+    _, columns, _, _ = ch2._TABLES[fn]
+    spread = float(np.std(runs.values(fn, name), ddof=1))
+    printed_spread = float(np.std([float(v) for v in columns[name]], ddof=1))
+    return status, (
+        f"mean of 10 under the identified noise, {runs.model.describe()} "
+        f"(table2.3.noise.fit; max |xi| {runs.noise_max:.3g}); "
+        f"standard error {runs.standard_error(fn, name):.2g}; spread of the ten {spread:.3g} "
+        f"against the printed column's {printed_spread:.3g}: {why}"
+    )
+
+
+FIT_ROWS: tuple[Row, ...] = (
+    Row(
+        "table2.3.noise.fit",
+        [ch2._TABLE_2_3_MEAN[n] for n in _LINEAR],
+        "Table 2.3 means, l. 2194; the noise, l. 1965-1970 and Fig. 2.2",
+        _fitted_means,
+        _fits_both,
+    ),
+)
+# The means of Tables 2.2-2.3 under each distribution's identified noise (its cost runs),
+# for the distributions fitted_models can return (it runs those that keep |xi| < 15; the
+# unclipped Gaussian is never one of them).
+PREDICTION_ROWS: dict[str, tuple[Row, ...]] = {
+    distribution: tuple(
+        Row(
+            f"table{table}.{name}.mean.fitted_{_slug(distribution)}",
+            means[name],
+            f"Table {table}, l. {first}",
+            functools.partial(ch2._mean, fn, name),
+            functools.partial(_predicted_mean, fn, name),
+        )
+        for name in ch2._PUBLISHED
+        for fn, (table, _, means, (first, _)) in ch2._TABLES.items()
+    )
+    for distribution in ("clipped gaussian", "uniform")
+}
 
 
 def entries() -> list[Entry]:
-    return [_fit_entry(identify()), *_prediction_entries()]
+    return [
+        *evaluate(FIT_ROWS, runs()),
+        *(
+            e
+            for distribution, model in fitted_models().items()
+            for e in evaluate(PREDICTION_ROWS[distribution], ch2.cost_runs(model))
+        ),
+    ]

@@ -15,7 +15,7 @@ from osmc.design.lqr import lqr
 from osmc.design.osmc_lqr import expected_state_cost, on_surface_rate_gains, osmc_lqr
 from osmc.parameters import defaults
 from osmc.published import ch2_double_integrator as di
-from osmc.published import judge_printed
+from osmc.published import evaluate, judge_printed
 from osmc.simulate import simulate, zoh_matrices
 from osmc.systems.double_integrator import DoubleIntegrator
 
@@ -376,7 +376,7 @@ def test_figure_readings_are_the_outermost_tick_intervals(table):
         assert table[f"{fig}.u_peak"].printed == 0.5 * (u_peak[fig][0] - axes["u"][0])
         assert f"x2 axis {axes['x2'][0]:g}..{axes['x2'][1]:g}" in table[f"{fig}.x2_peak"].reason
     # A reading outside its interval fails (the statuses are computed, not typed).
-    assert di._fig("k", 0.0, 5.0, 5.5, "why", "src").status == "mismatch"
+    assert di._in_reading(0.0, 5.0, 5.5, "why")[0] == "mismatch"
 
 
 # ------------------------------------------------- sensitivity: the control period
@@ -415,7 +415,8 @@ def test_control_period_rows_pin_each_verdict_under_both_readings(table):
     readings = sorted(k for k in table if ".reading." in k)
     assert readings == sorted(f"{k}.reading.continuous" for k in _FIG_VERDICTS)
     cont = di.continuous_figure_runs()
-    recomputed = {e.key: e for e in di._figures(cont)}  # the base rows' code on these runs
+    # The base rows' code on these runs.
+    recomputed = {e.key: e for e in evaluate(di.FIGURE_ROWS, di.figure_runs(continuous=True))}
     for key, verdict in _FIG_VERDICTS.items():
         base, alt = table[key], table[f"{key}.reading.continuous"]
         assert base.status == verdict and alt.status == verdict, key
