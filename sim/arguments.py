@@ -153,7 +153,10 @@ def state_vector(text: str) -> tuple[float, ...]:
     expected = f"comma-separated finite numbers of magnitude <= {_limit(STATE_CAP)}"
     values = []
     for part in str(text).split(","):
-        value = _number(part.strip(), expected)
+        try:
+            value = float(part.strip())
+        except ValueError:
+            value = math.nan
         if not (math.isfinite(value) and abs(value) <= STATE_CAP):
             raise argparse.ArgumentTypeError(f"{text!r}: expected {expected}")
         values.append(value)
