@@ -1,7 +1,7 @@
 """Sweep throughput: a 1000-case, 10 s pendulum sweep, serially and on a local pool (not a test).
 
 The cases are ``inverted-pendulum/hjb`` on the analytic backend for 10 s with seeds
-0..999, each scored by the cost of eq. 3.73 (``sim.scenarios.inverted_pendulum.cost``),
+0..999, each scored by the cost of eq. 3.73 (``osmc.published.ch3_inverted_pendulum.costs``),
 through ``run_sweep(cases, Evaluate(cost))``: the cases run as lockstep ensembles
 (``osmc.ensemble``). Printed, side by side in this process:
 
@@ -28,7 +28,7 @@ import os
 import time
 from functools import partial
 
-from sim.scenarios.inverted_pendulum import cost
+from osmc.published.ch3_inverted_pendulum import costs as cost
 from sim.sweep import CaseSpec, Evaluate, evaluate, run_sweep
 
 

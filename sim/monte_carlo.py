@@ -7,11 +7,11 @@
   A case is the scenario ``double-integrator/<controller>`` with the seed of its
   realisation; its rollout is the one ``ch2.cost_study`` simulates (the same plant,
   controller factory, noise and method) and its metrics are
-  :func:`sim.scenarios.double_integrator.costs`, bit for bit ``ch2.i1``/``ch2.i2`` on a
+  :func:`osmc.published.ch2_double_integrator.costs`, bit for bit ``ch2.i1``/``ch2.i2`` on a
   completed run, so the analytic 10-realisation means are the published module's.
 - :func:`pendulum_costs`: the cost of eq. 3.73 (and x1's settling time into 0.05 rad) of
   the §3.6 HJB, CLF and SDRE designs over 200 realisations (seeds 0-199; seed 0 is the
-  figures' realisation), both backends; metrics :func:`sim.scenarios.inverted_pendulum.cost`.
+  figures' realisation), both backends; metrics :func:`osmc.published.ch3_inverted_pendulum.costs`.
 - :func:`robustness_map`: for TORA (corrected design) and the quadrotor (published
   controller), the fraction of MuJoCo runs that converge over a grid of initial states x
   matched mass/inertia factors (``mass`` of :mod:`sim.perturb`: every body's mass and
@@ -47,10 +47,10 @@ from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch3_inverted_pendulum as ch3
 from osmc.published import ch5_quadrotor as ch5q
 from osmc.published import ch5_tora as ch5t
+from osmc.published.ch2_double_integrator import costs as di_costs
+from osmc.published.ch3_inverted_pendulum import costs as pendulum_cost
 from osmc.rollout import Rollout
 from sim.runner import BACKENDS, prepare
-from sim.scenarios.double_integrator import costs as di_costs
-from sim.scenarios.inverted_pendulum import cost as pendulum_cost
 from sim.sweep import CaseResult, CaseSpec, Evaluate, evaluate, run_sweep
 
 __all__ = [

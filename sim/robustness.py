@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from osmc.published.ch2_double_integrator import costs as di_costs
+from osmc.published.ch3_inverted_pendulum import costs as pendulum_cost
 from sim import sweep as sweep_engine
 from sim.files import write_atomic
-from sim.scenarios.double_integrator import costs as di_costs
-from sim.scenarios.inverted_pendulum import cost as pendulum_cost
 from sim.sweep import CaseSpec, evaluate, run_sweep
 
 __all__ = [

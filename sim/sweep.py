@@ -42,7 +42,7 @@ bug and propagates.
 Example::
 
     from sim.sweep import CaseSpec, Evaluate, run_sweep
-    from sim.scenarios.inverted_pendulum import cost
+    from osmc.published.ch3_inverted_pendulum import costs as cost
 
     cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(100)]
     results = run_sweep(cases, Evaluate(cost), workers=2)

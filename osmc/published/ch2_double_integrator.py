@@ -105,6 +105,7 @@ __all__ = [
     "controller_factory",
     "controllers",
     "cost_study",
+    "costs",
     "designs",
     "entries",
     "noise",
@@ -344,14 +345,24 @@ def noise(seed: int) -> BandLimitedNoise:
 
 
 # ------------------------------------------------------------------ cost study
-def i1(rollout: Rollout) -> float:
-    """I1 of eq. 2.56: (1/2) ∫_0^20 (100 x1^2 + 100 x2^2 + u^2) dt."""
-    return 0.5 * quadratic_cost(rollout, Q_2_53, R_2_53, t_end=DURATION)
+def i1(rollout: Rollout, t_end: float = DURATION) -> float:
+    """I1 of eq. 2.56: (1/2) ∫_0^20 (100 x1^2 + 100 x2^2 + u^2) dt (to ``t_end``)."""
+    return 0.5 * quadratic_cost(rollout, Q_2_53, R_2_53, t_end=t_end)
 
 
-def i2(rollout: Rollout) -> float:
-    """I2 of eq. 2.57: (1/2) ∫_10^20 (100 x1^2 + 100 x2^2) dt."""
-    return 0.5 * quadratic_cost(rollout, Q_2_53, t_start=I2_START, t_end=DURATION)
+def i2(rollout: Rollout, t_end: float = DURATION) -> float:
+    """I2 of eq. 2.57: (1/2) ∫_10^20 (100 x1^2 + 100 x2^2) dt (to ``t_end``)."""
+    return 0.5 * quadratic_cost(rollout, Q_2_53, t_start=I2_START, t_end=t_end)
+
+
+def costs(rollout: Rollout) -> dict[str, float]:
+    """I1 and I2 as far as the run goes (I2 once it passes 10 s): the observables of the
+    §2.5.3 scenarios, whatever their duration."""
+    end = min(DURATION, float(rollout.t[-1]))
+    out = {"I1": i1(rollout, end)}
+    if end > I2_START:
+        out["I2"] = i2(rollout, end)
+    return out
 
 
 @dataclass(frozen=True)

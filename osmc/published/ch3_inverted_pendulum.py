@@ -59,7 +59,7 @@ from osmc.design.hjb_series import HjbSeriesDesign, osmc_hjb_series
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem, nonlinear_osmc_problem
 from osmc.design.sdre import SdreDesign, osmc_sdre, sdre_matrices, sdre_rate
 from osmc.disturbances import BandLimitedNoise
-from osmc.metrics import settling_time
+from osmc.metrics import quadratic_cost, settling_time
 from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
     Entry,
@@ -91,6 +91,7 @@ __all__ = [
     "X0",
     "controller",
     "controller_factory",
+    "costs",
     "designs",
     "disturbance",
     "entries",
@@ -876,6 +877,15 @@ def _peak_abs(approach: str, signal: str, runs: FigureRuns) -> float:
 
 def _final(approach: str, signal: str, runs: FigureRuns) -> float:
     return float(runs.rollouts[approach].signal(signal)[-1])
+
+
+def costs(rollout: Rollout) -> dict[str, float]:
+    """The cost of eq. 3.73, ∫ (x1^2 + 10 x2^2 + u^2) dt, and the settling time of x1 into
+    |x1| <= 0.05 rad (the figures' resolution): the observables of the §3.6 scenarios."""
+    return {
+        "I_3_73": quadratic_cost(rollout, Q, [[1.0]]),
+        "x1_settling": settling_time(rollout.t, rollout.x[:, 0], band=_X1_RESOLUTION),
+    }
 
 
 def _settling(approach: str, runs: FigureRuns, band: float = _X1_RESOLUTION) -> float:

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from osmc.metrics import quadratic_cost
 from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch4_discrete as ch4
 from sim.adapters.double_integrator import DoubleIntegratorAdapter
 from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
-__all__ = ["SCENARIOS", "costs"]
+__all__ = ["SCENARIOS"]
 
 _WHAT = {
     "optimal": "optimal control u = -Kx (eq. 2.54)",
@@ -18,15 +17,6 @@ _WHAT = {
     "osmc": "optimal SMC of Table 2.1",
     "osmc_on_surface": "corrected OSMC variant (phi-rate evaluated on s = 0)",
 }
-
-
-def costs(rollout) -> dict[str, float]:
-    """I1 and I2 of eqs 2.56-2.57 (with the 1/2; I2 over [10, 20] s) as far as the run goes."""
-    end = min(ch2.DURATION, float(rollout.t[-1]))
-    out = {"I1": 0.5 * quadratic_cost(rollout, ch2.Q_2_53, ch2.R_2_53, t_end=end)}
-    if end > ch2.I2_START:
-        out["I2"] = 0.5 * quadratic_cost(rollout, ch2.Q_2_53, t_start=ch2.I2_START, t_end=end)
-    return out
 
 
 def _sec_2_5_3(name: str) -> Scenario:
@@ -50,7 +40,7 @@ def _sec_2_5_3(name: str) -> Scenario:
         adapter=DoubleIntegratorAdapter,
         build=build,
         exact_twin=True,
-        observables=costs,
+        observables=ch2.costs,
         parameters=ch2.parameters(name),
         units=UNITS,
         target=TARGET,

@@ -6,27 +6,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from osmc.metrics import quadratic_cost, settling_time
 from osmc.published import ch3_inverted_pendulum as ch3
 from sim.adapters.inverted_pendulum import InvertedPendulumAdapter
 from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
 
-__all__ = ["SCENARIOS", "cost"]
+__all__ = ["SCENARIOS"]
 
 _WHAT = {
     "hjb": "HJB power series of order 5 (eqs 3.88-3.94)",
     "clf": "control Lyapunov function with Sontag's formula (eqs 3.95-3.100)",
     "sdre": "state-dependent Riccati equation solved online (eqs 3.101-3.104)",
 }
-
-
-def cost(rollout) -> dict[str, float]:
-    """The cost of eq. 3.73, ∫ (x1^2 + 10 x2^2 + u^2) dt, and the settling time of x1 into
-    |x1| <= 0.05 rad."""
-    return {
-        "I_3_73": quadratic_cost(rollout, ch3.Q, [[1.0]]),
-        "x1_settling": settling_time(rollout.t, rollout.x[:, 0], band=0.05),
-    }
 
 
 def _scenario(approach: str) -> Scenario:
@@ -47,7 +37,7 @@ def _scenario(approach: str) -> Scenario:
         adapter=InvertedPendulumAdapter,
         build=build,
         exact_twin=True,
-        observables=cost,
+        observables=ch3.costs,
         parameters=ch3.PARAMETERS,
         units=UNITS,
         # x = 0: upright (hinge angle 0, eq. 3.70) at rest: the tip straight above the hinge.

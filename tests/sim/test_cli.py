@@ -340,9 +340,9 @@ def test_backends_that_end_differently_are_reconciled_in_one_line(capsys):
 
 
 def test_run_json_has_the_observables_the_overrides_and_the_perturbation(capsys):
+    from osmc.published.ch2_double_integrator import costs
     from sim.cli import main
     from sim.runner import prepare, run
-    from sim.scenarios.double_integrator import costs
 
     name = "double-integrator/smc"
     argv = ["run", name, "--duration", "0.5", "--seed", "2", "--perturb", "mass=1.3"]

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from osmc.published.ch3_inverted_pendulum import costs as pendulum_cost
 from osmc.rollout import Rollout
 from sim import monte_carlo as mc
-from sim.scenarios.inverted_pendulum import cost as pendulum_cost
 from sim.sweep import CaseSpec, run_spec
 
 PUBLISHED = Path(__file__).resolve().parents[2] / "results" / "published.json"
