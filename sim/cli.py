@@ -216,7 +216,7 @@ def _progress(args: argparse.Namespace) -> Progress:
 
 
 def _cmd_published(args: argparse.Namespace) -> int:
-    from osmc.published import collect
+    from osmc.catalogue import collect
     from sim.published import render_markdown, write_table
 
     try:

@@ -148,19 +148,14 @@ def _relative(path: str | Path, root: Path) -> str:
 
 
 def _published(out: Path, count: Count) -> dict[str, Any]:
-    import pkgutil
     from collections import Counter
 
-    import osmc.published
-    from osmc.published import collect
+    from osmc.catalogue import collect, modules
     from sim.published import write_table
 
     # Module by module (collect's modules, in its order), so that progress counts them.
-    names = sorted(
-        m.name for m in pkgutil.iter_modules(osmc.published.__path__) if not m.name.startswith("_")
-    )
     entries = []
-    for name in _each(names, count):
+    for name in _each(modules(), count):
         entries += collect([name])
     twice = sorted(k for k, n in Counter(e.key for e in entries).items() if n > 1)
     if twice:
@@ -382,7 +377,17 @@ def reproduce(
     :class:`sim.cli.Progress`) is told what each step has done of its work as it goes:
     ``start(step)``, then ``count(done, total)`` with the step's own unit (published
     modules, quick-start commands, figures, scenarios, clips, ladder rungs, timestep-study
-    runs, sweep cases; the sweeps step starts one line per sweep), then ``done()``."""
+    runs, sweep cases; the sweeps step starts one line per sweep), then ``done()``.
+
+    Only this package's scenarios take part (:func:`sim.scenarios.only_builtin`): the
+    results do not depend on what a user's environment registers."""
+    from sim.scenarios import only_builtin
+
+    with only_builtin():
+        return _reproduce(out, quick, executor, steps, progress, meter)
+
+
+def _reproduce(out, quick, executor, steps, progress, meter) -> dict[str, Any]:
     out = Path(out)
     chosen = list(STEPS) if steps is None else list(dict.fromkeys(steps))
     unknown = [s for s in chosen if s not in STEPS]

@@ -97,7 +97,15 @@ class Case:
     ) -> Case:
         """The Case of the resolved parameter values ``params``: x0 from their
         ``x0.<state>`` entries (in the order of ``plant.state_names``), the duration and
-        the control period from ``duration`` and ``control_dt``."""
+        the control period from ``duration`` and ``control_dt``. ParameterError names those
+        the scenario's parameter table lacks (``state_parameters`` makes the ``x0`` ones)."""
+        needed = [f"x0.{n}" for n in plant.state_names] + ["duration", "control_dt"]
+        missing = [n for n in needed if n not in params]
+        if missing:
+            raise ParameterError(
+                f"Case.of needs the parameters {', '.join(missing)}: declare them in the "
+                "scenario's parameters (state_parameters(names, x0, units) makes the x0 ones)"
+            )
         return cls(
             plant=plant,
             make_controller=make_controller,
@@ -157,8 +165,19 @@ class TimestepStudy:
     note: str = ""
 
     def __post_init__(self) -> None:
+        steps = tuple(float(h) for h in self.timesteps)
+        if len(steps) < 2 or any(h <= 0 for h in steps) or list(steps) != sorted(steps)[::-1]:
+            raise ValueError(
+                f"TimestepStudy: timesteps must be two or more positive steps, largest first; "
+                f"got {self.timesteps!r}"
+            )
         if self.quick_timesteps is None:
-            object.__setattr__(self, "quick_timesteps", self.timesteps[:-1])
+            object.__setattr__(self, "quick_timesteps", steps[:-1])
+        elif not self.quick_timesteps or not set(self.quick_timesteps) <= set(steps):
+            raise ValueError(
+                f"TimestepStudy: quick_timesteps {self.quick_timesteps!r} must be a non-empty "
+                f"subset of timesteps {steps!r}"
+            )
 
 
 @dataclass(frozen=True)

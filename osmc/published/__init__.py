@@ -1,9 +1,10 @@
 """Every number the dissertation prints or plots, recomputed by the code and judged.
 
 Each submodule of this package covers one part of the dissertation and exposes
-``entries() -> list[Entry]``; :func:`collect` runs them all (in module-name order) and
-returns the table. Nothing here is typed in but the *printed* values (with their source
-line); every ``ours`` is computed at run time by the design procedures and simulations.
+``entries() -> list[Entry]``; :func:`osmc.catalogue.collect` runs them all (in
+module-name order) and returns the table. Nothing here is typed in but the *printed*
+values (with their source line); every ``ours`` is computed at run time by the design
+procedures and simulations.
 
 A submodule reads as the catalogue its table is: its problem data, then its rows
 (:class:`Row`: key, the value as printed, its source, and the named functions that
@@ -71,9 +72,7 @@ names: ``continuous`` (the law evaluated at every integrator stage, no hold) vs
 
 from __future__ import annotations
 
-import importlib
 import math
-import pkgutil
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -92,7 +91,6 @@ __all__ = [
     "RoundedIntermediate",
     "Row",
     "Verdict",
-    "collect",
     "control_period_entry",
     "error_class",
     "evaluate",
@@ -667,24 +665,3 @@ def parse_reading(key: str, reason: str) -> dict[str, str] | None:
     if m is None or m["reading"] != name:
         raise ValueError(f"{key!r} is a reading row whose reason does not have the fixed form")
     return {"base": base, **m.groupdict()}
-
-
-def collect(only: Sequence[str] | None = None) -> list[Entry]:
-    """Run every ``osmc.published.<module>.entries()`` (or those named in ``only``) and
-    return their entries in module order; keys must be unique."""
-    names = sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
-    if only is not None:
-        unknown = sorted(set(only) - set(names))
-        if unknown:
-            raise ValueError(f"unknown published module(s) {unknown}; valid: {names}")
-        names = [n for n in names if n in only]
-    entries: list[Entry] = []
-    seen: set[str] = set()
-    for name in names:
-        module = importlib.import_module(f"{__name__}.{name}")
-        for entry in module.entries():
-            if entry.key in seen:
-                raise ValueError(f"duplicate published key {entry.key!r} (module {name})")
-            seen.add(entry.key)
-            entries.append(entry)
-    return entries

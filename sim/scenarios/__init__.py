@@ -24,12 +24,14 @@ unless ``replace=True``.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.metadata
 import importlib.util
 import os
 import pkgutil
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 from sim.scenario import Scenario
@@ -44,6 +46,7 @@ __all__ = [
     "load_controller",
     "modules",
     "names",
+    "only_builtin",
     "register",
 ]
 
@@ -54,6 +57,7 @@ _NAME = re.compile(r"[a-z0-9][a-z0-9_.-]*/[A-Za-z0-9][A-Za-z0-9_.-]*")
 _LOADED: dict[str, dict[str, Scenario]] = {}
 _REGISTERED: dict[str, Scenario] = {}
 _PLUGINS_READ: set[str] = set()
+_ONLY_BUILTIN = False
 _ENTRY_POINTS_READ = "entry points"
 
 
@@ -101,9 +105,9 @@ def _read_plugins() -> None:
         spec = spec.strip()
         if spec in _PLUGINS_READ:
             continue
-        _PLUGINS_READ.add(spec)
         module = _import_plugin(spec)
         register(*getattr(module, "SCENARIOS", ()), replace=True)
+        _PLUGINS_READ.add(spec)  # once it registered: a module that failed is tried again
     if _ENTRY_POINTS_READ in _PLUGINS_READ:
         return
     # Read once per process: the installed distributions do not change while it runs, and
@@ -123,7 +127,13 @@ def _module(module: str) -> dict[str, Scenario]:
     if module not in _LOADED:
         prefix = module.replace("_", "-") + "/"
         scenarios: dict[str, Scenario] = {}
-        for sc in importlib.import_module(f"{__name__}.{module}").SCENARIOS:
+        found = getattr(importlib.import_module(f"{__name__}.{module}"), "SCENARIOS", None)
+        if found is None:
+            raise ValueError(
+                f"module {__name__}.{module} defines no SCENARIOS: every module of the "
+                "package is a scenario module (name a helper module with a leading _)"
+            )
+        for sc in found:
             if not sc.name.startswith(prefix) or sc.name in scenarios:
                 raise ValueError(
                     f"scenario {sc.name!r} of module {module} must be unique "
@@ -141,12 +151,34 @@ def _builtin(name: str) -> dict[str, Scenario]:
 
 
 def _registry() -> dict[str, Scenario]:
-    _read_plugins()
     reg: dict[str, Scenario] = {}
     for module in modules():
         reg.update(_module(module))
-    reg.update(_REGISTERED)
+    if not _ONLY_BUILTIN:
+        _read_plugins()
+        reg.update(_REGISTERED)
     return reg
+
+
+def _builtin_load(name: str) -> Scenario:
+    scenarios = _builtin(name)
+    if name not in scenarios:
+        valid = ", ".join(sorted(_registry()))
+        raise KeyError(f"unknown scenario {name!r}; valid built-in scenarios: {valid}")
+    return scenarios[name]
+
+
+@contextlib.contextmanager
+def only_builtin() -> Iterator[None]:
+    """Within it, the registry holds this package's scenarios alone: no registered
+    scenario and no plugin (``reproduce`` regenerates the dissertation's results, which
+    must not depend on what a user's environment adds)."""
+    global _ONLY_BUILTIN
+    before, _ONLY_BUILTIN = _ONLY_BUILTIN, True
+    try:
+        yield
+    finally:
+        _ONLY_BUILTIN = before
 
 
 def names(tag: str | None = None) -> tuple[str, ...]:
@@ -175,7 +207,12 @@ def declaring(field: str) -> dict[str, Scenario]:
 
 
 def load(name: str) -> Scenario:
-    """The scenario called ``name``; a KeyError lists the valid names."""
+    """The scenario called ``name``; a KeyError lists the valid names. A plugin's scenario
+    wins over a built-in one of the same name (it registers with ``replace``), so the
+    plugins are read first."""
+    if _ONLY_BUILTIN:
+        return _builtin_load(name)
+    _read_plugins()
     if name in _REGISTERED:
         return _REGISTERED[name]
     if name in _builtin(name):

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from osmc.published import STATUSES, Entry, collect, judge_printed, printed_tolerance
+from osmc.catalogue import collect
+from osmc.published import STATUSES, Entry, judge_printed, printed_tolerance
 from sim.verify import format_findings, verify
 
 pytestmark = pytest.mark.numerics

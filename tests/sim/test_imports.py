@@ -8,8 +8,8 @@ two modules depend on each other's names at run time, and a cycle through it is 
 a refactoring has to reason about. A package's ``__init__`` counts as the module of the
 package, and importing a submodule is an edge to it and to each package above it (whose
 ``__init__`` runs first); no exception is made for a package's ``__init__`` importing its
-own submodules. ``import_module`` of a computed name (a plugin, a scenario module named in
-a table) is no edge: it cannot be read.
+own submodules. ``import_module`` of a computed name cannot be read; the modules that
+import a package's modules that way (:data:`REGISTRIES`) get an edge to each of them.
 """
 
 from __future__ import annotations
@@ -99,9 +99,22 @@ def imports(name: str, path: Path, known: dict[str, Path]) -> Iterator[Edge]:
                 yield from edge(target, node)
 
 
+# The modules that import a package's modules by a computed name, found at run time: the
+# scenario registry (sim.scenarios) each module of sim/scenarios, osmc.catalogue each
+# published module. Each gets an edge to every module of that package, so that a cycle
+# through them is seen too.
+REGISTRIES = {"sim.scenarios": "sim.scenarios", "osmc.catalogue": "osmc.published"}
+
+
 def graph() -> dict[str, list[Edge]]:
     known = modules()
-    return {name: list(imports(name, path, known)) for name, path in known.items()}
+    edges = {name: list(imports(name, path, known)) for name, path in known.items()}
+    for registry, package in REGISTRIES.items():
+        path = known[registry].relative_to(ROOT).as_posix()
+        for name in known:
+            if name.startswith(package + ".") and "." not in name[len(package) + 1 :]:
+                edges[registry].append(Edge(registry, name, path, 0, "imported by name"))
+    return edges
 
 
 def cycles(edges: dict[str, list[Edge]]) -> list[list[Edge]]:

@@ -156,6 +156,34 @@ def test_a_plugin_declares_its_place_in_the_studies_clips_units_and_videos(plugi
     np.testing.assert_allclose(tip.pos, (0.0, 0.0, 0.5), atol=1e-12)
 
 
+def test_a_plugin_replacing_a_built_in_is_what_load_returns_and_reproduce_sees_neither(
+    plugin, tmp_path, monkeypatch
+):
+    """A plugin may replace a built-in scenario (it registers with ``replace``): ``load``
+    returns the plugin's from its first call. ``reproduce`` regenerates the dissertation's
+    results from this package's scenarios alone (``only_builtin``)."""
+    mod = tmp_path / "replace_tora.py"
+    mod.write_text(
+        "import dataclasses\n"
+        "from sim.scenarios.tora import SCENARIOS as BUILT_IN\n"
+        "SCENARIOS = tuple(dataclasses.replace(s, description='mine') for s in BUILT_IN\n"
+        "                  if s.name == 'tora/published')\n"
+    )
+    specs = os.pathsep.join([str(plugin / "my_pendulum.py"), str(mod)])
+    monkeypatch.setenv(scenarios.PLUGINS_ENV, specs)
+    try:
+        assert scenarios.load("tora/published").description == "mine"
+        with scenarios.only_builtin():
+            assert scenarios.load("tora/published").description != "mine"
+            assert NAME not in scenarios.names()
+            with pytest.raises(KeyError, match="valid built-in scenarios"):
+                scenarios.load(NAME)
+        assert NAME in scenarios.names()
+    finally:
+        scenarios._REGISTERED.pop("tora/published", None)
+        scenarios._PLUGINS_READ.discard(str(mod))
+
+
 def test_a_taken_or_malformed_name_is_refused():
     sc = prepare("inverted-pendulum/hjb").scenario
     with pytest.raises(ValueError, match="registered already"):

@@ -118,3 +118,20 @@ def test_models_dir_environment_variable_moves_where_models_load(tmp_path, monke
     monkeypatch.setenv("OSMC_MODELS_DIR", str(tmp_path / "missing"))
     with pytest.raises(KeyError, match=r"OSMC_MODELS_DIR=.* is not a folder"):
         model_stems()
+
+
+def test_case_of_and_timestep_study_name_what_is_missing_or_wrong():
+    from osmc.systems.double_integrator import DoubleIntegrator
+    from sim.scenario import Case, ParameterError, TimestepStudy
+
+    with pytest.raises(ParameterError, match=r"needs the parameters x0\.x1, x0\.x2, control_dt"):
+        Case.of(DoubleIntegrator(), {"duration": 1.0}, lambda: None)
+    case = Case.of(
+        DoubleIntegrator(), {"x0.x1": 3.0, "x0.x2": 0.0, "duration": 2.0, "control_dt": 1e-3}, None
+    )
+    assert (case.x0, case.duration, case.control_dt) == ((3.0, 0.0), 2.0, 1e-3)
+    assert TimestepStudy().quick_timesteps == (1e-3, 5e-4, 2.5e-4)
+    with pytest.raises(ValueError, match="largest first"):
+        TimestepStudy(timesteps=(5e-4, 1e-3))
+    with pytest.raises(ValueError, match="subset of timesteps"):
+        TimestepStudy(quick_timesteps=(2e-3,))
