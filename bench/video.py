@@ -12,7 +12,7 @@ modules and mediapy are phases too: a CLI call pays them):
 - ``encode``: the time the renderer waited for ffmpeg: for a free frame buffer, and for the
   last frames and the end of the file (a writer thread hands each frame to ffmpeg, which
   encodes in its own process, while the next one renders: its work overlaps ``render``);
-- ``total``: from the start of ``imports`` to the finished file (the issue's target: 5 s).
+- ``total``: from the start of ``imports`` to the finished file (the target: 5 s).
 
     python bench/video.py [--scenario quadrotor/published] [--camera chase] [--rounds 1]
 """

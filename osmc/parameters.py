@@ -3,7 +3,8 @@
 An example of the dissertation is defined once, in its ``osmc.published`` module: its
 problem data, its :class:`Parameter` table (the initial state as ``x0.<state name>``,
 ``duration``, ``control_dt`` and the main design parameters of the law, each defaulting to
-the printed problem data) and its controller factory ``(plant, values) -> () -> Controller``.
+the printed problem data) and its controller factory ``controller_factory([variant,]
+plant, values) -> () -> Controller``.
 The published tables run the factory at :func:`defaults`; the MuJoCo scenarios
 (``sim.scenarios``) run the same factory at the values a user sets.
 """

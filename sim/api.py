@@ -14,7 +14,7 @@ Scenarios (:mod:`sim.scenarios`, :mod:`sim.scenario`, :mod:`sim.generic`)
     ``register(*scenarios, replace=False)``: add Scenarios of one's own.
     ``load_controller("module:name")``: a controller factory named as ``--controller``.
     ``Scenario``, ``Case``: what a scenario of one's own is made of.
-    ``scenario_for(path, controller="lqr", keyframe=None)``: a Scenario for an MJCF file,
+    ``scenario_for(path, *, controller="lqr", keyframe=None)``: a Scenario for an MJCF file,
     designed on its linearisation; ``register_mjcf(...)``: the same, registered.
 
 Running (:mod:`sim.runner`, :mod:`sim.prepared`)

@@ -1110,9 +1110,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--x0",
         type=checks.state_vector,
         metavar="V1,V2,...",
-        help="the initial state, every state in the scenario's order (`list --parameters` "
-        "names them: its x0.<state> entries), e.g. 0.1,0,0,0 for a model.xml's (qpos, "
-        "qvel); the same as --set x0.<state>=... for each",
+        help="the initial state, every state in the scenario's order: a scenario's x0.<state> "
+        "entries of `list --parameters`; for a model.xml, qpos then qvel in joint order "
+        "(e.g. 0,0.1,0,0; a wrong length is refused with the state names); the same as "
+        "--set x0.<state>=... for each",
     )
     p.add_argument(
         "--timestep", type=checks.finite_positive(1.0, "s"), help="MuJoCo timestep, s (at most 1)"

@@ -6,11 +6,12 @@ module-name order) and returns the table. Nothing here is typed in but the *prin
 values (with their source line); every ``ours`` is computed at run time by the design
 procedures and simulations.
 
-A submodule reads as the catalogue its table is: its problem data, then its rows
-(:class:`Row`: key, the value as printed, its source, and the named functions that
-compute ours and judge it), then those functions; ``entries()`` is :func:`evaluate` of the
-rows on the runs they share (computed once). The same rows evaluated on the runs of
-another reading of the text are its sensitivity rows (:func:`reading_entries`).
+A submodule reads as the catalogue its table is: its problem data, the runs its rows
+share, the named functions that compute ours and judge it, then its rows (:class:`Row`:
+key, the value as printed, its source, and those two functions); ``entries()`` is
+:func:`evaluate` of the rows on the runs they share (computed once). The same rows
+evaluated on the runs of another reading of the text are its sensitivity rows
+(:func:`reading_entries`).
 
 Statuses:
 - ``match``: ours agrees with the printed value to the printed precision (half a unit in

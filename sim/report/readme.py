@@ -600,10 +600,11 @@ def render(summary: Mapping[str, Any]) -> str:
         "",
         "## Timestep and integrator study",
         "",
-        "MuJoCo's Euler, implicitfast and RK4 at four timesteps per twin, against a reference "
-        "(the exact or DOP853 solution of the reduced model for the exact twins, MuJoCo RK4 "
-        "at a finer step otherwise). 'Closed loop' runs the law on the twin; 'replay' feeds "
-        "the reference's control samples open loop, which isolates the integration error.",
+        "MuJoCo's Euler, implicitfast and RK4 at three or four timesteps per twin, against a "
+        "reference (the exact or DOP853 solution of the reduced model for the exact twins, "
+        "MuJoCo RK4 at a finer step otherwise). 'Closed loop' runs the law on the twin; "
+        "'replay' feeds the reference's control samples open loop, which isolates the "
+        "integration error.",
         "",
     ]
     for png in summary["timestep"]["plots"]:
