@@ -2,7 +2,10 @@
 
 For each scenario: physics steps per second of the MuJoCo backend (controller, adapter,
 recording into arrays and the final assembly of the rollout all included), the real-time
-factor, and the ratio to a bare ``mj_step`` loop on the same model in the same process.
+factor, and the ratios to two bare loops on the same model in the same process: a Python
+loop of ``mujoco.mj_step``, and the limit, a compiled loop (numba, ``nogil``) that writes
+the same ctrl rows and calls libmujoco's ``mj_step`` through ctypes with the model's and
+data's addresses: nothing steps a MuJoCo model faster than that.
 Rounds are interleaved (bare, closed, bare, closed, ...) and the median of each is taken,
 so that a busy neighbour on a shared machine slows both sides alike.
 
@@ -16,28 +19,64 @@ Also: the CPU time of one 20 s pendulum validation case (MuJoCo rollout, analyti
 reference and comparison), by ``time.process_time``.
 
     python bench/closed_loop.py [--rounds 5] [--duration 2] [--only NAME ...]
+
+The limit loop calls ``mj_step`` outside the bindings, where an ``mju_error`` ends the
+process; it only replays ctrl that the closed loop (through the bindings) ran without one.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import statistics
 import time
+from pathlib import Path
 
 import mujoco
+import numpy as np
+from numba import njit
 
 from sim.comparison import compare
 from sim.runner import prepare, run
 from sim.scenarios import names
 
+_LIB = ctypes.CDLL(str(Path(mujoco.__file__).parent / f"libmujoco.so.{mujoco.__version__}"))
+_MJ_STEP = _LIB.mj_step
+_MJ_STEP.argtypes = (ctypes.c_void_p, ctypes.c_void_p)
+_MJ_STEP.restype = None
 
-def bare_rate(prepared, rollout) -> float:
-    """Steps per second of a bare mj_step loop replaying ``rollout``'s ctrl."""
+
+@njit(nogil=True, cache=False)
+def _limit_loop(model_address, data_address, ctrl, rows):
+    for i in range(rows.shape[0]):
+        for j in range(rows.shape[1]):
+            ctrl[j] = rows[i, j]
+        _MJ_STEP(model_address, data_address)
+
+
+def _start(prepared):
+    """A fresh MjData at the scenario's initial state, through its adapter."""
     model = prepared.model
     data = mujoco.MjData(model)
     adapter = prepared.scenario.adapter(model, nominal=prepared.nominal)
     adapter.set_state(data, prepared.case.x0)
     mujoco.mj_forward(model, data)
+    return model, data
+
+
+def limit_rate(prepared, rollout) -> float:
+    """Steps per second of the compiled loop replaying ``rollout``'s ctrl (compiled once,
+    outside the timing, on the first call)."""
+    model, data = _start(prepared)
+    rows = np.ascontiguousarray(rollout.channels["ctrl_applied"], dtype=np.float64)
+    t = time.perf_counter()
+    _limit_loop(model._address, data._address, data.ctrl, rows)
+    return len(rows) / (time.perf_counter() - t)
+
+
+def bare_rate(prepared, rollout) -> float:
+    """Steps per second of a bare mj_step loop replaying ``rollout``'s ctrl."""
+    model, data = _start(prepared)
     rows = list(rollout.channels["ctrl_applied"])
     ctrl, step = data.ctrl, mujoco.mj_step
     t = time.perf_counter()
@@ -59,17 +98,23 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="simulated s per round")
     parser.add_argument("--only", nargs="*", help="scenario names")
     args = parser.parse_args()
-    print(f"{'scenario':40s} {'steps/s':>10s} {'bare/s':>10s} {'ratio':>6s} {'RTF':>7s}")
+    head = ("scenario", "steps/s", "bare/s", "limit/s", "/bare", "/limit", "bare/limit", "RTF")
+    print(f"{head[0]:36s}" + "".join(f"{h:>11s}" for h in head[1:]))
     for name in args.only or names():
         p = prepare(name)
-        bare, closed = [], []
-        for _ in range(args.rounds):
+        bare, closed, limit = [], [], []
+        for i in range(args.rounds + 1):  # the first round compiles the limit loop: dropped
             rate, rollout = closed_rate(p, args.duration)
-            closed.append(rate)
-            bare.append(bare_rate(p, rollout))
-        b, c = statistics.median(bare), statistics.median(closed)
+            rates = (rate, bare_rate(p, rollout), limit_rate(p, rollout))
+            if i:
+                for kept, value in zip((closed, bare, limit), rates, strict=True):
+                    kept.append(value)
+        c, b, lim = (statistics.median(v) for v in (closed, bare, limit))
         rtf = c * p.model.opt.timestep
-        print(f"{name:40s} {c:10.0f} {b:10.0f} {c / b:6.2f} {rtf:7.1f}")
+        print(
+            f"{name:36s}{c:11.0f}{b:11.0f}{lim:11.0f}{c / b:11.2f}{c / lim:11.2f}"
+            f"{b / lim:11.2f}{rtf:11.1f}"
+        )
 
     p = prepare("inverted-pendulum/hjb")
     cpu = []
