@@ -64,6 +64,7 @@ from typing import Any
 from osmc.rollout import Rollout, RolloutError, Status
 from osmc.vectorised import NotVectorisable
 from sim.runner import BACKENDS, Prepared, backend_module, prepare, run
+from sim.scenarios import load
 
 __all__ = [
     "EXECUTOR_FORMS",
@@ -195,10 +196,11 @@ def _prepared(scenario: str, perturbation: tuple[tuple[str, float], ...]) -> Pre
     """``prepare(scenario, perturb=...)``, memoised per process (least recently used).
 
     A Prepared is read-only for the backends (each run builds its own MjData, controller
-    and disturbance), so reusing it cannot couple cases.
+    and disturbance), so reusing it cannot couple cases. One made for a scenario that has
+    since been replaced under its name (``register(..., replace=True)``) is made again.
     """
     key = (scenario, perturbation)
-    if key in _PREPARED:
+    if key in _PREPARED and _PREPARED[key].scenario is load(scenario):
         _PREPARED.move_to_end(key)
         return _PREPARED[key]
     p = prepare(scenario, perturb=dict(perturbation))

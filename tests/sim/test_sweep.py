@@ -277,3 +277,24 @@ def test_progress_counts_every_case_as_its_task_ends_and_changes_no_result(seria
     assert _key(together) == _key(alone)
     assert calls[0] == (0, len(MIXED)) and calls[-1] == (len(MIXED), len(MIXED))
     assert len(calls) == 1 + len(_tasks(MIXED, Evaluate(_summary), 1, None, max_alone=1))
+
+
+def test_a_case_of_a_scenario_replaced_under_its_name_runs_the_new_one():
+    """The per-process cache of prepared scenarios is keyed by name; a scenario registered
+    again under that name (``replace=True``) is prepared again, not served from it."""
+    import dataclasses
+
+    from sim import scenarios
+    from sim.sweep import CaseSpec, run_spec
+
+    base = scenarios.load("tora/published")
+    name = "my-tora/x0"
+    start = {**base.parameters, "x0.z1": dataclasses.replace(base.parameters["x0.z1"], default=0.5)}
+    try:
+        scenarios.register(dataclasses.replace(base, name=name))
+        first = run_spec(CaseSpec(name, backend="analytic", duration=0.01))
+        scenarios.register(dataclasses.replace(base, name=name, parameters=start), replace=True)
+        second = run_spec(CaseSpec(name, backend="analytic", duration=0.01))
+    finally:
+        scenarios._REGISTERED.pop(name, None)
+    assert first.x[0, 0] == base.defaults()["x0.z1"] and second.x[0, 0] == 0.5
