@@ -1,35 +1,39 @@
-"""Sweep throughput: a 1000-case, 10 s pendulum sweep, serially and on a local pool (not a test).
+"""Sweep throughput: a 1000-case, 10 s pendulum sweep and a 200-case MuJoCo sweep (not a test).
 
-The cases are ``inverted-pendulum/hjb`` on the analytic backend for 10 s with seeds
-0..999, each scored by the cost of eq. 3.73 (``osmc.published.ch3_inverted_pendulum.costs``),
-through ``run_sweep(cases, Evaluate(cost))``: the cases run as lockstep ensembles
-(``osmc.ensemble``). Printed, side by side in this process:
+Cases: ``inverted-pendulum/hjb`` for 10 s with seeds 0..N-1, each scored by the cost of
+eq. 3.73 (``osmc.published.ch3_inverted_pendulum.costs``), through
+``run_sweep(cases, Evaluate(cost))``. Every case is the compiled run of its solo run.
+Printed, side by side in this process:
 
-- the baseline: ``--baseline`` of the cases run one at a time (``partial(evaluate, ...)``),
-  serially, and its cases per second;
-- the whole sweep serially (one core) and on ``--workers`` fork workers;
+- the baseline: ``--baseline`` cases with the law run from Python (its kernel hidden, as a
+  law a user writes in Python runs: the interpreted loops), serially;
+- the analytic sweep serially (one core) and on ``--workers`` fork workers;
+- the MuJoCo sweep (``--mujoco-cases`` cases, 1 s each by default) on 1 and on
+  ``--workers`` workers;
 - for each, wall time, cases per second, the CPU seconds used (this process and its reaped
-  workers: on a shared machine, wall time alone mixes in the neighbours' load) and cases
-  per CPU second; the ensemble's speed-up over the baseline in cases per CPU second; the
-  pool's speed-up over serial; and whether the three gave the same metrics bit for bit
-  (on the baseline's cases).
+  workers: on a shared machine, wall time alone mixes in the neighbours' load), the
+  speed-up in cases per CPU second over the baseline, the pool's scaling, and whether the
+  runs gave the same metrics bit for bit (serial against pool; compiled against the
+  baseline on the baseline's cases).
 
 One warm-up case first (imports and the HJB design, which every later case reuses) is not
-timed. The target is < 30 s on one core for the 1000 cases.
+timed. Targets: the 1000 analytic cases in <= 3 s on one core; the MuJoCo sweep >= 1.8x
+from 1 to 2 workers.
 
     python bench/sweep.py [--cases 1000] [--workers 2] [--duration 10] [--baseline 50]
-                          [--executor process|dask://HOST:PORT]
+                          [--mujoco-cases 200] [--mujoco-duration 1]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
-from functools import partial
 
 from osmc.published.ch3_inverted_pendulum import costs as cost
-from sim.sweep import CaseSpec, Evaluate, evaluate, run_sweep
+from sim.doctor import _Interpreted
+from sim.sweep import CaseSpec, Evaluate, _prepared, run_sweep
 
 
 def _cpu() -> float:
@@ -38,9 +42,9 @@ def _cpu() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def timed(cases, fn, executor, workers):
+def timed(cases, executor, workers):
     t, c = time.perf_counter(), _cpu()
-    results = run_sweep(cases, fn, executor=executor, workers=workers)
+    results = run_sweep(cases, Evaluate(cost), executor=executor, workers=workers)
     return time.perf_counter() - t, _cpu() - c, results
 
 
@@ -48,45 +52,68 @@ def _bits(results):
     return [(r.status, {k: float(v).hex() for k, v in r.metrics.items()}) for r in results]
 
 
+@contextlib.contextmanager
+def interpreted(name: str):
+    """The scenario's laws with their kernels hidden (the loops that run a law written in
+    Python), in this process."""
+    case = _prepared(name, ()).case
+    make = case.make_controller
+    object.__setattr__(case, "make_controller", lambda: _Interpreted(make()))
+    try:
+        yield
+    finally:
+        object.__setattr__(case, "make_controller", make)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=1000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--duration", type=float, default=10.0, help="simulated s per case")
-    parser.add_argument(
-        "--baseline", type=int, default=50, help="cases run one at a time, for the ratio"
-    )
-    parser.add_argument(
-        "--executor",
-        default="process",
-        help="the parallel run's executor: process (default) or dask://HOST:PORT",
-    )
+    parser.add_argument("--baseline", type=int, default=50, help="interpreted cases")
+    parser.add_argument("--mujoco-cases", type=int, default=200)
+    parser.add_argument("--mujoco-duration", type=float, default=1.0)
     args = parser.parse_args()
-    cases = [
-        CaseSpec("inverted-pendulum/hjb", "analytic", seed=s, duration=args.duration)
-        for s in range(args.cases)
+    name = "inverted-pendulum/hjb"
+    cases = [CaseSpec(name, "analytic", seed=s, duration=args.duration) for s in range(args.cases)]
+    twin = [
+        CaseSpec(name, "mujoco", seed=s, duration=args.mujoco_duration)
+        for s in range(args.mujoco_cases)
     ]
-    ensemble, alone = Evaluate(cost), partial(evaluate, metrics=cost)
-    timed(cases[:1], alone, "serial", None)  # warm-up: imports, the design, the prepared model
-    print(f"{args.cases} cases of {args.duration:g} s (inverted-pendulum/hjb, analytic)")
+    timed(cases[:1] + twin[:1], "serial", None)  # warm-up: imports, design, prepared model
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     n_base = min(args.baseline, args.cases)
     rows = []
-    dt, cpu, base = timed(cases[:n_base], alone, "serial", None)
-    rows.append((f"one at a time ({n_base} cases)", n_base, dt, cpu))
-    dt, cpu, serial = timed(cases, ensemble, "serial", None)
-    rows.append(("ensembles, serial", args.cases, dt, cpu))
-    dt, cpu, pooled = timed(cases, ensemble, args.executor, args.workers)
-    rows.append((f"ensembles, {args.executor} x {args.workers}", args.cases, dt, cpu))
-    print(f"{'':34s} {'wall':>10s} {'cases/s':>9s} {'CPU':>10s} {'cases/CPU-s':>12s}")
-    for name, n, dt, cpu in rows:
-        print(f"{name:34s} {dt:8.2f} s {n / dt:9.2f} {cpu:8.2f} s {n / cpu:12.2f}")
-    per_cpu = [n / cpu for _, n, _, cpu in rows]
-    print(f"ensemble over one at a time (cases per CPU s): {per_cpu[1] / per_cpu[0]:.1f}x")
-    print(f"pool over serial (wall): {rows[1][2] / rows[2][2]:.2f}x")
-    same = _bits(base) == _bits(serial[:n_base]) and _bits(serial) == _bits(pooled)
-    print(f"identical metrics (one at a time, serial ensembles, pool): {same}")
-    print(f"failed cases: {sum(not r.ok for r in serial)}")
+    with interpreted(name):
+        dt, cpu, base = timed(cases[:n_base], "serial", None)
+    rows.append((f"analytic, interpreted law ({n_base} cases)", n_base, dt, cpu))
+    dt, cpu, serial = timed(cases, "serial", None)
+    rows.append((f"analytic {args.cases} x {args.duration:g} s, serial", args.cases, dt, cpu))
+    dt, cpu, pooled = timed(cases, "process", args.workers)
+    rows.append((f"analytic, process x {args.workers}", args.cases, dt, cpu))
+    dt, cpu, m1 = timed(twin, "serial", None)
+    rows.append(
+        (f"mujoco {args.mujoco_cases} x {args.mujoco_duration:g} s, serial", len(twin), dt, cpu)
+    )
+    dt, cpu, m2 = timed(twin, "process", args.workers)
+    rows.append((f"mujoco, process x {args.workers}", len(twin), dt, cpu))
+    base_rate = rows[0][1] / rows[0][3]
+    print(f"{'run':44s}{'wall s':>9s}{'cases/s':>10s}{'CPU s':>9s}{'/CPU s':>9s}{'x base':>8s}")
+    for label, n, dt, cpu in rows:
+        print(
+            f"{label:44s}{dt:9.2f}{n / dt:10.1f}{cpu:9.2f}{n / cpu:9.1f}{n / cpu / base_rate:8.1f}"
+        )
+    print(f"analytic pool / serial (wall): {rows[1][2] / rows[2][2]:.2f}x")
+    print(f"mujoco {args.workers} workers / 1 (wall): {rows[3][2] / rows[4][2]:.2f}x")
+    print(
+        f"serial == pool, bit for bit: analytic {_bits(serial) == _bits(pooled)}, "
+        f"mujoco {_bits(m1) == _bits(m2)}"
+    )
+    print(
+        f"compiled == interpreted on {n_base} cases, bit for bit: "
+        f"{_bits(serial[:n_base]) == _bits(base)}"
+    )
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
 if __name__ == "__main__":

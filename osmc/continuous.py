@@ -22,14 +22,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from osmc.compiled import dot_source, function
 from osmc.controllers.base import Controller
 from osmc.controllers.sliding_mode import SlidingModeControl
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.disturbances import Disturbance
 from osmc.rollout import Rollout
 from osmc.simulate import simulate
-from osmc.systems.base import ContinuousPlant, LinearPlant
+from osmc.systems.base import ContinuousPlant
 
 __all__ = [
     "ContinuousClosedLoop",
@@ -43,31 +42,24 @@ Law = Callable[[float, Sequence[float], float], tuple[float, float, tuple[float,
 
 
 def _sliding_law(ctl: SlidingModeControl) -> tuple[Law, tuple[str, ...]]:
-    """The law of 2.18 / 3.5 as a function of (t, x, phi): the fields of ``ctl`` (its surface,
-    drift, rate, gains and switching function), none of its sampled state."""
-    cx, drift, rate = ctl._cx, ctl._drift, ctl._rate
-    inv_cb, M, eps, k = ctl.inv_CB, ctl.M, ctl.epsilon, ctl.linear_gain
-    sat, sign = ctl._sat, ctl._sign
+    """The law of 2.18 / 3.5 as a function of (t, x, phi): ``ctl``'s kernel with its phi
+    set to ``phi`` and no hold to advance it over (the sampled state is not used)."""
+    z = ctl.compiled().z
 
     def law(t: float, x: Sequence[float], phi: float):
-        v = rate(t, x, phi) if rate is not None else 0.0
-        s = cx(x) + phi
-        sw = sat(s / eps) if eps > 0.0 else sign(s)
-        u_eq = -inv_cb * (drift(x) + v)
-        u_sw = -inv_cb * (M * sw + k * s)
-        u = u_eq + u_sw
-        return u, v, (u, s, phi, v, u_eq, u_sw)
+        z[0], z[1], z[2] = phi, t, 0.0  # phi + (t - t) * 0 = phi
+        (u,), (s, phi_, v, u_eq, u_sw) = ctl(t, x)
+        return u, v, (u, s, phi_, v, u_eq, u_sw)
 
     return law, ("u", "s", "phi", "phi_dot", "u_eq", "u_sw")
 
 
 def _feedback_law(ctl: LinearStateFeedback) -> tuple[Law, tuple[str, ...]]:
-    if len(ctl._rows) != 1:
+    if len(ctl.input_names) != 1:
         raise ValueError("simulate_continuous supports single-input state feedback only")
-    row = ctl._rows[0]
 
     def law(t: float, x: Sequence[float], phi: float):
-        u = -sum(a * b for a, b in zip(row, x, strict=False))
+        (u,), _ = ctl(t, x)
         return u, 0.0, (u,)
 
     return law, ("u",)
@@ -85,16 +77,10 @@ def _law(ctl: Controller) -> tuple[Law, tuple[str, ...]]:
 
 
 def _plant_rates(plant: ContinuousPlant):
-    """x' of ``plant`` on plain floats: its ``rates``, or a linear plant's matrices unrolled."""
-    if type(plant).rates is not ContinuousPlant.rates:
+    """x' of ``plant`` from sequences of floats: its ``rates`` (its kernel's, where it has
+    one), or its ``f``."""
+    if type(plant).rates is not ContinuousPlant.rates or plant.compiled_rates() is not None:
         return plant.rates
-    if isinstance(plant, LinearPlant):
-        A, B, E = (np.atleast_2d(np.asarray(m, dtype=float)) for m in plant.matrices())
-        rows = [
-            " + ".join((dot_source(a, "x"), dot_source(b, "u"), dot_source(e, "d")))
-            for a, b, e in zip(A, B, E, strict=True)
-        ]
-        return function("t, x, u, d", "(" + ", ".join(rows) + ",)", "<linear rates>")
     return lambda t, x, u, d: plant.f(t, np.asarray(x), np.asarray(u), np.asarray(d)).tolist()
 
 

@@ -1,13 +1,17 @@
 """Scalar nonlinearities shared by every sliding-mode law: sign, saturation, real roots.
 
-All functions take and return plain Python floats: they sit on the per-step hot path of
-both backends, where a numpy call on a scalar costs more than the whole law.
+``sign`` and ``sat`` are kernels (:mod:`osmc.kernels`): the compiled laws call them
+inline, and Python calls them as plain functions of floats.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+
+from numba import types as nt
+
+from osmc.kernels import kernel
 
 __all__ = [
     "boundary_layer",
@@ -20,9 +24,11 @@ __all__ = [
 ]
 
 
+@kernel(nt.float64(nt.float64))
 def sign(s: float) -> float:
     """Signum: -1.0, 0.0 or 1.0 (``sign(0) == 0``, as the dissertation's sgn of eq. 1.3;
-    its eq. 2.5 has sgn(0) = 1, the reading of the ``.reading.sign0_is_1`` rows)."""
+    its eq. 2.5 has sgn(0) = 1, the reading of the ``.reading.sign0_is_1`` rows; NaN gives 0,
+    as the comparisons do)."""
     if s > 0.0:
         return 1.0
     if s < 0.0:
@@ -30,8 +36,9 @@ def sign(s: float) -> float:
     return 0.0
 
 
+@kernel(nt.float64(nt.float64))
 def sat(y: float) -> float:
-    """Unit saturation: ``y`` clipped to [-1, 1]."""
+    """Unit saturation: ``y`` clipped to [-1, 1] (NaN stays NaN)."""
     if y > 1.0:
         return 1.0
     if y < -1.0:

@@ -27,12 +27,20 @@ from typing import Any
 import numpy as np
 import scipy.integrate
 import scipy.linalg
+from numba import types as nt
 
-from osmc.controllers.base import Controller, check_period
+from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.design.checks import check_finite, check_positive, real_number
 from osmc.disturbances import Disturbance, ZeroDisturbance
+from osmc.kernels import F8, VEC, address, as_law, as_rates, entry, kernel, no_rates, vector
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
-from osmc.systems.base import ContinuousPlant, DiscretePlant, LinearPlant, check_vector
+from osmc.systems.base import (
+    ContinuousPlant,
+    DiscretePlant,
+    LinearPlant,
+    RatesKernel,
+    check_vector,
+)
 
 __all__ = ["METHODS", "chunks", "piece_periods", "simulate", "whole_multiple", "zoh_matrices"]
 
@@ -344,6 +352,30 @@ def chunks(
         **_run_metadata(plant, controller, control_dt, used_method, used_dt),
         **(metadata or {}),
     }
+    compiled = _compiled_form(plant, controller, disturbance, used_method)
+    if compiled is not None:
+        law, rates, rows = compiled
+        if rows is None:
+            rows = np.ascontiguousarray(np.hstack(zoh_matrices(*plant.matrices(), control_dt)))
+        return _compiled_chunks(
+            plant,
+            controller,
+            law,
+            rates,
+            rows,
+            x.tolist(),
+            method=used_method,
+            substeps=round(control_dt / used_dt),
+            h=used_dt,
+            n_steps=n_steps,
+            control_dt=control_dt,
+            disturbance=disturbance,
+            t0=t0,
+            bound=float(divergence_bound),
+            meta=meta,
+            progress=progress,
+            chunk_periods=chunk_periods,
+        )
     return _chunks(
         plant,
         controller,
@@ -358,6 +390,145 @@ def chunks(
         progress=progress,
         chunk_periods=chunk_periods,
     )
+
+
+_EXACT, _RK4 = 0, 1  # the compiled integrators of :func:`_periods`
+_COMPLETED, _DIVERGED = 0, 1  # how :func:`_periods` ended
+
+_A, _M = nt.int64[::1], nt.float64[:, ::1]
+
+
+@kernel(
+    nt.UniTuple(nt.int64, 2)(
+        *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
+        *(nt.int64, _A, VEC, _M),  # integrator, rates address and p, exact-step rows
+        *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64, F8, F8),
+        *(_M, _M, _M, _M),  # D (given), X, U, G (written)
+    )
+)
+def _periods(
+    law_at, parts, p, z, method, rates_at, pp, rows,
+    t0, control_dt, k0, j0, count, substeps, h, bound,
+    D, X, U, G,
+):  # fmt: skip
+    """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the run:
+    at t_k = t0 + k control_dt the law maps X[j] to U[j] and G[j], and the plant is
+    integrated across the hold with U[j] and D[j] into X[j + 1] (``exact``: the rows of
+    [F | G | Gd]; ``rk4``: ``substeps`` classical RK4 steps of h, stage for stage the
+    Python stepper's arithmetic). Returns (samples done, how it ended): the first sample
+    beyond ``bound`` or not finite ends it as diverged."""
+    law = as_law(law_at[0], law_at[1])
+    rates = as_rates(rates_at[0], rates_at[1])
+    n = X.shape[1]
+    k1, k2, k3, k4, xs = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    w = np.empty(rows.shape[1])
+    hh, h6 = 0.5 * h, h / 6.0
+    for j in range(j0, j0 + count):
+        tk = t0 + control_dt * (k0 + j)
+        x, u, d, x_next = X[j], U[j], D[j], X[j + 1]
+        law(tk, x, p, z, u, G[j], parts)
+        if method == _EXACT:
+            m, q = u.shape[0], d.shape[0]
+            w[:n], w[n : n + m], w[n + m : n + m + q] = x, u, d
+            for i in range(n):
+                acc = 0.0  # as Python's sum, from 0
+                for c in range(w.shape[0]):
+                    acc += rows[i, c] * w[c]
+                x_next[i] = acc
+        else:
+            x_next[:] = x
+            for i in range(substeps):
+                ti = tk + i * h
+                rates(ti, x_next, u, d, pp, k1)
+                for c in range(n):
+                    xs[c] = x_next[c] + hh * k1[c]
+                rates(ti + hh, xs, u, d, pp, k2)
+                for c in range(n):
+                    xs[c] = x_next[c] + hh * k2[c]
+                rates(ti + hh, xs, u, d, pp, k3)
+                for c in range(n):
+                    xs[c] = x_next[c] + h * k3[c]
+                rates(ti + h, xs, u, d, pp, k4)
+                for c in range(n):
+                    x_next[c] = x_next[c] + h6 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+        for c in range(n):
+            if not abs(x_next[c]) <= bound:  # also NaN
+                return j + 1, _DIVERGED
+    return j0 + count, _COMPLETED
+
+
+_STRIDE = 10_000
+"""Control periods per call of the compiled loop: between calls the run answers Ctrl-C and
+reports progress (10,000 periods of a small plant take a few milliseconds)."""
+
+
+def _compiled_form(plant, controller: Controller, disturbance: Disturbance, method: str):
+    """(law, rates, exact-step rows) when the run can go compiled, else None: a law with a
+    kernel, a state-independent disturbance, a plant without a validity domain, and the
+    ``exact`` method or ``rk4`` on a plant with compiled rates."""
+    law = controller.compiled()
+    if law is None or disturbance.state_dependent:
+        return None
+    if type(plant).domain_violation is not ContinuousPlant.domain_violation:
+        return None
+    if method == "rk4":
+        rates = plant.compiled_rates()
+        return None if rates is None else (law, rates, np.zeros((0, 0)))
+    if method == "exact":
+        return law, RatesKernel(no_rates, vector([])), None  # rows: made by the caller
+    return None
+
+
+def _compiled_chunks(
+    plant, controller, law: LawKernel, rates, rows, x0, *, method, substeps, h, n_steps,
+    control_dt, disturbance, t0, bound, meta, progress, chunk_periods,
+) -> Iterator[Rollout]:  # fmt: skip
+    """:func:`_chunks` with the periods run by :func:`_periods`: the same pieces, bit for
+    bit (the same operations in the same order)."""
+    n_x, n_u, n_g = plant.n_states, plant.n_inputs, len(controller.diagnostic_names)
+    run = entry(_periods)
+    law_at = law.address
+    rates_at = np.array(address(rates.kernel), dtype=np.int64)
+    code = _EXACT if method == "exact" else _RK4
+    controller.reset(list(x0), t0)
+    x_start = np.array(x0, dtype=float)
+    for k_start in range(0, n_steps, chunk_periods):
+        count = min(chunk_periods, n_steps - k_start)
+        t = t0 + control_dt * np.arange(k_start, k_start + count + 1)
+        t_list = t.tolist()
+        X = np.empty((count + 1, n_x))
+        U, G = np.empty((count, n_u)), np.empty((count, n_g))
+        D = np.ascontiguousarray(disturbance.schedule_array(t_list[:-1]), dtype=float)
+        X[0] = x_start
+        done, ended = 0, _COMPLETED
+
+        def piece(j: int, status: Status = Status.COMPLETED, message: str = "") -> Rollout:
+            for done_array in (t, X, U, G, D):  # the rollout keeps them without a copy
+                done_array.setflags(write=False)
+            return _rollout(
+                plant, controller, t[: j + 1], X[: j + 1], U[:j], D[:j], G[:j], status,
+                message, meta,
+            )  # fmt: skip
+
+        try:
+            while done < count and ended == _COMPLETED:
+                if progress is not None:
+                    progress((k_start + done) / n_steps)
+                step = min(_STRIDE, count - done)
+                done, ended = run(
+                    law_at, law.parts, law.p, law.z, code, rates_at, rates.p, rows,
+                    t0, control_dt, k_start, done, step, substeps, h, bound, D, X, U, G,
+                )  # fmt: skip
+        except KeyboardInterrupt:
+            why = f"interrupted at t={t_list[done]:.6g} s"
+            raise RolloutError(
+                why, piece(done, Status.INTERRUPTED, why), t_list[done], X[done]
+            ) from None
+        if ended == _DIVERGED:
+            why = f"the state diverged at t={t_list[done]:.6g} s: x={X[done].tolist()}"
+            raise RolloutError(why, piece(done, Status.DIVERGED, why), t_list[done], X[done].copy())
+        x_start = X[count].copy()
+        yield piece(count)
 
 
 class _Record:

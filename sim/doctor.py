@@ -18,9 +18,9 @@
   shown when set), ``BLAS``: the BLAS library, its version and the core type its kernels
   were chosen for (``OPENBLAS_CORETYPE`` shown when set): these decide the last bits of a
   computed number, so two machines differ there (``sim.verify`` states the tolerances);
-- ``libm arrays``: :mod:`osmc.libm` (the ensembles' sin, cos, tan, exp, atan, atan2) gives
-  ``math``'s values here, checked on 10,000 arguments, and how many of them numpy's own
-  functions get wrong on this CPU (informative: nothing uses them for that);
+- ``kernels``: the compiled laws (:mod:`osmc.kernels`) load here, where numba caches them,
+  and a compiled run of the pendulum's HJB law equals the same law driven period by period
+  from Python, bit for bit;
 - ``models``: the MJCF folder in use and that every model in it compiles.
 
 The ``gl.<backend>`` entries carry ``"optional": True``: one working backend is enough (the
@@ -305,10 +305,6 @@ def widest_simd() -> str | None:
 
 
 def _check_numerics() -> dict[str, dict[str, Any]]:
-    import math
-
-    import numpy as np
-
     out = {}
     levels = simd_levels()
     disabled = os.environ.get("NPY_DISABLE_CPU_FEATURES", "")
@@ -337,39 +333,7 @@ def _check_numerics() -> dict[str, dict[str, Any]]:
         )
     else:
         out["BLAS"] = _entry(True, value=f"unknown ({why}){pinned}")
-    try:
-        from osmc import libm
-
-        x = np.random.default_rng(0).uniform(-10.0, 10.0, 10_000)
-        bad = {}
-        numpy_bad = {}
-        for fn, array_fn in libm.FUNCTIONS.items():
-            args = (x, x[::-1]) if fn is math.atan2 else (x,)
-            expected = np.array([fn(*a) for a in zip(*(v.tolist() for v in args), strict=True)])
-            bad[fn.__name__] = int(np.sum(array_fn(*args) != expected))
-            np_fn = getattr(
-                np, {"atan": "arctan", "atan2": "arctan2"}.get(fn.__name__, fn.__name__)
-            )
-            numpy_bad[fn.__name__] = int(np.sum(np_fn(*args) != expected))
-    except Exception as exc:
-        out["libm arrays"] = _entry(
-            False,
-            problem=f"osmc.libm does not run: {type(exc).__name__}: {exc}",
-            hint="reinstall: .venv/bin/pip install -e '.[dev]' (numba is a dependency)",
-        )
-    else:
-        wrong = {k: v for k, v in bad.items() if v}
-        differ = ", ".join(f"{k} {v}" for k, v in numpy_bad.items() if v) or "none"
-        out["libm arrays"] = _entry(
-            not wrong,
-            value=f"{libm.BACKEND}: equal to math on 10,000 arguments; numpy's own differ "
-            f"from libm here: {differ}",
-            problem=f"osmc.libm differs from math: {wrong}" if wrong else "",
-            hint="ensembles would not equal solo runs; run sweeps with executor='serial' "
-            "case by case and report this machine"
-            if wrong
-            else "",
-        )
+    out["kernels"] = _kernels_entry()
     return out
 
 
@@ -467,3 +431,53 @@ def main() -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+class _Interpreted:
+    """A compiled law seen as a law written in Python (its kernel hidden): the backends
+    then call it once a period from Python."""
+
+    def __init__(self, law) -> None:
+        self.law = law
+        self.input_names, self.diagnostic_names = law.input_names, law.diagnostic_names
+        self.control_dt = law.control_dt
+
+    def reset(self, x0, t0=0.0) -> None:
+        self.law.reset(x0, t0)
+
+    def __call__(self, t, x):
+        return self.law(t, x)
+
+    def compiled(self):
+        return None
+
+
+def _kernels_entry() -> dict:
+    try:
+        import numba
+        import numpy as np
+
+        from osmc.published import ch3_inverted_pendulum as ch3
+        from osmc.simulate import simulate
+
+        plant = ch3.plant()
+        runs = [
+            simulate(plant, c, (1.0, 0.0), duration=0.2, control_dt=1e-3, method="rk4")
+            for c in (ch3.controller("hjb"), _Interpreted(ch3.controller("hjb")))
+        ]
+        equal = all(np.array_equal(getattr(runs[0], k), getattr(runs[1], k)) for k in ("x", "u"))
+        cache = numba.config.CACHE_DIR or "beside the sources, else the user cache folder"
+    except Exception as exc:
+        return _entry(
+            False,
+            problem=f"the compiled laws do not run: {type(exc).__name__}: {exc}",
+            hint="reinstall: .venv/bin/pip install -e '.[dev]' (numba is a dependency)",
+        )
+    return _entry(
+        equal,
+        value=f"numba {numba.__version__}, cache: {cache}; compiled run equals the interpreted one"
+        if equal
+        else "",
+        problem="" if equal else "a compiled run differs from the same law run from Python",
+        hint="" if equal else "report this machine (CPU, numba and LLVM versions)",
+    )

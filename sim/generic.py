@@ -98,8 +98,9 @@ from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, Sliding
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.design.lqr import lqr
 from osmc.design.osmc_lqr import osmc_lqr
+from osmc.kernels import READ, WRITE, entry, kernel, vector
 from osmc.systems.base import LinearPlant
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 from sim.linearise import Linearisation, controllability, linearise
 from sim.models import load_model
 from sim.scenario import Case, Parameter, Scenario, state_parameters
@@ -240,17 +241,20 @@ class GenericAdapter(Adapter):
         rest = _rest_qpos(reference, self.keyframe)
         ref_adr = [int(reference.jnt_qposadr[j]) for j in range(reference.njnt)]
         self._eq = tuple(float(rest[a]) for a in ref_adr)
-        terms = [f"qpos[{i}] - {e!r}" for i, e in zip(self._qpos, self._eq, strict=True)]
-        terms += [f"qvel[{i}]" for i in self._dofs]
-        # One expression per model (like osmc.compiled): Python floats in, a list out.
-        self._state_from = eval(f"lambda qpos, qvel: [{', '.join(terms)}]", {}, {})
+        n, m = len(self._qpos), len(self._acts)
+        self._p = vector([n, m, *self._qpos, *self._eq, *self._dofs, *self._acts])
 
     @classmethod
     def reduced_plant(cls, model: mujoco.MjModel) -> LinearisedPlant:
         return linearised_plant(model, cls.keyframe)
 
+    def compiled(self) -> AdapterKernel:
+        return AdapterKernel(joints_read, actuators_write, self._p)
+
     def state_from(self, qpos, qvel) -> list[float]:
-        return self._state_from(qpos, qvel)
+        x = np.empty(2 * len(self._qpos))
+        entry(joints_read)(vector(qpos), vector(qvel), self._p, x)
+        return x.tolist()
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
@@ -269,22 +273,29 @@ class GenericAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl = memoryview(data.ctrl)  # item assignment costs half a numpy one
-        acts = self._acts
-        if len(acts) == 1:
-            (a,) = acts
+        p, write, ctrl, qfrc = self._p, entry(actuators_write), data.ctrl, data.qfrc_applied
 
-            def write(u: Sequence[float], d: Sequence[float]) -> None:
-                ctrl[a] = u[0]
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            write(vector(u), vector(d), p, ctrl, qfrc)
 
-            return write
-        pairs = tuple(enumerate(acts))
+        return write_kernel
 
-        def write_all(u: Sequence[float], d: Sequence[float]) -> None:
-            for k, a in pairs:
-                ctrl[a] = u[k]
 
-        return write_all
+@kernel(READ)
+def joints_read(qpos, qvel, p, x):
+    """x = (qpos[a_k] - rest_k ..., qvel[dof_k] ...); p = (n, m, a, rest, dof, actuators)."""
+    n = int(p[0])
+    for k in range(n):
+        x[k] = qpos[int(p[2 + k])] - p[2 + n + k]
+        x[n + k] = qvel[int(p[2 + 2 * n + k])]
+
+
+@kernel(WRITE)
+def actuators_write(u, d, p, ctrl, qfrc):
+    """ctrl[actuator_k] = u[k] (the model's own units; no disturbance channel)."""
+    n, m = int(p[0]), int(p[1])
+    for k in range(m):
+        ctrl[int(p[2 + 3 * n + k])] = u[k]
 
 
 def _joint_name(model: mujoco.MjModel, j: int) -> str:

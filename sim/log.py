@@ -674,6 +674,8 @@ def _plain(value: Any, depth: int = 0) -> Any:
         return out
     if isinstance(value, type | types.FunctionType | types.MethodType | types.ModuleType):
         return f"<{getattr(value, '__qualname__', type(value).__name__)}>"
+    if isinstance(getattr(value, "py_func", None), types.FunctionType):  # a kernel (numba)
+        return f"<{value.py_func.__qualname__}>"
     if depth < 4 and hasattr(value, "__dict__"):
         out = {"type": type(value).__name__}
         for k, v in vars(value).items():

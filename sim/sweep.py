@@ -23,16 +23,11 @@ next to which other cases. :func:`run_sweep` runs such a function over the cases
 Cases travel in chunks (``chunksize`` cases per task, by default about four tasks per
 worker and at most 16 cases), so that a task's overhead (pickling, scheduling:
 milliseconds in a local pool, more on a cluster) stays small beside the cases' run time
-(a 10 s pendulum case takes about 0.3 s here) while the last chunks still balance. A
-chunk runs with one OpenBLAS thread (restored after): a case is single-threaded, and the
-idle BLAS threads otherwise slow it (a double-integrator case by 1.4x) and crowd the other
-workers.
-
-Cases that differ only in their seed and initial state (one scenario, perturbation and
-duration on the analytic backend) run together as lockstep ensembles when ``fn`` is an
-:class:`Evaluate` (``fn.many``, see :mod:`osmc.ensemble`): the same metrics, bit for bit,
-at a fraction of the cost (a 10 s pendulum case: 0.17 s alone, about 10 ms in an ensemble
-of a few hundred). Such cases then travel in one large chunk per worker instead.
+(a 10 s pendulum case takes about 3 ms on the analytic backend, 0.1 s on MuJoCo, both
+compiled) while the last chunks still balance. A chunk runs with one OpenBLAS thread
+(restored after): a case is single-threaded, and the idle BLAS threads otherwise slow it
+and crowd the other workers. Every case is the same compiled run as its solo run, so its
+metrics equal the solo run's bit for bit, whichever worker ran it.
 
 A case that stops early (:class:`~osmc.rollout.RolloutError`: divergence, a MuJoCo
 warning, a left validity domain) gives its status and message and the metrics of the
@@ -62,7 +57,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from osmc.rollout import Rollout, RolloutError, Status
-from osmc.vectorised import NotVectorisable
 from sim.runner import BACKENDS, Prepared, backend_module, prepare, run
 from sim.scenarios import load
 
@@ -73,7 +67,6 @@ __all__ = [
     "Evaluate",
     "available_workers",
     "evaluate",
-    "evaluate_many",
     "observables",
     "run_spec",
     "run_sweep",
@@ -88,9 +81,7 @@ EXECUTOR_FORMS = (
 )
 DASK_SCHEME = "dask://"
 _TASKS_PER_WORKER = 4  # chunks per worker: load balance against per-task overhead
-_MAX_CHUNK = 16  # cases: a chunk of 16 pendulum cases is ~5 s, a task's overhead ~1-50 ms
-_ENSEMBLE_TASKS = 1  # tasks per worker for cases that run as ensembles (homogeneous cases:
-# balance needs no more, and each ensemble's per-period fixed cost is paid once per worker)
+_MAX_CHUNK = 64  # cases: 64 analytic pendulum cases take ~0.3 s, a task's overhead ~1-50 ms
 _PREPARED_CACHE_SIZE = 32
 
 
@@ -241,8 +232,7 @@ def evaluate(spec: CaseSpec, metrics: Callable[[Rollout], Mapping[str, float]]) 
     """Run one case and evaluate ``metrics`` (a module-level function, so that it pickles)
     on its rollout, or on the partial rollout when the run stopped early.
 
-    ``Evaluate(metrics)`` is the usual ``fn`` of :func:`run_sweep` (it also runs chunks of
-    cases as ensembles); ``functools.partial(evaluate, metrics=f)`` runs every case alone.
+    ``Evaluate(metrics)`` is the usual ``fn`` of :func:`run_sweep`.
     """
     try:
         return _score(spec, run_spec(spec), metrics)
@@ -250,64 +240,15 @@ def evaluate(spec: CaseSpec, metrics: Callable[[Rollout], Mapping[str, float]]) 
         return _score(spec, err.rollout, metrics, str(err))
 
 
-def _ensemble_key(spec: Any) -> tuple | None:
-    """What cases must share to run as one ensemble, or None for a case that runs alone."""
-    if isinstance(spec, CaseSpec) and spec.backend == "analytic":
-        return (spec.scenario, spec.perturbation, spec.duration)
-    return None
-
-
-def evaluate_many(
-    specs: Sequence[CaseSpec], metrics: Callable[[Rollout], Mapping[str, float]]
-) -> list[CaseResult]:
-    """:func:`evaluate` over ``specs``, in order, with the analytic cases that share a
-    scenario, perturbation and duration simulated together
-    (:func:`sim.backends.analytic.run_ensemble`, in ensembles of at most
-    ``ensemble_size`` cases); a scenario without an array form runs case by case."""
-    from sim.backends.analytic import ensemble_size, run_ensemble
-
-    results: list[CaseResult | None] = [None] * len(specs)
-    groups: dict[tuple, list[int]] = {}
-    for i, spec in enumerate(specs):
-        key = _ensemble_key(spec)
-        if key is not None:
-            groups.setdefault(key, []).append(i)
-    for (scenario, perturbation, duration), members in groups.items():
-        if len(members) < 2:
-            continue
-        p = _prepared(scenario, perturbation)  # run_ensemble checks each x0's length
-        duration = p.case.duration if duration is None else duration
-        size = ensemble_size(p, duration)
-        for start in range(0, len(members), size):
-            batch = members[start : start + size]
-            try:
-                rollouts = run_ensemble(
-                    p,
-                    duration=duration,
-                    seeds=[specs[i].seed for i in batch],
-                    x0s=[specs[i].x0 for i in batch],
-                )
-            except NotVectorisable:
-                break  # this scenario's cases run one at a time below
-            for i, rollout in zip(batch, rollouts, strict=True):
-                results[i] = _score(specs[i], rollout, metrics)
-    return [evaluate(s, metrics) if r is None else r for s, r in zip(specs, results, strict=True)]
-
-
 @dataclass(frozen=True)
 class Evaluate:
     """The ``fn`` of :func:`run_sweep` that scores each case with ``metrics`` (a
-    module-level function): ``Evaluate(m)(spec)`` is ``evaluate(spec, m)``, and
-    ``Evaluate(m).many(specs)`` is :func:`evaluate_many`, which :func:`run_sweep` uses for
-    a whole chunk."""
+    module-level function): ``Evaluate(m)(spec)`` is ``evaluate(spec, m)``."""
 
     metrics: Callable[[Rollout], Mapping[str, float]]
 
     def __call__(self, spec: CaseSpec) -> CaseResult:
         return evaluate(spec, self.metrics)
-
-    def many(self, specs: Sequence[CaseSpec]) -> list[CaseResult]:
-        return evaluate_many(specs, self.metrics)
 
 
 def observables(spec: CaseSpec) -> CaseResult:
@@ -373,9 +314,6 @@ def _one_blas_thread() -> Iterator[None]:
 def _run_chunk(fn: Callable[[Any], CaseResult | Mapping[str, float]], specs: Sequence[Any]):
     out = []
     with _one_blas_thread():
-        many = getattr(fn, "many", None)
-        if many is not None:
-            return list(many(specs))
         for spec in specs:
             try:
                 result = fn(spec)
@@ -499,11 +437,11 @@ def run_sweep(
             if progress is not None:
                 progress(done, len(cases))
 
-        if ex is None:  # serial: case by case (ensembles whole) so that progress counts them
-            for task in _tasks(cases, fn, 1, chunksize, max_alone=1):
+        if ex is None:  # serial: case by case, so that progress counts them
+            for task in _tasks(cases, 1, chunksize, max_alone=1):
                 collect(task, _run_chunk(fn, [cases[i] for i in task]))
             return results
-        tasks = _tasks(cases, fn, n_workers, chunksize)
+        tasks = _tasks(cases, n_workers, chunksize)
         futures = [ex.submit(_run_chunk, fn, [cases[i] for i in task]) for task in tasks]
         task_of = {id(f): task for f, task in zip(futures, tasks, strict=True)}
         try:
@@ -517,36 +455,10 @@ def run_sweep(
 
 
 def _tasks(
-    cases: Sequence[Any],
-    fn: Any,
-    n_workers: int,
-    chunksize: int | None,
-    *,
-    max_alone: int = _MAX_CHUNK,
+    cases: Sequence[Any], n_workers: int, chunksize: int | None, *, max_alone: int = _MAX_CHUNK
 ) -> list[list[int]]:
-    """The case indices of each task. With ``chunksize``: runs of that many cases. Else
-    about four tasks per worker of at most ``max_alone`` (16) cases; but when ``fn`` runs
-    ensembles (``fn.many``), the cases that can share one go in one large task per worker,
-    grouped by what they share."""
-
-    def runs(indices: list[int], size: int) -> list[list[int]]:
-        return [indices[i : i + size] for i in range(0, len(indices), size)]
-
-    everything = list(range(len(cases)))
-    if chunksize is not None:
-        return runs(everything, chunksize)
-    alone, together = everything, []
-    if getattr(fn, "many", None) is not None:
-        keys = [_ensemble_key(c) for c in cases]
-        alone = [i for i in everything if keys[i] is None]
-        order = {k: j for j, k in enumerate(dict.fromkeys(k for k in keys if k is not None))}
-        together = sorted(
-            (i for i in everything if keys[i] is not None), key=lambda i: order[keys[i]]
-        )
-    tasks = []
-    if together:
-        tasks += runs(together, max(1, math.ceil(len(together) / (_ENSEMBLE_TASKS * n_workers))))
-    if alone:
-        size = min(max_alone, max(1, math.ceil(len(alone) / (_TASKS_PER_WORKER * n_workers))))
-        tasks += runs(alone, size)
-    return tasks
+    """The case indices of each task: runs of ``chunksize`` cases, else about four tasks per
+    worker of at most ``max_alone`` (64) cases."""
+    n = len(cases)
+    size = chunksize or min(max_alone, max(1, math.ceil(n / (_TASKS_PER_WORKER * n_workers))))
+    return [list(range(i, min(i + size, n))) for i in range(0, n, size)]

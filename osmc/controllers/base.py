@@ -25,8 +25,38 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["Controller", "ObservedStateController", "SaturatedControl", "check_period"]
+import numpy as np
+
+from osmc.kernels import LAW, address, as_law, entry, kernel, vector
+
+__all__ = [
+    "CompiledController",
+    "Controller",
+    "LawKernel",
+    "ObservedStateController",
+    "SaturatedControl",
+    "check_period",
+]
+
+
+@dataclass(frozen=True)
+class LawKernel:
+    """A law as the compiled loops run it: its kernel (signature ``osmc.kernels.LAW``), the
+    vectors it reads (``p``) and advances (``z``, the law object's own state: a loop leaves
+    the object where as many calls would), and the addresses of its parts."""
+
+    kernel: Any
+    p: np.ndarray
+    z: np.ndarray
+    parts: np.ndarray
+
+    @property
+    def address(self) -> np.ndarray:
+        """The kernel's (C, jit) addresses (``osmc.kernels.address``) as an int64 vector."""
+        return np.array(address(self.kernel), dtype=np.int64)
 
 
 class Controller(ABC):
@@ -50,6 +80,33 @@ class Controller(ABC):
     @abstractmethod
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Return ``(u, diagnostics)`` for state ``x`` at time ``t`` (s)."""
+
+    def compiled(self) -> LawKernel | None:
+        """The law's kernel for the compiled loops, or ``None`` for a law written in Python
+        (the backends then call it once per control period from an interpreted loop)."""
+        return None
+
+
+class CompiledController(Controller):
+    """A law whose arithmetic is one kernel (:mod:`osmc.kernels`, signature ``LAW``).
+
+    A subclass builds its parameter vector ``p`` and state vector ``z`` and calls
+    :meth:`_use`; ``reset`` writes ``z``. ``__call__`` runs the kernel once (about 1 us
+    from Python); the backends run it inside their compiled loops."""
+
+    def _use(self, law: Any, p: np.ndarray, z: np.ndarray, parts: Sequence[int] = ()) -> None:
+        self._kernel = LawKernel(law, p, z, np.array(parts, dtype=np.int64))
+        self._entry = entry(law)
+        self._u = np.zeros(len(self.input_names))
+        self._g = np.zeros(len(self.diagnostic_names))
+
+    def compiled(self) -> LawKernel:
+        return self._kernel
+
+    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        k, u, g = self._kernel, self._u, self._g
+        self._entry(float(t), vector(x), k.p, k.z, u, g, k.parts)
+        return tuple(u.tolist()), tuple(g.tolist())
 
 
 def check_period(controller: Controller, control_dt: float, *, rtol: float = 1e-12) -> None:
@@ -88,11 +145,26 @@ class ObservedStateController(Controller):
         return self.inner(t, self.measure(x))
 
 
-class SaturatedControl(Controller):
+@kernel(LAW)
+def _saturated(t, x, p, z, u, g, parts):
+    """The inner law (parts[:2], its parameters p[2 + 2 n_u:], its parts parts[2:]); then
+    its commands kept in g[n_g:] and u clipped to [p[2:2 + n_u], p[2 + n_u:2 + 2 n_u]]."""
+    n_u, n_g = int(p[0]), int(p[1])
+    inner = as_law(parts[0], parts[1])
+    inner(t, x, p[2 + 2 * n_u :], z, u, g[:n_g], parts[2:])
+    for i in range(n_u):
+        g[n_g + i] = u[i]
+        lower, upper = p[2 + i], p[2 + n_u + i]
+        v = lower if lower > u[i] else u[i]  # max(u, lower), as Python's max orders it
+        u[i] = upper if upper < v else v  # min(v, upper)
+
+
+class SaturatedControl(CompiledController):
     """``inner`` behind actuators with a range: each input clipped to [lower_i, upper_i]
     (``-inf``/``inf`` where there is none) before any plant sees it, so that every backend
     is driven by the same saturated input. The commands before the clip are appended to
-    the diagnostics as ``<input>_cmd``.
+    the diagnostics as ``<input>_cmd``. Compiled when ``inner`` is; a law written in Python
+    is clipped by the same kernel, called from Python.
     """
 
     def __init__(self, inner: Controller, lower: Sequence[float], upper: Sequence[float]) -> None:
@@ -112,13 +184,45 @@ class SaturatedControl(Controller):
         self.input_names = inner.input_names
         self.diagnostic_names = (*inner.diagnostic_names, *(f"{u}_cmd" for u in inner.input_names))
         self.control_dt = inner.control_dt
+        inside = inner.compiled()
+        head = [n, len(inner.diagnostic_names), *lower, *upper]
+        if inside is None:  # a Python law: the kernel runs on its output (a pass-through law)
+            inside = _PASS
+            self._python = inner
+        else:
+            self._python = None
+        self._use(
+            _saturated,
+            vector([*head, *inside.p]),
+            inside.z,
+            [*inside.address, *inside.parts],
+        )
+
+    def compiled(self) -> LawKernel | None:
+        return None if self._python is not None else self._kernel
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         self.inner.reset(x0, t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        u, diag = self.inner(t, x)
-        clipped = tuple(
-            min(max(v, a), b) for v, a, b in zip(u, self.lower, self.upper, strict=True)
-        )
-        return clipped, (*diag, *u)
+        if self._python is None:
+            return super().__call__(t, x)
+        u, diag = self._python(t, x)
+        # The pass-through law reads the command and the diagnostics from z.
+        z = vector([*u, *diag])
+        k, out_u, out_g = self._kernel, self._u, self._g
+        self._entry(float(t), z, k.p, z, out_u, out_g, k.parts)
+        return tuple(out_u.tolist()), tuple(out_g.tolist())
+
+
+@kernel(LAW)
+def _pass(t, x, p, z, u, g, parts):
+    """u and g read from x = (u, g): a law written in Python, clipped by ``_saturated``."""
+    n_u = u.shape[0]
+    for i in range(n_u):
+        u[i] = x[i]
+    for i in range(g.shape[0]):
+        g[i] = x[n_u + i]
+
+
+_PASS = LawKernel(_pass, vector([]), vector([]), np.zeros(0, dtype=np.int64))

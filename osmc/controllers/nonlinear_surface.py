@@ -20,17 +20,15 @@ boundary layer where (3.6) would use eta s.
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Sequence
 
-from osmc.compiled import function
-from osmc.controllers.sliding_mode import SlidingModeControl
+from osmc.controllers.sliding_mode import Part, SlidingModeControl
 from osmc.design.clf import ClfDesign, sontag_formula
 from osmc.design.hjb_series import HjbSeriesDesign
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
-from osmc.design.sdre import SdreDesign, chain2_riccati, sdre_rate
-from osmc.vectorised import NotVectorisable, vectorised
+from osmc.design.polynomial import evaluate_packed
+from osmc.design.sdre import SdreDesign, chain2_solution, sdre_rate
+from osmc.kernels import F8, PART, VEC, kernel
 
 __all__ = [
     "ChainSurfaceDrift",
@@ -40,58 +38,102 @@ __all__ = [
     "nonlinear_sliding_mode",
 ]
 
-
-def _fbar(problem: NonlinearOsmcProblem):
-    """(x, phi) -> fbar(z) = f(x) + C_hat z, one compiled expression (osmc.compiled) with the
-    terms in the order c_hat[n] phi + c_hat[0] x1 + ... + c_hat[n-1] xn, then f(x) +."""
-    n = problem.n
-    c_hat = [float(v) for v in problem.C_hat[0]]
-    acc = " + ".join([f"{c_hat[n]!r} * phi", *(f"{c_hat[i]!r} * x[{i}]" for i in range(n))])
-    return function("x, phi", f"f(x) + ({acc})", "<fbar>", f=problem.plant.drift)
+# Every part here reads the plant's terms w = (f(x), K(x)) (e.g. ``pendulum_terms``).
 
 
-class ChainSurfaceDrift:
+@kernel(F8(VEC, F8, VEC, VEC))
+def fbar(x, phi, w, c_hat):
+    """fbar(z) = f(x) + C_hat z (3.9), z = (x, phi): f(x) + (c_hat[n] phi + c_hat[0] x1 +
+    ... + c_hat[n-1] xn)."""
+    n = c_hat.shape[0] - 1
+    acc = c_hat[n] * phi
+    for i in range(n):
+        acc += c_hat[i] * x[i]
+    return w[0] + acc
+
+
+def _c_hat(problem: NonlinearOsmcProblem) -> list[float]:
+    return [float(v) for v in problem.C_hat[0]]
+
+
+@kernel(PART)
+def chain_drift(t, x, phi, w, p):
+    """C F(x) = f(x) + c1 x2 + ... + c_{n-1} x_n for the chain (3.1); p = (c1, ...)."""
+    acc = w[0]
+    for i in range(p.shape[0]):
+        acc += p[i] * x[i + 1]
+    return acc
+
+
+class ChainSurfaceDrift(Part):
     """x -> C F(x) = c1 x2 + ... + c_{n-1} x_n + f(x) for the chain (3.1) (CB = 1)."""
 
     def __init__(self, problem: NonlinearOsmcProblem) -> None:
-        self.drift = problem.plant.drift
         self.c = tuple(float(v) for v in problem.c[:-1])
-        terms = "".join(f" + {ci!r} * x[{i + 1}]" for i, ci in enumerate(self.c))
-        self.fn = function("x", f"f(x){terms}", "<chain drift>", f=self.drift)
+        self._use(chain_drift, self.c, problem.plant.terms())
 
-    def __call__(self, x: Sequence[float]) -> float:
-        return self.fn(x)
+    def __call__(self, x) -> float:
+        return self.value(0.0, x, 0.0)
 
 
-class HjbSeriesSurfaceRate:
+@kernel(PART)
+def hjb_rate(t, x, phi, w, p):
+    """v* = -fbar(z) - (1/2) B' dJ/dz (3.22); p = (C_hat, the packed polynomial (1/2) B' dJ/dz)."""
+    m = len(x) + 1
+    return -fbar(x, phi, w, p[:m]) - evaluate_packed(p[m:], x, phi)
+
+
+class HjbSeriesSurfaceRate(Part):
     """v* = -fbar(z) - (1/2) B' ∂J^l/∂z (3.22); fbar exact, J^l the design's series."""
 
     def __init__(self, design: HjbSeriesDesign) -> None:
         if design.problem is None:
             raise ValueError("the HJB design must come from osmc_hjb_series (it needs fbar)")
-        self.fbar = _fbar(design.problem)
-        self.half_b_grad = design.B_grad.scale(0.5).compile()
         self.order = design.order
-        self.fn = function(
-            "t, x, phi",
-            "-fbar(x, phi) - grad((*x, phi))",
-            "<hjb rate>",
-            fbar=self.fbar,
-            grad=self.half_b_grad.fn,
-        )
+        half_b_grad = design.B_grad.scale(0.5).packed()
+        self._use(hjb_rate, [*_c_hat(design.problem), *half_b_grad], design.problem.plant.terms())
 
-    def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        return self.fn(t, x, phi)
+    def __call__(self, t: float, x, phi: float) -> float:
+        return self.value(t, x, phi)
 
 
-class SontagSurfaceRate:
+@kernel(PART)
+def sontag_rate(t, x, phi, w, p):
+    """Sontag's formula (3.100) on V = z' Pcal z, z = (x, phi): a = z' S z (S = Pcal A +
+    A' Pcal), b = g . z (g = 2 Pcal B), Lcal = x' Q x + fbar^2 (3.99), each sum left to
+    right. p = (S, g, Q, C_hat), S row-major (n+1)^2, Q n^2."""
+    n = len(x)
+    m = n + 1
+    o_g, o_q, o_c = m * m, m * m + m, m * m + m + n * n
+    a = 0.0
+    for i in range(m):
+        zi = x[i] if i < n else phi
+        row = 0.0
+        for j in range(m):
+            zj = x[j] if j < n else phi
+            row = p[i * m + j] * zj if j == 0 else row + p[i * m + j] * zj
+        a = zi * row if i == 0 else a + zi * row
+    b = 0.0
+    for i in range(m):
+        zi = x[i] if i < n else phi
+        b = p[o_g + i] * zi if i == 0 else b + p[o_g + i] * zi
+    q = 0.0
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row = p[o_q + i * n + j] * x[j] if j == 0 else row + p[o_q + i * n + j] * x[j]
+        q = x[i] * row if i == 0 else q + x[i] * row
+    f = fbar(x, phi, w, p[o_c:])
+    return sontag_formula(a, b, q + f * f)
+
+
+class SontagSurfaceRate(Part):
     """Sontag's formula (3.100) on V = z' Pcal z with Lcal = x'Qx + fbar^2 (3.99)."""
 
     def __init__(self, design: ClfDesign) -> None:
         if design.problem is None:
             raise ValueError("the CLF design must come from osmc_clf (it needs fbar and Q)")
         problem = design.problem
-        self.fbar = _fbar(problem)
         self.n = problem.n
         # a = 2 z'Pcal A z = z' S z with S = Pcal A + A' Pcal; b = 2 z' Pcal B = g . z.
         S = design.P_cal @ design.A + design.A.T @ design.P_cal
@@ -99,70 +141,47 @@ class SontagSurfaceRate:
         self.S = tuple(tuple(float(v) for v in row) for row in S)
         self.g = tuple(float(v) for v in g)
         self.Q = tuple(tuple(float(v) for v in row) for row in problem.Q)
-        # z = (*x, phi); a = sum_i z_i (S_i . z), b = g . z, L = sum_i x_i (Q_i . x), summed
-        # in that order (one compiled expression each, osmc.compiled).
-        z = [f"x[{i}]" for i in range(self.n)] + ["phi"]
+        flat = [v for row in self.S for v in row] + list(self.g)
+        flat += [v for row in self.Q for v in row] + _c_hat(problem)
+        self._use(sontag_rate, flat, problem.plant.terms())
 
-        def quadratic(rows, names) -> str:
-            inner = (
-                " + ".join(f"{v!r} * {nj}" for v, nj in zip(row, names, strict=True))
-                for row in rows
-            )
-            return " + ".join(f"{ni} * ({e})" for ni, e in zip(names, inner, strict=True))
-
-        b = " + ".join(f"{gi!r} * {zi}" for gi, zi in zip(self.g, z, strict=True))
-        source = (
-            f"sontag({quadratic(self.S, z)}, {b}, "
-            f"({quadratic(self.Q, z[:-1])}) + (f_ := fb(x, phi)) * f_)"
-        )
-        self.fn = function("t, x, phi", source, "<sontag>", sontag=sontag_formula, fb=self.fbar)
-
-    def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        return self.fn(t, x, phi)
+    def __call__(self, t: float, x, phi: float) -> float:
+        return self.value(t, x, phi)
 
 
-class SdreSurfaceRate:
-    """v* = -[B' Pi(z) + N(z)'] z (3.103), Pi from (3.104) solved at every call.
+@kernel(PART)
+def sdre_closed_rate(t, x, phi, w, p):
+    """v* = (p12 x1 + p22 x2) - fbar(z) (3.103) with Pi_2 from K(x) = (w[1], w[2]) in
+    closed form (``chain2_solution``; NaN where there is none); p = (q11, q12, q22, C_hat)."""
+    _, p12, p22 = chain2_solution(w[1], w[2], p[0], p[1], p[2])
+    return p12 * x[0] + p22 * x[1] - fbar(x, phi, w, p[3:])
 
-    Args:
-        design: the SDRE design.
-        solver: ``"closed-form"`` (n = 2, :func:`~osmc.design.sdre.chain2_riccati`, Python
-            floats) or ``"care"`` (scipy's generalised CARE on the full (n+1)-state (3.104)).
+
+class SdreSurfaceRate(Part):
+    """v* = -[B' Pi(z) + N(z)'] z (3.103), Pi from (3.104) solved at every call, in closed
+    form for n = 2 (:func:`~osmc.design.sdre.chain2_riccati`: the kernel
+    ``sdre_closed_rate``). :meth:`care_value` is the same rate from scipy's generalised
+    CARE on the full (n+1)-state (3.104) (:func:`~osmc.design.sdre.sdre_rate`), the
+    numerical reference the closed form is tested against.
     """
 
-    SOLVERS = ("closed-form", "care")
-
-    def __init__(self, design: SdreDesign, *, solver: str = "closed-form") -> None:
-        if solver not in self.SOLVERS:
-            raise ValueError(f"solver must be one of {self.SOLVERS}, got {solver!r}")
-        if solver == "closed-form" and design.n != 2:
+    def __init__(self, design: SdreDesign) -> None:
+        if design.n != 2:
             raise ValueError(f"the closed form needs n = 2 states, got n = {design.n}")
         self.design = design
-        self.solver = solver
-        self.fbar = _fbar(design.problem)
-        self.factor = design.problem.plant.drift_factor
-        self.riccati = chain2_riccati
         Q = design.Q
-        self.q = (float(Q[0, 0]), float(Q[0, 1]), float(Q[1, 1])) if design.n == 2 else None
+        self.q = (float(Q[0, 0]), float(Q[0, 1]), float(Q[1, 1]))
+        self._use(
+            sdre_closed_rate, [*self.q, *_c_hat(design.problem)], design.problem.plant.terms()
+        )
 
-    def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        if self.solver == "closed-form":
-            k1, k2 = self.factor(x)
-            _, p12, p22 = self.riccati(k1, k2, *self.q)
-            # v* = -[B'Pi + N'] z with Pi = blkdiag(Pi_2, 0), B = [0, -1, 1]:
-            # B'Pi z = -(p12 x1 + p22 x2) and N'z = (C_hat + W) z = fbar(z).
-            return p12 * x[0] + p22 * x[1] - self.fbar(x, phi)
+    def __call__(self, t: float, x, phi: float) -> float:
+        return self.value(t, x, phi)
+
+    def care_value(self, t: float, x, phi: float) -> float:
+        """The rate with Pi from scipy's CARE solver (any n; the reference)."""
+        del t
         return sdre_rate(self.design, x, phi)
-
-    def vectorised(self) -> SdreSurfaceRate:
-        """The closed form over arrays of cases (:mod:`osmc.vectorised`); the numerical
-        solver has none."""
-        if self.solver != "closed-form":
-            raise NotVectorisable("the SDRE's numerical (care) solver has no array form")
-        twin = copy.copy(self)
-        twin.factor, twin.riccati = vectorised(self.factor), vectorised(self.riccati)
-        twin.fbar = vectorised(self.fbar)
-        return twin
 
 
 def nonlinear_sliding_mode(problem: NonlinearOsmcProblem, surface_rate) -> SlidingModeControl:

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.compiled import function
 from osmc.controllers.base import Controller
 from osmc.design.checks import check_finite, check_positive
 
@@ -159,20 +158,15 @@ class RateBoundedPid(Controller):
         self._output_error_prev = 0.0
         self._tracking_error_prev = 0.0
         self._u_dot_prev = 0.0
-        # Eq. 5.24 as one compiled expression (osmc.compiled: the gains written exactly, the
-        # terms summed in the order written here), divided by gain(x) where there is one.
-        kp, ki, kd, r, ff = (
+        self._gains = tuple(
             float(v) for v in (self.kp, self.ki, self.kd, self.reference, self.feedforward)
         )
-        pid = (
-            f"{kp!r} * ({r!r} - x[{self.output_index}]) + {ki!r} * i"
-            f" - {kd!r} * x[{self.rate_index}] + {ff!r}"
-        )
-        self._desired = (
-            function("x, i", pid, "<eq. 5.24>")
-            if input_gain is None
-            else function("x, i", f"({pid}) / gain(x)", "<eq. 5.24>", gain=input_gain)
-        )
+
+    def _desired(self, x: Sequence[float], i: float) -> float:
+        """Eq. 5.24, divided by gain(x) where there is one."""
+        kp, ki, kd, r, ff = self._gains
+        u_d = kp * (r - x[self.output_index]) + ki * i - kd * x[self.rate_index] + ff
+        return u_d if self.input_gain is None else u_d / self.input_gain(x)
 
     def desired(self, x: Sequence[float], output_error_integral: float) -> float:
         """u_d of eq. 5.24 for state x and the given ∫(r - y) dt."""

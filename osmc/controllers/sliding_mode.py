@@ -24,52 +24,128 @@ continuous phi is O(control_dt).
 
 from __future__ import annotations
 
-import copy
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from typing import Any
 
-from osmc.compiled import dot_source, fast, function, linear_function
-from osmc.controllers.base import Controller
+import numpy as np
+
+from osmc.controllers.base import CompiledController
 from osmc.design.checks import as_vector, check_finite, check_non_negative, check_positive
-from osmc.vectorised import array_sat, array_sign, unit_sat, unit_sign, vectorised
+from osmc.kernels import (
+    LAW,
+    NO_TERMS,
+    PART,
+    Terms,
+    address,
+    as_part,
+    as_terms,
+    dot,
+    entry,
+    kernel,
+    vector,
+)
+from osmc.signals import sat, sign
 
-__all__ = ["LinearForm", "LinearSurfaceRate", "SlidingModeControl"]
+__all__ = ["LinearForm", "LinearSurfaceRate", "Part", "SlidingModeControl"]
 
 
-class LinearForm:
-    """x -> c . x with the coefficients held as Python floats (C A x of a linear plant);
-    ``fn`` is the same map as one compiled expression (see :mod:`osmc.compiled`)."""
+class Part:
+    """A scalar part of the law, (t, x, phi) -> value: a surface's drift C F(x) or its rate
+    phi'. ``kernel`` has signature ``osmc.kernels.PART``, ``p`` its parameters, ``terms``
+    the plant terms it reads. ``check(x0, t0)`` is called when the law is reset."""
+
+    terms: Terms = NO_TERMS
+
+    def _use(self, kernel_: Any, p: Sequence[float], terms: Terms = NO_TERMS) -> None:
+        self.kernel, self.p, self.terms = kernel_, vector(p), terms
+        self._entry = entry(kernel_)
+
+    def value(self, t: float, x: Sequence[float], phi: float) -> float:
+        xv = vector(x)
+        return self._entry(float(t), xv, float(phi), self.terms(xv), self.p)
+
+    def check(self, x0: Sequence[float], t0: float) -> None:
+        """Refuse an initial state or time the part was not designed for (ValueError)."""
+
+
+@kernel(PART)
+def linear_form(t, x, phi, w, p):
+    """c . x (c = p), left to right."""
+    return dot(p, x)
+
+
+@kernel(PART)
+def linear_rate(t, x, phi, w, p):
+    """phi' = k[:n] . x + k[n] phi (2.26), k = p."""
+    n = p.shape[0] - 1
+    return dot(p[:n], x) + p[n] * phi
+
+
+class LinearForm(Part):
+    """x -> c . x with the coefficients held as floats (C A x of a linear plant)."""
 
     def __init__(self, c: Sequence[float]) -> None:
         self.c = tuple(float(v) for v in c)
-        self.fn = linear_function(self.c)
+        self._use(linear_form, self.c)
 
     def __call__(self, x: Sequence[float]) -> float:
-        return self.fn(x)
+        return self.value(0.0, x, 0.0)
 
 
-class LinearSurfaceRate:
+class LinearSurfaceRate(Part):
     """phi' = k[:n] . x + k[n] phi (eq. 2.26) with k = [k1, ..., kn, k_{n+1}]."""
 
     def __init__(self, k: Sequence[float]) -> None:
         k = tuple(float(v) for v in k)
         self.kx, self.kphi = k[:-1], k[-1]
-        self.fn = function("t, x, phi", f"{dot_source(self.kx)} + {self.kphi!r} * phi")
+        self._use(linear_rate, k)
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        return self.fn(t, x, phi)
+        return self.value(t, x, phi)
 
 
-class SlidingModeControl(Controller):
-    """u = -(CB)^-1 [C f(x) + phi' + M sigma_eps(s)], s = C x + phi.
+@kernel(LAW)
+def sliding_mode(t, x, p, z, u, g, parts):
+    """u = -(CB)^-1 [C F(x) + phi' + M sigma_eps(s) + k s], s = C x + phi (2.18, 3.5).
+
+    p = (1/CB, M, epsilon, k, moving, n, offsets of the drift's, the rate's and the terms'
+    parameters and their end, C); z = (phi, t_prev, v_prev, plant terms);
+    parts = (terms, drift, rate) addresses."""
+    inv_cb, M, eps, k, moving = p[0], p[1], p[2], p[3], p[4]
+    n, o_drift, o_rate, o_terms, o_end = int(p[5]), int(p[6]), int(p[7]), int(p[8]), int(p[9])
+    terms = as_terms(parts[0], parts[1])
+    drift = as_part(parts[2], parts[3])
+    w = z[3:]
+    terms(x, p[o_terms:o_end], w)
+    if moving != 0.0:
+        # phi advanced by forward Euler over the last hold (module docstring)
+        phi = z[0] + (t - z[1]) * z[2]
+        rate = as_part(parts[4], parts[5])
+        v = rate(t, x, phi, w, p[o_rate:o_terms])
+    else:
+        phi = z[0]
+        v = 0.0
+    z[0], z[1], z[2] = phi, t, v
+    s = dot(p[10 : 10 + n], x) + phi
+    # sigma_eps(s) = sat(s / eps) (boundary layer), or sign(s) for eps = 0
+    sw = sat(s / eps) if eps > 0.0 else sign(s)
+    u_eq = -inv_cb * (drift(t, x, phi, w, p[o_drift:o_rate]) + v)
+    u_sw = -inv_cb * (M * sw + k * s)
+    u[0] = u_eq + u_sw
+    g[0], g[1], g[2], g[3], g[4] = s, phi, v, u_eq, u_sw
+
+
+class SlidingModeControl(CompiledController):
+    """u = -(CB)^-1 [C f(x) + phi' + M sigma_eps(s)], s = C x + phi (kernel: ``sliding_mode``).
 
     Args:
         C: surface coefficients (n,), with C B != 0.
         CB: the scalar C B (the plant's input direction seen by the surface).
-        drift: x -> C f(x), the surface's derivative along the uncontrolled flow
-            (C A x for a linear plant: ``LinearForm(C @ A)``).
+        drift: the :class:`Part` x -> C f(x), the surface's derivative along the
+            uncontrolled flow (C A x for a linear plant: ``LinearForm(C @ A)``).
         M: switching gain (> the disturbance bound times |CB|, eq. 2.18).
         epsilon: boundary-layer width (> 0); ``0`` selects the discontinuous sign law.
-        surface_rate: (t, x, phi) -> phi', or ``None`` for a static surface.
+        surface_rate: the :class:`Part` (t, x, phi) -> phi', or ``None`` for a static surface.
         linear_gain: k >= 0 (1/s) of the proportional reaching term; part of ``u_sw``.
         input_name: name of the single control.
     """
@@ -81,10 +157,10 @@ class SlidingModeControl(Controller):
         *,
         C: Sequence[float],
         CB: float,
-        drift: Callable[[Sequence[float]], float],
+        drift: Part,
         M: float,
         epsilon: float,
-        surface_rate: Callable[[float, Sequence[float], float], float] | None = None,
+        surface_rate: Part | None = None,
         linear_gain: float = 0.0,
         input_name: str = "u",
     ) -> None:
@@ -97,9 +173,16 @@ class SlidingModeControl(Controller):
         check_positive("M", M)
         check_non_negative("epsilon", epsilon)  # 0: the sign law
         check_non_negative("linear_gain", linear_gain)  # 1/s
-        for name, fn in (("drift", drift), ("surface_rate", surface_rate)):
-            if not (callable(fn) or (fn is None and name == "surface_rate")):
-                raise TypeError(f"{name} must be callable, got {type(fn).__name__} {fn!r}")
+        for name, part in (("drift", drift), ("surface_rate", surface_rate)):
+            if not (isinstance(part, Part) or (part is None and name == "surface_rate")):
+                raise TypeError(
+                    f"{name} must be a compiled part (osmc.controllers.sliding_mode.Part: "
+                    f"LinearForm, a surface rate), got {type(part).__name__} {part!r}"
+                )
+        read = [q.terms for q in (drift, surface_rate) if q is not None and q.terms.size]
+        if any(t.key != read[0].key for t in read[1:]):
+            raise ValueError("drift and surface_rate read the terms of two different plants")
+        plant_terms = read[0] if read else NO_TERMS
         self.linear_gain = float(linear_gain)
         self.C = tuple(float(v) for v in C)
         self.inv_CB = 1.0 / float(CB)
@@ -107,49 +190,38 @@ class SlidingModeControl(Controller):
         self.M = float(M)
         self.epsilon = float(epsilon)
         self.surface_rate = surface_rate
-        # Hot path: plain functions (osmc.compiled), bound once.
-        self._cx = linear_function(self.C)
-        self._drift = fast(drift)
-        self._rate = fast(surface_rate) if surface_rate is not None else None
-        self._sat, self._sign = unit_sat, unit_sign  # their array forms in ``vectorised``
         self.input_names = (input_name,)
-        self.phi = 0.0
-        self._t_prev = 0.0
-        self._v_prev = 0.0
+        rate_p = surface_rate.p if surface_rate is not None else ()
+        header = [self.inv_CB, self.M, self.epsilon, self.linear_gain]
+        header += [float(surface_rate is not None), len(self.C)]
+        o_drift = 10 + len(self.C)
+        o_rate = o_drift + len(drift.p)
+        o_terms = o_rate + len(rate_p)
+        o_end = o_terms + len(plant_terms.p)
+        p = vector(
+            [*header, o_drift, o_rate, o_terms, o_end, *self.C, *drift.p, *rate_p, *plant_terms.p]
+        )
+        rate_address = address(surface_rate.kernel) if surface_rate is not None else (0, 0)
+        parts = (*address(plant_terms.kernel), *address(drift.kernel), *rate_address)
+        self._use(sliding_mode, p, np.zeros(3 + plant_terms.size), parts)
+
+    @property
+    def phi(self) -> float:
+        """The surface's phi at the last call (after ``reset``: phi(0))."""
+        return float(self._kernel.z[0])
+
+    @phi.setter
+    def phi(self, value: float) -> None:
+        self._kernel.z[0] = value
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != len(self.C):
             raise ValueError(f"x0 must have length {len(self.C)}, got {len(x0)}")
-        cx = self._cx(x0)
-        self.phi = -cx if self.surface_rate is not None else 0.0
-        self._t_prev = float(t0)
-        self._v_prev = 0.0
-
-    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        rate = self._rate
-        if rate is not None:
-            phi = self.phi = self.phi + (t - self._t_prev) * self._v_prev
-            v = rate(t, x, phi)
-        else:
-            phi = self.phi
-            v = 0.0
-        self._t_prev = t
-        self._v_prev = v
-        s = self._cx(x) + phi
-        eps = self.epsilon
-        # sigma_eps(s) = sat(s / eps) (boundary_layer), or sign(s) for eps = 0
-        sw = self._sat(s / eps) if eps > 0.0 else self._sign(s)
-        inv_cb = self.inv_CB
-        u_eq = -inv_cb * (self._drift(x) + v)
-        u_sw = -inv_cb * (self.M * sw + self.linear_gain * s)
-        return (u_eq + u_sw,), (s, phi, v, u_eq, u_sw)
-
-    def vectorised(self) -> SlidingModeControl:
-        """The same law over arrays of cases (:mod:`osmc.vectorised`); its phi is then an
-        array too, set by ``reset`` from the cases' initial states."""
-        twin = copy.copy(self)
-        twin._cx = vectorised(self._cx)
-        twin._drift = vectorised(self._drift)
-        twin._rate = vectorised(self._rate)
-        twin._sat, twin._sign = array_sat, array_sign
-        return twin
+        for part in (self.drift, self.surface_rate):
+            if part is not None:
+                part.check(x0, t0)
+        z = self._kernel.z
+        # phi(0) = -C x(0): s(0) = 0, no reaching phase (Theorem 2.1)
+        z[0] = -dot(vector(self.C), vector(x0)) if self.surface_rate is not None else 0.0
+        z[1] = float(t0)
+        z[2] = 0.0

@@ -3,17 +3,25 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from operator import mul
 
-from osmc.controllers.base import Controller
+from osmc.controllers.base import CompiledController
 from osmc.design.checks import as_matrix
+from osmc.kernels import LAW, dot, kernel, vector
 
 __all__ = ["LinearStateFeedback"]
 
 
-class LinearStateFeedback(Controller):
+@kernel(LAW)
+def linear_feedback(t, x, p, z, u, g, parts):
+    """u = -K x; p = K row-major, one row per input."""
+    n = x.shape[0]
+    for i in range(u.shape[0]):
+        u[i] = -dot(p[i * n : (i + 1) * n], x)
+
+
+class LinearStateFeedback(CompiledController):
     """u = -K x with K of shape (m, n), finite and non-empty (a vector is one row);
-    continuous law (any control period)."""
+    continuous law (any control period). Kernel: ``linear_feedback``."""
 
     diagnostic_names = ()
 
@@ -25,17 +33,13 @@ class LinearStateFeedback(Controller):
             )
         self.input_names = tuple(input_names)
         self._rows = [tuple(float(v) for v in row) for row in K]
+        self._use(linear_feedback, vector(K), vector([]))
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != len(self._rows[0]):
             raise ValueError(f"x0 must have length {len(self._rows[0])}, got {len(x0)}")
 
-    def vectorised(self) -> LinearStateFeedback:
-        """Itself: the law is plain arithmetic on ``x[i]`` and holds no state, so it runs
-        unchanged on states whose components are arrays of cases (:mod:`osmc.vectorised`)."""
-        return self
-
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        if len(self._rows) == 1:  # the common single-input case, without a generator
-            return (-sum(map(mul, self._rows[0], x)),), ()
-        return tuple(-sum(map(mul, row, x)) for row in self._rows), ()
+        if len(x) != len(self._rows[0]):  # the kernel reads len(x) as the row length
+            raise ValueError(f"x must have length {len(self._rows[0])}, got {len(x)}")
+        return super().__call__(t, x)

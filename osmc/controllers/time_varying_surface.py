@@ -6,11 +6,12 @@ differential Riccati equation (:func:`osmc.design.osmc_lqr.osmc_lqr_finite`, its
 ``gain_table``) as a table of knots; this callable plugs into
 :class:`~osmc.controllers.sliding_mode.SlidingModeControl` as its ``surface_rate``.
 
-Hot path: the knots and gains are Python floats; a cursor remembers the last interval, so
-the usual forward sweep costs O(1) per call. A table built at the control instants
+The kernel finds the knot interval by bisection (the same interval at every call from
+any state: no cursor to carry between calls). A table built at the control instants
 t0 + j control_dt is looked up exactly there (the interpolation weight is 0 or 1); between
 knots the gains are interpolated linearly. Outside the table's span the law is undefined
-(a finite-horizon design says nothing past tf) and the call raises.
+(a finite-horizon design says nothing past tf): a start there, or a call from Python,
+raises; the kernel gives NaN, which stops a run as diverged.
 """
 
 from __future__ import annotations
@@ -19,11 +20,47 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from osmc.controllers.sliding_mode import Part
+from osmc.kernels import PART, kernel
+
 __all__ = ["TimeVaryingSurfaceRate"]
 
 
-class TimeVaryingSurfaceRate:
-    """phi' = sum_i k_i(t) x_i + k_{n+1}(t) phi with k(t) interpolated from a table.
+@kernel(PART)
+def time_varying_rate(t, x, phi, w, p):
+    """phi' = k(t)[:n] . x + k(t)[n] phi (the products summed from 0, left to right), k(t)
+    interpolated linearly between the knots: p = (N knots, n + 1 gains, slack, times,
+    gains row-major). NaN outside the table's span."""
+    n_knots, m, slack = int(p[0]), int(p[1]), p[2]
+    times = p[3 : 3 + n_knots]
+    gains = p[3 + n_knots :]
+    if t < times[0] - slack or t > times[n_knots - 1] + slack:
+        return np.nan
+    # the knot interval: the last i <= N - 2 with times[i] <= t (0 before the first knot)
+    lo, hi = 0, n_knots - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if t >= times[mid]:
+            lo = mid
+        else:
+            hi = mid - 1
+    i = lo
+    t_a, t_b = times[i], times[i + 1]
+    s = (t - t_a) / (t_b - t_a)
+    a, b = gains[i * m : (i + 1) * m], gains[(i + 1) * m : (i + 2) * m]
+    acc = 0.0
+    for j in range(m - 1):
+        kj = a[j] if s <= 0.0 else (b[j] if s >= 1.0 else a[j] + s * (b[j] - a[j]))
+        acc += kj * x[j]
+    k_phi = (
+        a[m - 1] if s <= 0.0 else (b[m - 1] if s >= 1.0 else a[m - 1] + s * (b[m - 1] - a[m - 1]))
+    )
+    return acc + k_phi * phi
+
+
+class TimeVaryingSurfaceRate(Part):
+    """phi' = sum_i k_i(t) x_i + k_{n+1}(t) phi with k(t) interpolated from a table
+    (kernel ``time_varying_rate``).
 
     Args:
         times (N,): strictly increasing knot times, s (N >= 2).
@@ -47,33 +84,20 @@ class TimeVaryingSurfaceRate:
         self.times = tuple(float(v) for v in t)
         self.gains = tuple(tuple(float(v) for v in row) for row in g)
         self.n_states = g.shape[1] - 1
-        span = self.times[-1] - self.times[0]
-        self._slack = 1e-9 * span
-        self._i = 0
+        self._slack = 1e-9 * (self.times[-1] - self.times[0])
+        head = [len(self.times), g.shape[1], self._slack]
+        self._use(time_varying_rate, [*head, *self.times, *(v for row in self.gains for v in row)])
 
-    def gain(self, t: float) -> tuple[float, ...]:
-        """k(t) as a tuple of floats (linear interpolation between knots)."""
+    def _check_time(self, t: float) -> None:
         times = self.times
         if t < times[0] - self._slack or t > times[-1] + self._slack:
             raise ValueError(
                 f"t={t!r} s is outside the gain table's span [{times[0]!r}, {times[-1]!r}] s"
             )
-        i = self._i
-        last = len(times) - 2
-        while i < last and t >= times[i + 1]:
-            i += 1
-        while i > 0 and t < times[i]:
-            i -= 1
-        self._i = i
-        t_a, t_b = times[i], times[i + 1]
-        w = (t - t_a) / (t_b - t_a)
-        if w <= 0.0:
-            return self.gains[i]
-        if w >= 1.0:
-            return self.gains[i + 1]
-        ga, gb = self.gains[i], self.gains[i + 1]
-        return tuple(a + w * (b - a) for a, b in zip(ga, gb, strict=True))
+
+    def check(self, x0: Sequence[float], t0: float) -> None:
+        self._check_time(t0)
 
     def __call__(self, t: float, x: Sequence[float], phi: float) -> float:
-        k = self.gain(t)
-        return sum(ki * xi for ki, xi in zip(k[:-1], x, strict=True)) + k[-1] * phi
+        self._check_time(t)
+        return self.value(t, x, phi)

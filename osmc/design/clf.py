@@ -33,7 +33,7 @@ import numpy as np
 
 from osmc.design.checks import as_matrix, definiteness_tolerance
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
-from osmc.vectorised import has_array_form
+from osmc.kernels import F8, kernel
 
 __all__ = [
     "ClfDesign",
@@ -85,22 +85,13 @@ class ClfDesign:
         return float(g @ self.A @ z), float(g @ self.B[:, 0])
 
 
-def sontag_formula_array(a: np.ndarray, b: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """:func:`sontag_formula` elementwise (its array form, :mod:`osmc.vectorised`): every
-    branch computed with the same float operations, the value chosen by the same tests."""
-    r = np.sqrt(a * a + q * b * b)
-    denom = r - a
-    negative = np.where(denom > 0.0, -q * b / denom, 0.0)
-    return np.where(b == 0.0, 0.0, np.where(a > 0.0, -(a + r) / b, negative))
-
-
-@has_array_form(sontag_formula_array)
+@kernel(F8(F8, F8, F8))
 def sontag_formula(a: float, b: float, q: float) -> float:
     """Sontag's universal formula for scalar input: -(a + sqrt(a^2 + q b^2)) / b, 0 at b = 0.
 
     Evaluated without cancellation: for a < 0 the algebraically equal form
     -q b / (sqrt(a^2 + q b^2) - a) is used, which is continuous at b = 0 (3.100's two cases
-    meet there when a < 0). Plain floats (the law's hot path).
+    meet there when a < 0). A kernel (:mod:`osmc.kernels`): the CLF surface rate calls it.
     """
     # b == 0 exactly is a division guard, not a decision: for a < 0 (a CLF's a wherever
     # b = 0, z != 0) the value is continuous through b = 0, |v| <= q |b| / (2 |a|), so a b of

@@ -6,8 +6,8 @@ of the HJB equation needs: sums, products, partial derivatives, homogeneous part
 evaluation, and the matrix of a linear operator on the homogeneous polynomials of one
 degree (:func:`monomials` fixes the basis order).
 
-Design procedures use it freely; a control law evaluates one through
-:class:`CompiledPolynomial`, which holds Python floats and ints only.
+Design procedures use it freely; a control law evaluates one packed into its parameters
+(:meth:`Polynomial.packed`) by the kernel :func:`evaluate_packed`.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from osmc.compiled import function
+from osmc.kernels import F8, VEC, kernel
 
-__all__ = ["CompiledPolynomial", "Polynomial", "monomials"]
+__all__ = ["Polynomial", "evaluate_packed", "monomials"]
 
 Exponent = tuple[int, ...]
 
@@ -220,28 +220,28 @@ class Polynomial:
             out += c * np.prod(X ** np.asarray(e), axis=1)
         return out
 
-    def compile(self) -> CompiledPolynomial:
-        return CompiledPolynomial(self)
+    def packed(self) -> list[float]:
+        """The polynomial as :func:`evaluate_packed` reads it: (terms, nvars, then per term
+        its coefficient and exponents)."""
+        out = [float(len(self.terms)), float(self.nvars)]
+        for e, c in self.terms:
+            out += [float(c), *map(float, e)]
+        return out
 
 
-class CompiledPolynomial:
-    """A polynomial evaluated with Python floats only (the hot path of a control law).
-
-    The polynomial is turned into one Python expression (``repr`` of each float
-    coefficient, so the evaluation is bit-for-bit the sum of the terms in ``terms`` order)
-    and compiled once; calling it costs one expression evaluation.
-    """
-
-    def __init__(self, p: Polynomial) -> None:
-        self.nvars = p.nvars
-        parts = []
-        for e, c in p.terms:
-            factors = [repr(float(c))]
-            for i, k in enumerate(e):
-                factors.extend([f"x[{i}]"] * int(k))
-            parts.append("*".join(factors))
-        self.source = " + ".join(parts) if parts else "0.0"
-        self.fn = function("x", self.source, "<polynomial>")
-
-    def __call__(self, x: Sequence[float]) -> float:
-        return self.fn(x)
+@kernel(F8(VEC, VEC, F8))
+def evaluate_packed(p, x, last):
+    """A packed polynomial (:meth:`Polynomial.packed`) at z = (x[0], ..., x[nvars - 2],
+    last): each term c z_0 z_0 z_1 ... multiplied left to right, the terms summed in their
+    order (0 for none)."""
+    n_terms, nvars = int(p[0]), int(p[1])
+    acc = 0.0
+    for j in range(n_terms):
+        at = 2 + j * (nvars + 1)
+        term = p[at]
+        for i in range(nvars):
+            zi = x[i] if i < nvars - 1 else last
+            for _ in range(int(p[at + 1 + i])):
+                term = term * zi
+        acc = term if j == 0 else acc + term
+    return acc

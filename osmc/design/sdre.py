@@ -47,15 +47,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from numba import types as nt
 
 from osmc.design.checks import check_positive_semidefinite
 from osmc.design.lqr import riccati_residual
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
-from osmc.vectorised import has_array_form
+from osmc.kernels import F8, kernel
 
 __all__ = [
     "SdreDesign",
     "chain2_riccati",
+    "chain2_solution",
     "osmc_sdre",
     "sdre_closed_form",
     "sdre_matrices",
@@ -177,40 +179,32 @@ def sdre_residual(A, B, Q, N, Pi) -> np.ndarray:
     return riccati_residual(A, B, Q, 1.0, Pi, N)
 
 
-def chain2_riccati_array(k1, k2, q11, q12, q22) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`chain2_riccati` elementwise (its array form, :mod:`osmc.vectorised`): the same
-    operations; the check refuses the whole array when one element fails it."""
+@kernel(nt.UniTuple(F8, 3)(F8, F8, F8, F8, F8))
+def chain2_solution(k1, k2, q11, q12, q22):
+    """(p11, p12, p22) of :func:`chain2_riccati`, NaN where there is no stabilising solution
+    (the kernel the SDRE surface rate calls; it cannot raise)."""
     r1 = k1 * k1 + q11
-    if not np.all(r1 > 0.0):
-        bad = int(np.argmin(np.asarray(r1 > 0.0)))
-        raise ValueError(
-            f"no stabilising SDRE solution: k1={np.broadcast_to(k1, np.shape(r1))[bad]!r} "
-            f"with q11={q11!r} (case {bad})"
-        )
-    p12 = k1 + np.sqrt(r1)
-    p22 = k2 + np.sqrt(k2 * k2 + 2.0 * p12 + q22)
+    if not r1 > 0.0:
+        return np.nan, np.nan, np.nan
+    p12 = k1 + math.sqrt(r1)
+    p22 = k2 + math.sqrt(k2 * k2 + 2.0 * p12 + q22)
     p11 = p12 * p22 - k2 * p12 - k1 * p22 - q12
     return p11, p12, p22
 
 
-@has_array_form(chain2_riccati_array)
 def chain2_riccati(
     k1: float, k2: float, q11: float, q12: float, q22: float
 ) -> tuple[float, float, float]:
     """(p11, p12, p22): the stabilising solution of the 2-state Riccati equation
     Pi A2 + A2' Pi + Q - Pi e2 e2' Pi = 0, A2 = [[0, 1], [k1, k2]], in closed form
-    (see the module docstring). Plain floats (the law's hot path).
+    (see the module docstring; :func:`chain2_solution`).
 
     Raises:
         ValueError: k1 = q11 = 0 (x1 undetectable and marginal: no stabilising solution).
     """
-    r1 = k1 * k1 + q11
-    if not r1 > 0.0:
+    if not k1 * k1 + q11 > 0.0:
         raise ValueError(f"no stabilising SDRE solution: k1={k1!r} with q11={q11!r}")
-    p12 = k1 + math.sqrt(r1)
-    p22 = k2 + math.sqrt(k2 * k2 + 2.0 * p12 + q22)
-    p11 = p12 * p22 - k2 * p12 - k1 * p22 - q12
-    return p11, p12, p22
+    return chain2_solution(float(k1), float(k2), float(q11), float(q12), float(q22))
 
 
 def sdre_closed_form(design: SdreDesign, x: Sequence[float]) -> np.ndarray:

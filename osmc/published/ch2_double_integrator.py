@@ -77,7 +77,6 @@ from osmc.design.osmc_lqr import (
     stationary_cost_rate,
 )
 from osmc.disturbances import BandLimitedNoise
-from osmc.ensemble import simulate_ensemble
 from osmc.metrics import peak_abs, quadratic_cost, settling_time
 from osmc.parameters import Parameter, defaults, state_parameters
 from osmc.published import (
@@ -387,17 +386,19 @@ def cost_study(model: NoiseModel = NOISE) -> CostStudy:
     I1: dict[str, list[float]] = {}
     I2: dict[str, list[float]] = {}
     figure: dict[str, Rollout] = {}
-    # Each controller over the ten realisations as one lockstep ensemble: every rollout
-    # equals its solo simulate() run bit for bit (osmc.ensemble), in a tenth of the time.
+    # Each controller over the ten realisations (compiled runs: about a millisecond each).
     for name, law in controllers().items():
-        runs = simulate_ensemble(
-            plant,
-            law,
-            [X0] * len(SEEDS),
-            duration=DURATION,
-            control_dt=CONTROL_DT,
-            disturbances=[model.realisation(seed) for seed in SEEDS],
-        )
+        runs = [
+            simulate(
+                plant,
+                law,
+                X0,
+                duration=DURATION,
+                control_dt=CONTROL_DT,
+                disturbance=model.realisation(seed),
+            )
+            for seed in SEEDS
+        ]
         I1[name] = [i1(r) for r in runs]
         I2[name] = [i2(r) for r in runs]
         figure[name] = runs[0]

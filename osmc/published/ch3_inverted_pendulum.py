@@ -199,8 +199,7 @@ def controller_factory(
     """Fresh §3.6 controllers of ``approach`` (one of APPROACHES) designed on ``pendulum``
     (Table 3.1's, or the MuJoCo scenarios' plant read from the compiled MJCF) with the
     parameter values ``params`` (every name of :data:`PARAMETERS`). The stateless surface
-    rate phi' = v(x, phi) is built once: every controller made shares its compiled
-    expressions."""
+    rate phi' = v(x, phi) is built once: every controller made shares it."""
     pr = _problem(pendulum, params)
     design = _design(approach, pr)
     rate = _SURFACE_RATE[approach](design)

@@ -20,15 +20,33 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from osmc.kernels import RATES, entry, kernel, vector
 
 __all__ = [
     "ContinuousPlant",
     "DiscretePlant",
     "LinearPlant",
+    "RatesKernel",
     "check_vector",
 ]
+
+
+@dataclass(frozen=True)
+class RatesKernel:
+    """A plant's x' as the compiled integrators run it: ``kernel`` (signature
+    ``osmc.kernels.RATES``) with parameters ``p``."""
+
+    kernel: Any
+    p: np.ndarray
+
+    def __call__(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
+        out = np.empty(len(x))
+        entry(self.kernel)(float(t), vector(x), vector(u), vector(d), self.p, out)
+        return tuple(out.tolist())
 
 
 def check_vector(name: str, value: Sequence[float] | np.ndarray, length: int) -> np.ndarray:
@@ -67,17 +85,25 @@ class _PlantNames:
 class ContinuousPlant(_PlantNames):
     """x' = f(t, x, u, d).
 
-    A plant implements either ``rates`` (x' as a tuple of Python floats from sequences of
-    floats: the model written once for the hot path, which the RK4 integrator calls
-    directly) or ``f`` (numpy in, numpy out). Where ``rates`` is implemented, ``f`` is
-    ``np.array(rates(...))``.
+    A plant implements ``compiled_rates`` (x' written once as a kernel, which the compiled
+    integrators run and ``rates`` calls), ``rates`` (x' as a tuple of Python floats from
+    sequences of floats) or ``f`` (numpy in, numpy out). Where ``rates`` is implemented,
+    ``f`` is ``np.array(rates(...))``.
     """
 
     def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
-        raise NotImplementedError
+        compiled = self.compiled_rates()
+        if compiled is None:
+            raise NotImplementedError
+        return compiled(t, x, u, d)
+
+    def compiled_rates(self) -> RatesKernel | None:
+        """The compiled form of x' (a plant written once as a kernel), or ``None``: the
+        analytic backend then integrates ``rates`` or ``f`` from Python."""
+        return None
 
     def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        if type(self).rates is ContinuousPlant.rates:
+        if type(self).rates is ContinuousPlant.rates and self.compiled_rates() is None:
             raise NotImplementedError(f"{type(self).__name__} implements neither f nor rates")
         return np.array(self.rates(t, x, u, d), dtype=float)
 
@@ -91,17 +117,35 @@ class DiscretePlant(_PlantNames):
         raise NotImplementedError
 
 
+@kernel(RATES)
+def linear_rates(t, x, u, d, p, out):
+    """x' = A x + B u + E d, each row summed left to right over (x, u, d), zeros included;
+    p = (n, m, q, A, B, E), row-major."""
+    n, m, q = int(p[0]), int(p[1]), int(p[2])
+    a, b, e = 3, 3 + n * n, 3 + n * n + n * m
+    for i in range(n):
+        acc = p[a + i * n] * x[0]
+        for j in range(1, n):
+            acc += p[a + i * n + j] * x[j]
+        for j in range(m):
+            acc += p[b + i * m + j] * u[j]
+        for j in range(q):
+            acc += p[e + i * q + j] * d[j]
+        out[i] = acc
+
+
 @dataclass(frozen=True)
 class LinearPlant(ContinuousPlant):
     """x' = A x + B u + E d, with ``A`` (n, n), ``B`` (n, m) and ``E`` (n, p).
 
     Subclasses (frozen dataclasses of physical parameters) implement ``matrices()``; this
-    base gives ``f`` from them and caches nothing (the matrices are tiny).
+    base gives the rates from them (kernel ``linear_rates``).
     """
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise NotImplementedError
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        A, B, E = self.matrices()
-        return A @ x + B @ u + E @ d
+    def compiled_rates(self) -> RatesKernel:
+        A, B, E = (np.atleast_2d(np.asarray(m, dtype=float)) for m in self.matrices())
+        n, m, q = A.shape[0], B.shape[1], E.shape[1]
+        return RatesKernel(linear_rates, vector([n, m, q, *A.ravel(), *B.ravel(), *E.ravel()]))

@@ -26,17 +26,16 @@ applies the torque J u (N m) and the disturbance torque d = J xi (N m).
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from osmc.design.polynomial import Polynomial
 from osmc.disturbances import BandLimitedNoise
-from osmc.systems.base import ContinuousPlant
-from osmc.vectorised import has_array_form, vectorised
+from osmc.kernels import F8, RATES, TERMS, Terms, kernel, vector
+from osmc.systems.base import ContinuousPlant, RatesKernel
 
 __all__ = [
     "InvertedPendulum",
@@ -82,20 +81,33 @@ class PendulumParameters:
         return self.beta / self.J
 
 
-def sin_ratio_array(x: np.ndarray) -> np.ndarray:
-    """:func:`sin_ratio` elementwise, with the same branch test and operations (libm's sin:
-    :mod:`osmc.libm`)."""
-    sin = vectorised(math.sin)
-    with np.errstate(invalid="ignore", divide="ignore"):  # x = 0 takes the series
-        return np.where(np.abs(x) < 1e-4, 1.0 - x * x / 6.0, sin(x) / x)
-
-
-@has_array_form(sin_ratio_array)
+@kernel(F8(F8))
 def sin_ratio(x: float) -> float:
     """sin(x)/x, 1 at x = 0: by its series 1 - x^2/6 for |x| < 1e-4 (relative error below
     1e-17 there)."""
-    x = float(x)
     return 1.0 - x * x / 6.0 if abs(x) < 1e-4 else math.sin(x) / x
+
+
+@kernel(F8(F8, F8, F8, F8))
+def pendulum_drift(a: float, b: float, x1: float, x2: float) -> float:
+    """f(x) = a sin x1 - b x2 of (3.1)/(3.72)."""
+    return a * math.sin(x1) - b * x2
+
+
+@kernel(RATES)
+def pendulum_rates(t, x, u, d, p, out):
+    """(3.71): x1' = x2, x2' = f(x) + u + xi; p = (a, b)."""
+    out[0] = x[1]
+    out[1] = pendulum_drift(p[0], p[1], x[0], x[1]) + (u[0] + d[0])
+
+
+@kernel(TERMS)
+def pendulum_terms(x, p, w):
+    """The terms Chapter 3's parts read: w = (f(x), K(x)) with f = K(x) x (3.101)."""
+    a, b = p[0], p[1]
+    w[0] = pendulum_drift(a, b, x[0], x[1])
+    w[1] = a * sin_ratio(x[0])
+    w[2] = -b
 
 
 @dataclass(frozen=True)
@@ -107,12 +119,9 @@ class InvertedPendulum(ContinuousPlant):
     """
 
     params: PendulumParameters = field(default_factory=PendulumParameters)
-    # a = m g l / J and b = beta / J as Python floats (the hot path reads them).
+    # a = m g l / J and b = beta / J as Python floats (the kernels' parameters).
     _a: float = field(init=False, repr=False, compare=False)
     _b: float = field(init=False, repr=False, compare=False)
-    # sin of the drift and sin(x)/x of its factor; their array forms in ``vectorised``.
-    _sin: Callable[[float], float] = field(init=False, repr=False, compare=False)
-    _sin_ratio: Callable[[float], float] = field(init=False, repr=False, compare=False)
 
     state_names = ("x1", "x2")
     input_names = ("u",)
@@ -123,21 +132,11 @@ class InvertedPendulum(ContinuousPlant):
             raise ValueError(f"params must be PendulumParameters, got {self.params!r}")
         object.__setattr__(self, "_a", float(self.params.a))
         object.__setattr__(self, "_b", float(self.params.b))
-        object.__setattr__(self, "_sin", math.sin)
-        object.__setattr__(self, "_sin_ratio", sin_ratio)
-
-    def vectorised(self) -> InvertedPendulum:
-        """The same model over arrays of cases (:mod:`osmc.vectorised`): ``drift`` and
-        ``rates`` then take states whose components are arrays."""
-        twin = copy.copy(self)
-        object.__setattr__(twin, "_sin", vectorised(math.sin))
-        object.__setattr__(twin, "_sin_ratio", vectorised(sin_ratio))
-        return twin
 
     # ------------------------------------------------------------------ model
     def drift(self, x: Sequence[float]) -> float:
-        """f(x) = a sin x1 - b x2 of (3.1)/(3.72), rad/s^2 (Python floats)."""
-        return self._a * self._sin(x[0]) - self._b * x[1]
+        """f(x) = a sin x1 - b x2 of (3.1)/(3.72), rad/s^2."""
+        return pendulum_drift(self._a, self._b, float(x[0]), float(x[1]))
 
     def drift_vector(self, x: Sequence[float]) -> tuple[float, float]:
         """F(x) = [x2, f(x)] of x' = F(x) + B (u + xi)."""
@@ -148,9 +147,12 @@ class InvertedPendulum(ContinuousPlant):
         """B = [0, 1] (u and xi enter the second equation only)."""
         return np.array([0.0, 1.0])
 
-    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
-        x2 = x[1]
-        return (x2, self._a * self._sin(x[0]) - self._b * x2 + (u[0] + d[0]))
+    def compiled_rates(self) -> RatesKernel:
+        return RatesKernel(pendulum_rates, vector([self._a, self._b]))
+
+    def terms(self) -> Terms:
+        """f(x) and K(x) for the parts of Chapter 3's laws (``pendulum_terms``)."""
+        return Terms(pendulum_terms, (self._a, self._b), 3)
 
     def linearization(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of the linearisation at the upright equilibrium x = 0."""
@@ -172,7 +174,7 @@ class InvertedPendulum(ContinuousPlant):
     def drift_factor(self, x: Sequence[float]) -> tuple[float, float]:
         """K(x) with f(x) = K(x) x (3.64, 3.101): [a sinc(x1/pi), -b], where
         sinc(a) = sin(pi a)/(pi a), sinc(0) = 1 (3.102), i.e. a sin(x1)/x1."""
-        return (self._a * self._sin_ratio(x[0]), -self._b)
+        return (self._a * sin_ratio(float(x[0])), -self._b)
 
     # --------------------------------------------------------------- units
     def torque(self, u: float) -> float:

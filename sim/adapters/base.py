@@ -14,6 +14,8 @@ maps:
   (the backend's hot loop calls it; adapters override it with the views of ``data`` cached,
   since every ``data.ctrl`` attribute lookup builds a new numpy view, ~0.2 us, and held as
   memoryviews, whose item assignment costs half a numpy one);
+- ``compiled()``: the same two maps as kernels (:class:`AdapterKernel`), for the compiled
+  loop, or None;
 - ``before_step(data)``: only where ``has_step_forces`` is true, called before every
   physics step for forces that depend on the state within a control period (tire forces,
   aerodynamic drag not expressible as MuJoCo damping);
@@ -31,12 +33,34 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
-__all__ = ["Adapter"]
+from osmc.kernels import address
+
+__all__ = ["Adapter", "AdapterKernel"]
+
+
+@dataclass(frozen=True)
+class AdapterKernel:
+    """An adapter's maps as the compiled loop runs them: ``read`` (``osmc.kernels.READ``:
+    qpos, qvel -> x) and ``write`` (``WRITE``: u, d -> ctrl, qfrc_applied), both with
+    parameters ``p``."""
+
+    read: Any
+    write: Any
+    p: np.ndarray
+
+    @property
+    def read_address(self) -> np.ndarray:
+        return np.array(address(self.read), dtype=np.int64)
+
+    @property
+    def write_address(self) -> np.ndarray:
+        return np.array(address(self.write), dtype=np.int64)
 
 
 class Adapter:
@@ -72,6 +96,11 @@ class Adapter:
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
         """``apply`` bound to ``data``: ``write(u, d)`` (the same effect, cheaper per call)."""
         return functools.partial(self.apply, data)
+
+    def compiled(self) -> AdapterKernel | None:
+        """The kernels of ``state_from`` and ``writer``, or None (the backend's loop then
+        calls them from Python)."""
+        return None
 
     def before_step(self, data: mujoco.MjData) -> None:
         """State-dependent forces within a control period (only if ``has_step_forces``)."""

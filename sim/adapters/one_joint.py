@@ -13,9 +13,24 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from sim.adapters.base import Adapter
+from osmc.kernels import READ, WRITE, entry, kernel, vector
+from sim.adapters.base import Adapter, AdapterKernel
 
 __all__ = ["OneJointAdapter"]
+
+
+@kernel(READ)
+def one_joint_read(qpos, qvel, p, x):
+    """x = (qpos[p0], qvel[p1])."""
+    x[0] = qpos[int(p[0])]
+    x[1] = qvel[int(p[1])]
+
+
+@kernel(WRITE)
+def one_joint_write(u, d, p, ctrl, qfrc):
+    """ctrl[p2] = (I / gear) u, qfrc[p1] = I d; p = (qpos address, dof, actuator, I / gear, I)."""
+    ctrl[int(p[2])] = p[3] * u[0]
+    qfrc[int(p[1])] = p[4] * d[0]
 
 
 class OneJointAdapter(Adapter):
@@ -55,17 +70,19 @@ class OneJointAdapter(Adapter):
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
         self.writer(data)(u, d)
 
+    def compiled(self) -> AdapterKernel:
+        p = vector([self._qpos, self._dof, self._act, self._ctrl_per_u, self._force_per_d])
+        return AdapterKernel(one_joint_read, one_joint_write, p)
+
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl, qfrc = data.ctrl, data.qfrc_applied
-        act, dof, ctrl_per_u, force_per_d = (
-            self._act,
-            self._dof,
-            self._ctrl_per_u,
-            self._force_per_d,
+        p, write, ctrl, qfrc = (
+            self.compiled().p,
+            entry(one_joint_write),
+            data.ctrl,
+            data.qfrc_applied,
         )
 
-        def write(u: Sequence[float], d: Sequence[float]) -> None:
-            ctrl[act] = ctrl_per_u * u[0]
-            qfrc[dof] = force_per_d * d[0]
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            write(vector(u), vector(d), p, ctrl, qfrc)
 
-        return write
+        return write_kernel

@@ -6,46 +6,52 @@ returns u_k, the disturbance d_k is sampled, the adapter writes ``ctrl`` and
 (a control period that is not a whole multiple of the timestep is an error, not a
 rounding). Every physics step's qpos and qvel, and every period's ctrl, are recorded; the
 reduced states, the applied (ctrlrange-clamped) controls and the rollout are assembled from
-them after the loop.
+them after each piece.
 
 NaN and MuJoCo's warnings (bad qacc/qvel/qpos/ctrl, after which MuJoCo would silently
 reset the state and carry on) stop the run at once with a RolloutError naming the time and
-state, holding everything recorded up to the step before.
+state, holding everything recorded up to the period before; so does an ``mju_error``
+(``mujoco.FatalError``, e.g. an arena too small for the contacts).
 
-Hot path (measured on a 2-core machine, against ~10 us for one RK4 ``mj_step`` of a
-one-joint model): qpos, qvel, ctrl (and act, qacc_warmstart) are recorded by appending
-their bytes, read through a byte memoryview of MjData's array, to a flat ``array('d')``
-(0.1 us a row of any width, against 0.4-0.9 us for a ``tolist`` row and its share of the
-final stacking, 1.1 us for an ``mj_getState`` row); the state is read once a period as
-two ``tolist()`` of memoryviews; the law is called as a bound method (calling the object
-goes through its type's ``__call__`` slot, 0.1 us more); the adapter's ``writer`` holds
-memoryviews of MjData's arrays (each ``data.ctrl`` lookup builds a numpy view, 0.2 us, and
-a memoryview item assignment costs half a numpy one); the warning counters are read as one
-live view (0.15 us against 0.8 us for four struct properties); a disturbance that ignores
-the state is read from its schedule; the MjData is reused per model and thread (a new one
-costs 0.65 ms, reset costs 5 us). The rest of a step is the law.
+Two loops run a control period, with the same arithmetic (the same floats in, the same
+calls of MuJoCo, so the same bits out):
+
+- compiled (:func:`_periods`): where the law, the adapter and the plant have kernels
+  (:mod:`osmc.kernels`) and the model's memory use cannot depend on its state. State read,
+  law, ctrl write, the physics steps (libmujoco's ``mj_step``, called by address) and the
+  recording into arrays made once a piece all run in machine code without the GIL,
+  returning to Python every 1000 periods (Ctrl-C, progress) and at the end of each piece.
+  ``mj_step`` called outside the bindings cannot turn an ``mju_error`` into an exception
+  (MuJoCo would end the process), so this loop runs only a model whose step cannot raise
+  one: no constraint (no contact, limit, equality or friction loss: ``nefc = 0`` at every
+  state, so a step's stack and arena use is the same at every state), no plugin, no flex,
+  no global callback, after one step through the bindings has been seen to fit
+  (:func:`steps_safely`).
+- interpreted: every other run (a law written in Python, a model with contacts): the same
+  period, each call from Python, ``mujoco.mj_step`` through the bindings.
 """
 
 from __future__ import annotations
 
+import ctypes
 import threading
-from array import array
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from itertools import repeat
-from operator import is_
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+from numba import types as nt
 
-from osmc.controllers.base import Controller, check_period
+from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
+from osmc.kernels import F8, VEC, as_law, as_read, as_step, as_write, entry, kernel
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 
-__all__ = ["FATAL_WARNINGS", "chunks", "run", "run_chunks", "simulate"]
+__all__ = ["FATAL_WARNINGS", "chunks", "run", "run_chunks", "simulate", "steps_safely"]
 
 FATAL_WARNINGS = tuple(
     int(mujoco.mjtWarning.__members__[name])
@@ -74,16 +80,6 @@ def uses_constraint_solver(model: mujoco.MjModel) -> bool:
     ct, ca, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
     may = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
     return bool(np.any(may & (body[:, None] != body[None, :])))
-
-
-_DATA = threading.local()
-
-
-def _rows(buf: array, n: int, width: int) -> np.ndarray:
-    """The first ``n`` rows of ``width`` floats recorded in ``buf``, as a new (n, width) array."""
-    if n * width == 0:
-        return np.zeros((n, width))
-    return np.frombuffer(buf, dtype=float, count=n * width).reshape(n, width).copy()
 
 
 class _DataPool:
@@ -115,25 +111,156 @@ class _DataPool:
 _POOL = _DataPool()
 
 
-class _Record:
-    """What one piece of a run records, from control period ``k_start`` on.
+def _mj_step_address() -> np.ndarray | None:
+    """libmujoco's ``mj_step`` (the library the bindings loaded) as a kernel address, or
+    None where the library file is not found beside the bindings."""
+    folder = Path(mujoco.__file__).parent
+    found = sorted(folder.glob("libmujoco.so*")) + sorted(folder.glob("libmujoco*.dylib"))
+    found += sorted(folder.glob("mujoco.dll"))
+    if not found:
+        return None
+    step = ctypes.CDLL(str(found[0])).mj_step
+    return np.array([ctypes.cast(step, ctypes.c_void_p).value, 0], dtype=np.int64)
 
-    MjData's arrays are recorded as their bytes appended to flat ``array('d')`` buffers,
-    read through a byte memoryview of each (0.1 us a row whatever its width, against
-    0.4-0.9 us for a ``tolist`` row stacked by ``stack_rows``); the law's tuples as lists
-    of rows. qpos, qvel and act: one row per physics step, from the piece's first sample
-    (the previous piece's last); ctrl, qacc_warmstart, u, d, diagnostics: one per control
-    period. Arrays are made once a piece."""
 
-    __slots__ = ("a", "c", "d", "g", "k_start", "q", "u", "v", "w")
+_MJ_STEP = _mj_step_address()  # (C address, 0): called as a C function
 
-    def __init__(self, k_start: int) -> None:
-        self.k_start = k_start
-        self.q, self.v, self.c = array("d"), array("d"), array("d")
-        self.a, self.w = array("d"), array("d")
-        self.u: list[Sequence[float]] = []
-        self.d: list[Sequence[float]] = []
-        self.g: list[Sequence[float]] = []
+
+_SAFE: dict[int, mujoco.MjModel] = {}
+
+
+def steps_safely(model: mujoco.MjModel) -> bool:
+    """Whether ``mj_step`` of ``model`` can be called outside the bindings: no ``mju_error``
+    is possible (the module docstring's conditions), checked once per model by one step of
+    a fresh MjData through the bindings (a ``mujoco.FatalError`` there is raised here)."""
+    if _SAFE.get(id(model)) is model:
+        return True
+    if (
+        _MJ_STEP is None
+        or uses_constraint_solver(model)
+        or model.nplugin
+        or model.nflex
+        or any(
+            getattr(mujoco, f"get_mjcb_{name}")() is not None
+            for name in ("control", "passive", "act_bias", "act_dyn", "act_gain", "sensor")
+        )
+    ):
+        return False
+    mujoco.mj_step(model, mujoco.MjData(model))
+    if len(_SAFE) >= 64:
+        _SAFE.clear()
+    _SAFE[id(model)] = model
+    return True
+
+
+_COMPLETED, _DIVERGED = 0, 1  # how :func:`_periods` ended
+_A, _M = nt.int64[::1], nt.float64[:, ::1]
+
+
+@kernel(
+    nt.UniTuple(nt.int64, 2)(
+        *(_A, nt.int64, nt.int64),  # mj_step, model, data (addresses)
+        *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
+        *(_A, _A, VEC),  # the adapter: read, write (addresses), p
+        *(VEC, VEC, VEC, VEC, nt.int32[:], nt.int32[::1], nt.boolean[::1]),  # MjData, warnings
+        *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64),
+        *(_M, _M, _M, _M, _M, _M, VEC),  # D (given), Q, V, C, U, G (written), x (scratch)
+    )
+)
+def _periods(
+    step_at, model, data, law_at, parts, p, z, read_at, write_at, ap,
+    qpos, qvel, ctrl, qfrc, warnings, seen, fatal,
+    t0, control_dt, k0, j0, count, n_sub,
+    D, Q, V, C, U, G, x,
+):  # fmt: skip
+    """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the
+    run: read x, the law's U[j] and G[j], the adapter's write of U[j] and D[j], C[j] =
+    ctrl, then n_sub physics steps, each recorded in Q and V (row j n_sub + i + 1); after
+    the period, MuJoCo's warning counters against ``seen`` (a change of a fatal one ends
+    the run as diverged before period j; of another, moves ``seen``). Returns (periods
+    done, how it ended)."""
+    step = as_step(step_at[0], step_at[1])
+    law = as_law(law_at[0], law_at[1])
+    read = as_read(read_at[0], read_at[1])
+    write = as_write(write_at[0], write_at[1])
+    for j in range(j0, j0 + count):
+        tk = t0 + control_dt * (k0 + j)
+        read(qpos, qvel, ap, x)
+        law(tk, x, p, z, U[j], G[j], parts)
+        write(U[j], D[j], ap, ctrl, qfrc)
+        C[j] = ctrl
+        for i in range(n_sub):
+            step(model, data)
+            r = j * n_sub + i + 1
+            Q[r] = qpos
+            V[r] = qvel
+        for w in range(warnings.shape[0]):
+            if warnings[w] != seen[w]:
+                if fatal[w]:
+                    return j, _DIVERGED
+                seen[w] = warnings[w]
+    return j0 + count, _COMPLETED
+
+
+_STRIDE = 1000
+"""Control periods per call of the compiled loop (between calls: Ctrl-C, progress)."""
+
+
+class _Run:
+    """What every piece of one run shares: the model, its MjData, the adapter, the law and
+    the names, and how a piece is assembled from what a loop recorded."""
+
+    def __init__(self, model, data, adapter, controller, plant, *, n_sub, control_dt, t0, meta):
+        self.model, self.data, self.adapter, self.controller = model, data, adapter, controller
+        self.plant, self.n_sub, self.control_dt, self.t0 = plant, n_sub, control_dt, t0
+        self.meta = meta
+        self.timestep = float(model.opt.timestep)
+        self.record_act, self.record_warm = model.na > 0, uses_constraint_solver(model)
+        self.lo, self.hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+        self.limited = model.actuator_ctrllimited.astype(bool)
+
+    def piece(self, k_start, n_done, qp, qv, ctrl, u, d, g, act=None, warm=None,
+              status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
+        """The piece of the first ``n_done`` physics steps from control period ``k_start``:
+        ``qp``, ``qv`` (and ``act``) with at least n_done + 1 rows, ``ctrl``, ``u``, ``d``,
+        ``g`` (and ``warm``) one row per control period touched."""
+        n_sub, plant = self.n_sub, self.plant
+        i0 = k_start * n_sub  # physics steps before the piece
+        k_done = -(-n_done // n_sub)  # control periods touched
+        idx = np.arange(n_done) // n_sub
+        qp, qv = qp[: n_done + 1], qv[: n_done + 1]
+
+        def held(rows: np.ndarray) -> np.ndarray:
+            rows = rows[:k_done]
+            return rows[idx] if n_sub > 1 else rows
+
+        applied = held(ctrl).copy()
+        lim = self.limited
+        applied[:, lim] = np.clip(applied[:, lim], self.lo[lim], self.hi[lim])
+        channels = {"qpos": qp, "qvel": qv, "ctrl_applied": applied}
+        channels["control_index"] = (idx + k_start).astype(float)
+        if self.record_act:
+            channels["act"] = act[: n_done + 1]
+        if self.record_warm:
+            channels["qacc_warmstart"] = warm[:k_done]
+        return Rollout(
+            t=self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1),
+            x=self.adapter.states_from(qp, qv).reshape(n_done + 1, plant.n_states),
+            u=held(u),
+            d=held(d),
+            diagnostics=held(g),
+            state_names=plant.state_names,
+            input_names=plant.input_names,
+            disturbance_names=plant.disturbance_names,
+            diagnostic_names=self.controller.diagnostic_names,
+            status=status,
+            message=message,
+            metadata=self.meta,
+            channels=channels,
+        )
+
+    def state_at(self, qp: np.ndarray, qv: np.ndarray) -> list[float]:
+        return self.adapter.state_from(qp, qv)
 
 
 def simulate(
@@ -177,9 +304,9 @@ def chunks(
     (one row per period): with qpos and qvel, the whole integration state, so that a log
     re-steps bit for bit. ``progress(fraction)`` is called every 1000 control periods.
 
-    A run that stops early (a MuJoCo warning, NaN, the reduced model's domain left, the law
-    raising, KeyboardInterrupt) raises RolloutError from the generator, holding the piece
-    from the last one yielded up to the stop (whole control periods).
+    A run that stops early (a MuJoCo warning or error, NaN, the reduced model's domain
+    left, the law raising, KeyboardInterrupt) raises RolloutError from the generator,
+    holding the piece from the last one yielded up to the stop (whole control periods).
     """
     check_period(controller, control_dt)
     timestep = float(model.opt.timestep)
@@ -194,51 +321,6 @@ def chunks(
     if disturbance.sample_time is not None:
         whole_multiple("disturbance.sample_time", disturbance.sample_time, control_dt, "control_dt")
     chunk_periods = piece_periods(chunk_periods, n_ctrl)
-    return _chunks(
-        model,
-        adapter,
-        controller,
-        x0,
-        n_ctrl=n_ctrl,
-        n_sub=n_sub,
-        control_dt=control_dt,
-        disturbance=disturbance,
-        t0=t0,
-        plant=plant,
-        metadata=metadata,
-        progress=progress,
-        chunk_periods=chunk_periods,
-    )
-
-
-def _chunks(
-    model,
-    adapter,
-    controller,
-    x0,
-    *,
-    n_ctrl,
-    n_sub,
-    control_dt,
-    disturbance,
-    t0,
-    plant,
-    metadata,
-    progress,
-    chunk_periods,
-) -> Iterator[Rollout]:
-    state_names, input_names = plant.state_names, plant.input_names
-    disturbance_names = plant.disturbance_names
-    # Only plants with a validity domain pay for the check.
-    domain_violation = (
-        plant.domain_violation
-        if type(plant).domain_violation is not ContinuousPlant.domain_violation
-        else None
-    )
-    timestep = float(model.opt.timestep)
-    n_u, n_d, n_g = len(input_names), len(disturbance_names), len(controller.diagnostic_names)
-    nq, nv = model.nq, model.nv
-    record_act, record_warm = model.na > 0, uses_constraint_solver(model)
     meta = {
         "backend": "mujoco",
         "controller": type(controller).__name__,
@@ -247,185 +329,217 @@ def _chunks(
         "integrator": mujoco.mjtIntegrator(model.opt.integrator).name,
         **(metadata or {}),
     }
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    limited = model.actuator_ctrllimited.astype(bool)
+    law, kernels = controller.compiled(), adapter.compiled()
+    domain = type(plant).domain_violation is not ContinuousPlant.domain_violation
+    compiled = (
+        law is not None
+        and kernels is not None
+        and not domain
+        and not disturbance.state_dependent
+        and not adapter.has_step_forces
+        and model.na == 0
+        and steps_safely(model)
+    )
+    loop = _compiled_chunks if compiled else _interpreted_chunks
+    return _pieces(
+        loop,
+        model,
+        adapter,
+        controller,
+        x0,
+        law=law,
+        kernels=kernels,
+        n_ctrl=n_ctrl,
+        n_sub=n_sub,
+        control_dt=control_dt,
+        disturbance=disturbance,
+        t0=t0,
+        plant=plant,
+        meta=meta,
+        progress=progress,
+        chunk_periods=chunk_periods,
+    )
 
+
+def _pieces(loop, model, adapter, controller, x0, *, n_sub, control_dt, t0, plant, meta,
+            **options) -> Iterator[Rollout]:  # fmt: skip
+    """The run's MjData (from the pool, given back when the run ends), set to x0; the
+    pieces of ``loop``."""
     data = _POOL.take(model)
     try:
         data.time = t0
         adapter.set_state(data, x0.tolist())
         mujoco.mj_forward(model, data)
-        # The warning counters as one live view: its tolist (0.15 us) against the four struct
-        # properties (0.8 us); a change in a non-fatal counter only moves the baseline.
-        warn_tolist = memoryview(data.warning.number).tolist
-        warned = warn_tolist()
-        qpos_view, qvel_view = memoryview(data.qpos), memoryview(data.qvel)
-        q_bytes, v_bytes = qpos_view.cast("B"), qvel_view.cast("B")
-        c_bytes = memoryview(data.ctrl).cast("B")
-        act_bytes, warm_bytes = (
-            memoryview(data.act).cast("B"),
-            memoryview(data.qacc_warmstart).cast("B"),
-        )
-        state_from = adapter.state_from
-        write = adapter.writer(data)
-        # The state is read from MjData's live views (a ``tolist`` each, Python floats).
-        q_tolist, v_tolist = qpos_view.tolist, qvel_view.tolist
-        controller.reset(state_from(q_tolist(), v_tolist()), t0)
-        # The law's call as a bound method: calling the controller object itself goes
-        # through its type's __call__ slot (~0.1 us more a period).
-        control = controller.__call__
-        step_forces = adapter.has_step_forces
-        before_step = adapter.before_step
-        step = mujoco.mj_step
-        substeps = range(n_sub)
-        simple = n_sub == 1 and not step_forces and not record_act
-
-        def piece(
-            rec: _Record, n_done: int, status: Status = Status.COMPLETED, message: str = ""
-        ) -> Rollout:
-            """The piece of the first ``n_done`` physics steps recorded in ``rec``."""
-            i0 = rec.k_start * n_sub  # physics steps before the piece
-            k_done = -(-n_done // n_sub)  # control periods touched
-            idx = np.arange(n_done) // n_sub
-            qp = _rows(rec.q, n_done + 1, nq)
-            qv = _rows(rec.v, n_done + 1, nv)
-            applied = _rows(rec.c, k_done, model.nu)
-            if n_sub > 1:
-                applied = applied[idx]
-            applied[:, limited] = np.clip(applied[:, limited], lo[limited], hi[limited])
-
-            def per_period(rows: list, width: int) -> np.ndarray:
-                rows = rows[:k_done]
-                if rows and all(map(is_, rows, repeat(rows[0]))):
-                    # One tuple held throughout (a zero or constant disturbance's schedule).
-                    out = np.repeat(stack_rows(rows[:1], width), len(rows), axis=0)
-                else:
-                    out = stack_rows(rows, width)
-                return out[idx] if n_sub > 1 else out
-
-            return Rollout(
-                t=t0 + timestep * np.arange(i0, i0 + n_done + 1),
-                x=adapter.states_from(qp, qv).reshape(n_done + 1, len(state_names)),
-                u=per_period(rec.u, n_u),
-                d=per_period(rec.d, n_d),
-                diagnostics=per_period(rec.g, n_g),
-                state_names=state_names,
-                input_names=input_names,
-                disturbance_names=disturbance_names,
-                diagnostic_names=controller.diagnostic_names,
-                status=status,
-                message=message,
-                metadata=meta,
-                channels={
-                    "qpos": qp,
-                    "qvel": qv,
-                    "ctrl_applied": applied,
-                    "control_index": (idx + rec.k_start).astype(float),
-                    **({"act": _rows(rec.a, n_done + 1, model.na)} if record_act else {}),
-                    **({"qacc_warmstart": _rows(rec.w, k_done, nv)} if record_warm else {}),
-                },
-            )
-
-        for k_start in range(0, n_ctrl, chunk_periods):
-            k_stop = min(k_start + chunk_periods, n_ctrl)
-            rec = _Record(k_start)
-            q_add, v_add, c_add = rec.q.frombytes, rec.v.frombytes, rec.c.frombytes
-            a_add, w_add = rec.a.frombytes, rec.w.frombytes
-            u_append, d_append, g_append = rec.u.append, rec.d.append, rec.g.append
-            q_add(q_bytes)
-            v_add(v_bytes)
-            if record_act:
-                a_add(act_bytes)
-            # A disturbance that ignores the state is read from its schedule (a list lookup).
-            schedule = (
-                None
-                if disturbance.state_dependent
-                else disturbance.schedule([t0 + k * control_dt for k in range(k_start, k_stop)])
-            )
-            i = 0  # physics steps of this piece
-            try:
-                for k in range(k_start, k_stop):
-                    tk = t0 + k * control_dt
-                    if progress is not None and not k % 1000:
-                        progress(k / n_ctrl)
-                    x = state_from(q_tolist(), v_tolist())
-                    if domain_violation is not None:
-                        why = domain_violation(x)
-                        if why is not None:
-                            why = (
-                                f"the state left the reduced model's domain at t={tk:.6g} s "
-                                f"({why}): x={x}"
-                            )
-                            raise RolloutError(
-                                why, piece(rec, i, Status.DOMAIN, why), tk, np.array(x)
-                            )
-                    try:
-                        u, diag = control(tk, x)
-                        d = disturbance(tk, x) if schedule is None else schedule[k - k_start]
-                    except Exception as exc:
-                        why = (
-                            f"the controller raised at t={tk:.6g} s, x={x}: "
-                            f"{type(exc).__name__}: {exc}"
-                        )
-                        raise RolloutError(
-                            why, piece(rec, i, Status.FAILED, why), tk, np.array(x)
-                        ) from exc
-                    u_append(u)
-                    d_append(d)
-                    g_append(diag)
-                    if record_warm:
-                        w_add(warm_bytes)
-                    write(u, d)
-                    c_add(c_bytes)
-                    if simple:
-                        step(model, data)
-                        q_add(q_bytes)
-                        v_add(v_bytes)
-                        i += 1
-                    else:
-                        for _ in substeps:
-                            if step_forces:
-                                before_step(data)
-                            step(model, data)
-                            q_add(q_bytes)
-                            v_add(v_bytes)
-                            if record_act:
-                                a_add(act_bytes)
-                            i += 1
-                    # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and
-                    # zeroes a bad ctrl) and counts a warning: the counters are the complete
-                    # divergence test.
-                    if warn_tolist() != warned:
-                        now = warn_tolist()
-                        if all(now[w] == warned[w] for w in FATAL_WARNINGS):
-                            warned = now
-                            continue
-                        why = (
-                            f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
-                            f"from t={tk:.6g} s (u={list(u)}); last good state x={x}"
-                        )
-                        # Keep only the control periods before the failing one.
-                        done = (k - k_start) * n_sub
-                        raise RolloutError(
-                            why, piece(rec, done, Status.DIVERGED, why), tk, np.array(x)
-                        )
-            except KeyboardInterrupt:
-                # whole control periods only
-                done = (min(i, len(rec.q) // nq - 1) // n_sub) * n_sub
-                why = f"interrupted at t={t0 + (k_start * n_sub + done) * timestep:.6g} s"
-                x_last = state_from(
-                    rec.q[done * nq : (done + 1) * nq].tolist(),
-                    rec.v[done * nv : (done + 1) * nv].tolist(),
-                )
-                raise RolloutError(
-                    why,
-                    piece(rec, done, Status.INTERRUPTED, why),
-                    t0 + (k_start * n_sub + done) * timestep,
-                    np.array(x_last),
-                ) from None
-            yield piece(rec, i)
+        controller.reset(adapter.state(data), t0)
+        ctx = _Run(model, data, adapter, controller, plant, n_sub=n_sub, control_dt=control_dt,
+                   t0=t0, meta=meta)  # fmt: skip
+        yield from loop(ctx, **options)
     finally:
         _POOL.give_back(model, data)
+
+
+def _compiled_chunks(
+    ctx: _Run, *, law: LawKernel, kernels: AdapterKernel, n_ctrl, disturbance, progress,
+    chunk_periods,
+) -> Iterator[Rollout]:  # fmt: skip
+    model, data, n_sub = ctx.model, ctx.data, ctx.n_sub
+    nq, nv, nu = model.nq, model.nv, model.nu
+    n_u, n_d = ctx.plant.n_inputs, ctx.plant.n_disturbances
+    n_g = len(ctx.controller.diagnostic_names)
+    run = entry(_periods)
+    law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
+    warnings = data.warning.number
+    seen = np.array(warnings, dtype=np.int32)
+    fatal = np.zeros(len(seen), dtype=bool)
+    fatal[list(FATAL_WARNINGS)] = True
+    x = np.empty(ctx.plant.n_states)
+    for k_start in range(0, n_ctrl, chunk_periods):
+        count = min(chunk_periods, n_ctrl - k_start)
+        times = (ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)).tolist()
+        D = np.ascontiguousarray(disturbance.schedule_array(times), dtype=float)
+        D = D.reshape(count, n_d)
+        Q, V = np.empty((count * n_sub + 1, nq)), np.empty((count * n_sub + 1, nv))
+        C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
+        Q[0], V[0] = data.qpos, data.qvel
+        done, ended = 0, _COMPLETED
+        try:
+            while done < count and ended == _COMPLETED:
+                if progress is not None:
+                    progress((k_start + done) / n_ctrl)
+                step = min(_STRIDE, count - done)
+                done, ended = run(
+                    _MJ_STEP, model._address, data._address, law_at, law.parts, law.p, law.z,
+                    read_at, write_at, kernels.p, data.qpos, data.qvel, data.ctrl,
+                    data.qfrc_applied, warnings, seen, fatal, ctx.t0, ctx.control_dt,
+                    k_start, done, step, n_sub, D, Q, V, C, U, G, x,
+                )  # fmt: skip
+        except KeyboardInterrupt:
+            n = done * n_sub
+            t = ctx.t0 + (k_start * n_sub + n) * ctx.timestep
+            why = f"interrupted at t={t:.6g} s"
+            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.INTERRUPTED,
+                              message=why)  # fmt: skip
+            raise RolloutError(why, piece, t, np.array(ctx.state_at(Q[n], V[n]))) from None
+        if ended == _DIVERGED:
+            n = done * n_sub
+            tk = ctx.t0 + (k_start + done) * ctx.control_dt
+            x_last = ctx.state_at(Q[n], V[n])
+            why = (
+                f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
+                f"from t={tk:.6g} s (u={U[done].tolist()}); last good state x={x_last}"
+            )
+            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.DIVERGED,
+                              message=why)  # fmt: skip
+            raise RolloutError(why, piece, tk, np.array(x_last))
+        yield ctx.piece(k_start, count * n_sub, Q, V, C, U, D, G)
+
+
+def _interpreted_chunks(
+    ctx: _Run, *, law, kernels, n_ctrl, disturbance, progress, chunk_periods
+) -> Iterator[Rollout]:
+    """The periods run from Python: a law written in Python, a model with contacts."""
+    del law, kernels
+    model, data, adapter, controller, plant = (
+        ctx.model, ctx.data, ctx.adapter, ctx.controller, ctx.plant
+    )  # fmt: skip
+    n_sub, nq, nv, na = ctx.n_sub, model.nq, model.nv, model.na
+    n_u, n_d, n_g = plant.n_inputs, plant.n_disturbances, len(controller.diagnostic_names)
+    domain_violation = (
+        plant.domain_violation
+        if type(plant).domain_violation is not ContinuousPlant.domain_violation
+        else None
+    )
+    warned = data.warning.number.tolist()
+    write = adapter.writer(data)
+    for k_start in range(0, n_ctrl, chunk_periods):
+        k_stop = min(k_start + chunk_periods, n_ctrl)
+        count = k_stop - k_start
+        Q, V = np.empty((count * n_sub + 1, nq)), np.empty((count * n_sub + 1, nv))
+        A = np.empty((count * n_sub + 1, na))
+        W = np.empty((count, nv))
+        C = np.empty((count, model.nu))
+        u_rows: list = []
+        d_rows: list = []
+        g_rows: list = []
+        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
+        times = [ctx.t0 + k * ctx.control_dt for k in range(k_start, k_stop)]
+        schedule = None if disturbance.state_dependent else disturbance.schedule(times)
+        i = 0  # physics steps of this piece
+
+        def stop(
+            n_done: int, status: Status, why: str, t: float, x, rec=(Q, V, A, W, C), k0=k_start,
+            rows=(u_rows, d_rows, g_rows),
+        ) -> RolloutError:  # fmt: skip
+            q, v, a, w, c = rec
+            n = len(rows[0])
+            u, d, g = (stack_rows(r, m) for r, m in zip(rows, (n_u, n_d, n_g), strict=True))
+            piece = ctx.piece(k0, n_done, q, v, c[:n], u, d, g, a, w[:n], status, why)
+            return RolloutError(why, piece, t, np.array(x))
+
+        try:
+            for j, tk in enumerate(times):
+                k = k_start + j
+                if progress is not None and not k % 1000:
+                    progress(k / n_ctrl)
+                x = adapter.state(data)
+                if domain_violation is not None:
+                    why = domain_violation(x)
+                    if why is not None:
+                        why = (
+                            f"the state left the reduced model's domain at t={tk:.6g} s "
+                            f"({why}): x={x}"
+                        )
+                        raise stop(i, Status.DOMAIN, why, tk, x)
+                try:
+                    u, diag = controller(tk, x)
+                    d = disturbance(tk, x) if schedule is None else schedule[j]
+                except Exception as exc:
+                    why = (
+                        f"the controller raised at t={tk:.6g} s, x={x}: {type(exc).__name__}: {exc}"
+                    )
+                    raise stop(i, Status.FAILED, why, tk, x) from exc
+                u_rows.append(u)
+                d_rows.append(d)
+                g_rows.append(diag)
+                W[j] = data.qacc_warmstart
+                write(u, d)
+                C[j] = data.ctrl
+                try:
+                    for _ in range(n_sub):
+                        if adapter.has_step_forces:
+                            adapter.before_step(data)
+                        mujoco.mj_step(model, data)
+                        i += 1
+                        Q[i], V[i], A[i] = data.qpos, data.qvel, data.act
+                except mujoco.FatalError as exc:
+                    why = f"MuJoCo failed in the control period from t={tk:.6g} s: {exc}"
+                    raise stop(j * n_sub, Status.FAILED, why, tk, x) from exc
+                # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and
+                # zeroes a bad ctrl) and counts a warning: the counters are the complete
+                # divergence test.
+                now = data.warning.number.tolist()
+                if now != warned:
+                    if all(now[w] == warned[w] for w in FATAL_WARNINGS):
+                        warned = now
+                        continue
+                    why = (
+                        f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
+                        f"from t={tk:.6g} s (u={list(u)}); last good state x={x}"
+                    )
+                    # Keep only the control periods before the failing one.
+                    del u_rows[-1], d_rows[-1], g_rows[-1]
+                    raise stop(j * n_sub, Status.DIVERGED, why, tk, x)
+        except KeyboardInterrupt:
+            done = min(i // n_sub, len(u_rows))  # whole control periods only
+            del u_rows[done:], d_rows[done:], g_rows[done:]
+            n = done * n_sub
+            t = ctx.t0 + (k_start * n_sub + n) * ctx.timestep
+            raise stop(n, Status.INTERRUPTED, f"interrupted at t={t:.6g} s", t,
+                       ctx.state_at(Q[n], V[n])) from None  # fmt: skip
+        yield ctx.piece(
+            k_start, i, Q, V, C, stack_rows(u_rows, n_u), stack_rows(d_rows, n_d),
+            stack_rows(g_rows, n_g), A, W,
+        )  # fmt: skip
 
 
 def run_chunks(

@@ -494,10 +494,8 @@ def _sweeps_section(sweeps: Mapping[str, Any]) -> list[str]:
         "",
         "Each case is a pure function of its specification (scenario, backend, seed, "
         "perturbation), seeded per case, so the numbers do not depend on how the cases are "
-        "scheduled (serial, a process pool or a Dask cluster give them bit for bit). The "
-        "analytic cases of one scenario run together as a lockstep ensemble (the law and the "
-        "reduced model evaluated over arrays of cases, `osmc.ensemble`), each case bit for "
-        "bit its own run.",
+        "scheduled (serial, a process pool or a Dask cluster give them bit for bit): each "
+        "case is the same compiled run as its solo run.",
         "",
     ]
     for name, s in sweeps.items():

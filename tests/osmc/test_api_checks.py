@@ -63,8 +63,8 @@ CASES = [
     ("C empty", lambda: _smc(C=()), ValueError, r"C must be a non-empty vector"),
     ("epsilon inf", lambda: _smc(epsilon=INF), ValueError, r"epsilon must be >= 0 and finite"),
     ("linear_gain inf", lambda: _smc(linear_gain=INF), ValueError, r"linear_gain must be >= 0"),
-    ("drift None", lambda: _smc(drift=None), TypeError, r"drift must be callable"),
-    ("rate 3", lambda: _smc(surface_rate=3.0), TypeError, r"surface_rate must be callable"),
+    ("drift None", lambda: _smc(drift=None), TypeError, r"drift must be a compiled part"),
+    ("rate 3", lambda: _smc(surface_rate=3.0), TypeError, r"surface_rate must be a compiled part"),
     # the discrete laws of Chapter 4
     ("F nan", lambda: _reaching(F=[[NAN, 0.0], [0.0, 1.0]]), ValueError, r"F must be finite"),
     ("F not square", lambda: _reaching(F=[[1.0, 0.05]]), ValueError, r"F must be square"),

@@ -11,9 +11,9 @@ import pytest
 import scipy.integrate
 
 from osmc.disturbances import BandLimitedNoise
-from osmc.ensemble import simulate_ensemble
 from osmc.published import ch2_double_integrator as ch2
 from osmc.published import ch2_noise
+from osmc.simulate import simulate
 from osmc.systems.double_integrator import DoubleIntegrator
 
 
@@ -23,17 +23,18 @@ def test_exact_expected_i2_is_the_mean_of_simulated_realisations(name):
     # saturation) under held Gaussian noise of 3 ms; their mean lies within 4 standard
     # errors of the exact second-moment value (a chance below 1e-4 under normality).
     T, std = 3e-3, 6.0
-    runs = simulate_ensemble(
-        DoubleIntegrator(),
-        ch2.controllers()[name],
-        [ch2.X0] * 60,
-        duration=ch2.DURATION,
-        control_dt=ch2.CONTROL_DT,
-        disturbances=[
-            BandLimitedNoise(sample_time=T, std=std, bound=math.inf, seed=100 + s)
-            for s in range(60)
-        ],
-    )
+    law = ch2.controllers()[name]
+    runs = [
+        simulate(
+            DoubleIntegrator(),
+            law,
+            ch2.X0,
+            duration=ch2.DURATION,
+            control_dt=ch2.CONTROL_DT,
+            disturbance=BandLimitedNoise(sample_time=T, std=std, bound=math.inf, seed=100 + s),
+        )
+        for s in range(60)
+    ]
     values = np.array([ch2.i2(r) for r in runs])
     exact = ch2_noise.expected_costs(name, T, std * std)
     assert abs(values.mean() - exact) <= 4.0 * values.std(ddof=1) / math.sqrt(values.size)

@@ -10,7 +10,7 @@ import pytest
 from osmc.design.hjb_series import hjb_residual, hjb_series, osmc_hjb_series
 from osmc.design.lqr import lqr, riccati_residual
 from osmc.design.nonlinear_osmc import nonlinear_osmc_problem
-from osmc.design.polynomial import Polynomial, monomials
+from osmc.design.polynomial import Polynomial, evaluate_packed, monomials
 from osmc.published import judge_printed
 from osmc.systems.inverted_pendulum import InvertedPendulum
 
@@ -49,7 +49,9 @@ def test_polynomial_algebra_matches_pointwise_arithmetic():
         h = 1e-6
         e0 = np.array([h, 0.0, 0.0])
         assert p.diff(0)(z) == pytest.approx((p(z + e0) - p(z - e0)) / (2 * h), rel=1e-7)
-        assert p.compile()(tuple(z)) == pytest.approx(p(z), rel=1e-15)
+        assert evaluate_packed(np.array(p.packed()), z[:2].copy(), z[2]) == pytest.approx(
+            p(z), rel=1e-15
+        )
     assert p.evaluate(rng.normal(size=(4, 3))).shape == (4,)
     assert len(monomials(3, 4)) == math.comb(6, 2)
 

@@ -170,12 +170,16 @@ def test_boundary_layer_is_invariant_under_the_noise_for_every_approach():
         assert np.max(np.abs(s)) < ch3.EPSILON
 
 
-def test_care_solver_drives_the_same_closed_loop():
+def test_care_solver_gives_the_running_laws_rate_along_its_trajectory():
+    # The compiled closed form the loop runs against scipy's generalised CARE on (3.104),
+    # at every sample of a closed-loop run (the rate the law held there, phi_dot).
     _, _, sdre = ch3.designs()
-    law = nonlinear_sliding_mode(ch3.problem(), SdreSurfaceRate(sdre, solver="care"))
-    a = simulate(ch3.plant(), law, ch3.X0, duration=0.05, control_dt=ch3.CONTROL_DT)
-    b = ch3.rollout("sdre", seed=None, duration=0.05)
-    assert np.abs(a.x - b.x).max() < 1e-9
+    rate = SdreSurfaceRate(sdre)
+    r = ch3.rollout("sdre", seed=None, duration=0.05)
+    phi, phi_dot = r.signal("phi"), r.signal("phi_dot")
+    for k in range(0, r.n_intervals, 5):
+        care = rate.care_value(r.t[k], r.x[k], phi[k])
+        assert care == pytest.approx(phi_dot[k], rel=1e-8, abs=1e-8)
 
 
 @pytest.fixture(scope="module")

@@ -90,11 +90,11 @@ def test_chain2_riccati_solves_the_two_state_equation():
 
 
 def test_online_law_solvers_agree(design):
-    closed, care = SdreSurfaceRate(design), SdreSurfaceRate(design, solver="care")
+    rate = SdreSurfaceRate(design)  # the compiled closed form against scipy's CARE
     rng = np.random.default_rng(6)
     for x1, x2, phi in rng.normal(size=(20, 3)):
-        assert closed(0.0, (x1, x2), phi) == pytest.approx(
-            care(0.0, (x1, x2), phi), rel=1e-8, abs=1e-8
+        assert rate(0.0, (x1, x2), phi) == pytest.approx(
+            rate.care_value(0.0, (x1, x2), phi), rel=1e-8, abs=1e-8
         )
 
 
@@ -133,5 +133,3 @@ def test_sdre_design_refuses_a_wrong_factorisation():
 
     with pytest.raises(ValueError, match=r"K\(x\) x = f\(x\)"):
         osmc_sdre(_problem(WrongFactor()))
-    with pytest.raises(ValueError, match="solver must be one of"):
-        SdreSurfaceRate(osmc_sdre(_problem()), solver="newton")

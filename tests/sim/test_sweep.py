@@ -98,11 +98,10 @@ def test_dask_local_cluster_is_bit_identical(serial):
     ) as cluster:
         address = cluster.scheduler_address.removeprefix("tcp://")
         results = run_sweep(CASES, observables, executor=f"dask://{address}", chunksize=2)
-        # and cases that run as ensembles (test_ensembles_give_the_one_at_a_time_metrics...)
-        ensembles = run_sweep(MIXED, Evaluate(_summary), executor=f"dask://{address}")
+        mixed = run_sweep(MIXED, Evaluate(_summary), executor=f"dask://{address}")
     assert _key(results) == _key(serial)
     alone = run_sweep(MIXED, partial(evaluate, metrics=_summary), executor="serial")
-    assert _key(ensembles) == _key(alone)
+    assert _key(mixed) == _key(alone)
 
 
 def test_a_failing_case_keeps_its_status_and_partial_metrics():
@@ -214,36 +213,29 @@ MIXED = [
 ]
 
 
-def test_ensembles_give_the_one_at_a_time_metrics_bit_for_bit(monkeypatch):
-    import sim.backends.analytic as analytic
-
-    alone = run_sweep(MIXED, partial(evaluate, metrics=_summary), executor="serial")
-    calls = []
-    real = analytic.run_ensemble
-    monkeypatch.setattr(
-        analytic, "run_ensemble", lambda p, **kw: calls.append(p.scenario.name) or real(p, **kw)
-    )
-    together = run_sweep(MIXED, Evaluate(_summary), executor="serial")
-    assert _key(together) == _key(alone) and all(r.ok for r in together)
-    # hjb (4 cases) and osmc (2) ran as ensembles; tora tried and fell back to one at a time
-    assert sorted(calls) == ["double-integrator/osmc", "inverted-pendulum/hjb", "tora/corrected"]
-    monkeypatch.undo()
-    pooled = run_sweep(MIXED, Evaluate(_summary), executor="process", workers=2)
-    assert _key(pooled) == _key(alone)
+def test_every_case_is_its_solo_run_bit_for_bit():
+    # A sweep's case is the same compiled run as the case run alone (run_spec), in this
+    # process or in a worker: the metrics carry the solo run's bits.
+    alone = [_score_alone(c) for c in MIXED]
+    for executor, workers in (("serial", None), ("process", 2)):
+        swept = run_sweep(MIXED, Evaluate(_summary), executor=executor, workers=workers)
+        assert [_bits(r.metrics) for r in swept] == alone and all(r.ok for r in swept)
 
 
-def test_cases_that_can_share_an_ensemble_travel_in_one_task_per_worker():
-    cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(100)]
-    cases += [CaseSpec("inverted-pendulum/hjb", "mujoco", seed=s) for s in range(40)]
-    tasks = _tasks(cases, Evaluate(_summary), n_workers=2, chunksize=None)
-    sizes = [len(t) for t in tasks]
-    assert sizes[:2] == [50, 50]  # the analytic cases: one task per worker
-    assert sizes[2:] == [5] * 8  # the MuJoCo cases: 4 tasks per worker, as before
-    assert sorted(i for t in tasks for i in t) == list(range(140))
-    assert [len(t) for t in _tasks(cases, observables, 2, None)] == [16] * 8 + [12]
+def _score_alone(spec: CaseSpec) -> dict[str, str]:
+    return _bits(_summary(run_spec(spec)))
 
 
-def test_a_wrong_initial_state_length_is_refused_alone_or_in_an_ensemble():
+def test_cases_travel_in_about_four_tasks_per_worker():
+    cases = [CaseSpec("inverted-pendulum/hjb", "analytic", seed=s) for s in range(140)]
+    assert [len(t) for t in _tasks(cases, 2, None)] == [18] * 7 + [14]
+    assert [len(t) for t in _tasks(cases * 10, 2, None)] == [64] * 21 + [56]  # at most 64
+    assert [len(t) for t in _tasks(cases, 2, 50)] == [50, 50, 40]
+    tasks = _tasks(cases, 1, None, max_alone=1)
+    assert len(tasks) == 140 and sorted(i for t in tasks for i in t) == list(range(140))
+
+
+def test_a_wrong_initial_state_length_is_refused_alone_or_among_others():
     bad = CaseSpec("inverted-pendulum/hjb", "analytic", x0=(1.0, 2.0, 3.0), duration=0.1)
     good = CaseSpec("inverted-pendulum/hjb", "analytic", duration=0.1)
     for cases in ([bad], [good, bad]):
@@ -270,13 +262,7 @@ def test_progress_counts_every_case_as_its_task_ends_and_changes_no_result(seria
     assert _key(pooled) == _key(serial)
     done = [d for d, total in calls]
     assert calls[0] == (0, n) and calls[-1] == (n, n) and done == sorted(done)
-    assert len(calls) == 1 + len(_tasks(CASES, observables, 2, 2))
-    # Ensembles stay whole (each group's cases in one task), the bits unchanged.
-    alone = run_sweep(MIXED, partial(evaluate, metrics=_summary), executor="serial")
-    together, calls = _counted(MIXED, Evaluate(_summary), executor="serial")
-    assert _key(together) == _key(alone)
-    assert calls[0] == (0, len(MIXED)) and calls[-1] == (len(MIXED), len(MIXED))
-    assert len(calls) == 1 + len(_tasks(MIXED, Evaluate(_summary), 1, None, max_alone=1))
+    assert len(calls) == 1 + len(_tasks(CASES, 2, 2))
 
 
 def test_a_case_of_a_scenario_replaced_under_its_name_runs_the_new_one():

@@ -1,0 +1,204 @@
+"""Compiled kernels: each law, plant and adapter map written once, compiled by numba.
+
+A law (a plant's rates, an adapter's map) is one function in plain float arithmetic that
+reads against its equation, decorated with :func:`kernel` and one of the signatures below.
+numba compiles it to machine code (nopython, ``nogil``) and caches the code on disk, so a
+later process loads it in milliseconds: in ``__pycache__`` beside the source, or, where
+that folder is read-only (an installed package), in the user's cache folder
+(``$NUMBA_CACHE_DIR`` when set, else numba's user-wide folder, ``~/.cache/numba`` on Linux).
+
+The same compiled function runs everywhere:
+
+- the backends' loops (:mod:`osmc.simulate`, ``sim.backends.mujoco``) receive a law and its
+  parts by address (:func:`address`) and call them as first-class functions: one compiled
+  loop serves every law, and each call is an indirect call of a few nanoseconds;
+- a law object's ``__call__`` (a test, a figure, a law written in Python that uses it)
+  calls the same kernel through :func:`entry`, about 1 us a call.
+
+Arithmetic: no fast-math, so every operation is IEEE 754 double as written, in the order
+written (LLVM neither reassociates nor fuses a multiply and an add without it), and
+``math.sin`` and its kin call the C library's functions, the ones Python's ``math``
+calls. A kernel computes the same bits as the same expression in Python floats.
+
+Errors: the numpy error model (a division by zero gives inf or NaN): a kernel called
+through a function pointer cannot raise. A law that has no value (no stabilising Riccati
+solution) returns NaN; the loops stop a run at the first non-finite control or state, with
+the time and state.
+
+Signatures (``x``, ``p``, ... are C-contiguous float64 vectors; ``p`` holds a kernel's
+parameters, written once when its object is built, ``z`` a law's internal state, advanced
+in place):
+
+- ``TERMS(x, p, w)``: the terms of a plant that a law's parts read, written to ``w`` (for
+  Chapter 3's chain: w[0] = f(x), w[1:] = K(x) with f = K(x) x);
+- ``PART(t, x, phi, w, p) -> float``: a scalar part of a law (a surface's drift C F(x),
+  its rate phi');
+- ``LAW(t, x, p, z, u, g, parts)``: a control law writing the controls ``u`` and the
+  diagnostics ``g``; ``parts`` the addresses of the kernels it calls (:func:`address`: an
+  int64 vector; a sliding-mode law's plant terms, drift and surface rate), empty for none;
+- ``RATES(t, x, u, d, p, out)``: a plant's x' = f(t, x, u, d);
+- ``READ(qpos, qvel, p, x)``, ``WRITE(u, d, p, ctrl, qfrc)``: an adapter's state read and
+  its ctrl and generalised-force write;
+- ``STEP(model, data)``: MuJoCo's ``mj_step``, by the structs' addresses (a C function:
+  its address with no jit address).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numba import errors, njit
+from numba import types as nt
+from numba.core import cgutils
+from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
+from numba.extending import intrinsic
+
+__all__ = [
+    "F8",
+    "LAW",
+    "NO_TERMS",
+    "PART",
+    "RATES",
+    "READ",
+    "STEP",
+    "TERMS",
+    "VEC",
+    "WRITE",
+    "Terms",
+    "address",
+    "as_law",
+    "as_part",
+    "as_rates",
+    "as_read",
+    "as_step",
+    "as_terms",
+    "as_write",
+    "dot",
+    "entry",
+    "kernel",
+    "no_rates",
+    "no_terms",
+    "packed",
+    "vector",
+]
+
+# First-class function values are the backbone here (numba 0.68, pinned).
+warnings.filterwarnings("ignore", category=errors.NumbaExperimentalFeatureWarning)
+
+F8, VEC = nt.float64, nt.float64[::1]  # for the signatures of helper kernels
+_F, _V, _A = F8, VEC, nt.int64[::1]
+TERMS = nt.void(_V, _V, _V)
+PART = _F(_F, _V, _F, _V, _V)
+LAW = nt.void(_F, _V, _V, _V, _V, _V, _A)
+RATES = nt.void(_F, _V, _V, _V, _V, _V)
+READ = nt.void(_V, _V, _V, _V)
+WRITE = nt.void(_V, _V, _V, _V, _V)
+STEP = nt.void(nt.int64, nt.int64)  # mj_step(const mjModel*, mjData*), by address
+
+
+def kernel(signature) -> Callable[[Callable[..., Any]], Any]:
+    """Decorator: the function compiled for ``signature``, cached on disk (module doc)."""
+    return njit(signature, cache=True, nogil=True, error_model="numpy")
+
+
+def entry(dispatcher) -> Callable[..., Any]:
+    """The compiled entry point of a kernel with one signature: a call from Python skips
+    numba's dispatch (the typing of every argument)."""
+    (overload,) = dispatcher.overloads.values()
+    return overload.entry_point
+
+
+def address(dispatcher) -> tuple[int, int]:
+    """The two addresses by which compiled code calls ``dispatcher`` (a kernel with one
+    signature) as a first-class function: its C wrapper's and its own. A law receives its
+    parts, and a loop its law, as these addresses in an int64 vector (unboxing function
+    objects at every call from Python would cost ~25 us; a vector costs nothing), turned
+    back into callable values by the ``as_*`` functions below."""
+    (signature,) = dispatcher.nopython_signatures
+    return _get_wrapper_address(dispatcher, signature), _get_jit_address(dispatcher, signature)
+
+
+def _from_address(signature):
+    """An intrinsic: (c address, jit address) -> a first-class function of ``signature``
+    (numba's FunctionType value: the two addresses and no Python object)."""
+    fn_type = nt.FunctionType(signature)
+
+    @intrinsic
+    def make(typingctx, c_address, jit_address):
+        def codegen(context, builder, sig, args):
+            fn = cgutils.create_struct_proxy(fn_type)(context, builder)
+            pointer = context.get_value_type(nt.voidptr)
+            fn.c_addr = builder.inttoptr(args[0], pointer)
+            fn.py_addr = cgutils.get_null_value(pointer)
+            fn.jit_addr = builder.inttoptr(args[1], pointer)
+            return fn._getvalue()
+
+        return fn_type(nt.int64, nt.int64), codegen
+
+    return make
+
+
+as_terms, as_part, as_law = (_from_address(s) for s in (TERMS, PART, LAW))
+as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
+as_step = _from_address(STEP)
+
+
+def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    """A new C-contiguous float64 vector (a kernel's ``p``, ``z``, ``x``)."""
+    return np.array(values, dtype=np.float64).reshape(-1)
+
+
+def packed(*segments: Sequence[float]) -> tuple[np.ndarray, tuple[int, ...]]:
+    """``segments`` in one vector, and the offset of each (then the end): a kernel reads
+    segment i as ``p[o[i]:o[i + 1]]``."""
+    offsets, n = [], 0
+    for s in segments:
+        offsets.append(n)
+        n += len(s)
+    offsets.append(n)
+    return vector([float(v) for s in segments for v in s]), tuple(offsets)
+
+
+@kernel(F8(VEC, VEC))
+def dot(c, x):
+    """c . x = c0 x0 + c1 x1 + ..., summed left to right (0 for no terms)."""
+    if c.shape[0] == 0:
+        return 0.0
+    acc = c[0] * x[0]
+    for i in range(1, c.shape[0]):
+        acc += c[i] * x[i]
+    return acc
+
+
+@kernel(TERMS)
+def no_terms(x, p, w):
+    """A plant without terms for its laws' parts."""
+
+
+@kernel(RATES)
+def no_rates(t, x, u, d, p, out):
+    """No rates (a loop that does not integrate them)."""
+
+
+class Terms:
+    """The terms of a plant that a law's parts read (``osmc.kernels.TERMS``): ``kernel``
+    writes ``size`` values from x with parameters ``p`` (the pendulum's f(x) and K(x))."""
+
+    def __init__(self, kernel_: Any, p: Sequence[float], size: int) -> None:
+        self.kernel, self.p, self.size = kernel_, vector(p), int(size)
+
+    @property
+    def key(self) -> tuple:
+        """What makes two terms the same: the kernel and its parameters."""
+        return self.kernel, self.size, tuple(self.p.tolist())
+
+    def __call__(self, x: Sequence[float]) -> np.ndarray:
+        w = np.zeros(self.size)
+        entry(self.kernel)(vector(x), self.p, w)
+        return w
+
+
+NO_TERMS = Terms(no_terms, (), 0)
