@@ -36,6 +36,10 @@ in place):
 - ``LAW(t, x, p, z, u, g, parts)``: a control law writing the controls ``u`` and the
   diagnostics ``g``; ``parts`` the addresses of the kernels it calls (:func:`address`: an
   int64 vector; a sliding-mode law's plant terms, drift and surface rate), empty for none;
+- ``MAP(x, p, out)``: a vector map (a coordinate change, a measurement; TERMS is one);
+- ``FORM(case, x, p, out)``: a cascade form's f1, Jacobians, b and e4_drift or f2;
+- ``INPUT(state, x, u, p, out)``: a plant's input from the control a law computed on the
+  plant's transformed state x;
 - ``RATES(t, x, u, d, p, out)``: a plant's x' = f(t, x, u, d);
 - ``READ(qpos, qvel, p, x)``, ``WRITE(u, d, p, ctrl, qfrc)``: an adapter's state read and
   its ctrl and generalised-force write;
@@ -45,6 +49,7 @@ in place):
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -58,7 +63,10 @@ from numba.extending import intrinsic
 
 __all__ = [
     "F8",
+    "FORM",
+    "INPUT",
     "LAW",
+    "MAP",
     "NO_TERMS",
     "PART",
     "RATES",
@@ -69,7 +77,10 @@ __all__ = [
     "WRITE",
     "Terms",
     "address",
+    "as_form",
+    "as_input",
     "as_law",
+    "as_map",
     "as_part",
     "as_rates",
     "as_read",
@@ -91,6 +102,9 @@ warnings.filterwarnings("ignore", category=errors.NumbaExperimentalFeatureWarnin
 F8, VEC = nt.float64, nt.float64[::1]  # for the signatures of helper kernels
 _F, _V, _A = F8, VEC, nt.int64[::1]
 TERMS = nt.void(_V, _V, _V)
+MAP = TERMS  # a vector map out = f(x; p): a coordinate change, a measurement
+FORM = nt.void(_F, _V, _V, _V)  # (case, x, p, out): a cascade form's terms (osmc.design.cascade)
+INPUT = nt.void(_V, _V, _V, _V, _V)  # (state, x, u, p, out): a plant's input from a law's u
 PART = _F(_F, _V, _F, _V, _V)
 LAW = nt.void(_F, _V, _V, _V, _V, _V, _A)
 RATES = nt.void(_F, _V, _V, _V, _V, _V)
@@ -104,6 +118,7 @@ def kernel(signature) -> Callable[[Callable[..., Any]], Any]:
     return njit(signature, cache=True, nogil=True, error_model="numpy")
 
 
+@functools.cache
 def entry(dispatcher) -> Callable[..., Any]:
     """The compiled entry point of a kernel with one signature: a call from Python skips
     numba's dispatch (the typing of every argument)."""
@@ -111,6 +126,7 @@ def entry(dispatcher) -> Callable[..., Any]:
     return overload.entry_point
 
 
+@functools.cache
 def address(dispatcher) -> tuple[int, int]:
     """The two addresses by which compiled code calls ``dispatcher`` (a kernel with one
     signature) as a first-class function: its C wrapper's and its own. A law receives its
@@ -144,6 +160,7 @@ def _from_address(signature):
 as_terms, as_part, as_law = (_from_address(s) for s in (TERMS, PART, LAW))
 as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
 as_step = _from_address(STEP)
+as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
 
 
 def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
