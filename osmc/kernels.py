@@ -43,6 +43,8 @@ in place):
 - ``RATES(t, x, u, d, p, out)``: a plant's x' = f(t, x, u, d);
 - ``READ(qpos, qvel, p, x)``, ``WRITE(u, d, p, ctrl, qfrc)``: an adapter's state read and
   its ctrl and generalised-force write;
+- ``DOMAIN(x, p) -> int``: 0 where x lies in a plant's domain of validity, else a code
+  (the plant's ``domain_violation`` says why, from Python);
 - ``STEP(model, data)``: MuJoCo's ``mj_step``, by the structs' addresses (a C function:
   its address with no jit address).
 """
@@ -62,6 +64,7 @@ from numba.experimental.function_type import _get_jit_address, _get_wrapper_addr
 from numba.extending import intrinsic
 
 __all__ = [
+    "DOMAIN",
     "F8",
     "FORM",
     "INPUT",
@@ -77,6 +80,7 @@ __all__ = [
     "WRITE",
     "Terms",
     "address",
+    "as_domain",
     "as_form",
     "as_input",
     "as_law",
@@ -89,6 +93,7 @@ __all__ = [
     "as_write",
     "dot",
     "entry",
+    "everywhere",
     "kernel",
     "no_rates",
     "no_terms",
@@ -111,6 +116,7 @@ RATES = nt.void(_F, _V, _V, _V, _V, _V)
 READ = nt.void(_V, _V, _V, _V)
 WRITE = nt.void(_V, _V, _V, _V, _V)
 STEP = nt.void(nt.int64, nt.int64)  # mj_step(const mjModel*, mjData*), by address
+DOMAIN = nt.int64(_V, _V)  # (x, p): 0 inside a plant's domain of validity
 
 
 def kernel(signature) -> Callable[[Callable[..., Any]], Any]:
@@ -159,7 +165,7 @@ def _from_address(signature):
 
 as_terms, as_part, as_law = (_from_address(s) for s in (TERMS, PART, LAW))
 as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
-as_step = _from_address(STEP)
+as_step, as_domain = _from_address(STEP), _from_address(DOMAIN)
 as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
 
 
@@ -198,6 +204,12 @@ def no_terms(x, p, w):
 @kernel(RATES)
 def no_rates(t, x, u, d, p, out):
     """No rates (a loop that does not integrate them)."""
+
+
+@kernel(DOMAIN)
+def everywhere(x, p):
+    """A plant valid at every state."""
+    return 0
 
 
 class Terms:

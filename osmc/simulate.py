@@ -32,7 +32,18 @@ from numba import types as nt
 from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.design.checks import check_finite, check_positive, real_number
 from osmc.disturbances import Disturbance, ZeroDisturbance
-from osmc.kernels import F8, VEC, address, as_law, as_rates, entry, kernel, no_rates, vector
+from osmc.kernels import (
+    F8,
+    VEC,
+    address,
+    as_domain,
+    as_law,
+    as_rates,
+    entry,
+    kernel,
+    no_rates,
+    vector,
+)
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.systems.base import (
     ContinuousPlant,
@@ -393,7 +404,7 @@ def chunks(
 
 
 _EXACT, _RK4 = 0, 1  # the compiled integrators of :func:`_periods`
-_COMPLETED, _DIVERGED = 0, 1  # how :func:`_periods` ended
+_COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
 
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
@@ -402,12 +413,13 @@ _A, _M = nt.int64[::1], nt.float64[:, ::1]
     nt.UniTuple(nt.int64, 2)(
         *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
         *(nt.int64, _A, VEC, _M),  # integrator, rates address and p, exact-step rows
+        *(_A, VEC),  # the plant's domain test: address, p
         *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64, F8, F8),
         *(_M, _M, _M, _M),  # D (given), X, U, G (written)
     )
 )
 def _periods(
-    law_at, parts, p, z, method, rates_at, pp, rows,
+    law_at, parts, p, z, method, rates_at, pp, rows, domain_at, dp,
     t0, control_dt, k0, j0, count, substeps, h, bound,
     D, X, U, G,
 ):  # fmt: skip
@@ -416,9 +428,11 @@ def _periods(
     integrated across the hold with U[j] and D[j] into X[j + 1] (``exact``: the rows of
     [F | G | Gd]; ``rk4``: ``substeps`` classical RK4 steps of h, stage for stage the
     Python stepper's arithmetic). Returns (samples done, how it ended): the first sample
-    beyond ``bound`` or not finite ends it as diverged."""
+    beyond ``bound`` or not finite ends it as diverged, the first outside the plant's
+    domain as left-domain."""
     law = as_law(law_at[0], law_at[1])
     rates = as_rates(rates_at[0], rates_at[1])
+    domain = as_domain(domain_at[0], domain_at[1])
     n = X.shape[1]
     k1, k2, k3, k4, xs = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     w = np.empty(rows.shape[1])
@@ -454,6 +468,8 @@ def _periods(
         for c in range(n):
             if not abs(x_next[c]) <= bound:  # also NaN
                 return j + 1, _DIVERGED
+        if domain(x_next, dp) != 0:
+            return j + 1, _DOMAIN
     return j0 + count, _COMPLETED
 
 
@@ -465,11 +481,10 @@ reports progress (10,000 periods of a small plant take a few milliseconds)."""
 def _compiled_form(plant, controller: Controller, disturbance: Disturbance, method: str):
     """(law, rates, exact-step rows) when the run can go compiled, else None: a law with a
     kernel, a state-independent disturbance, a plant without a validity domain, and the
-    ``exact`` method or ``rk4`` on a plant with compiled rates."""
+    ``exact`` method or ``rk4`` on a plant with compiled rates, and a domain test compiled
+    (``compiled_domain``)."""
     law = controller.compiled()
-    if law is None or disturbance.state_dependent:
-        return None
-    if type(plant).domain_violation is not ContinuousPlant.domain_violation:
+    if law is None or disturbance.state_dependent or plant.compiled_domain() is None:
         return None
     if method == "rk4":
         rates = plant.compiled_rates()
@@ -489,46 +504,59 @@ def _compiled_chunks(
     run = entry(_periods)
     law_at = law.address
     rates_at = np.array(address(rates.kernel), dtype=np.int64)
+    domain = plant.compiled_domain()
+    domain_at = np.array(address(domain.kernel), dtype=np.int64)
     code = _EXACT if method == "exact" else _RK4
     controller.reset(list(x0), t0)
     x_start = np.array(x0, dtype=float)
     for k_start in range(0, n_steps, chunk_periods):
         count = min(chunk_periods, n_steps - k_start)
         t = t0 + control_dt * np.arange(k_start, k_start + count + 1)
-        t_list = t.tolist()
         X = np.empty((count + 1, n_x))
         U, G = np.empty((count, n_u)), np.empty((count, n_g))
-        D = np.ascontiguousarray(disturbance.schedule_array(t_list[:-1]), dtype=float)
+        D = np.ascontiguousarray(disturbance.schedule_array(t[:-1].tolist()), dtype=float)
         X[0] = x_start
+        arrays = (t, X, U, D, G)
         done, ended = 0, _COMPLETED
-
-        def piece(j: int, status: Status = Status.COMPLETED, message: str = "") -> Rollout:
-            for done_array in (t, X, U, G, D):  # the rollout keeps them without a copy
-                done_array.setflags(write=False)
-            return _rollout(
-                plant, controller, t[: j + 1], X[: j + 1], U[:j], D[:j], G[:j], status,
-                message, meta,
-            )  # fmt: skip
-
         try:
             while done < count and ended == _COMPLETED:
                 if progress is not None:
                     progress((k_start + done) / n_steps)
                 step = min(_STRIDE, count - done)
                 done, ended = run(
-                    law_at, law.parts, law.p, law.z, code, rates_at, rates.p, rows,
-                    t0, control_dt, k_start, done, step, substeps, h, bound, D, X, U, G,
+                    law_at, law.parts, law.p, law.z, code, rates_at, rates.p, rows, domain_at,
+                    domain.p, t0, control_dt, k_start, done, step, substeps, h, bound, D, X, U,
+                    G,
                 )  # fmt: skip
         except KeyboardInterrupt:
-            why = f"interrupted at t={t_list[done]:.6g} s"
-            raise RolloutError(
-                why, piece(done, Status.INTERRUPTED, why), t_list[done], X[done]
-            ) from None
-        if ended == _DIVERGED:
-            why = f"the state diverged at t={t_list[done]:.6g} s: x={X[done].tolist()}"
-            raise RolloutError(why, piece(done, Status.DIVERGED, why), t_list[done], X[done].copy())
+            why = f"interrupted at t={t[done]:.6g} s"
+            piece = _piece(plant, controller, meta, arrays, done, Status.INTERRUPTED, why)
+            raise RolloutError(why, piece, float(t[done]), X[done].copy()) from None
+        if ended != _COMPLETED:
+            xl = X[done].tolist()
+            if ended == _DIVERGED:
+                status, why = Status.DIVERGED, f"the state diverged at t={t[done]:.6g} s: x={xl}"
+            else:
+                status = Status.DOMAIN
+                why = (
+                    f"the state left the model's domain at t={t[done]:.6g} s "
+                    f"({plant.domain_violation(xl)}): x={xl}"
+                )
+            piece = _piece(plant, controller, meta, arrays, done, status, why)
+            raise RolloutError(why, piece, float(t[done]), X[done].copy())
         x_start = X[count].copy()
-        yield piece(count)
+        yield _piece(plant, controller, meta, arrays, count)
+
+
+def _piece(plant, controller, meta, arrays, j: int, status=Status.COMPLETED, message=""):
+    """The rollout of the first j periods recorded in ``arrays`` (t, X, U, D, G), which it
+    keeps without a copy (they are frozen here)."""
+    t, X, U, D, G = arrays
+    for done_array in arrays:
+        done_array.setflags(write=False)
+    return _rollout(
+        plant, controller, t[: j + 1], X[: j + 1], U[:j], D[:j], G[:j], status, message, meta
+    )
 
 
 class _Record:

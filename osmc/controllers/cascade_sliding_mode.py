@@ -38,10 +38,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from osmc.controllers.base import Controller
+import numpy as np
+from numba import types as nt
+
+from osmc.controllers.base import CompiledController
 from osmc.design.cascade import CascadeForm, CascadeSMCDesign, CascadeTransformation
 from osmc.design.checks import EPS
-from osmc.signals import boundary_layer, sign
+from osmc.kernels import F8, LAW, VEC, address, as_form, as_input, as_map, entry, kernel, vector
+from osmc.signals import sat, sign
 
 __all__ = [
     "CascadeSlidingModeControl",
@@ -64,55 +68,163 @@ __all__ = [
 # to working precision only when it is exactly zero, and the exact test is the conditioned
 # one.)
 DET_RTOL = 4.0 * EPS
+_SOLVED, _SINGULAR_1, _SINGULAR_2, _SINGULAR_PIVOT = 0, 1, 2, 3
+
+
+@kernel(nt.int64(VEC, VEC, VEC, VEC))
+def solve(A, y, z, work):
+    """z = A^-1 y for an n x n matrix A (row-major, n = len(y)): closed forms for n = 1 and
+    2, else Gaussian elimination with partial pivoting on ``work`` (n (n + 1) floats).
+    Returns 0, or the code of the test that found A singular to working precision
+    (``DET_RTOL`` above), with z NaN."""
+    n = y.shape[0]
+    if n == 1:
+        if A[0] == 0.0:
+            z[0] = np.nan
+            return _SINGULAR_1
+        z[0] = y[0] / A[0]
+        return _SOLVED
+    if n == 2:
+        a, b, c, d = A[0], A[1], A[2], A[3]
+        det = a * d - b * c
+        if abs(det) <= DET_RTOL * (abs(a * d) + abs(b * c)):
+            z[0] = z[1] = np.nan
+            return _SINGULAR_2
+        z[0] = (d * y[0] - b * y[1]) / det
+        z[1] = (a * y[1] - c * y[0]) / det
+        return _SOLVED
+    m = n + 1
+    biggest = 0.0
+    for i in range(n * n):
+        biggest = max(biggest, abs(A[i]))
+    pivot_tol = n * EPS * biggest
+    for i in range(n):
+        for j in range(n):
+            work[i * m + j] = A[i * n + j]
+        work[i * m + n] = y[i]
+    for k in range(n):
+        p = k  # the first row of the largest |entry| in column k, as Python's max
+        for i in range(k + 1, n):
+            if abs(work[i * m + k]) > abs(work[p * m + k]):
+                p = i
+        if abs(work[p * m + k]) <= pivot_tol:
+            z[:] = np.nan
+            return _SINGULAR_PIVOT
+        for j in range(m):
+            work[k * m + j], work[p * m + j] = work[p * m + j], work[k * m + j]
+        for i in range(k + 1, n):
+            f = work[i * m + k] / work[k * m + k]
+            for j in range(k, m):
+                work[i * m + j] -= f * work[k * m + j]
+    for i in range(n - 1, -1, -1):
+        acc = 0.0
+        for j in range(i + 1, n):
+            acc += work[i * m + j] * z[j]
+        z[i] = (work[i * m + n] - acc) / work[i * m + i]
+    return _SOLVED
 
 
 def solve_small(A: Sequence[Sequence[float]], y: Sequence[float]) -> tuple[float, ...]:
-    """Solve A z = y for a small n x n matrix of Python floats (Gaussian elimination with
-    partial pivoting; closed forms for n = 1 and 2). Raises ZeroDivisionError when A is
-    singular to working precision (``DET_RTOL`` above)."""
+    """Solve A z = y for a small n x n matrix (:func:`solve`). Raises ZeroDivisionError
+    when A is singular to working precision (``DET_RTOL`` above)."""
     n = len(y)
-    if n == 1:
-        return (y[0] / A[0][0],)
-    if n == 2:
-        a, b = A[0]
-        c, d = A[1]
-        det = a * d - b * c
-        bound = DET_RTOL * (abs(a * d) + abs(b * c))
-        if abs(det) <= bound:
-            raise ZeroDivisionError(
-                f"singular 2 x 2 matrix in the cascade law: det = {det!r}, expected "
-                f"|det| > {bound:.3g} (4 eps (|a d| + |b c|))"
-            )
-        return ((d * y[0] - b * y[1]) / det, (a * y[1] - c * y[0]) / det)
-    M = [[float(v) for v in row] + [float(y[i])] for i, row in enumerate(A)]
-    pivot_tol = n * EPS * max(abs(float(v)) for row in A for v in row)
-    for k in range(n):
-        p = max(range(k, n), key=lambda i: abs(M[i][k]))
-        if abs(M[p][k]) <= pivot_tol:
-            raise ZeroDivisionError(
-                f"singular matrix in the cascade law: pivot {M[p][k]!r} at step {k}, expected "
-                f"|pivot| > {pivot_tol:.3g} (n eps max |a_ij|)"
-            )
-        M[k], M[p] = M[p], M[k]
-        for i in range(k + 1, n):
-            f = M[i][k] / M[k][k]
-            for j in range(k, n + 1):
-                M[i][j] -= f * M[k][j]
-    z = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        z[i] = (M[i][n] - sum(M[i][j] * z[j] for j in range(i + 1, n))) / M[i][i]
-    return tuple(z)
+    flat = vector([float(v) for row in A for v in row])
+    z = np.empty(n)
+    code = solve(flat, vector(y), z, np.empty(n * (n + 1)))
+    if code == _SINGULAR_1:
+        raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
+    if code == _SINGULAR_2:
+        (a, b), (c, d) = A
+        det, bound = a * d - b * c, DET_RTOL * (abs(a * d) + abs(b * c))
+        raise ZeroDivisionError(
+            f"singular 2 x 2 matrix in the cascade law: det = {det!r}, expected "
+            f"|det| > {bound:.3g} (4 eps (|a d| + |b c|))"
+        )
+    if code == _SINGULAR_PIVOT:
+        tol = n * EPS * float(np.max(np.abs(flat)))
+        raise ZeroDivisionError(
+            f"singular matrix in the cascade law: pivot below {tol:.3g} (n eps max |a_ij|) "
+            "in the elimination"
+        )
+    return tuple(z.tolist())
+
+
+@kernel(F8(VEC, VEC, F8, VEC, VEC, VEC))
+def cascade_law(x, ev, xi_sq, p, work, g):
+    """The law on cascade coordinates x (module docstring): ev = the form's terms (f1, J1,
+    J2, J3, J4, b, then e4_drift or f2), xi_sq = ||xi(x)||^2 (0 unless M_xi != 0), p = (n,
+    case, c1, c2, c3, M_const, M_E, M_xi, lambda, epsilon). Writes g = (s, u_eq, u_sw, M,
+    u) (n, n, n, 1, n values); returns the solve's code (0: solved). Sums run as the list
+    code's did: from 0, left to right."""
+    n, case = int(p[0]), p[1]
+    c1, c2, c3 = p[2], p[3], p[4]
+    M_const, M_E, M_xi, lam, eps = p[5], p[6], p[7], p[8], p[9]
+    nn = n * n
+    f1, extra = ev[:n], ev[2 * n + 5 * nn - n :]
+    J1, J2, J3 = ev[n : n + nn], ev[n + nn : n + 2 * nn], ev[n + 2 * nn : n + 3 * nn]
+    J4, b = ev[n + 3 * nn : n + 4 * nn], ev[n + 4 * nn : n + 5 * nn]
+    x1, x2, x4 = x[:n], x[n : 2 * n], x[3 * n : 4 * n]
+    e4, drift, Jb, rhs = work[:n], work[n : 2 * n], work[2 * n : 2 * n + nn], work[2 * n + nn :]
+    rhs, scratch = rhs[:n], rhs[n:]
+    s, u_eq, u_sw, u = g[:n], g[n : 2 * n], g[2 * n : 3 * n], g[3 * n + 1 : 4 * n + 1]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += J1[i * n + j] * x2[j] + J2[i * n + j] * f1[j] + J3[i * n + j] * x4[j]
+        e4[i] = acc
+    e_sq = 0.0
+    J = J3 if case == 1.0 else J4
+    for i in range(n):
+        if case == 1.0:
+            s[i] = c1 * x1[i] + c2 * x2[i] + c3 * f1[i] + e4[i]
+            drift[i] = c1 * x2[i] + c2 * f1[i] + c3 * e4[i] + extra[i]  # e4_drift
+            e_sq += x1[i] * x1[i] + x2[i] * x2[i] + f1[i] * f1[i]
+        else:
+            s[i] = c1 * x1[i] + c2 * x2[i] + f1[i]
+            acc = 0.0
+            for j in range(n):
+                acc += J4[i * n + j] * extra[j]  # J4 f2
+            drift[i] = c1 * x2[i] + c2 * f1[i] + e4[i] + acc
+            e_sq += x1[i] * x1[i] + x2[i] * x2[i]
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += J[i * n + k] * b[k * n + j]
+            Jb[i * n + j] = acc
+    M = M_const
+    if M_E != 0.0:
+        M += M_E * math.sqrt(e_sq)
+    if M_xi != 0.0:
+        M += M_xi * math.sqrt(xi_sq)
+    g[3 * n] = M
+    for i in range(n):
+        rhs[i] = -drift[i]
+    code = solve(Jb, rhs, u_eq, scratch)
+    for i in range(n):
+        sw = sat(s[i] / eps) if eps > 0.0 else sign(s[i])
+        rhs[i] = -(M * sw + lam * s[i])
+    code = max(code, solve(Jb, rhs, u_sw, scratch))
+    for i in range(n):
+        u[i] = u_eq[i] + u_sw[i]
+    return code
+
+
+def _work(n: int) -> np.ndarray:
+    return np.empty(3 * n + n * n + n * (n + 1))
 
 
 class CascadeSlidingModeLaw:
-    """The cascaded-form sliding-mode law on cascade coordinates (no internal state).
+    """The cascaded-form sliding-mode law on cascade coordinates (no internal state): the
+    kernel :func:`cascade_law`, fed with the form's terms.
 
     Args:
         design: the frozen result of :func:`~osmc.design.cascade.cascade_smc_design`.
         form: the same :class:`~osmc.design.cascade.CascadeForm` the design checked.
 
-    Calling ``law(x)`` with the 4n cascade coordinates (Python floats) returns
-    ``(u, s, u_eq, u_sw, M)``: tuples of n floats for u, s, u_eq, u_sw and the float M(x).
+    Calling ``law(x)`` with the 4n cascade coordinates returns ``(u, s, u_eq, u_sw, M)``:
+    tuples of n floats for u, s, u_eq, u_sw and the float M(x). Raises ZeroDivisionError
+    where J b is singular to working precision.
     """
 
     def __init__(self, design: CascadeSMCDesign, form: CascadeForm) -> None:
@@ -127,177 +239,58 @@ class CascadeSlidingModeLaw:
         self.M_xi = float(design.M_xi)
         self.lam = float(design.lam)
         self.epsilon = float(design.epsilon)
-        # One or two controls: the same law unrolled, several times cheaper than the n x n
-        # list code and equal to it bit for bit (the same products summed in the same order;
-        # only a zero may differ in sign, where the list code's sum() starts from the integer
-        # 0), as a closure over the constants (no attribute lookups per call).
-        self.fn = {1: _scalar_law, 2: _pair_law}.get(self.n, lambda law: law.__call__)(self)
+        c3 = self.c[2] if self.case == 1 else 0.0
+        gains = (self.M_const, self.M_E, self.M_xi, self.lam, self.epsilon)
+        self.p = vector([self.n, self.case, self.c[0], self.c[1], c3, *gains])
+        self._work = _work(self.n)
 
     def __call__(
         self, x: Sequence[float]
     ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...], float]:
-        n, form = self.n, self.form
-        r = range(n)
-        x1, x2, x4 = x[:n], x[n : 2 * n], x[3 * n : 4 * n]
-        f1 = form.f1(x)
-        f2 = form.f2(x)
-        b = form.b(x)
-        J1, J2, J3, J4 = form.jacobians(x)
-        e4 = [sum(J1[i][j] * x2[j] + J2[i][j] * f1[j] + J3[i][j] * x4[j] for j in r) for i in r]
-        if self.case == 1:
-            c1, c2, c3 = self.c
-            s = [c1 * x1[i] + c2 * x2[i] + c3 * f1[i] + e4[i] for i in r]
-            d4 = form.e4_drift(x)
-            drift = [c1 * x2[i] + c2 * f1[i] + c3 * e4[i] + d4[i] for i in r]
-            J = J3
-            e_sq = sum(x1[i] ** 2 + x2[i] ** 2 + f1[i] ** 2 for i in r)
-        else:
-            c1, c2 = self.c
-            s = [c1 * x1[i] + c2 * x2[i] + f1[i] for i in r]
-            drift = [c1 * x2[i] + c2 * f1[i] + e4[i] + sum(J4[i][j] * f2[j] for j in r) for i in r]
-            J = J4
-            e_sq = sum(x1[i] ** 2 + x2[i] ** 2 for i in r)
-        Jb = [[sum(J[i][k] * b[k][j] for k in r) for j in r] for i in r]
-        M = self.M_const
-        if self.M_E != 0.0:
-            M += self.M_E * math.sqrt(e_sq)
+        n = self.n
+        ev = vector(self.form.evaluate(x, self.case))
+        xi_sq = 0.0
         if self.M_xi != 0.0:
-            M += self.M_xi * math.sqrt(sum(v * v for v in form.xi(x)))
-        eps = self.epsilon
-        sw = [boundary_layer(si, eps) if eps > 0.0 else sign(si) for si in s]
-        u_eq = solve_small(Jb, [-d for d in drift])
-        u_sw = solve_small(Jb, [-(M * sw[i] + self.lam * s[i]) for i in r])
-        u = tuple(u_eq[i] + u_sw[i] for i in r)
-        return u, tuple(s), u_eq, u_sw, M
+            xi_sq = sum(v * v for v in self.form.xi(x))
+        g = np.empty(4 * n + 1)
+        if entry(cascade_law)(vector(x), ev, xi_sq, self.p, self._work, g):
+            solve_small(self._work[2 * n : 2 * n + n * n].reshape(n, n).tolist(), [1.0] * n)
+        out = g.tolist()
+        return (
+            tuple(out[3 * n + 1 :]),
+            tuple(out[:n]),
+            tuple(out[n : 2 * n]),
+            (tuple(out[2 * n : 3 * n])),
+            out[3 * n],
+        )
 
 
-def _constants(law: CascadeSlidingModeLaw) -> tuple:
-    """What the unrolled laws bind once: the form's evaluate and xi, the case, c1..c3 (c3 = 0
-    in Case 2) and the gains M_const, M_E, M_xi, lambda, epsilon."""
-    case1 = law.case == 1
-    c3 = law.c[2] if case1 else 0.0
-    return (
-        law.form.evaluate,
-        law.form.xi,
-        law.case,
-        case1,
-        law.c[0],
-        law.c[1],
-        c3,
-        law.M_const,
-        law.M_E,
-        law.M_xi,
-        law.lam,
-        law.epsilon,
-    )
+@kernel(LAW)
+def cascade_sliding_mode(t, x, p, z, u, g, parts):
+    """Plant state -> cascade x (parts[0:2], a MAP) -> the form's terms (parts[2:4], a
+    FORM) and ||xi(x)||^2 (parts[4:6], a MAP, where M_xi != 0) -> :func:`cascade_law` ->
+    the plant's input (parts[6:8], an INPUT). p = (the law's 10, offsets of the
+    transformation's, the form's and their end, ...); z: scratch."""
+    n, case = int(p[0]), p[1]
+    o_tr, o_form, o_end = int(p[10]), int(p[11]), int(p[12])
+    to_cascade = as_map(parts[0], parts[1])
+    terms = as_form(parts[2], parts[3])
+    to_input = as_input(parts[6], parts[7])
+    nn = n * n
+    xc, ev = z[: 4 * n], z[4 * n : 4 * n + 2 * n + 5 * nn]
+    xi, work = z[6 * n + 5 * nn : 7 * n + 5 * nn], z[7 * n + 5 * nn :]
+    to_cascade(x, p[o_tr:o_form], xc)
+    terms(case, xc, p[o_form:o_end], ev)
+    xi_sq = 0.0
+    if p[7] != 0.0:
+        as_map(parts[4], parts[5])(xc, p[o_form:o_end], xi)
+        for i in range(n):
+            xi_sq += xi[i] * xi[i]
+    cascade_law(xc, ev, xi_sq, p[:10], work, g)
+    to_input(x, xc, g[3 * n + 1 : 4 * n + 1], p[o_tr:o_form], u)
 
 
-def _scalar_law(law: CascadeSlidingModeLaw):
-    """``law.fn`` for one control: the law unrolled for n = 1."""
-    evaluate, xi, case, case1, c1, c2, c3, M_const, M_E, M_xi, lam, eps = _constants(law)
-    with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
-    sqrt = math.sqrt
-
-    def scalar(x: Sequence[float]):
-        x1, x2, _, x4 = x
-        f1, J1, J2, J3, J4, b, extra = evaluate(x, case)
-        e4 = J1 * x2 + J2 * f1 + J3 * x4
-        if case1:
-            s = c1 * x1 + c2 * x2 + c3 * f1 + e4
-            drift = c1 * x2 + c2 * f1 + c3 * e4 + extra  # e4_drift
-            Jb = J3 * b
-            e_sq = (x1**2 + x2**2 + f1**2) if with_E else 0.0
-        else:
-            s = c1 * x1 + c2 * x2 + f1
-            drift = c1 * x2 + c2 * f1 + e4 + J4 * extra  # f2
-            Jb = J4 * b
-            e_sq = (x1**2 + x2**2) if with_E else 0.0
-        if Jb == 0.0:  # exact: a single product has no cancellation (DET_RTOL above)
-            raise ZeroDivisionError("singular 1 x 1 matrix in the cascade law")
-        M = M_const
-        if with_E:
-            M += M_E * sqrt(e_sq)
-        if with_xi:
-            M += M_xi * sqrt(sum(v * v for v in xi(x)))
-        if layer:  # boundary_layer(s, eps), inlined
-            sw = s / eps
-            sw = 1.0 if sw > 1.0 else (-1.0 if sw < -1.0 else sw)
-        else:  # sign(s), inlined
-            sw = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-        u_eq = -drift / Jb
-        u_sw = -(M * sw + lam * s) / Jb
-        return (u_eq + u_sw,), (s,), (u_eq,), (u_sw,), M
-
-    return scalar
-
-
-def _pair_law(law: CascadeSlidingModeLaw):
-    """``law.fn`` for two controls: the law unrolled for n = 2, 2 x 2 solves in closed form."""
-    evaluate, xi, case, case1, c1, c2, c3, M_const, M_E, M_xi, lam, eps = _constants(law)
-    with_E, with_xi, layer = M_E != 0.0, M_xi != 0.0, eps > 0.0
-    sqrt, det_rtol = math.sqrt, DET_RTOL
-
-    def pair(x: Sequence[float]):
-        x1a, x1b, x2a, x2b, _, _, x4a, x4b = x
-        # fmt: off
-        (
-            fa, fb,                  # f1
-            p00, p01, p10, p11,      # J1
-            q00, q01, q10, q11,      # J2
-            r00, r01, r10, r11,      # J3
-            s00, s01, s10, s11,      # J4
-            b00, b01, b10, b11,      # b
-            ea, eb,                  # e4_drift (Case 1) or f2 (Case 2)
-        ) = evaluate(x, case)
-        # fmt: on
-        e4a = (p00 * x2a + q00 * fa + r00 * x4a) + (p01 * x2b + q01 * fb + r01 * x4b)
-        e4b = (p10 * x2a + q10 * fa + r10 * x4a) + (p11 * x2b + q11 * fb + r11 * x4b)
-        if case1:
-            sa = c1 * x1a + c2 * x2a + c3 * fa + e4a
-            sb = c1 * x1b + c2 * x2b + c3 * fb + e4b
-            drift_a = c1 * x2a + c2 * fa + c3 * e4a + ea  # e4_drift
-            drift_b = c1 * x2b + c2 * fb + c3 * e4b + eb
-            j00, j01, j10, j11 = r00, r01, r10, r11  # J = J3
-            e_sq = ((x1a**2 + x2a**2 + fa**2) + (x1b**2 + x2b**2 + fb**2)) if with_E else 0.0
-        else:
-            sa = c1 * x1a + c2 * x2a + fa
-            sb = c1 * x1b + c2 * x2b + fb
-            j00, j01, j10, j11 = s00, s01, s10, s11  # J = J4; (ea, eb) = f2
-            drift_a = c1 * x2a + c2 * fa + e4a + (j00 * ea + j01 * eb)
-            drift_b = c1 * x2b + c2 * fb + e4b + (j10 * ea + j11 * eb)
-            e_sq = ((x1a**2 + x2a**2) + (x1b**2 + x2b**2)) if with_E else 0.0
-        a, bb = j00 * b00 + j01 * b10, j00 * b01 + j01 * b11  # Jb = [[a, bb], [c, dd]]
-        c, dd = j10 * b00 + j11 * b10, j10 * b01 + j11 * b11
-        M = M_const
-        if with_E:
-            M += M_E * sqrt(e_sq)
-        if with_xi:
-            M += M_xi * sqrt(sum(v * v for v in xi(x)))
-        if layer:  # boundary_layer(s, eps), inlined
-            swa, swb = sa / eps, sb / eps
-            swa = 1.0 if swa > 1.0 else (-1.0 if swa < -1.0 else swa)
-            swb = 1.0 if swb > 1.0 else (-1.0 if swb < -1.0 else swb)
-        else:  # sign(s), inlined
-            swa = 1.0 if sa > 0.0 else (-1.0 if sa < 0.0 else 0.0)
-            swb = 1.0 if sb > 0.0 else (-1.0 if sb < 0.0 else 0.0)
-        # solve_small's 2 x 2 closed form, inlined for both right-hand sides.
-        det = a * dd - bb * c
-        bound = det_rtol * (abs(a * dd) + abs(bb * c))  # solve_small's test
-        if abs(det) <= bound:
-            raise ZeroDivisionError(
-                f"singular 2 x 2 matrix in the cascade law: det = {det!r}, expected "
-                f"|det| > {bound:.3g} (4 eps (|a d| + |b c|))"
-            )
-        ya, yb = -drift_a, -drift_b
-        eq_a, eq_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
-        ya, yb = -(M * swa + lam * sa), -(M * swb + lam * sb)
-        sw_a, sw_b = (dd * ya - bb * yb) / det, (a * yb - c * ya) / det
-        return (eq_a + sw_a, eq_b + sw_b), (sa, sb), (eq_a, eq_b), (sw_a, sw_b), M
-
-    return pair
-
-
-class CascadeSlidingModeControl(Controller):
+class CascadeSlidingModeControl(CompiledController):
     """Controller: plant state -> cascade x -> law -> cascade u -> plant input.
 
     Args:
@@ -309,7 +302,9 @@ class CascadeSlidingModeControl(Controller):
 
     Diagnostics: s, u_eq, u_sw (each n values, named with an index when n > 1), the
     switching gain M, and the cascade control u (``u_cascade``; differs from the plant input
-    when the transformation maps it, e.g. the TORA's v).
+    when the transformation maps it, e.g. the TORA's v). Compiled (kernel
+    ``cascade_sliding_mode``) when the form and the transformation have kernels; from
+    Python otherwise, through the same :func:`cascade_law`.
     """
 
     def __init__(
@@ -333,10 +328,21 @@ class CascadeSlidingModeControl(Controller):
         names.append("M")
         names += [f"u_cascade{i}" for i in idx]
         self.diagnostic_names = tuple(names)
-        # Hot path: the bound methods, looked up once.
-        self._law = self.law.fn
-        self._to_cascade = self.transformation.to_cascade
-        self._to_plant_input = self.transformation.to_plant_input
+        tr = self.transformation
+        self._python = form.kernel is None or not tr.compiled()
+        if self._python:
+            return
+        o_tr = 13
+        o_form = o_tr + len(tr.p)
+        p = vector([*self.law.p, o_tr, o_form, o_form + len(form.p), *tr.p, *form.p])
+        xi = form.xi_kernel if form.xi_kernel is not None else tr.cascade_kernel  # unused then
+        parts = [*address(tr.cascade_kernel), *address(form.kernel), *address(xi)]
+        parts += address(tr.input_kernel)
+        z = np.zeros(7 * n + 5 * n * n + len(_work(n)))
+        self._use(cascade_sliding_mode, p, z, parts)
+
+    def compiled(self):
+        return None if self._python else self._kernel
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         del t0
@@ -347,6 +353,9 @@ class CascadeSlidingModeControl(Controller):
             )
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        xc = self._to_cascade(x)
-        u, s, u_eq, u_sw, M = self._law(xc)
-        return self._to_plant_input(x, xc, u), (*s, *u_eq, *u_sw, M, *u)
+        if not self._python:
+            return super().__call__(t, x)
+        tr = self.transformation
+        xc = tr.to_cascade(x)
+        u, s, u_eq, u_sw, M = self.law(xc)
+        return tr.to_plant_input(x, xc, u), (*s, *u_eq, *u_sw, M, *u)

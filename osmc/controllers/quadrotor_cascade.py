@@ -101,7 +101,7 @@ class QuadrotorCascadeControl(Controller):
         # floats, looked up once.
         self._thrust = self.thrust.__call__
         self._yaw = self.yaw.__call__
-        self._cascade = self.cascade.fn
+        self._cascade = self.cascade
         self._unmix_flat = tuple(v for row in self._unmix for v in row)
 
     def _yaw_state(self, x: Sequence[float]) -> tuple[float, float]:

@@ -22,9 +22,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import types as nt
 
-from osmc.controllers.base import Controller
+from osmc.controllers.base import CompiledController
+from osmc.controllers.sliding_mode import Part
 from osmc.design.checks import check_finite, check_positive
+from osmc.kernels import F8, LAW, VEC, address, as_part, entry, kernel, vector
+from osmc.signals import sat
 
 __all__ = ["RateBoundedPid", "RateBoundedPidDesign", "rate_bounded_pid_design"]
 
@@ -109,13 +113,53 @@ def rate_bounded_pid_design(
     )
 
 
-class RateBoundedPid(Controller):
-    """The rate-bounded PID of eqs 5.24-5.25 on output x[output_index], rate x[rate_index].
+@kernel(F8(VEC, F8, F8, VEC))
+def desired(x, i, gain, p):
+    """u_d of eq. 5.24: [kp (r - y) + ki i - kd y' + feedforward] / gain; p = (kp, ki,
+    kd, r, feedforward, k0, k1, epsilon, k, output index, rate index, gain part?)."""
+    kp, ki, kd, r, ff = p[0], p[1], p[2], p[3], p[4]
+    y, y_rate = x[int(p[9])], x[int(p[10])]
+    return (kp * (r - y) + ki * i - kd * y_rate + ff) / gain
+
+
+@kernel(nt.void(F8, VEC, F8, VEC, VEC, VEC, VEC))
+def pid_step(t, x, gain, p, z, u, g):
+    """One sample of 5.24-5.25 with gain(x) given: z = (u, ∫(r - y), ∫(u_d - u), t_prev,
+    previous output error, previous tracking error, previous u'), advanced by forward Euler
+    (module docstring); u = (u,), g = (u_d, u', ∫(r - y), ∫(u_d - u))."""
+    h = t - z[3]
+    oei = z[1] = z[1] + h * z[4]
+    tei = z[2] = z[2] + h * z[5]
+    u_now = z[0] = z[0] + h * z[6]
+    output_error = p[3] - x[int(p[9])]
+    u_d = desired(x, oei, gain, p)
+    tracking_error = u_d - u_now
+    k0, k1, eps, rate_bound = p[5], p[6], p[7], p[8]
+    u_dot = rate_bound * sat((k0 * tei + k1 * tracking_error) / eps)
+    z[3], z[4], z[5], z[6] = t, output_error, tracking_error, u_dot
+    u[0] = u_now
+    g[0], g[1], g[2], g[3] = u_d, u_dot, oei, tei
+
+
+@kernel(LAW)
+def rate_bounded_pid(t, x, p, z, u, g, parts):
+    """:func:`pid_step` with gain(x) from the part parts[0:2] (parameters p[12:]), or 1."""
+    gain = 1.0
+    if p[11] != 0.0:
+        gain = as_part(parts[0], parts[1])(t, x, 0.0, z[7:], p[12:])
+    pid_step(t, x, gain, p, z, u, g)
+
+
+class RateBoundedPid(CompiledController):
+    """The rate-bounded PID of eqs 5.24-5.25 on output x[output_index], rate x[rate_index]
+    (kernel ``pid_step``).
 
     Args:
         design: the gains.
         output_index, rate_index: where y and y' sit in the state.
-        input_gain: x -> the divisor gain(x) of 5.24 (default 1); must not vanish.
+        input_gain: x -> the divisor gain(x) of 5.24 (default 1); must not vanish. A
+            :class:`~osmc.controllers.sliding_mode.Part` (its value at (0, x, 0)) runs
+            compiled; a Python callable makes the law run from Python.
         n_states: the length of the state the law reads (checked by ``reset``).
         input_name: name of the single control.
 
@@ -134,7 +178,7 @@ class RateBoundedPid(Controller):
         output_index: int,
         rate_index: int,
         n_states: int,
-        input_gain: Callable[[Sequence[float]], float] | None = None,
+        input_gain: Part | Callable[[Sequence[float]], float] | None = None,
         input_name: str = "u",
     ) -> None:
         for name, idx in (("output_index", output_index), ("rate_index", rate_index)):
@@ -151,58 +195,56 @@ class RateBoundedPid(Controller):
         self.n_states = int(n_states)
         self.input_gain = input_gain
         self.input_names = (input_name,)
-        self.u = 0.0
-        self.output_error_integral = 0.0
-        self.tracking_error_integral = 0.0
-        self._t_prev = 0.0
-        self._output_error_prev = 0.0
-        self._tracking_error_prev = 0.0
-        self._u_dot_prev = 0.0
-        self._gains = tuple(
-            float(v) for v in (self.kp, self.ki, self.kd, self.reference, self.feedforward)
-        )
+        part = input_gain if isinstance(input_gain, Part) else None
+        gains = (self.kp, self.ki, self.kd, self.reference, self.feedforward, self.k0, self.k1)
+        head = [*gains, self.epsilon, self.rate_bound, self.output_index, self.rate_index]
+        p = vector([*head, float(input_gain is not None), *(part.p if part else ())])
+        size = part.terms.size if part else 0
+        parts = address(part.kernel) if part else ()
+        self._use(rate_bounded_pid, p, np.zeros(7 + size), parts)
 
-    def _desired(self, x: Sequence[float], i: float) -> float:
-        """Eq. 5.24, divided by gain(x) where there is one."""
-        kp, ki, kd, r, ff = self._gains
-        u_d = kp * (r - x[self.output_index]) + ki * i - kd * x[self.rate_index] + ff
-        return u_d if self.input_gain is None else u_d / self.input_gain(x)
+    def compiled(self):
+        python_gain = self.input_gain is not None and not isinstance(self.input_gain, Part)
+        return None if python_gain else self._kernel
+
+    @property
+    def u(self) -> float:
+        return float(self._kernel.z[0])
+
+    @u.setter
+    def u(self, value: float) -> None:
+        self._kernel.z[0] = value
+
+    @property
+    def output_error_integral(self) -> float:
+        return float(self._kernel.z[1])
+
+    @property
+    def tracking_error_integral(self) -> float:
+        return float(self._kernel.z[2])
+
+    def _gain(self, x: Sequence[float]) -> float:
+        gain = self.input_gain
+        if gain is None:
+            return 1.0
+        value = gain.value(0.0, x, 0.0) if isinstance(gain, Part) else float(gain(x))
+        if value == 0.0:
+            raise ValueError(f"input_gain(x) vanished at x={list(x)}")
+        return value
 
     def desired(self, x: Sequence[float], output_error_integral: float) -> float:
         """u_d of eq. 5.24 for state x and the given ∫(r - y) dt."""
-        try:
-            return self._desired(x, output_error_integral)
-        except ZeroDivisionError:
-            raise ValueError(f"input_gain(x) vanished at x={list(x)}") from None
+        return desired(vector(x), float(output_error_integral), self._gain(x), self._kernel.p)
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != self.n_states:
             raise ValueError(f"x0 must have length {self.n_states}, got {len(x0)}")
-        self.output_error_integral = 0.0
-        self.tracking_error_integral = 0.0
-        self.u = self.desired(x0, 0.0)  # u(0) = u_d(0), l. 6364
-        self._t_prev = float(t0)
-        self._output_error_prev = 0.0
-        self._tracking_error_prev = 0.0
-        self._u_dot_prev = 0.0
+        z = self._kernel.z
+        z[:7] = 0.0
+        z[0] = self.desired(x0, 0.0)  # u(0) = u_d(0), l. 6364
+        z[3] = float(t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        h = t - self._t_prev
-        oei = self.output_error_integral = self.output_error_integral + h * self._output_error_prev
-        tei = self.tracking_error_integral = (
-            self.tracking_error_integral + h * self._tracking_error_prev
-        )
-        u = self.u = self.u + h * self._u_dot_prev
-        output_error = self.reference - x[self.output_index]
-        try:
-            u_d = self._desired(x, oei)  # desired(x, oei)
-        except ZeroDivisionError:
-            raise ValueError(f"input_gain(x) vanished at x={list(x)}") from None
-        tracking_error = u_d - u
-        y = (self.k0 * tei + self.k1 * tracking_error) / self.epsilon
-        u_dot = self.rate_bound * (1.0 if y > 1.0 else (-1.0 if y < -1.0 else y))  # sat, inlined
-        self._t_prev = t
-        self._output_error_prev = output_error
-        self._tracking_error_prev = tracking_error
-        self._u_dot_prev = u_dot
-        return (u,), (u_d, u_dot, oei, tei)
+        k, u, g = self._kernel, self._u, self._g
+        entry(pid_step)(float(t), vector(x), self._gain(x), k.p, k.z, u, g)
+        return (float(u[0]),), tuple(g.tolist())

@@ -63,14 +63,15 @@ Decisions where the text is under-specified or wrong (each tested):
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 
 from osmc.design.checks import EPS, check_positive, is_hurwitz, numerical_rank
+from osmc.kernels import INPUT, MAP, entry, kernel, vector
 
 __all__ = [
     "CascadeForm",
@@ -92,14 +93,13 @@ Vector = tuple[float, ...]
 
 
 # ------------------------------------------------------------------------ the interface
-class CascadeForm(ABC):
+class CascadeForm:
     """The plant-specific part of eq. 5.2, in cascade coordinates.
 
-    Every method takes the cascade state ``x`` as a flat sequence of 4n Python floats in the
-    order [x1 (n), x2 (n), x3 (n), x4 (n)] and returns plain Python floats (they run on the
-    control law's hot path): vectors as tuples of n floats, n x n matrices as tuples of n
-    row tuples. Subclasses set the class attribute ``n`` (the block size; the number of
-    controls) and implement:
+    Every method takes the cascade state ``x`` as a flat sequence of 4n floats in the order
+    [x1 (n), x2 (n), x3 (n), x4 (n)] and returns plain Python floats: vectors as tuples of
+    n floats, n x n matrices as tuples of n row tuples. Subclasses set the class attribute
+    ``n`` (the block size; the number of controls) and give:
 
     - ``f1(x)``: the function f1 of 5.2 (x2' = f1 + d2), n-vector;
     - ``f2(x)``: the drift f2 of x4' = f2 + b u + d3, n-vector;
@@ -109,6 +109,11 @@ class CascadeForm(ABC):
       along the nominal flow with u = 0 and no disturbance, x' = (x2, f1, x4, f2), so that
       e4' = e4_drift(x) + J3 b u. (It contains the second derivatives of f1 and J3 f2.)
 
+    either as these methods (a form written in Python: the law then evaluates it from
+    Python each period) or once, as a kernel (``osmc.kernels.FORM``, ``(case, x, p, out)``
+    writing :meth:`evaluate`'s values) set with :meth:`_use`: the methods above then read
+    it, and the law runs compiled.
+
     Optional:
 
     - ``known_disturbance(x)``: (d1, d2, d3), each an n-vector, when some "disturbances"
@@ -116,7 +121,8 @@ class CascadeForm(ABC):
       2-3, e.g. the TORA's d2 = 11 eps x3). The design uses it only to check the true
       sliding dynamics; the law never uses it. Default ``None`` (no known part).
     - ``xi(x)``: the known vector field of Assumption 8 (``||d3|| < d3 + d4 ||xi(x)||``),
-      needed only when a state-dependent switching gain with d4 > 0 is designed.
+      needed only when a state-dependent switching gain with d4 > 0 is designed (for a
+      compiled form: ``xi_kernel``, a ``MAP`` kernel of x, with parameters ``p``).
 
     The design procedure checks ``jacobians`` and ``e4_drift`` against central finite
     differences of ``f1`` and of e4 at the sample points it is given, so an inconsistent
@@ -124,34 +130,64 @@ class CascadeForm(ABC):
     """
 
     n: int = 1
+    kernel: Any = None
+    xi_kernel: Any = None
+    p: np.ndarray = np.zeros(0)
 
-    @abstractmethod
-    def f1(self, x: Sequence[float]) -> Vector: ...
+    def _use(self, kernel_: Any, p: Sequence[float], xi_kernel: Any = None) -> None:
+        self.kernel, self.p, self.xi_kernel = kernel_, vector(p), xi_kernel
 
-    @abstractmethod
-    def f2(self, x: Sequence[float]) -> Vector: ...
+    def _terms(self, x: Sequence[float], case: int) -> np.ndarray:
+        n = self.n
+        out = np.empty(2 * n + 5 * n * n)
+        entry(self.kernel)(float(case), vector(x), self.p, out)
+        return out
 
-    @abstractmethod
-    def b(self, x: Sequence[float]) -> Matrix: ...
+    def _written(self, name: str) -> NotImplementedError:
+        return NotImplementedError(f"{type(self).__name__} gives neither {name} nor a kernel")
 
-    @abstractmethod
-    def jacobians(self, x: Sequence[float]) -> tuple[Matrix, Matrix, Matrix, Matrix]: ...
+    def f1(self, x: Sequence[float]) -> Vector:
+        if self.kernel is None:
+            raise self._written("f1(x)")
+        return tuple(self._terms(x, 2)[: self.n].tolist())
+
+    def f2(self, x: Sequence[float]) -> Vector:
+        if self.kernel is None:
+            raise self._written("f2(x)")
+        return tuple(self._terms(x, 2)[-self.n :].tolist())
+
+    def b(self, x: Sequence[float]) -> Matrix:
+        return self.jacobians_and_b(x)[4]
+
+    def jacobians(self, x: Sequence[float]) -> tuple[Matrix, Matrix, Matrix, Matrix]:
+        return self.jacobians_and_b(x)[:4]
+
+    def jacobians_and_b(self, x: Sequence[float]) -> tuple[Matrix, ...]:
+        """(J1, J2, J3, J4, b) from the kernel."""
+        if self.kernel is None:
+            raise self._written("jacobians(x) and b(x)")
+        n = self.n
+        flat = self._terms(x, 2)[n : n + 5 * n * n].tolist()
+        rows = [tuple(flat[i : i + n]) for i in range(0, 5 * n * n, n)]
+        return tuple(tuple(rows[k : k + n]) for k in range(0, 5 * n, n))
 
     def e4_drift(self, x: Sequence[float]) -> Vector:
-        raise NotImplementedError(
-            f"{type(self).__name__} must implement e4_drift(x) for Case 1 (df1/dx4 = 0)"
-        )
+        if self.kernel is None:
+            raise NotImplementedError(
+                f"{type(self).__name__} must implement e4_drift(x) for Case 1 (df1/dx4 = 0)"
+            )
+        return tuple(self._terms(x, 1)[-self.n :].tolist())
 
     def known_disturbance(self, x: Sequence[float]) -> tuple[Vector, Vector, Vector] | None:
         del x
         return None
 
     def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
-        """What the law needs at ``x``, in one call and one flat tuple of 2n + 5n^2 floats:
-        f1 (n), then J1, J2, J3, J4 and b (n x n each, row by row), then e4_drift (Case 1)
-        or f2 (Case 2) (n); the law unpacks it in one step. Forms may override it to share
-        work between the terms (the same sines and cosines); it must equal the individual
-        methods (tested per form)."""
+        """What the law needs at ``x``, in one flat tuple of 2n + 5n^2 floats: f1 (n), then
+        J1, J2, J3, J4 and b (n x n each, row by row), then e4_drift (Case 1) or f2 (Case
+        2) (n): the kernel's values, or the methods' for a form written in Python."""
+        if self.kernel is not None:
+            return tuple(self._terms(x, case).tolist())
         matrices = (*self.jacobians(x), self.b(x))
         return (
             *self.f1(x),
@@ -160,28 +196,68 @@ class CascadeForm(ABC):
         )
 
     def xi(self, x: Sequence[float]) -> Vector:
+        if self.xi_kernel is not None:
+            out = np.empty(self.n)
+            entry(self.xi_kernel)(vector(x), self.p, out)
+            return tuple(out.tolist())
         raise NotImplementedError(
             f"{type(self).__name__} must implement xi(x) for a switching gain with d4 > 0"
         )
 
 
-class CascadeTransformation:
-    """The plant-specific map between a plant's own coordinates and the cascade form.
+@kernel(MAP)
+def identity_map(x, p, out):
+    """out = x."""
+    out[:] = x
 
-    Subclasses implement ``to_cascade(state) -> x`` (the 4n cascade coordinates, Python
-    floats) and ``to_plant_input(state, x, u) -> tuple`` (the plant's inputs from the
-    cascade control u, given the plant state and its cascade image). This base class is the
-    identity (the plant is already in cascade form and takes u directly).
+
+@kernel(INPUT)
+def identity_input(state, x, u, p, out):
+    """out = u."""
+    out[:] = u
+
+
+class CascadeTransformation:
+    """The plant-specific map between a plant's own coordinates and the cascade form:
+    ``to_cascade(state) -> x`` (the 4n cascade coordinates) and ``to_plant_input(state, x,
+    u) -> tuple`` (the plant's inputs from the cascade control u, given the plant state and
+    its cascade image).
+
+    A transformation gives both as kernels, ``cascade_kernel`` (``osmc.kernels.MAP`` of the
+    plant state) and ``input_kernel`` (``INPUT``: (state, x, u, p, out)) with parameters
+    ``p`` (set by :meth:`_use`), which the methods call; or overrides the methods in Python
+    (the law then runs from Python). This base class is the identity, both ways.
     """
 
+    cascade_kernel: Any = identity_map
+    input_kernel: Any = identity_input
+    p: np.ndarray = np.zeros(0)
+    n_cascade: int | None = None  # cascade coordinates, when they are not as many as states
+    n_inputs: int | None = None  # plant inputs, when they are not the n cascade controls
+
+    def _use(self, cascade_kernel: Any, input_kernel: Any, p: Sequence[float]) -> None:
+        self.cascade_kernel, self.input_kernel, self.p = cascade_kernel, input_kernel, vector(p)
+
+    def compiled(self) -> bool:
+        """Whether the maps are the kernels (not methods written in Python)."""
+        base = CascadeTransformation
+        return type(self).to_cascade is base.to_cascade and (
+            type(self).to_plant_input is base.to_plant_input
+        )
+
     def to_cascade(self, state: Sequence[float]) -> Sequence[float]:
-        return state
+        state = vector(state)
+        out = np.empty(self.n_cascade or len(state))
+        entry(self.cascade_kernel)(state, self.p, out)
+        return tuple(out.tolist())
 
     def to_plant_input(
         self, state: Sequence[float], x: Sequence[float], u: Sequence[float]
     ) -> tuple[float, ...]:
-        del state, x
-        return tuple(u)
+        u = vector(u)
+        out = np.empty(self.n_inputs or len(u))
+        entry(self.input_kernel)(vector(state), vector(x), u, self.p, out)
+        return tuple(out.tolist())
 
 
 def error_variables(form: CascadeForm, x: Sequence[float]) -> tuple[Vector, Vector, Vector, Vector]:

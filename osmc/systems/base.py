@@ -24,11 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from osmc.kernels import RATES, entry, kernel, vector
+from osmc.kernels import RATES, entry, everywhere, kernel, vector
 
 __all__ = [
     "ContinuousPlant",
     "DiscretePlant",
+    "DomainKernel",
     "LinearPlant",
     "RatesKernel",
     "check_vector",
@@ -59,6 +60,18 @@ def check_vector(name: str, value: Sequence[float] | np.ndarray, length: int) ->
     return arr
 
 
+@dataclass(frozen=True)
+class DomainKernel:
+    """A plant's domain test as the compiled loops run it: ``kernel`` (signature
+    ``osmc.kernels.DOMAIN``: 0 inside) with parameters ``p``."""
+
+    kernel: Any
+    p: np.ndarray
+
+
+EVERYWHERE = DomainKernel(everywhere, vector([]))
+
+
 class _PlantNames:
     state_names: tuple[str, ...] = ()
     input_names: tuple[str, ...] = ()
@@ -79,6 +92,14 @@ class _PlantNames:
     def domain_violation(self, x: Sequence[float]) -> str | None:
         """A message when ``x`` is outside the model's valid domain, else ``None``."""
         del x
+        return None
+
+    def compiled_domain(self) -> DomainKernel | None:
+        """The domain test as a kernel (``EVERYWHERE`` for a plant without a domain), or
+        None where ``domain_violation`` is written in Python only: the backends then run
+        the plant's periods from Python."""
+        if type(self).domain_violation is _PlantNames.domain_violation:
+            return EVERYWHERE
         return None
 
 

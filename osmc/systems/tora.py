@@ -35,8 +35,11 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from osmc.design.cascade import CascadeForm, CascadeTransformation
-from osmc.systems.base import ContinuousPlant
+from osmc.kernels import F8, FORM, INPUT, MAP, RATES, VEC, entry, kernel, vector
+from osmc.systems.base import ContinuousPlant, RatesKernel
 
 __all__ = [
     "ToraCascadeForm",
@@ -99,6 +102,21 @@ class ToraParameters:
         return self.total_mass / (self.spring * self.rotor_inertia)
 
 
+@kernel(RATES)
+def tora_rates(t, x, u, d, p, out):
+    """Eq. 5.17 with the disturbances (w_z, w_theta) = d; p = (eps,)."""
+    eps = p[0]
+    z1, z2, th, om = x[0], x[1], x[2], x[3]
+    v = u[0] + d[1]
+    wz = d[0]
+    c, s = math.cos(th), math.sin(th)
+    den = 1.0 - eps * eps * c * c
+    out[0] = z2
+    out[1] = (-z1 + eps * om * om * s - eps * c * v + wz) / den
+    out[2] = om
+    out[3] = (eps * c * (z1 - eps * om * om * s - wz) + v) / den
+
+
 @dataclass(frozen=True)
 class ToraPlant(ContinuousPlant):
     """Eq. 5.17 in normalised units: states (z1, z2, theta1, theta2), input v, and the
@@ -110,23 +128,27 @@ class ToraPlant(ContinuousPlant):
     input_names = ("v",)
     disturbance_names = ("w_z", "w_theta")
 
-    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
-        eps = self.params.epsilon
-        z1, z2, th, om = x[0], x[1], x[2], x[3]
-        v = u[0] + d[1]
-        wz = d[0]
-        c, s = math.cos(th), math.sin(th)
-        den = 1.0 - eps * eps * c * c
-        z2dot = (-z1 + eps * om * om * s - eps * c * v + wz) / den
-        omdot = (eps * c * (z1 - eps * om * om * s - wz) + v) / den
-        return (z2, z2dot, om, omdot)
+    def compiled_rates(self) -> RatesKernel:
+        return RatesKernel(tora_rates, vector([self.params.epsilon]))
 
 
 # ---------------------------------------------------------------------- 5.18 and inverse
+@kernel(MAP)
+def tora_to_cascade(z, p, out):
+    """(z1, z2, theta1, theta2) -> (x1, x2, x3, x4) of eq. 5.18; p = (eps,)."""
+    eps = p[0]
+    z1, z2, th, om = z[0], z[1], z[2], z[3]
+    out[0] = z1 + eps * math.sin(th)
+    out[1] = z2 + eps * om * math.cos(th)
+    out[2] = th
+    out[3] = om
+
+
 def to_cascade(z: Sequence[float], eps: float) -> tuple[float, float, float, float]:
-    """(z1, z2, theta1, theta2) -> (x1, x2, x3, x4) of eq. 5.18."""
-    z1, z2, th, om = z
-    return (z1 + eps * math.sin(th), z2 + eps * om * math.cos(th), th, om)
+    """(z1, z2, theta1, theta2) -> (x1, x2, x3, x4) of eq. 5.18 (``tora_to_cascade``)."""
+    out = np.empty(4)
+    entry(tora_to_cascade)(vector(z), vector([eps]), out)
+    return tuple(out.tolist())
 
 
 def from_cascade(x: Sequence[float], eps: float) -> tuple[float, float, float, float]:
@@ -135,11 +157,23 @@ def from_cascade(x: Sequence[float], eps: float) -> tuple[float, float, float, f
     return (x1 - eps * math.sin(x3), x2 - eps * x4 * math.cos(x3), x3, x4)
 
 
-def input_map(x: Sequence[float], u: float, eps: float) -> float:
+@kernel(F8(VEC, F8, F8))
+def input_map_kernel(x, u, eps):
     """v such that theta1'' = u (derived from 5.17; the printed map is its inverse)."""
-    x1, _, x3, x4 = x
+    x1, x3, x4 = x[0], x[2], x[3]
     c = math.cos(x3)
     return (1.0 - eps * eps * c * c) * u - eps * c * (x1 - (1.0 + x4 * x4) * eps * math.sin(x3))
+
+
+@kernel(INPUT)
+def tora_input(state, x, u, p, out):
+    """The plant's v from the cascade u (:func:`input_map`); p = (eps,)."""
+    out[0] = input_map_kernel(x, u[0], p[0])
+
+
+def input_map(x: Sequence[float], u: float, eps: float) -> float:
+    """v such that theta1'' = u (derived from 5.17; the printed map is its inverse)."""
+    return input_map_kernel(vector(x), float(u), float(eps))
 
 
 def printed_input_map(x: Sequence[float], u: float, eps: float) -> float:
@@ -150,19 +184,26 @@ def printed_input_map(x: Sequence[float], u: float, eps: float) -> float:
 
 
 class ToraTransformation(CascadeTransformation):
-    """Plant state (z1, z2, theta1, theta2) <-> cascade x (5.18); cascade u -> plant v."""
+    """Plant state (z1, z2, theta1, theta2) <-> cascade x (5.18); cascade u -> plant v
+    (kernels ``tora_to_cascade`` and ``tora_input``)."""
 
     def __init__(self, params: ToraParameters = ToraParameters()) -> None:
         self.eps = float(params.epsilon)
+        self._use(tora_to_cascade, tora_input, (self.eps,))
 
-    def to_cascade(self, state: Sequence[float]) -> tuple[float, float, float, float]:
-        return to_cascade(state, self.eps)
 
-    def to_plant_input(
-        self, state: Sequence[float], x: Sequence[float], u: Sequence[float]
-    ) -> tuple[float]:
-        del state
-        return (input_map(x, u[0], self.eps),)
+@kernel(FORM)
+def tora_form(case, x, p, out):
+    """f1 = -x1 + eps sin x3 - kappa eps x3, J1 = -1, J2 = 0, J3 = eps (cos x3 - kappa),
+    J4 = 0, b = 1, then e4_drift (Case 1: along (x2, f1, x4, 0), e4' = -f1 - eps sin x3 x4^2)
+    or f2 = 0 (Case 2); p = (eps, kappa)."""
+    eps, kappa = p[0], p[1]
+    x3 = x[2]
+    s3 = math.sin(x3)
+    f1 = -x[0] + eps * s3 - kappa * eps * x3
+    out[0] = f1
+    out[1], out[2], out[3], out[4], out[5] = -1.0, 0.0, eps * (math.cos(x3) - kappa), 0.0, 1.0
+    out[6] = -f1 - eps * s3 * x[3] * x[3] if case == 1.0 else 0.0
 
 
 class ToraCascadeForm(CascadeForm):
@@ -181,37 +222,7 @@ class ToraCascadeForm(CascadeForm):
             )
         self.eps = float(params.epsilon)
         self.kappa = float(fictitious_gain)
-
-    def f1(self, x: Sequence[float]) -> tuple[float]:
-        eps = self.eps
-        return (-x[0] + eps * math.sin(x[2]) - self.kappa * eps * x[2],)
-
-    def f2(self, x: Sequence[float]) -> tuple[float]:
-        return (0.0,)
-
-    def b(self, x: Sequence[float]) -> tuple[tuple[float]]:
-        return ((1.0,),)
-
-    def jacobians(self, x: Sequence[float]):
-        eps = self.eps
-        return ((-1.0,),), ((0.0,),), ((eps * (math.cos(x[2]) - self.kappa),),), ((0.0,),)
-
-    def e4_drift(self, x: Sequence[float]) -> tuple[float]:
-        # e4 = -x2 + eps (cos x3 - kappa) x4; along (x2, f1, x4, 0):
-        # e4' = -f1 - eps sin x3 x4^2 (+ eps (cos x3 - kappa) u).
-        return (-self.f1(x)[0] - self.eps * math.sin(x[2]) * x[3] * x[3],)
-
-    def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
-        """f1, the Jacobians, b and e4_drift (Case 1) from one sine and cosine of x3 (flat:
-        f1, J1, J2, J3, J4, b, e4_drift)."""
-        if case != 1:
-            return super().evaluate(x, case)
-        eps = self.eps
-        x3 = x[2]
-        s3 = math.sin(x3)
-        f1 = -x[0] + eps * s3 - self.kappa * eps * x3
-        J3 = eps * (math.cos(x3) - self.kappa)
-        return (f1, -1.0, 0.0, J3, 0.0, 1.0, -f1 - eps * s3 * x[3] * x[3])
+        self._use(tora_form, (self.eps, self.kappa))
 
     def known_disturbance(self, x: Sequence[float]):
         return (0.0,), (self.kappa * self.eps * x[2],), (0.0,)

@@ -14,13 +14,30 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
+from osmc.kernels import READ, WRITE, entry, kernel, vector
 from osmc.systems.tora import ToraParameters, ToraPlant
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 from sim.adapters.inertia import axis_inertia, com_offset_from_axis
 
 __all__ = ["ToraAdapter"]
 
 _IDENTITY_TOL = 1e-9
+
+
+@kernel(READ)
+def tora_read(qpos, qvel, p, x):
+    """x = (slide qpos, slide qvel, hinge qpos, hinge qvel); p = (slide qpos address, hinge
+    qpos address, slide dof, hinge dof, actuator, ctrl per v)."""
+    x[0], x[1] = qpos[int(p[0])], qvel[int(p[2])]
+    x[2], x[3] = qpos[int(p[1])], qvel[int(p[3])]
+
+
+@kernel(WRITE)
+def tora_write(u, d, p, ctrl, qfrc):
+    """ctrl = v / gear; w_z on the slide, w_theta on the hinge."""
+    ctrl[int(p[4])] = p[5] * u[0]
+    qfrc[int(p[2])] = d[0]
+    qfrc[int(p[3])] = d[1]
 
 
 class ToraAdapter(Adapter):
@@ -53,9 +70,14 @@ class ToraAdapter(Adapter):
                 )
         return ToraPlant(params)
 
+    def compiled(self) -> AdapterKernel:
+        p = vector([*self._q, *self._v, self._act, self._ctrl_per_v])
+        return AdapterKernel(tora_read, tora_write, p)
+
     def state_from(self, qpos, qvel) -> list[float]:
-        (qs, qh), (vs, vh) = self._q, self._v
-        return [float(qpos[qs]), float(qvel[vs]), float(qpos[qh]), float(qvel[vh])]
+        x = np.empty(4)
+        entry(tora_read)(vector(qpos), vector(qvel), self.compiled().p, x)
+        return x.tolist()
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         q, v = self._q, self._v
@@ -69,13 +91,9 @@ class ToraAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        # memoryviews of MjData's arrays: an item assignment costs half a numpy one.
-        ctrl, qfrc = memoryview(data.ctrl), memoryview(data.qfrc_applied)
-        act, per_v, (slide, hinge) = self._act, self._ctrl_per_v, self._v
+        p, write, ctrl, qfrc = self.compiled().p, entry(tora_write), data.ctrl, data.qfrc_applied
 
-        def write(u: Sequence[float], d: Sequence[float]) -> None:
-            ctrl[act] = per_v * u[0]
-            qfrc[slide] = d[0]
-            qfrc[hinge] = d[1]
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            write(vector(u), vector(d), p, ctrl, qfrc)
 
-        return write
+        return write_kernel

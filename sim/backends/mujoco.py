@@ -45,7 +45,18 @@ from numba import types as nt
 
 from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
-from osmc.kernels import F8, VEC, as_law, as_read, as_step, as_write, entry, kernel
+from osmc.kernels import (
+    F8,
+    VEC,
+    address,
+    as_domain,
+    as_law,
+    as_read,
+    as_step,
+    as_write,
+    entry,
+    kernel,
+)
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
@@ -132,28 +143,26 @@ _SAFE: dict[int, mujoco.MjModel] = {}
 def steps_safely(model: mujoco.MjModel) -> bool:
     """Whether ``mj_step`` of ``model`` can be called outside the bindings: no ``mju_error``
     is possible (the module docstring's conditions), checked once per model by one step of
-    a fresh MjData through the bindings (a ``mujoco.FatalError`` there is raised here)."""
+    a fresh MjData through the bindings. A model whose first step already fails is not safe
+    (its run takes the interpreted loop, which reports MuJoCo's error)."""
+    callbacks = ("control", "passive", "act_bias", "act_dyn", "act_gain", "sensor")
+    if any(getattr(mujoco, f"get_mjcb_{name}")() is not None for name in callbacks):
+        return False  # set at any time: asked at every run
     if _SAFE.get(id(model)) is model:
         return True
-    if (
-        _MJ_STEP is None
-        or uses_constraint_solver(model)
-        or model.nplugin
-        or model.nflex
-        or any(
-            getattr(mujoco, f"get_mjcb_{name}")() is not None
-            for name in ("control", "passive", "act_bias", "act_dyn", "act_gain", "sensor")
-        )
-    ):
+    if _MJ_STEP is None or uses_constraint_solver(model) or model.nplugin or model.nflex:
         return False
-    mujoco.mj_step(model, mujoco.MjData(model))
+    try:
+        mujoco.mj_step(model, mujoco.MjData(model))
+    except mujoco.FatalError:
+        return False
     if len(_SAFE) >= 64:
         _SAFE.clear()
     _SAFE[id(model)] = model
     return True
 
 
-_COMPLETED, _DIVERGED = 0, 1  # how :func:`_periods` ended
+_COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
 
@@ -162,19 +171,21 @@ _A, _M = nt.int64[::1], nt.float64[:, ::1]
         *(_A, nt.int64, nt.int64),  # mj_step, model, data (addresses)
         *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
         *(_A, _A, VEC),  # the adapter: read, write (addresses), p
+        *(_A, VEC),  # the reduced model's domain test: address, p
         *(VEC, VEC, VEC, VEC, nt.int32[:], nt.int32[::1], nt.boolean[::1]),  # MjData, warnings
         *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64),
         *(_M, _M, _M, _M, _M, _M, VEC),  # D (given), Q, V, C, U, G (written), x (scratch)
     )
 )
 def _periods(
-    step_at, model, data, law_at, parts, p, z, read_at, write_at, ap,
+    step_at, model, data, law_at, parts, p, z, read_at, write_at, ap, domain_at, dp,
     qpos, qvel, ctrl, qfrc, warnings, seen, fatal,
     t0, control_dt, k0, j0, count, n_sub,
     D, Q, V, C, U, G, x,
 ):  # fmt: skip
     """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the
-    run: read x, the law's U[j] and G[j], the adapter's write of U[j] and D[j], C[j] =
+    run: read x (outside the reduced model's domain: the run ends as left-domain before
+    period j), the law's U[j] and G[j], the adapter's write of U[j] and D[j], C[j] =
     ctrl, then n_sub physics steps, each recorded in Q and V (row j n_sub + i + 1); after
     the period, MuJoCo's warning counters against ``seen`` (a change of a fatal one ends
     the run as diverged before period j; of another, moves ``seen``). Returns (periods
@@ -183,9 +194,12 @@ def _periods(
     law = as_law(law_at[0], law_at[1])
     read = as_read(read_at[0], read_at[1])
     write = as_write(write_at[0], write_at[1])
+    domain = as_domain(domain_at[0], domain_at[1])
     for j in range(j0, j0 + count):
         tk = t0 + control_dt * (k0 + j)
         read(qpos, qvel, ap, x)
+        if domain(x, dp) != 0:
+            return j, _DOMAIN
         law(tk, x, p, z, U[j], G[j], parts)
         write(U[j], D[j], ap, ctrl, qfrc)
         C[j] = ctrl
@@ -330,11 +344,10 @@ def chunks(
         **(metadata or {}),
     }
     law, kernels = controller.compiled(), adapter.compiled()
-    domain = type(plant).domain_violation is not ContinuousPlant.domain_violation
     compiled = (
         law is not None
         and kernels is not None
-        and not domain
+        and plant.compiled_domain() is not None
         and not disturbance.state_dependent
         and not adapter.has_step_forces
         and model.na == 0
@@ -388,6 +401,8 @@ def _compiled_chunks(
     n_g = len(ctx.controller.diagnostic_names)
     run = entry(_periods)
     law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
+    domain = ctx.plant.compiled_domain()
+    domain_at = np.array(address(domain.kernel), dtype=np.int64)
     warnings = data.warning.number
     seen = np.array(warnings, dtype=np.int32)
     fatal = np.zeros(len(seen), dtype=bool)
@@ -409,8 +424,8 @@ def _compiled_chunks(
                 step = min(_STRIDE, count - done)
                 done, ended = run(
                     _MJ_STEP, model._address, data._address, law_at, law.parts, law.p, law.z,
-                    read_at, write_at, kernels.p, data.qpos, data.qvel, data.ctrl,
-                    data.qfrc_applied, warnings, seen, fatal, ctx.t0, ctx.control_dt,
+                    read_at, write_at, kernels.p, domain_at, domain.p, data.qpos, data.qvel,
+                    data.ctrl, data.qfrc_applied, warnings, seen, fatal, ctx.t0, ctx.control_dt,
                     k_start, done, step, n_sub, D, Q, V, C, U, G, x,
                 )  # fmt: skip
         except KeyboardInterrupt:
@@ -420,6 +435,16 @@ def _compiled_chunks(
             piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.INTERRUPTED,
                               message=why)  # fmt: skip
             raise RolloutError(why, piece, t, np.array(ctx.state_at(Q[n], V[n]))) from None
+        if ended == _DOMAIN:
+            n = done * n_sub
+            tk = ctx.t0 + (k_start + done) * ctx.control_dt
+            x_now = ctx.state_at(Q[n], V[n])
+            why = (
+                f"the state left the reduced model's domain at t={tk:.6g} s "
+                f"({ctx.plant.domain_violation(x_now)}): x={x_now}"
+            )
+            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.DOMAIN, message=why)
+            raise RolloutError(why, piece, tk, np.array(x_now))
         if ended == _DIVERGED:
             n = done * n_sub
             tk = ctx.t0 + (k_start + done) * ctx.control_dt

@@ -298,7 +298,7 @@ def test_law_gives_the_reaching_law_of_eq_5_8(form, c):
         assert sdot == pytest.approx(expected, rel=1e-6, abs=1e-6)
 
 
-def _unrolled_cases():
+def _law_cases():
     from osmc.design.quadrotor_cascade import TABLE_5_4, quadrotor_cascade_design
     from osmc.published import ch5_quadrotor, ch5_tora
     from osmc.systems.quadrotor import QuadrotorParameters
@@ -351,27 +351,47 @@ def _unrolled_cases():
     return cases
 
 
-def test_unrolled_law_equals_the_list_code_bit_for_bit():
-    # law.fn (the law unrolled for n = 1 and 2, the hot path of both backends) against the
-    # generic n x n list code of law(x), for both cases, constant and state-dependent M
-    # (with the ||xi|| term: the quadrotor's), sign and boundary layer: the same floats, bit
-    # for bit, except that a zero may differ in sign (the list code's sum() starts from the
-    # integer 0, which makes a sum of -0.0 terms +0.0).
+def _reference_law(form, design, x):
+    """The law of the module docstring in numpy (np.linalg.solve): the oracle of the
+    kernel ``cascade_law``."""
+    n = form.n
+    x = np.asarray(x, dtype=float)
+    x1, x2, x4 = x[:n], x[n : 2 * n], x[3 * n :]
+    f1 = np.array(form.f1(x.tolist()))
+    J1, J2, J3, J4 = (np.array(J) for J in form.jacobians(x.tolist()))
+    b = np.array(form.b(x.tolist()))
+    e4 = J1 @ x2 + J2 @ f1 + J3 @ x4
+    c = design.c
+    if design.case == 1:
+        s = c[0] * x1 + c[1] * x2 + c[2] * f1 + e4
+        drift = c[0] * x2 + c[1] * f1 + c[2] * e4 + np.array(form.e4_drift(x.tolist()))
+        J, E = J3, np.concatenate([x1, x2, f1])
+    else:
+        s = c[0] * x1 + c[1] * x2 + f1
+        drift = c[0] * x2 + c[1] * f1 + e4 + J4 @ np.array(form.f2(x.tolist()))
+        J, E = J4, np.concatenate([x1, x2])
+    M = design.M_const + design.M_E * np.linalg.norm(E)
+    if design.M_xi:
+        M += design.M_xi * np.linalg.norm(form.xi(x.tolist()))
+    sw = np.clip(s / design.epsilon, -1, 1) if design.epsilon > 0 else np.sign(s)
+    u_eq = np.linalg.solve(J @ b, -drift)
+    u_sw = np.linalg.solve(J @ b, -(M * sw + design.lam * s))
+    return u_eq + u_sw, s, u_eq, u_sw, M
+
+
+def test_cascade_law_kernel_equals_the_numpy_reference():
+    # Every form (n = 1 and 2, Case 1 and 2, the TORA's and the quadrotor's), constant and
+    # state-dependent M, sign and boundary layer, at 20 points each: the kernel and the
+    # formulas in numpy agree to rounding (solve vs elimination, a few ulps of the terms).
     rng = np.random.default_rng(11)
-    for form, design in _unrolled_cases():
+    for form, design in _law_cases():
         law = CascadeSlidingModeLaw(design, form)
-        assert law.fn is not law.__call__
-        n = 4 * form.n
-        points = [rng.uniform(-1.2, 1.2, n).tolist() for _ in range(40)]
-        points += [[0.0] * n, [-0.0] * n, [0.0, -0.0] * (n // 2)]
-        for x in points:
-            u, s, u_eq, u_sw, M = law.fn(x)
-            expected = law(x)
-            got = (*u, *s, *u_eq, *u_sw, M)
-            want = tuple(float(v) for v in (*expected[0], *expected[1], *expected[2]))
-            want += (*expected[3], expected[4])
-            assert got == want, (form, x)
-            assert [v.hex() for v in got if v != 0.0] == [v.hex() for v in want if v != 0.0]
+        for x in rng.uniform(-0.5, 0.5, size=(20, 4 * form.n)):
+            got = law(x.tolist())
+            want = _reference_law(form, design, x)
+            for g, w in zip(got, want, strict=True):
+                scale = 1.0 + np.max(np.abs(w))
+                np.testing.assert_allclose(g, w, rtol=0, atol=1e-12 * scale)
 
 
 def test_case1_closed_loop_reaches_then_follows_the_nominal_sliding_dynamics():

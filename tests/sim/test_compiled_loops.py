@@ -1,0 +1,231 @@
+"""The compiled loops against the interpreted ones, and MuJoCo's errors inside a run.
+
+A law, plant or adapter with a kernel runs in the backends' compiled loops; the same
+objects with their kernels hidden run in the interpreted loops (a law written in Python
+takes that path). Both must give the same rollout bit for bit: the same floats go through
+the same operations in the same order. And a MuJoCo error (``mju_error``, which outside
+the bindings would end the process) must end a run as ``failed``, keeping what was
+recorded."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from osmc.controllers.state_feedback import LinearStateFeedback
+from osmc.rollout import RolloutError, Status
+from osmc.systems.double_integrator import DoubleIntegrator
+from sim.adapters.one_joint import OneJointAdapter
+from sim.backends import mujoco as twin
+from sim.doctor import _Interpreted
+from sim.runner import prepare, run
+from sim.scenarios import names
+
+
+class _InterpretedAdapter:
+    """An adapter with its kernels hidden (the interpreted loop's adapter)."""
+
+    def __init__(self, adapter) -> None:
+        self._adapter = adapter
+
+    def __getattr__(self, name):
+        return getattr(self._adapter, name)
+
+    def compiled(self):
+        return None
+
+
+def _scenarios_with_kernels() -> list[str]:
+    out = []
+    for name in names():
+        p = prepare(name)
+        adapter = p.scenario.adapter(p.model, nominal=p.nominal)
+        if p.case.make_controller().compiled() is not None and adapter.compiled() is not None:
+            out.append(name)
+    return out
+
+
+COMPILED = _scenarios_with_kernels()
+
+
+def test_the_compiled_path_covers_the_scenarios_it_should():
+    # Every law, plant and adapter written as kernels so far (the rest run interpreted).
+    for name in ("inverted-pendulum/hjb", "double-integrator/osmc", "tora/published"):
+        assert name in COMPILED
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_interpreted_mujoco_runs_are_the_same_bits(name):
+    p = prepare(name)
+    adapter = p.scenario.adapter(p.model, nominal=p.nominal)
+    runs = []
+    for law, adapt in (
+        (p.case.make_controller(), adapter),
+        (_Interpreted(p.case.make_controller()), _InterpretedAdapter(adapter)),
+    ):
+        dist = None if p.case.make_disturbance is None else p.case.make_disturbance(0)
+        runs.append(
+            twin.simulate(
+                p.model,
+                adapt,
+                law,
+                p.case.x0,
+                duration=0.3,
+                control_dt=p.case.control_dt,
+                disturbance=dist,
+                plant=p.case.plant,
+            )
+        )
+    compiled, interpreted = runs
+    for key in ("t", "x", "u", "d", "diagnostics"):
+        assert np.array_equal(getattr(compiled, key), getattr(interpreted, key)), key
+    for key, value in compiled.channels.items():
+        assert np.array_equal(value, interpreted.channels[key]), key
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_interpreted_analytic_runs_are_the_same_bits(name):
+    from osmc.simulate import simulate
+
+    p = prepare(name)
+    case = p.case
+    runs = [
+        simulate(
+            case.plant,
+            law,
+            case.x0,
+            duration=0.3,
+            control_dt=case.control_dt,
+            disturbance=None if case.make_disturbance is None else case.make_disturbance(0),
+            method=case.analytic_method,
+        )
+        for law in (case.make_controller(), _Interpreted(case.make_controller()))
+    ]
+    for key in ("t", "x", "u", "d", "diagnostics"):
+        assert np.array_equal(getattr(runs[0], key), getattr(runs[1], key)), key
+
+
+# A box that falls onto a plane: its first contact needs more memory than the model's
+# 6 KB arena holds (measured: mj_stackAlloc "stack overflow at mj_island" at step 285).
+_DROP = """
+<mujoco>
+  <size memory="{memory}"/>
+  <option timestep="0.001" integrator="RK4"/>
+  <worldbody>
+    <geom type="plane" size="1 1 0.1"/>
+    <body pos="0 0 0.5">
+      <joint name="z" type="slide" axis="0 0 1"/>
+      <geom type="box" size="0.1 0.1 0.1" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="f" joint="z"/></actuator>
+</mujoco>"""
+
+
+class _Slide(OneJointAdapter):
+    joint, actuator = "z", "f"
+
+    @classmethod
+    def inertia(cls, model):
+        return 1.0
+
+
+def _drop(memory: str, **options):
+    model = mujoco.MjModel.from_xml_string(_DROP.format(memory=memory))
+    law = LinearStateFeedback([[0.0, 0.0]])  # compiled, and no force: the box falls
+    return model, twin.chunks(
+        model,
+        _Slide(model),
+        law,
+        (0.0, 0.0),
+        duration=1.0,
+        control_dt=0.01,
+        plant=DoubleIntegrator(),
+        **options,
+    )
+
+
+def test_a_mujoco_error_mid_run_fails_the_run_and_keeps_every_piece_before_it():
+    model, pieces = _drop("6K", chunk_periods=10)
+    assert not twin.steps_safely(model)  # contacts: the bindings step it
+    kept = []
+    with pytest.raises(RolloutError) as err:
+        for piece in pieces:
+            kept.append(piece)
+    assert err.value.rollout.status is Status.FAILED
+    assert "mj_stackAlloc" in str(err.value) and "t=0.28 s" in str(err.value)
+    # 28 whole pieces of 0.1 s before the failing period (step 285), then the failing
+    # piece's whole periods (0.28 s to 0.28 s: none).
+    assert len(kept) == 2 and kept[-1].t[-1] == pytest.approx(0.2)
+    assert err.value.rollout.t[-1] == pytest.approx(0.28)
+    assert err.value.t == pytest.approx(0.28)
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_a_steps_memory_does_not_depend_on_the_state_without_constraints(name):
+    # The premise of stepping outside the bindings: with nefc = 0 at every state, one
+    # step's stack and arena use is the same from any state, so the probe step through the
+    # bindings (which would have raised) proves every later one fits.
+    p = prepare(name)
+    model = p.model
+    assert twin.steps_safely(model)
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data)
+    first = (data.maxuse_stack, data.maxuse_arena)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        data.qpos[:] = rng.normal(size=model.nq)
+        data.qvel[:] = 10.0 * rng.normal(size=model.nv)
+        data.ctrl[:] = 100.0 * rng.normal(size=model.nu)
+        mujoco.mj_step(model, data)
+        assert data.nefc == 0 and (data.maxuse_stack, data.maxuse_arena) == first
+
+
+def test_a_model_without_constraints_is_stepped_compiled():
+    xml = _DROP.replace('<geom type="plane" size="1 1 0.1"/>', "")
+    model = mujoco.MjModel.from_xml_string(xml.format(memory="1M"))
+    assert twin.steps_safely(model)
+    r = twin.simulate(
+        model,
+        _Slide(model),
+        LinearStateFeedback([[0.0, 0.0]]),
+        (0.0, 0.0),
+        duration=0.5,
+        control_dt=0.01,
+        plant=DoubleIntegrator(),
+    )
+    # Free fall from rest: z = -g t^2 / 2 to RK4's rounding (exact for a polynomial of
+    # degree 2), v = -g t.
+    g = -model.opt.gravity[2]
+    np.testing.assert_allclose(r.x[:, 0], -0.5 * g * r.t**2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.x[:, 1], -g * r.t, rtol=0, atol=1e-12)
+
+
+def test_a_python_callback_keeps_runs_out_of_the_compiled_loop():
+    xml = _DROP.replace('<geom type="plane" size="1 1 0.1"/>', "")
+    model = mujoco.MjModel.from_xml_string(xml.format(memory="1M"))
+    calls = []
+    mujoco.set_mjcb_control(lambda m, d: calls.append(d.time))
+    try:
+        assert not twin.steps_safely(model)
+        twin.simulate(
+            model,
+            _Slide(model),
+            LinearStateFeedback([[0.0, 0.0]]),
+            (0.0, 0.0),
+            duration=0.05,
+            control_dt=0.01,
+            plant=DoubleIntegrator(),
+        )
+    finally:
+        mujoco.set_mjcb_control(None)
+    assert len(calls) >= 50  # the callback ran, from the interpreted loop's mj_step
+
+
+def test_run_uses_the_compiled_loop_for_a_compiled_scenario(monkeypatch):
+    calls = []
+    real = twin._compiled_chunks
+    monkeypatch.setattr(twin, "_compiled_chunks", lambda *a, **k: calls.append(1) or real(*a, **k))
+    run(prepare("inverted-pendulum/hjb"), "mujoco", duration=0.1)
+    assert calls == [1]
