@@ -70,12 +70,15 @@ class ZeroDisturbance(Disturbance):
 @dataclass(frozen=True)
 class FunctionDisturbance(Disturbance):
     """A deterministic disturbance ``fn(t, x) -> tuple`` (e.g. eq. 4.38, or the
-    state-dependent one of eq. 4.87). ``name`` says where it comes from."""
+    state-dependent one of eq. 4.87). ``name`` says where it comes from;
+    ``state_dependent=False`` promises that ``fn`` ignores x (the backends then read its
+    schedule, and a compiled loop can run the case)."""
 
     fn: Callable[[float, Sequence[float]], tuple[float, ...]]
     name: str
     n_channels: int = 1
     sample_time: float | None = None
+    state_dependent: bool = True
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[float, ...]:
         return tuple(float(v) for v in self.fn(t, x))

@@ -23,6 +23,7 @@ for one period sets ``control_dt``; the backends refuse to run it at any other p
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from osmc.kernels import LAW, address, as_law, entry, kernel, vector
+from osmc.kernels import LAW, MAP, address, as_law, as_map, entry, kernel, vector
 
 __all__ = [
     "CompiledController",
@@ -103,6 +104,12 @@ class CompiledController(Controller):
     def compiled(self) -> LawKernel:
         return self._kernel
 
+    def _share(self, z: np.ndarray) -> None:
+        """Keep the law's state in ``z`` (a view into a composite law's state vector, so
+        that the composite's kernel advances it): the current values are copied there."""
+        z[:] = self._kernel.z
+        self._kernel = dataclasses.replace(self._kernel, z=z)
+
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         k, u, g = self._kernel, self._u, self._g
         self._entry(float(t), vector(x), k.p, k.z, u, g, k.parts)
@@ -121,12 +128,32 @@ def check_period(controller: Controller, control_dt: float, *, rtol: float = 1e-
         )
 
 
-class ObservedStateController(Controller):
+@kernel(LAW)
+def _observed(t, x, p, z, u, g, parts):
+    """The inner law (parts[2:4], its parts parts[4:], its parameters p[o:]) on y =
+    measure(x) (the MAP at parts[:2], its parameters p[2:o]), y kept in z[:m] and the
+    inner law's state in z[m:]; p = (m, o, ...)."""
+    m, o = int(p[0]), int(p[1])
+    measure = as_map(parts[0], parts[1])
+    inner = as_law(parts[2], parts[3])
+    y = z[:m]
+    measure(x, p[2:o], y)
+    inner(t, y, p[o:], z[m:], u, g, parts[4:])
+
+
+class ObservedStateController(CompiledController):
     """Run ``inner`` on ``measure(x)``: a law on a reduced state driving a larger plant.
 
     Args:
         inner: the controller (its inputs, diagnostics and control period are kept).
-        measure: plant state -> the inner law's state, Python floats.
+        measure: plant state -> the inner law's state: a Python callable returning floats,
+            or a compiled map, an object with ``kernel`` (signature ``osmc.kernels.MAP``),
+            its parameters ``p`` and the number of values it writes ``size`` (e.g. an
+            ``osmc.kernels.Terms``).
+
+    Compiled (kernel ``_observed``) when ``inner`` is and ``measure`` is a compiled map;
+    the inner law's state then lives in this law's ``z`` (the inner law's vector is a view
+    of it). Otherwise the law runs from Python, as ``inner(t, measure(x))``.
     """
 
     def __init__(
@@ -137,12 +164,42 @@ class ObservedStateController(Controller):
         self.input_names = inner.input_names
         self.diagnostic_names = inner.diagnostic_names
         self.control_dt = inner.control_dt
+        kernel_ = getattr(measure, "kernel", None)
+        signatures = getattr(kernel_, "nopython_signatures", None)
+        self._map = kernel_ if signatures == [MAP] else None  # a compiled map
+        self._map_p = vector(measure.p) if self._map is not None else vector([])
+        self._size = int(measure.size) if self._map is not None else 0
+        inside = inner.compiled()
+        if self._map is None or inside is None:
+            self._kernel = None
+            return
+        m, map_p = self._size, self._map_p
+        z = vector([*np.zeros(m), *inside.z])
+        self._use(
+            _observed,
+            vector([m, 2 + len(map_p), *map_p, *inside.p]),
+            z,
+            [*address(self._map), *inside.address, *inside.parts],
+        )
+        inner._share(z[m:])
+
+    def compiled(self) -> LawKernel | None:
+        return self._kernel
+
+    def _measured(self, x: Sequence[float]) -> Sequence[float]:
+        if self._map is None:
+            return self.measure(x)
+        y = np.empty(self._size)
+        entry(self._map)(vector(x), self._map_p, y)
+        return y.tolist()
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
-        self.inner.reset(list(self.measure(x0)), t0)
+        self.inner.reset(list(self._measured(x0)), t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        return self.inner(t, self.measure(x))
+        if self._kernel is not None:
+            return super().__call__(t, x)
+        return self.inner(t, self._measured(x))
 
 
 @kernel(LAW)

@@ -10,11 +10,12 @@ other period):
     CG d_{k-1} = C (x_k - F x_{k-1} - G u_{k-1})                            (4.14)
     u_k = -(CG)^-1 [C F x_k + CG d_{k-1} + phi_{k+1} - r s_k + eps T sign(s_k)]
 
-Internal state (set by ``reset``): phi_k, the previous sample x_{k-1} and the previous
-control u_{k-1}. At k = 0 there is no previous sample: the estimate CG d_{-1} is taken as 0
-(a decision; the dissertation does not say). Then s_1 = CG d_0, which may lie outside the
-band of Theorem 4.1 when |d_0| > delta_d T (it does for controller 3 of Table 4.1); the
-figures' first-step spikes of s (Figs 4.2, 4.8) agree with this choice. Only C applied to
+The law is the kernel ``reaching_law``. Internal state (the vector ``z``, set by ``reset``):
+phi_k, the previous sample x_{k-1} and the previous control u_{k-1}. At k = 0 there is no
+previous sample: the estimate CG d_{-1} is taken as 0 (a decision; the dissertation does
+not say). Then s_1 = CG d_0, which may lie outside the band of Theorem 4.1 when
+|d_0| > delta_d T (it does for controller 3 of Table 4.1); the figures' first-step spikes
+of s (Figs 4.2, 4.8) agree with this choice. Only C applied to
 4.14 is used, which is exact whenever the disturbance is matched.
 
 :class:`SwitchedGainDiscreteSMC` (eqs 4.45-4.47 and 4.74-4.76) on a static surface
@@ -26,7 +27,14 @@ s_k = C x_k::
     u_k = (CG)^-1 [r s_k - C F x_k] + L x_k
 
 Inside the layer this is u_k = -(CG)^-1 C F x_k (4.84), the equivalent control that puts
-s_{k+1} = 0 for d = 0. The law keeps no state between samples.
+s_{k+1} = 0 for d = 0. The law is the kernel ``switched_gain``; it keeps no state between
+samples.
+
+Both kernels add their sums from 0.0, left to right, as Python's ``sum`` does (the laws
+were written in Python first; their rollouts are unchanged bit for bit). A subclass that
+rewrites ``__call__`` in Python (``osmc.published.ch4_discrete._SignAtZero``) has no kernel
+(``compiled()`` is ``None``): the backends then run it from their interpreted loops, which
+call the rewrite.
 """
 
 from __future__ import annotations
@@ -35,7 +43,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from osmc.controllers.base import Controller
+from osmc.controllers.base import CompiledController, LawKernel
 from osmc.design.checks import (
     as_matrix,
     check_non_negative,
@@ -43,6 +51,7 @@ from osmc.design.checks import (
     check_positive,
     real_number,
 )
+from osmc.kernels import F8, LAW, VEC, kernel, vector
 from osmc.signals import sign
 
 __all__ = ["ReachingLawDiscreteSMC", "SwitchedGainDiscreteSMC"]
@@ -61,8 +70,27 @@ def _check_dt(T: float) -> float:
     return check_positive("T (sampling period)", T)
 
 
-def _dot(a: tuple[float, ...], x: Sequence[float]) -> float:
-    return sum(ai * xi for ai, xi in zip(a, x, strict=True))
+@kernel(F8(VEC, VEC))
+def _sum_dot(a, x):
+    """a . x as Python's ``sum(a_i * x_i)`` adds it: from 0.0, left to right (not
+    ``osmc.kernels.dot``, which starts from the first product: the two differ in the sign
+    of a zero)."""
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * x[i]
+    return acc
+
+
+def _own_kernel(law: CompiledController, cls: type) -> LawKernel | None:
+    """``law``'s kernel, or ``None`` where a subclass of ``cls`` rewrites ``__call__`` in
+    Python: the kernel would skip the rewrite (module docstring)."""
+    return law._kernel if type(law).__call__ is cls.__call__ else None
+
+
+def _check_length(n: int, x: Sequence[float]) -> None:
+    # The kernels read n entries of x (n from p): refuse another length before they run.
+    if len(x) != n:
+        raise ValueError(f"x must have length {n}, got {len(x)}")
 
 
 def _surface_data(F, G, C, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -87,8 +115,39 @@ def _surface_data(F, G, C, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return F, G_col, C_row, CG
 
 
-class ReachingLawDiscreteSMC(Controller):
-    """The reaching law with one-step-delayed disturbance compensation, eq. 4.15.
+@kernel(LAW)
+def reaching_law(t, x, p, z, u, g, parts):
+    """u_k of eq. 4.15 with 4.14's estimate (module docstring); g = (s, phi, d_hat, u_sw).
+
+    p = (n, 1/CG, r, eps T, K_phi, C, C F, G, K_x, F row-major); z = (phi_k, whether there
+    is a previous sample, u_{k-1}, x_{k-1})."""
+    n = int(p[0])
+    inv_cg, r, eps_t, k_phi = p[1], p[2], p[3], p[4]
+    c, cf, gv = p[5 : 5 + n], p[5 + n : 5 + 2 * n], p[5 + 2 * n : 5 + 3 * n]
+    kx, f = p[5 + 3 * n : 5 + 4 * n], p[5 + 4 * n : 5 + 4 * n + n * n]
+    x_prev = z[3 : 3 + n]
+    cg_d = 0.0  # no sample before k = 0 (module docstring)
+    if z[1] != 0.0:
+        # C (x_k - F x_{k-1} - G u_{k-1}) = C G d_{k-1} (eq. 4.14)
+        u_prev = z[2]
+        for i in range(n):
+            pred = _sum_dot(f[i * n : (i + 1) * n], x_prev) + gv[i] * u_prev
+            cg_d += c[i] * (x[i] - pred)
+    phi = z[0]
+    s = _sum_dot(c, x) + phi
+    phi_next = phi - (_sum_dot(kx, x) + k_phi * phi)
+    u_sw = inv_cg * (r * s - eps_t * sign(s))
+    u0 = -inv_cg * (_sum_dot(cf, x) + cg_d + phi_next) + u_sw
+    z[0], z[1], z[2] = phi_next, 1.0, u0
+    for i in range(n):
+        x_prev[i] = x[i]
+    u[0] = u0
+    g[0], g[1], g[2], g[3] = s, phi, cg_d * inv_cg, u_sw
+
+
+class ReachingLawDiscreteSMC(CompiledController):
+    """The reaching law with one-step-delayed disturbance compensation, eq. 4.15 (kernel:
+    ``reaching_law``).
 
     Args:
         F (n, n), G (n,): the sampled pair the law was designed on.
@@ -134,9 +193,21 @@ class ReachingLawDiscreteSMC(Controller):
             k = _row("K", K, n + 1)
             self.time_varying = True
             self.Kx, self.Kphi = k[:n], k[n]
-        self.phi = 0.0
-        self.x_prev: tuple[float, ...] | None = None
-        self.u_prev = 0.0
+        p = vector(
+            [
+                n,
+                self.inv_CG,
+                self.r,
+                self.eps_T,
+                self.Kphi,
+                *self.C,
+                *self.CF,
+                *self.G,
+                *self.Kx,
+                *(v for row in self.F_rows for v in row),
+            ]
+        )
+        self._use(reaching_law, p, np.zeros(3 + n))  # phi = 0, no previous sample, u = 0
 
     @classmethod
     def from_design(cls, design, *, input_name: str = "u") -> ReachingLawDiscreteSMC:
@@ -152,37 +223,84 @@ class ReachingLawDiscreteSMC(Controller):
             input_name=input_name,
         )
 
+    @property
+    def phi(self) -> float:
+        """phi_k for the next call (after ``reset``: phi_0)."""
+        return float(self._kernel.z[0])
+
+    @phi.setter
+    def phi(self, value: float) -> None:
+        self._kernel.z[0] = value
+
+    @property
+    def x_prev(self) -> tuple[float, ...] | None:
+        """The previous sample x_{k-1}, or ``None`` before the first call."""
+        z = self._kernel.z
+        return tuple(z[3:].tolist()) if z[1] != 0.0 else None
+
+    @x_prev.setter
+    def x_prev(self, value: Sequence[float] | None) -> None:
+        z = self._kernel.z
+        if value is None:
+            z[1] = 0.0
+            z[3:] = 0.0
+        else:
+            z[3:] = vector(value)  # a wrong length raises (numpy's broadcast error)
+            z[1] = 1.0
+
+    @property
+    def u_prev(self) -> float:
+        """The previous control u_{k-1}, which eq. 4.14 subtracts (0 before the first call)."""
+        return float(self._kernel.z[2])
+
+    @u_prev.setter
+    def u_prev(self, value: float) -> None:
+        self._kernel.z[2] = value
+
+    def compiled(self) -> LawKernel | None:
+        return _own_kernel(self, ReachingLawDiscreteSMC)
+
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != self.n:
             raise ValueError(f"x0 must have length {self.n}, got {len(x0)}")
-        self.phi = -_dot(self.C, x0) if self.time_varying else 0.0
-        self.x_prev = None
-        self.u_prev = 0.0
+        z = self._kernel.z
+        z[0] = -_sum_dot(vector(self.C), vector(x0)) if self.time_varying else 0.0
+        z[1:] = 0.0  # no previous sample; u_{-1} = 0
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        xp = self.x_prev
-        if xp is None:
-            cg_d = 0.0  # no sample before k = 0 (module docstring)
-        else:
-            # C (x_k - F x_{k-1} - G u_{k-1}) = C G d_{k-1} (eq. 4.14)
-            pred = [
-                _dot(row, xp) + gi * self.u_prev
-                for row, gi in zip(self.F_rows, self.G, strict=True)
-            ]
-            cg_d = sum(c * (xi - pi) for c, xi, pi in zip(self.C, x, pred, strict=True))
-        phi = self.phi
-        s = _dot(self.C, x) + phi
-        phi_next = phi - (_dot(self.Kx, x) + self.Kphi * phi)
-        u_sw = self.inv_CG * (self.r * s - self.eps_T * sign(s))
-        u = -self.inv_CG * (_dot(self.CF, x) + cg_d + phi_next) + u_sw
-        self.phi = phi_next
-        self.x_prev = tuple(float(v) for v in x)
-        self.u_prev = u
-        return (u,), (s, phi, cg_d * self.inv_CG, u_sw)
+        _check_length(self.n, x)
+        return super().__call__(t, x)
 
 
-class SwitchedGainDiscreteSMC(Controller):
-    """The switched state-gain law of eqs 4.45-4.47 / 4.74-4.76 on s = C x.
+@kernel(LAW)
+def switched_gain(t, x, p, z, u, g, parts):
+    """u_k of eq. 4.74 (module docstring); g = (s, delta, inside).
+
+    p = (n, 1/CG, CG, r, M, delta gain |CG| (M + q) / (2 r), C, C F); z unused."""
+    n = int(p[0])
+    inv_cg, cg, r, m, delta_gain = p[1], p[2], p[3], p[4], p[5]
+    c, cf = p[6 : 6 + n], p[6 + n : 6 + 2 * n]
+    s = _sum_dot(c, x)
+    acc = 0.0
+    for i in range(n):
+        acc += abs(x[i])
+    delta = delta_gain * acc
+    inside = abs(s) <= delta
+    if inside:
+        lx = -r * inv_cg * s  # l_i = -r c_i / CG
+    else:
+        cgs = cg * s
+        acc = 0.0
+        for i in range(n):
+            acc += sign(cgs * x[i]) * x[i]
+        lx = -m * acc
+    u[0] = inv_cg * (r * s - _sum_dot(cf, x)) + lx
+    g[0], g[1], g[2] = s, delta, 1.0 if inside else 0.0
+
+
+class SwitchedGainDiscreteSMC(CompiledController):
+    """The switched state-gain law of eqs 4.45-4.47 / 4.74-4.76 on s = C x (kernel:
+    ``switched_gain``).
 
     Args:
         F (n, n), G (n,): the pair the law was designed on.
@@ -222,6 +340,8 @@ class SwitchedGainDiscreteSMC(Controller):
         self.M = float(M)
         self.q = float(q)
         self.delta_gain = abs(CG) * (self.M + self.q) / (2.0 * self.r)
+        p = vector([n, self.inv_CG, self.CG, self.r, self.M, self.delta_gain, *self.C, *self.CF])
+        self._use(switched_gain, p, vector([]))
 
     @classmethod
     def from_design(cls, design, *, T: float, input_name: str = "u") -> SwitchedGainDiscreteSMC:
@@ -238,18 +358,13 @@ class SwitchedGainDiscreteSMC(Controller):
             input_name=input_name,
         )
 
+    def compiled(self) -> LawKernel | None:
+        return _own_kernel(self, SwitchedGainDiscreteSMC)
+
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != self.n:
             raise ValueError(f"x0 must have length {self.n}, got {len(x0)}")
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        s = _dot(self.C, x)
-        delta = self.delta_gain * sum(abs(xi) for xi in x)
-        inside = abs(s) <= delta
-        if inside:
-            lx = -self.r * self.inv_CG * s  # l_i = -r c_i / CG
-        else:
-            cgs = self.CG * s
-            lx = -self.M * sum(sign(cgs * xi) * xi for xi in x)
-        u = self.inv_CG * (self.r * s - _dot(self.CF, x)) + lx
-        return (u,), (s, delta, 1.0 if inside else 0.0)
+        _check_length(self.n, x)
+        return super().__call__(t, x)

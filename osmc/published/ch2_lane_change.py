@@ -158,9 +158,10 @@ def controller(
     vehicle: LaneChangeVehicle, designed: MinEnergyOsmcDesign
 ) -> ObservedStateController:
     """A fresh law for the bicycle model: the OSMC of ``designed`` fed (y_E, eta) from the
-    bicycle state through ``vehicle.lateral_state``."""
+    bicycle state through ``vehicle.lateral_state`` (its compiled map,
+    ``vehicle.lateral_measurement()``: the law is compiled)."""
     return ObservedStateController(
-        min_energy_sliding_mode(designed, input_name="delta"), vehicle.lateral_state
+        min_energy_sliding_mode(designed, input_name="delta"), vehicle.lateral_measurement()
     )
 
 

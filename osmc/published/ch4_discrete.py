@@ -161,6 +161,7 @@ def disturbance_4_38() -> FunctionDisturbance:
     return FunctionDisturbance(
         fn=lambda t, x: (0.5 * math.sin(20.0 * t) + 1.0,),
         name="eq. 4.38: d_k = 0.5 sin(20 kT) + 1",
+        state_dependent=False,
     )
 
 

@@ -67,6 +67,12 @@ with a_eta = d eta'/dV = -(C_f + C_r)/(m U_nom), b_v = d eta'/d delta = -(C_f + 
 (C_f, C_r: axle cornering stiffnesses, N/rad, the slopes of the tire law at zero slip)
 and a_y = d eta'/d y_E = 0; the text assigns the V coefficient to eta (eta = V + U theta_r
 to first order), so xi collects -a_eta U_nom theta_r + c_r r and every higher-order term.
+
+Kernels (:mod:`osmc.kernels`): the model is written once, ``bicycle_rates`` (x') and its
+parts (``bicycle_slip_angles``, ``bicycle_tire_forces``, ``bicycle_body_forces``,
+``axle_force``, ``slip_gain``, ``load_gain``), ``lateral_state_map`` ((y_E, eta)) and
+``bicycle_domain`` (U > 0); the Python methods and functions call them. Where Python
+would divide by U = 0 they give NaN.
 """
 
 from __future__ import annotations
@@ -78,8 +84,10 @@ from decimal import Decimal
 
 import numpy as np
 import scipy.optimize
+from numba import types as nt
 
-from osmc.systems.base import ContinuousPlant, LinearPlant
+from osmc.kernels import DOMAIN, F8, MAP, RATES, VEC, Terms, entry, kernel, vector
+from osmc.systems.base import ContinuousPlant, DomainKernel, LinearPlant, RatesKernel
 
 __all__ = [
     "LaneChangeVehicle",
@@ -96,6 +104,7 @@ __all__ = [
 _SLIP_UNITS = {"deg": 180.0 / math.pi, "rad": 1.0}
 
 
+@kernel(F8(F8))
 def slip_gain(lam: float) -> float:
     """f(lambda) of eq. 2.87 for lambda = |alpha| >= 0 in the slip unit (degrees)."""
     if lam <= 4.0:
@@ -105,11 +114,25 @@ def slip_gain(lam: float) -> float:
     return 4.5
 
 
+@kernel(F8(F8))
 def load_gain(w: float) -> float:
     """f_w(w) of eq. 2.88 for a tire normal load w >= 0, N (returns N)."""
     if w <= 4000.0:
         return 0.5 * w
     return 0.05 * w + 600.0
+
+
+@kernel(F8(F8, F8, F8, F8, F8))
+def axle_force(alpha: float, normal_load: float, n: float, C_r: float, unit: float) -> float:
+    """Axle side force of eqs 2.89/2.91, N, for slip angle ``alpha`` (rad), axle load (N),
+    n tires per axle, tire scale C_r and ``unit`` (slip unit per rad)."""
+    lam = alpha * unit
+    magnitude = n * C_r * load_gain(normal_load / n) * slip_gain(abs(lam))
+    if lam > 0.0:
+        return -magnitude
+    if lam < 0.0:
+        return magnitude
+    return 0.0
 
 
 @dataclass(frozen=True)
@@ -182,15 +205,101 @@ class VehicleParameters:
 
 
 def tire_force(alpha: float, normal_load: float, params: VehicleParameters) -> float:
-    """Axle side force of eqs 2.89/2.91, N, for slip angle ``alpha`` (rad) and axle load, N."""
-    n = params.tires_per_axle
-    lam = alpha * _SLIP_UNITS[params.slip_unit]
-    magnitude = n * params.C_r * load_gain(normal_load / n) * slip_gain(abs(lam))
-    if lam > 0.0:
-        return -magnitude
-    if lam < 0.0:
-        return magnitude
-    return 0.0
+    """Axle side force of eqs 2.89/2.91, N, for slip angle ``alpha`` (rad) and axle load, N
+    (kernel ``axle_force``)."""
+    return axle_force(
+        float(alpha),
+        float(normal_load),
+        float(params.tires_per_axle),
+        float(params.C_r),
+        _SLIP_UNITS[params.slip_unit],
+    )
+
+
+# The bicycle model's parameters p, in this order (LaneChangeVehicle.kernel_parameters).
+_A, _B, _M, _IZ, _LOAD_F, _LOAD_R, _N, _CR, _UNIT, _ARHO, _DRIVE_F, _DRIVE_R = range(12)
+_PAIR, _TRIPLE = nt.UniTuple(F8, 2), nt.UniTuple(F8, 3)
+
+
+@kernel(_PAIR(VEC, F8, VEC))
+def bicycle_slip_angles(x, delta, p):
+    """(alpha_f, alpha_r), rad (eqs 2.85-2.86 in the frame of 2.83); NaN for U = 0."""
+    U, V, r = x[3], x[4], x[5]
+    if U == 0.0:
+        return np.nan, np.nan
+    return delta + math.atan((V + p[_A] * r) / U), math.atan((V - p[_B] * r) / U)
+
+
+@kernel(_PAIR(VEC, F8, VEC))
+def bicycle_tire_forces(x, delta, p):
+    """(F_f, F_r), N, positive toward the body's left (eqs 2.89-2.92); NaN for U = 0."""
+    if x[3] == 0.0:
+        return np.nan, np.nan  # here: the tire law would map a NaN slip angle to 0 N
+    alpha_f, alpha_r = bicycle_slip_angles(x, delta, p)
+    n, C_r, unit = p[_N], p[_CR], p[_UNIT]
+    return (
+        axle_force(alpha_f, p[_LOAD_F], n, C_r, unit),
+        axle_force(alpha_r, p[_LOAD_R], n, C_r, unit),
+    )
+
+
+@kernel(_TRIPLE(VEC, F8, VEC))
+def bicycle_body_forces(x, delta, p):
+    """(F_x, F_y, M_z) of eq. 2.84 (:meth:`LaneChangeVehicle.body_forces`)."""
+    U = x[3]
+    F_f, F_r = bicycle_tire_forces(x, delta, p)
+    drive_f = p[_DRIVE_F]
+    drive_r = p[_DRIVE_R]
+    F_x = -p[_ARHO] * U * abs(U) + drive_f + drive_r + delta * F_f
+    F_y = F_f + F_r - delta * drive_f
+    M_z = p[_A] * (F_f - delta * drive_f) - p[_B] * F_r
+    return F_x, F_y, M_z
+
+
+@kernel(RATES)
+def bicycle_rates(t, x, u, d, p, out):
+    """Eqs 2.83-2.84: x' of the bicycle model at steering angle u[0]; p: the vehicle's
+    constants (:meth:`LaneChangeVehicle.kernel_parameters`). NaN where U = 0 (the slip
+    angles divide by U)."""
+    delta = u[0]
+    theta, U, V, r = x[2], x[3], x[4], x[5]
+    if U == 0.0:
+        for i in range(6):
+            out[i] = np.nan
+        return
+    F_x, F_y, M_z = bicycle_body_forces(x, delta, p)
+    c, s = math.cos(theta), math.sin(theta)
+    out[0] = U * c - V * s
+    out[1] = U * s + V * c
+    out[2] = r
+    out[3] = V * r + F_x / p[_M]
+    out[4] = -U * r + F_y / p[_M]
+    out[5] = M_z / p[_IZ]
+
+
+@kernel(MAP)
+def lateral_state_map(x, p, out):
+    """(y_E, eta) of the bicycle state, eta = U sin(theta_r) + V cos(theta_r); no p."""
+    theta = x[2]
+    out[0] = x[1]
+    out[1] = x[3] * math.sin(theta) + x[4] * math.cos(theta)
+
+
+@kernel(DOMAIN)
+def bicycle_domain(x, p):
+    """0 for U > 0, else 1 (a NaN U too): the slip angles divide by U; no p."""
+    return 0 if x[3] > 0.0 else 1
+
+
+_NO_P = vector([])
+
+
+def _state(x: Sequence[float]) -> np.ndarray:
+    """x as the kernels' vector, refused (ValueError) unless it has the 6 states."""
+    xv = vector(x)
+    if xv.shape[0] != 6:
+        raise ValueError(f"x must have the 6 states (x_E, y_E, theta_r, U, V, r), got {len(xv)}")
+    return xv
 
 
 @dataclass(frozen=True)
@@ -218,6 +327,9 @@ class LaneChangeVehicle(ContinuousPlant):
             raise ValueError(f"U_nominal must be > 0 m/s, got {self.U_nominal!r}")
         if self.T_f is not None and not math.isfinite(self.T_f):
             raise ValueError(f"T_f must be finite or None, got {self.T_f!r}")
+        # The kernels' parameters, made once (an attribute, not a field: not compared,
+        # shown or logged).
+        object.__setattr__(self, "_p", self.kernel_parameters())
 
     @property
     def front_torque(self) -> float:
@@ -237,6 +349,19 @@ class LaneChangeVehicle(ContinuousPlant):
         """T_r = 0, N m (no rear braking, l. 2608)."""
         return 0.0
 
+    def kernel_parameters(self) -> np.ndarray:
+        """p of the kernels (``bicycle_rates`` and its parts): a, b, m, I_z, the axle loads
+        F_nf and F_nr, the tires per axle n, C_r, the slip unit per rad, A_rho and the
+        drive forces T_f/R_f and T_r/R_r."""
+        p = self.params
+        return vector(
+            [
+                *(p.a, p.b, p.m, p.I_z, p.front_load, p.rear_load),
+                *(float(p.tires_per_axle), p.C_r, _SLIP_UNITS[p.slip_unit], p.A_rho),
+                *(self.front_torque / p.R_f, self.rear_torque / p.R_r),
+            ]
+        )
+
     def operating_point(self) -> np.ndarray:
         """The state of the linearisation: straight running at Ū from the origin (with the
         nominal T_f it is a relative equilibrium: only x_E changes)."""
@@ -244,15 +369,11 @@ class LaneChangeVehicle(ContinuousPlant):
 
     def slip_angles(self, x: Sequence[float], delta: float) -> tuple[float, float]:
         """(alpha_f, alpha_r), rad (eqs 2.85-2.86 in the frame of 2.83)."""
-        U, V, r = x[3], x[4], x[5]
-        p = self.params
-        return delta + math.atan((V + p.a * r) / U), math.atan((V - p.b * r) / U)
+        return entry(bicycle_slip_angles)(_state(x), float(delta), self._p)
 
     def tire_forces(self, x: Sequence[float], delta: float) -> tuple[float, float]:
         """(F_f, F_r), N, positive toward the body's left (eqs 2.89-2.92)."""
-        alpha_f, alpha_r = self.slip_angles(x, delta)
-        p = self.params
-        return tire_force(alpha_f, p.front_load, p), tire_force(alpha_r, p.rear_load, p)
+        return entry(bicycle_tire_forces)(_state(x), float(delta), self._p)
 
     def body_forces(self, x: Sequence[float], delta: float) -> tuple[float, float, float]:
         """(F_x, F_y, M_z): the net force along and across the body, N, and the yaw moment
@@ -264,46 +385,48 @@ class LaneChangeVehicle(ContinuousPlant):
 
         (the front wheel, steered by delta toward -y_E, carries its side force F_f and the
         drive force T_f/R_f; small-angle products as printed)."""
-        p = self.params
-        U = x[3]
-        F_f, F_r = self.tire_forces(x, delta)
-        drive_f = self.front_torque / p.R_f
-        drive_r = self.rear_torque / p.R_r
-        F_x = -p.A_rho * U * abs(U) + drive_f + drive_r + delta * F_f
-        F_y = F_f + F_r - delta * drive_f
-        M_z = p.a * (F_f - delta * drive_f) - p.b * F_r
-        return F_x, F_y, M_z
+        return entry(bicycle_body_forces)(_state(x), float(delta), self._p)
 
-    def _derivative(self, x: Sequence[float], delta: float) -> tuple[float, ...]:
-        p = self.params
-        theta, U, V, r = x[2], x[3], x[4], x[5]
-        F_x, F_y, M_z = self.body_forces(x, delta)
-        c, s = math.cos(theta), math.sin(theta)
-        return (U * c - V * s, U * s + V * c, r, V * r + F_x / p.m, -U * r + F_y / p.m, M_z / p.I_z)
+    def compiled_rates(self) -> RatesKernel:
+        return RatesKernel(bicycle_rates, self._p)
 
-    def f(self, t: float, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        del t, d
-        return np.array(self._derivative(x, float(u[0])))
+    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
+        """x' (eqs 2.83-2.84, kernel ``bicycle_rates``) as a tuple of floats; NaN for U = 0."""
+        uv = vector(u)
+        if uv.shape[0] != 1:
+            raise ValueError(f"u must be (delta,), got {list(u)!r}")
+        out = np.empty(6)
+        entry(bicycle_rates)(float(t), _state(x), uv, vector(d), self._p, out)
+        return tuple(out.tolist())
 
     def lateral_state(self, x: Sequence[float]) -> tuple[float, float]:
         """(y_E, eta) with eta = y_E' = U sin(theta_r) + V cos(theta_r): the state of the
-        nominal lateral model, in Python floats (for the controller's hot path)."""
-        theta = x[2]
-        return (float(x[1]), float(x[3] * math.sin(theta) + x[4] * math.cos(theta)))
+        nominal lateral model, in Python floats (kernel ``lateral_state_map``)."""
+        out = np.empty(2)
+        entry(lateral_state_map)(_state(x), _NO_P, out)
+        return out[0].item(), out[1].item()
+
+    def lateral_measurement(self) -> Terms:
+        """:meth:`lateral_state` as a compiled map (``lateral_state_map``, no parameters, 2
+        values), for a law that reads (y_E, eta) (``ObservedStateController``)."""
+        return Terms(lateral_state_map, (), 2)
 
     def lateral_acceleration(self, x: Sequence[float], delta: float) -> float:
         """eta' = U' sin(theta_r) + V' cos(theta_r) + (U cos(theta_r) - V sin(theta_r)) r, m/s^2."""
-        dx = self._derivative(x, delta)
+        dx = self.rates(0.0, x, (delta,), ())
         theta, U, V, r = x[2], x[3], x[4], x[5]
         c, s = math.cos(theta), math.sin(theta)
         return dx[3] * s + dx[4] * c + (U * c - V * s) * r
 
+    def compiled_domain(self) -> DomainKernel:
+        """The test of ``domain_violation`` as the kernel ``bicycle_domain``."""
+        return DomainKernel(bicycle_domain, _NO_P)
+
     def domain_violation(self, x: np.ndarray) -> str | None:
-        if not x[3] > 0.0:
-            return (
-                f"longitudinal velocity U = {float(x[3])!r} m/s <= 0 (the slip angles divide by U)"
-            )
-        return None
+        """U > 0 (kernel ``bicycle_domain``), else the message."""
+        if entry(bicycle_domain)(_state(x), _NO_P) == 0:
+            return None
+        return f"longitudinal velocity U = {float(x[3])!r} m/s <= 0 (the slip angles divide by U)"
 
 
 @dataclass(frozen=True)

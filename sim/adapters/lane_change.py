@@ -45,24 +45,57 @@ operating speed (hence T_f = R_f A_rho U_nom^2) are the osmc defaults
 
 The tire loads follow the model the adapter is built on (a perturbed mass changes the
 loads: physics); the drive torque is the nominal model's (the held command).
+
+The state read and the ctrl write are kernels (``lane_change_read``, ``lane_change_write``:
+:meth:`LaneChangeAdapter.compiled`), which ``state_from`` and ``writer`` call; the step
+forces are Python (``has_step_forces``), so the backend runs this twin's periods from
+Python.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 import mujoco
 import numpy as np
 
+from osmc.kernels import READ, WRITE, entry, kernel, vector
 from osmc.systems.lane_change import LaneChangeVehicle, VehicleParameters, tire_force
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 from sim.adapters.inertia import axis_inertia, com_offset_from_axis
 
 __all__ = ["LaneChangeAdapter"]
 
 _GEOMETRY_TOL = 1e-12  # m: sites on the body x axis, hinge through the centre of gravity
+
+
+@kernel(READ)
+def lane_change_read(qpos, qvel, p, x):
+    """x = (x_E, y_E, theta_r, U, V, r), (U, V) the world velocity turned into body axes;
+    p = (qpos of slide_x, slide_y, yaw; their dofs; the steering actuator)."""
+    theta = qpos[int(p[2])]
+    c, s = math.cos(theta), math.sin(theta)
+    xd, yd = qvel[int(p[3])], qvel[int(p[4])]
+    x[0] = qpos[int(p[0])]
+    x[1] = qpos[int(p[1])]
+    x[2] = theta
+    x[3] = c * xd + s * yd
+    x[4] = -s * xd + c * yd
+    x[5] = qvel[int(p[5])]
+
+
+@kernel(WRITE)
+def lane_change_write(u, d, p, ctrl, qfrc):
+    """ctrl[p6] = delta (no disturbance channel, no generalised force)."""
+    ctrl[int(p[6])] = u[0]
+
+
+def _vector(v) -> np.ndarray:
+    """``v`` as a C-contiguous float64 vector, without a copy where it is one already (a
+    row of MjData or of a recorded array)."""
+    return np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
 
 
 def _unit(v) -> tuple[float, float, float]:
@@ -96,6 +129,8 @@ class LaneChangeAdapter(Adapter):
         self._A_rho = p.A_rho
         self._drive_front = held.front_torque / held.params.R_f
         self._drive_rear = held.rear_torque / held.params.R_r
+        addresses = (self._qx, self._qy, self._qyaw, self._vx, self._vy, self._vyaw, self._act)
+        self._kernels = AdapterKernel(lane_change_read, lane_change_write, vector(addresses))
 
     # ------------------------------------------------------------ parameters
     @classmethod
@@ -144,17 +179,9 @@ class LaneChangeAdapter(Adapter):
 
     # ----------------------------------------------------------------- state
     def state_from(self, qpos, qvel) -> list[float]:
-        theta = float(qpos[self._qyaw])
-        c, s = math.cos(theta), math.sin(theta)
-        xd, yd = float(qvel[self._vx]), float(qvel[self._vy])
-        return [
-            float(qpos[self._qx]),
-            float(qpos[self._qy]),
-            theta,
-            c * xd + s * yd,
-            -s * xd + c * yd,
-            float(qvel[self._vyaw]),
-        ]
+        x = np.empty(6)
+        entry(lane_change_read)(_vector(qpos), _vector(qvel), self._kernels.p, x)
+        return x.tolist()
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         theta = qpos[:, self._qyaw]
@@ -202,7 +229,26 @@ class LaneChangeAdapter(Adapter):
 
     # -------------------------------------------------------------- controls
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        data.ctrl[self._act] = u[0]
+        self.writer(data)(u, d)
+
+    def compiled(self) -> AdapterKernel:
+        return self._kernels
+
+    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
+        p, write, ctrl, qfrc = (
+            self._kernels.p,
+            entry(lane_change_write),
+            data.ctrl,
+            data.qfrc_applied,
+        )
+
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            uv = vector(u)
+            if uv.shape[0] != 1:
+                raise ValueError(f"u must be (delta,), got {list(u)!r}")
+            write(uv, vector(d), p, ctrl, qfrc)
+
+        return write_kernel
 
     def steering(self, data: mujoco.MjData) -> float:
         """The steering angle the tire law uses, rad: ``ctrl`` clamped to the ctrlrange."""
