@@ -45,6 +45,8 @@ in place):
   its ctrl and generalised-force write;
 - ``DOMAIN(x, p) -> int``: 0 where x lies in a plant's domain of validity, else a code
   (the plant's ``domain_violation`` says why, from Python);
+- ``FORCES(qpos, qvel, ctrl, p, xfrc)``: an adapter's forces that depend on the state
+  within a control period, written into ``xfrc_applied`` (flat) before each physics step;
 - ``STEP(model, data)``: MuJoCo's ``mj_step``, by the structs' addresses (a C function:
   its address with no jit address).
 """
@@ -66,6 +68,7 @@ from numba.extending import intrinsic
 __all__ = [
     "DOMAIN",
     "F8",
+    "FORCES",
     "FORM",
     "INPUT",
     "LAW",
@@ -81,6 +84,7 @@ __all__ = [
     "Terms",
     "address",
     "as_domain",
+    "as_forces",
     "as_form",
     "as_input",
     "as_law",
@@ -95,6 +99,7 @@ __all__ = [
     "entry",
     "everywhere",
     "kernel",
+    "no_forces",
     "no_rates",
     "no_terms",
     "packed",
@@ -115,6 +120,7 @@ LAW = nt.void(_F, _V, _V, _V, _V, _V, _A)
 RATES = nt.void(_F, _V, _V, _V, _V, _V)
 READ = nt.void(_V, _V, _V, _V)
 WRITE = nt.void(_V, _V, _V, _V, _V)
+FORCES = nt.void(_V, _V, _V, _V, _V)  # (qpos, qvel, ctrl, p, xfrc_applied flat): per step
 STEP = nt.void(nt.int64, nt.int64)  # mj_step(const mjModel*, mjData*), by address
 DOMAIN = nt.int64(_V, _V)  # (x, p): 0 inside a plant's domain of validity
 
@@ -165,7 +171,7 @@ def _from_address(signature):
 
 as_terms, as_part, as_law = (_from_address(s) for s in (TERMS, PART, LAW))
 as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
-as_step, as_domain = _from_address(STEP), _from_address(DOMAIN)
+as_step, as_domain, as_forces = (_from_address(s) for s in (STEP, DOMAIN, FORCES))
 as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
 
 
@@ -204,6 +210,11 @@ def no_terms(x, p, w):
 @kernel(RATES)
 def no_rates(t, x, u, d, p, out):
     """No rates (a loop that does not integrate them)."""
+
+
+@kernel(FORCES)
+def no_forces(qpos, qvel, ctrl, p, xfrc):
+    """No forces within a control period."""
 
 
 @kernel(DOMAIN)

@@ -14,8 +14,8 @@ maps:
   (the backend's hot loop calls it; adapters override it with the views of ``data`` cached,
   since every ``data.ctrl`` attribute lookup builds a new numpy view, ~0.2 us, and held as
   memoryviews, whose item assignment costs half a numpy one);
-- ``compiled()``: the same two maps as kernels (:class:`AdapterKernel`), for the compiled
-  loop, or None;
+- ``compiled()``: the same maps as kernels (:class:`AdapterKernel`; with the step forces
+  where ``has_step_forces``), for the compiled loop, or None;
 - ``before_step(data)``: only where ``has_step_forces`` is true, called before every
   physics step for forces that depend on the state within a control period (tire forces,
   aerodynamic drag not expressible as MuJoCo damping);
@@ -39,7 +39,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from osmc.kernels import address
+from osmc.kernels import address, no_forces
 
 __all__ = ["Adapter", "AdapterKernel"]
 
@@ -47,12 +47,18 @@ __all__ = ["Adapter", "AdapterKernel"]
 @dataclass(frozen=True)
 class AdapterKernel:
     """An adapter's maps as the compiled loop runs them: ``read`` (``osmc.kernels.READ``:
-    qpos, qvel -> x) and ``write`` (``WRITE``: u, d -> ctrl, qfrc_applied), both with
-    parameters ``p``."""
+    qpos, qvel -> x), ``write`` (``WRITE``: u, d -> ctrl, qfrc_applied) and, for an adapter
+    with step forces, ``forces`` (``FORCES``: qpos, qvel, ctrl -> xfrc_applied before each
+    physics step), all with parameters ``p``."""
 
     read: Any
     write: Any
     p: np.ndarray
+    forces: Any = no_forces
+
+    @property
+    def forces_address(self) -> np.ndarray:
+        return np.array(address(self.forces), dtype=np.int64)
 
     @property
     def read_address(self) -> np.ndarray:

@@ -46,10 +46,9 @@ operating speed (hence T_f = R_f A_rho U_nom^2) are the osmc defaults
 The tire loads follow the model the adapter is built on (a perturbed mass changes the
 loads: physics); the drive torque is the nominal model's (the held command).
 
-The state read and the ctrl write are kernels (``lane_change_read``, ``lane_change_write``:
-:meth:`LaneChangeAdapter.compiled`), which ``state_from`` and ``writer`` call; the step
-forces are Python (``has_step_forces``), so the backend runs this twin's periods from
-Python.
+The state read, the ctrl write and the step forces are kernels (``lane_change_read``,
+``lane_change_write``, ``lane_change_forces``: :meth:`LaneChangeAdapter.compiled`), which
+``state_from``, ``writer`` and ``before_step`` call.
 """
 
 from __future__ import annotations
@@ -61,8 +60,8 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
-from osmc.kernels import READ, WRITE, entry, kernel, vector
-from osmc.systems.lane_change import LaneChangeVehicle, VehicleParameters, tire_force
+from osmc.kernels import FORCES, READ, WRITE, entry, kernel, vector
+from osmc.systems.lane_change import _SLIP_UNITS, LaneChangeVehicle, VehicleParameters, axle_force
 from sim.adapters.base import Adapter, AdapterKernel
 from sim.adapters.inertia import axis_inertia, com_offset_from_axis
 
@@ -98,6 +97,39 @@ def _vector(v) -> np.ndarray:
     return np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
 
 
+@kernel(FORCES)
+def lane_change_forces(qpos, qvel, ctrl, p, xfrc):
+    """Tire, drive and drag forces at the state -> ``xfrc_applied`` of the chassis (eqs
+    2.84-2.92 in the body frame, turned into the world's). p = (the read/write addresses
+    (7), the chassis body, the steering range, a, b, the axle loads, the drive forces,
+    A_rho, tires per axle, C_r, slip unit per rad). U <= 0 (the slip angles divide by U)
+    gives NaN forces: MuJoCo's warning then ends the run as diverged."""
+    body, lo, hi = int(p[7]), p[8], p[9]
+    a, b, front_load, rear_load = p[10], p[11], p[12], p[13]
+    drive_front, drive_rear, A_rho, n, C_r, unit = p[14], p[15], p[16], p[17], p[18], p[19]
+    theta = qpos[int(p[2])]
+    c, s = math.cos(theta), math.sin(theta)
+    xd, yd, r = qvel[int(p[3])], qvel[int(p[4])], qvel[int(p[5])]
+    U, V = c * xd + s * yd, -s * xd + c * yd
+    k = 6 * body
+    if not U > 0.0:
+        xfrc[k], xfrc[k + 1], xfrc[k + 5] = np.nan, np.nan, np.nan
+        return
+    delta = ctrl[int(p[6])]  # clamped to the ctrlrange, as MuJoCo applies it
+    if delta < lo:
+        delta = lo
+    elif delta > hi:
+        delta = hi
+    F_f = axle_force(delta + math.atan((V + a * r) / U), front_load, n, C_r, unit)
+    F_r = axle_force(math.atan((V - b * r) / U), rear_load, n, C_r, unit)
+    front_x, front_y = drive_front + delta * F_f, F_f - delta * drive_front
+    F_x = front_x + drive_rear - A_rho * U * abs(U)
+    F_y = front_y + F_r
+    xfrc[k] = c * F_x - s * F_y
+    xfrc[k + 1] = s * F_x + c * F_y
+    xfrc[k + 5] = a * front_y - b * F_r
+
+
 def _unit(v) -> tuple[float, float, float]:
     n = math.sqrt(sum(float(c) ** 2 for c in v))
     return tuple(float(c) / n for c in v)  # type: ignore[return-value]
@@ -130,7 +162,12 @@ class LaneChangeAdapter(Adapter):
         self._drive_front = held.front_torque / held.params.R_f
         self._drive_rear = held.rear_torque / held.params.R_r
         addresses = (self._qx, self._qy, self._qyaw, self._vx, self._vy, self._vyaw, self._act)
-        self._kernels = AdapterKernel(lane_change_read, lane_change_write, vector(addresses))
+        forces = (self._body, self._delta_lo, self._delta_hi, self._a, self._b)
+        forces += (self._front_load, self._rear_load, self._drive_front, self._drive_rear)
+        forces += (self._A_rho, p.tires_per_axle, p.C_r, _SLIP_UNITS[p.slip_unit])
+        self._kernels = AdapterKernel(
+            lane_change_read, lane_change_write, vector([*addresses, *forces]), lane_change_forces
+        )
 
     # ------------------------------------------------------------ parameters
     @classmethod
@@ -260,26 +297,8 @@ class LaneChangeAdapter(Adapter):
         return delta
 
     def before_step(self, data: mujoco.MjData) -> None:
-        """Tire, drive and drag forces at the state of ``data`` -> ``xfrc_applied``."""
-        qpos, qvel = data.qpos, data.qvel
-        theta = float(qpos[self._qyaw])
-        c, s = math.cos(theta), math.sin(theta)
-        xd, yd, r = float(qvel[self._vx]), float(qvel[self._vy]), float(qvel[self._vyaw])
-        U, V = c * xd + s * yd, -s * xd + c * yd
-        if not U > 0.0:
-            raise FloatingPointError(
-                f"longitudinal velocity U = {U!r} m/s <= 0: the tire law's slip angles divide by U"
-            )
-        delta = self.steering(data)
-        a, b, p = self._a, self._b, self._params
-        F_f = tire_force(delta + math.atan((V + a * r) / U), self._front_load, p)
-        F_r = tire_force(math.atan((V - b * r) / U), self._rear_load, p)
-        drive = self._drive_front
-        front_x, front_y = drive + delta * F_f, F_f - delta * drive
-        F_x = front_x + self._drive_rear - self._A_rho * U * abs(U)
-        F_y = front_y + F_r
-        xfrc = data.xfrc_applied
-        k = self._body
-        xfrc[k, 0] = c * F_x - s * F_y
-        xfrc[k, 1] = s * F_x + c * F_y
-        xfrc[k, 5] = a * front_y - b * F_r
+        """Tire, drive and drag forces at the state of ``data`` -> ``xfrc_applied`` (the
+        kernel ``lane_change_forces``)."""
+        entry(lane_change_forces)(
+            data.qpos, data.qvel, data.ctrl, self._kernels.p, data.xfrc_applied.reshape(-1)
+        )

@@ -18,7 +18,8 @@ calls of MuJoCo, so the same bits out):
 
 - compiled (:func:`_periods`): where the law, the adapter and the plant have kernels
   (:mod:`osmc.kernels`) and the model's memory use cannot depend on its state. State read,
-  law, ctrl write, the physics steps (libmujoco's ``mj_step``, called by address) and the
+  law, ctrl write, the adapter's step forces, the physics steps (libmujoco's ``mj_step``,
+  called by address) and the
   recording into arrays made once a piece all run in machine code without the GIL,
   returning to Python every 1000 periods (Ctrl-C, progress) and at the end of each piece.
   ``mj_step`` called outside the bindings cannot turn an ``mju_error`` into an exception
@@ -50,12 +51,14 @@ from osmc.kernels import (
     VEC,
     address,
     as_domain,
+    as_forces,
     as_law,
     as_read,
     as_step,
     as_write,
     entry,
     kernel,
+    no_forces,
 )
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
@@ -170,23 +173,25 @@ _A, _M = nt.int64[::1], nt.float64[:, ::1]
     nt.UniTuple(nt.int64, 2)(
         *(_A, nt.int64, nt.int64),  # mj_step, model, data (addresses)
         *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
-        *(_A, _A, VEC),  # the adapter: read, write (addresses), p
+        *(_A, _A, _A, VEC, nt.boolean),  # the adapter: read, write, forces; p; forces?
         *(_A, VEC),  # the reduced model's domain test: address, p
-        *(VEC, VEC, VEC, VEC, nt.int32[:], nt.int32[::1], nt.boolean[::1]),  # MjData, warnings
+        *(VEC, VEC, VEC, VEC, VEC),  # MjData's qpos, qvel, ctrl, qfrc_applied, xfrc_applied
+        *(nt.int32[:], nt.int32[::1], nt.boolean[::1]),  # warning counters
         *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64),
         *(_M, _M, _M, _M, _M, _M, VEC),  # D (given), Q, V, C, U, G (written), x (scratch)
     )
 )
 def _periods(
-    step_at, model, data, law_at, parts, p, z, read_at, write_at, ap, domain_at, dp,
-    qpos, qvel, ctrl, qfrc, warnings, seen, fatal,
+    step_at, model, data, law_at, parts, p, z, read_at, write_at, forces_at, ap, per_step,
+    domain_at, dp, qpos, qvel, ctrl, qfrc, xfrc, warnings, seen, fatal,
     t0, control_dt, k0, j0, count, n_sub,
     D, Q, V, C, U, G, x,
 ):  # fmt: skip
     """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the
     run: read x (outside the reduced model's domain: the run ends as left-domain before
     period j), the law's U[j] and G[j], the adapter's write of U[j] and D[j], C[j] =
-    ctrl, then n_sub physics steps, each recorded in Q and V (row j n_sub + i + 1); after
+    ctrl, then n_sub physics steps (each after the adapter's step forces, where
+    ``per_step``), each recorded in Q and V (row j n_sub + i + 1); after
     the period, MuJoCo's warning counters against ``seen`` (a change of a fatal one ends
     the run as diverged before period j; of another, moves ``seen``). Returns (periods
     done, how it ended)."""
@@ -194,6 +199,7 @@ def _periods(
     law = as_law(law_at[0], law_at[1])
     read = as_read(read_at[0], read_at[1])
     write = as_write(write_at[0], write_at[1])
+    forces = as_forces(forces_at[0], forces_at[1])
     domain = as_domain(domain_at[0], domain_at[1])
     for j in range(j0, j0 + count):
         tk = t0 + control_dt * (k0 + j)
@@ -204,6 +210,8 @@ def _periods(
         write(U[j], D[j], ap, ctrl, qfrc)
         C[j] = ctrl
         for i in range(n_sub):
+            if per_step:
+                forces(qpos, qvel, ctrl, ap, xfrc)
             step(model, data)
             r = j * n_sub + i + 1
             Q[r] = qpos
@@ -349,7 +357,7 @@ def chunks(
         and kernels is not None
         and plant.compiled_domain() is not None
         and not disturbance.state_dependent
-        and not adapter.has_step_forces
+        and (not adapter.has_step_forces or kernels.forces is not no_forces)
         and model.na == 0
         and steps_safely(model)
     )
@@ -404,6 +412,7 @@ def _compiled_chunks(
     domain = ctx.plant.compiled_domain()
     domain_at = np.array(address(domain.kernel), dtype=np.int64)
     warnings = data.warning.number
+    xfrc = data.xfrc_applied.reshape(-1)  # a view
     seen = np.array(warnings, dtype=np.int32)
     fatal = np.zeros(len(seen), dtype=bool)
     fatal[list(FATAL_WARNINGS)] = True
@@ -424,8 +433,10 @@ def _compiled_chunks(
                 step = min(_STRIDE, count - done)
                 done, ended = run(
                     _MJ_STEP, model._address, data._address, law_at, law.parts, law.p, law.z,
-                    read_at, write_at, kernels.p, domain_at, domain.p, data.qpos, data.qvel,
-                    data.ctrl, data.qfrc_applied, warnings, seen, fatal, ctx.t0, ctx.control_dt,
+                    read_at, write_at, kernels.forces_address, kernels.p,
+                    ctx.adapter.has_step_forces, domain_at, domain.p, data.qpos, data.qvel,
+                    data.ctrl, data.qfrc_applied, xfrc, warnings, seen, fatal, ctx.t0,
+                    ctx.control_dt,
                     k_start, done, step, n_sub, D, Q, V, C, U, G, x,
                 )  # fmt: skip
         except KeyboardInterrupt:
