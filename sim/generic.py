@@ -256,12 +256,6 @@ class GenericAdapter(Adapter):
         entry(joints_read)(vector(qpos), vector(qvel), self._p, x)
         return x.tolist()
 
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
-        return np.column_stack(
-            [qpos[:, list(self._qpos)] - np.asarray(self._eq), qvel[:, list(self._dofs)]]
-        )
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         n = len(self._qpos)
         for k, (i, e) in enumerate(zip(self._qpos, self._eq, strict=True)):

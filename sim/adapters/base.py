@@ -38,8 +38,9 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from numba import types as nt
 
-from osmc.kernels import address, no_forces
+from osmc.kernels import VEC, address, as_read, entry, kernel, no_forces
 
 __all__ = ["Adapter", "AdapterKernel"]
 
@@ -69,6 +70,14 @@ class AdapterKernel:
         return np.array(address(self.write), dtype=np.int64)
 
 
+@kernel(nt.void(nt.int64[::1], VEC, nt.float64[:, ::1], nt.float64[:, ::1], nt.float64[:, ::1]))
+def read_rows(read_at, p, qpos, qvel, x):
+    """x[i] = read(qpos[i], qvel[i]) for every recorded row (the read kernel at read_at)."""
+    read = as_read(read_at[0], read_at[1])
+    for i in range(qpos.shape[0]):
+        read(qpos[i], qvel[i], p, x[i])
+
+
 class Adapter:
     stem: str = ""
     has_step_forces: bool = False
@@ -89,9 +98,17 @@ class Adapter:
         return self.state_from(data.qpos, data.qvel)
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """Reduced states of recorded rows (``qpos`` (N, nq), ``qvel`` (N, nv)) -> (N, n).
-        The default loops over ``state_from``; simple adapters override it vectorised."""
-        return np.array([self.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
+        """Reduced states of recorded rows (``qpos`` (N, nq), ``qvel`` (N, nv)) -> (N, n):
+        the read kernel over the rows (:func:`read_rows`; the states the law was given,
+        bit for bit), or ``state_from`` row by row for an adapter written in Python."""
+        kernels = self.compiled()
+        if kernels is None:
+            return np.array([self.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
+        qpos = np.ascontiguousarray(qpos, dtype=float)
+        qvel = np.ascontiguousarray(qvel, dtype=float)
+        x = np.empty((qpos.shape[0], len(self.state_from(qpos[0], qvel[0]))))
+        entry(read_rows)(kernels.read_address, kernels.p, qpos, qvel, x)
+        return x
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         raise NotImplementedError

@@ -220,21 +220,6 @@ class LaneChangeAdapter(Adapter):
         entry(lane_change_read)(_vector(qpos), _vector(qvel), self._kernels.p, x)
         return x.tolist()
 
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        theta = qpos[:, self._qyaw]
-        c, s = np.cos(theta), np.sin(theta)
-        xd, yd = qvel[:, self._vx], qvel[:, self._vy]
-        return np.column_stack(
-            [
-                qpos[:, self._qx],
-                qpos[:, self._qy],
-                theta,
-                c * xd + s * yd,
-                -s * xd + c * yd,
-                qvel[:, self._vyaw],
-            ]
-        )
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         theta, U, V = x[2], x[3], x[4]
         c, s = math.cos(theta), math.sin(theta)

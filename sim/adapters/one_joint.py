@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import mujoco
-import numpy as np
 
 from osmc.kernels import READ, WRITE, entry, kernel, vector
 from sim.adapters.base import Adapter, AdapterKernel
@@ -59,9 +58,6 @@ class OneJointAdapter(Adapter):
 
     def state_from(self, qpos, qvel) -> list[float]:
         return [float(qpos[self._qpos]), float(qvel[self._dof])]
-
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        return np.column_stack([qpos[:, self._qpos], qvel[:, self._dof]])
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._qpos] = x[0]

@@ -79,10 +79,6 @@ class ToraAdapter(Adapter):
         entry(tora_read)(vector(qpos), vector(qvel), self.compiled().p, x)
         return x.tolist()
 
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        q, v = self._q, self._v
-        return np.column_stack([qpos[:, q[0]], qvel[:, v[0]], qpos[:, q[1]], qvel[:, v[1]]])
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._q[0]], data.qvel[self._v[0]] = x[0], x[1]
         data.qpos[self._q[1]], data.qvel[self._v[1]] = x[2], x[3]

@@ -1,6 +1,6 @@
-"""The adapters' hot-path twins against their plain definitions: ``states_from`` (vectorised,
-used to assemble a rollout) against ``state_from`` row by row, and ``writer(data)`` (views
-cached) against ``apply``; and the backend's MjData reuse against a fresh MjData."""
+"""The adapters' maps against each other: ``states_from`` (over recorded rows, used to
+assemble a rollout) against ``state_from`` row by row, and ``writer(data)`` against
+``apply``; and the backend's MjData reuse against a fresh MjData."""
 
 from __future__ import annotations
 
@@ -15,14 +15,16 @@ SCENARIOS = [sc.name for sc in all_scenarios()]
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_vectorised_states_equal_row_by_row_states(name):
+def test_recorded_states_equal_row_by_row_states(name):
     p = prepare(name)
     r = run(p, "mujoco", duration=min(0.3, p.scenario.short_duration))
     adapter = p.scenario.adapter(p.model, nominal=p.nominal)
     qpos, qvel = r.channels["qpos"], r.channels["qvel"]
     rows = np.array([adapter.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
-    # The same formulas evaluated by numpy's ufuncs and by math: equal to rounding (a few
-    # ulp at most where numpy's SIMD kernels differ from libm; bit for bit on this machine).
+    if adapter.compiled() is not None:  # the read kernel both ways: the same bits
+        np.testing.assert_array_equal(adapter.states_from(qpos, qvel), rows)
+    # Otherwise the same formulas by numpy's ufuncs and by math: equal to rounding (a few
+    # ulp at most where numpy's SIMD kernels differ from libm).
     np.testing.assert_allclose(adapter.states_from(qpos, qvel), rows, rtol=4e-16, atol=4e-16)
     np.testing.assert_array_equal(r.x, adapter.states_from(qpos, qvel))
 
