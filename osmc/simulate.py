@@ -130,8 +130,10 @@ def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
             )
         return k
 
+    compiled = plant.compiled_rates()
     direct = type(plant).rates is not ContinuousPlant.rates
-    rates = plant.rates if direct else checked
+    rates = compiled if compiled is not None else (plant.rates if direct else checked)
+    direct = direct or compiled is not None
     first = [direct]
 
     def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:

@@ -19,26 +19,82 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from osmc.controllers.base import Controller
-from osmc.controllers.cascade_sliding_mode import CascadeSlidingModeLaw
-from osmc.controllers.rate_bounded_pid import RateBoundedPid
-from osmc.controllers.sliding_mode import LinearForm, SlidingModeControl
+from osmc.controllers.base import CompiledController
+from osmc.controllers.cascade_sliding_mode import CascadeSlidingModeLaw, _work, cascade_law
+from osmc.controllers.rate_bounded_pid import RateBoundedPid, rate_bounded_pid
+from osmc.controllers.sliding_mode import LinearForm, Part, SlidingModeControl, sliding_mode
 from osmc.design.quadrotor_cascade import QuadrotorCascadeDesign
-from osmc.systems.quadrotor import STATE_NAMES, to_cascade
+from osmc.kernels import LAW, PART, kernel, vector
+from osmc.systems.quadrotor import STATE_NAMES, quadrotor_form, quadrotor_to_cascade
 
-__all__ = ["QuadrotorCascadeControl"]
+__all__ = ["QuadrotorCascadeControl", "TiltCosine"]
 
 _Z, _Z_DOT = STATE_NAMES.index("z"), STATE_NAMES.index("z_dot")
 _PHI, _PHI_DOT = STATE_NAMES.index("phi"), STATE_NAMES.index("phi_dot")
 
 
-def _tilt_cosine(x: Sequence[float]) -> float:
+@kernel(PART)
+def tilt_cosine(t, x, phi, w, p):
     """cos(theta) cos(psi), the divisor of 5.24."""
     return math.cos(x[3]) * math.cos(x[4])
 
 
-class QuadrotorCascadeControl(Controller):
-    """u = (u1, u2, u3, u4) for the reduced quadrotor model from a :class:`QuadrotorCascadeDesign`.
+class TiltCosine(Part):
+    """x -> cos(theta) cos(psi) (kernel ``tilt_cosine``)."""
+
+    def __init__(self) -> None:
+        self._use(tilt_cosine, ())
+
+    def __call__(self, x: Sequence[float]) -> float:
+        return self.value(0.0, x, 0.0)
+
+
+# The vectors of the three laws inside the controller's own: p = (yaw reference, the sizes
+# of the thrust law's and the yaw law's p, the inverse of 5.21 row by row (16), the thrust
+# law's p, the yaw law's p, the cascade law's p (10), the form's p); z = (the thrust law's
+# z, the yaw law's z, scratch); parts = (the thrust law's parts, the yaw law's parts).
+_P_HEAD = 19
+_Z_PID, _Z_YAW = 7, 3  # the thrust law's z (its gain has no terms), the yaw law's (none)
+
+
+@kernel(LAW)
+def quadrotor_cascade(t, x, p, z, u, g, parts):
+    """5.24-5.25 (thrust), 5.28 (yaw), then the cascade law on to_cascade(x, u1) (5.31),
+    the rotor forces by the inverse of 5.21: u = (u1, u2, u3, u4), g as the class says."""
+    n_pid, n_yaw = int(p[1]), int(p[2])
+    p_pid = p[_P_HEAD : _P_HEAD + n_pid]
+    p_yaw = p[_P_HEAD + n_pid : _P_HEAD + n_pid + n_yaw]
+    p_law = p[_P_HEAD + n_pid + n_yaw : _P_HEAD + n_pid + n_yaw + 10]
+    p_form = p[_P_HEAD + n_pid + n_yaw + 10 :]
+    z_pid, z_yaw, s = z[:_Z_PID], z[_Z_PID : _Z_PID + _Z_YAW], z[_Z_PID + _Z_YAW :]
+    yaw_x, pid_u, pid_g, yaw_u, yaw_g = s[0:2], s[2:3], s[3:7], s[7:8], s[8:13]
+    xc, ev, law_g, work = s[13:21], s[21:45], s[45:54], s[54:]
+    rate_bounded_pid(t, x, p_pid, z_pid, pid_u, pid_g, parts[:2])
+    u1 = pid_u[0]
+    yaw_x[0], yaw_x[1] = x[_PHI] - p[0], x[_PHI_DOT]
+    sliding_mode(t, yaw_x, p_yaw, z_yaw, yaw_u, yaw_g, parts[2:])
+    quadrotor_to_cascade(x, u1, xc)
+    quadrotor_form(1.0, xc, p_form, ev)
+    xi_sq = 0.0
+    if p_law[7] != 0.0:
+        xi_sq += xc[6] * xc[6]  # xi(x) = x4 (5.34), summed from 0 as the Python law does
+        xi_sq += xc[7] * xc[7]
+    cascade_law(xc, ev, xi_sq, p_law, work, law_g)
+    u2, u3, u4 = law_g[7], law_g[8], yaw_u[0]
+    u[0], u[1], u[2], u[3] = u1, u2, u3, u4
+    g[0], g[1], g[2], g[3] = pid_g[0], pid_g[1], pid_g[2], pid_g[3]
+    g[4], g[5], g[6] = yaw_g[0], yaw_g[3], yaw_g[4]  # s_phi, u4_eq, u4_sw
+    g[7], g[8], g[9], g[10] = xc[0], xc[1], xc[2], xc[3]
+    for i in range(7):  # s1, s2, u_eq1, u_eq2, u_sw1, u_sw2, M
+        g[11 + i] = law_g[i]
+    for i in range(4):  # F1..F4: the inverse of 5.21
+        w = p[3 + 4 * i : 7 + 4 * i]
+        g[18 + i] = w[0] * u1 + w[1] * u2 + w[2] * u3 + w[3] * u4
+
+
+class QuadrotorCascadeControl(CompiledController):
+    """u = (u1, u2, u3, u4) for the reduced quadrotor model from a :class:`QuadrotorCascadeDesign`
+    (kernel ``quadrotor_cascade``, calling the three laws' kernels).
 
     Diagnostics: the thrust law's (u1_d, u1_dot, z_error_integral, thrust_error_integral),
     the yaw law's (s_phi, u4_eq, u4_sw; u4_sw includes the -k_phi s_phi term), the cascade
@@ -79,7 +135,7 @@ class QuadrotorCascadeControl(Controller):
             output_index=_Z,
             rate_index=_Z_DOT,
             n_states=len(STATE_NAMES),
-            input_gain=_tilt_cosine,
+            input_gain=TiltCosine(),
             input_name="u1",
         )
         yaw = design.yaw
@@ -96,58 +152,21 @@ class QuadrotorCascadeControl(Controller):
         self.cascade = CascadeSlidingModeLaw(design.cascade, design.form)
         unmix = np.linalg.inv(design.params.mixer())
         self._unmix = tuple(tuple(float(v) for v in row) for row in unmix)
-        # Hot path: the three laws' calls as bound methods (calling an object goes through
-        # its type's __call__ slot, a bound method does not) and the inverse of 5.21 as 16
-        # floats, looked up once.
-        self._thrust = self.thrust.__call__
-        self._yaw = self.yaw.__call__
-        self._cascade = self.cascade
-        self._unmix_flat = tuple(v for row in self._unmix for v in row)
-
-    def _yaw_state(self, x: Sequence[float]) -> tuple[float, float]:
-        return (x[_PHI] - self.yaw_reference, x[_PHI_DOT])
+        pid, yaw_law = self.thrust.compiled(), self.yaw.compiled()
+        p = vector(
+            [self.yaw_reference, len(pid.p), len(yaw_law.p)]
+            + [v for row in self._unmix for v in row]
+            + [*pid.p, *yaw_law.p, *self.cascade.p, *design.form.p]
+        )
+        z = np.zeros(_Z_PID + _Z_YAW + 54 + len(_work(2)))
+        self._use(quadrotor_cascade, p, z, [*pid.parts, *yaw_law.parts])
+        # The thrust and yaw laws keep their state in this controller's z (shared views).
+        self.thrust._share(z[:_Z_PID])
+        self.yaw._share(z[_Z_PID : _Z_PID + _Z_YAW])
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         if len(x0) != len(STATE_NAMES):
             raise ValueError(f"x0 must have length {len(STATE_NAMES)}, got {len(x0)}")
         x0 = [float(v) for v in x0]
         self.thrust.reset(x0, t0)
-        self.yaw.reset(self._yaw_state(x0), t0)
-
-    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        (u1,), (u1_d, u1_dot, z_int, thrust_int) = self._thrust(t, x)
-        # _yaw_state; SlidingModeControl diagnostics: (s, phi, phi_dot, u_eq, u_sw), u_sw
-        # holding -k s too.
-        (u4,), (s_phi, _, _, u4_eq, u4_sw) = self._yaw(
-            t, (x[_PHI] - self.yaw_reference, x[_PHI_DOT])
-        )
-        xc = to_cascade(x, u1)
-        (u2, u3), (s1, s2), (u_eq1, u_eq2), (u_sw1, u_sw2), M = self._cascade(xc)
-        x1_1, x1_2, x2_1, x2_2, _, _, _, _ = xc
-        w10, w11, w12, w13, w20, w21, w22, w23, w30, w31, w32, w33, w40, w41, w42, w43 = (
-            self._unmix_flat
-        )
-        return (u1, u2, u3, u4), (
-            u1_d,
-            u1_dot,
-            z_int,
-            thrust_int,
-            s_phi,
-            u4_eq,
-            u4_sw,
-            x1_1,
-            x1_2,
-            x2_1,
-            x2_2,
-            s1,
-            s2,
-            u_eq1,
-            u_eq2,
-            u_sw1,
-            u_sw2,
-            M,
-            w10 * u1 + w11 * u2 + w12 * u3 + w13 * u4,  # F1..F4: the inverse of 5.21
-            w20 * u1 + w21 * u2 + w22 * u3 + w23 * u4,
-            w30 * u1 + w31 * u2 + w32 * u3 + w33 * u4,
-            w40 * u1 + w41 * u2 + w42 * u3 + w43 * u4,
-        )
+        self.yaw.reset((x0[_PHI] - self.yaw_reference, x0[_PHI_DOT]), t0)

@@ -116,6 +116,11 @@ class ContinuousPlant(_PlantNames):
         compiled = self.compiled_rates()
         if compiled is None:
             raise NotImplementedError
+        for name, v, n in (("x", x, self.n_states), ("u", u, self.n_inputs)):
+            if len(v) != n:  # the kernel indexes without bounds checks
+                raise ValueError(f"{name} must have {n} values, got {len(v)}")
+        if len(d) != self.n_disturbances:
+            raise ValueError(f"d must have {self.n_disturbances} values, got {len(d)}")
         return compiled(t, x, u, d)
 
     def compiled_rates(self) -> RatesKernel | None:

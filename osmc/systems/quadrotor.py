@@ -94,10 +94,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import types as nt
 
 from osmc.design.cascade import CascadeForm
 from osmc.design.checks import check_positive
-from osmc.systems.base import ContinuousPlant, check_vector
+from osmc.kernels import DOMAIN, F8, FORM, MAP, RATES, VEC, entry, kernel, vector
+from osmc.systems.base import ContinuousPlant, DomainKernel, RatesKernel, check_vector
 
 __all__ = [
     "ROTOR_POSITIONS",
@@ -137,7 +139,7 @@ STATE_NAMES = (
 )
 
 _HALF_PI = 0.5 * math.pi
-_cos, _sin, _isfinite = math.cos, math.sin, math.isfinite  # bound once for the hot path
+_isfinite = math.isfinite  # bound once for the hot path
 
 
 @dataclass(frozen=True)
@@ -201,42 +203,63 @@ class QuadrotorParameters:
         )
 
 
+@kernel(nt.void(VEC, VEC, VEC))
+def forces_to_inputs(F, p, u):
+    """Eq. 5.21: u = A F, each row summed left to right from 0; p = A row by row."""
+    for i in range(4):
+        acc = 0.0
+        for j in range(4):
+            acc += p[4 * i + j] * F[j]
+        u[i] = acc
+
+
+_H = ((1.0, 1.0, 1.0, 1.0), (-1.0, -1.0, 1.0, 1.0), (-1.0, 1.0, 1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
+
+
+@kernel(nt.void(VEC, VEC, VEC))
+def inputs_to_forces(u, p, F):
+    """The inverse of 5.21 by H H' = 4 I (exact, no matrix inversion): the generalised
+    forces g = (m u1, I1/l u2, I2/l u3, I3/C u4) (N), then F_j = sum_i H_ij g_i / 4, summed
+    left to right from 0; p = (m, I1/l, I2/l, I3/C)."""
+    g0, g1, g2, g3 = p[0] * u[0], p[1] * u[1], p[2] * u[2], p[3] * u[3]
+    for j in range(4):
+        F[j] = (0.0 + _H[0][j] * g0 + _H[1][j] * g1 + _H[2][j] * g2 + _H[3][j] * g3) / 4.0
+
+
 def rotor_forces_to_inputs(
     forces: Sequence[float], params: QuadrotorParameters | None = None
 ) -> np.ndarray:
-    """Eq. 5.21: rotor thrusts (F1, F2, F3, F4) in N -> (u1, u2, u3, u4)."""
+    """Eq. 5.21: rotor thrusts (F1, F2, F3, F4) in N -> (u1, u2, u3, u4)
+    (:func:`forces_to_inputs`)."""
     params = params or QuadrotorParameters()
-    return params.mixer() @ check_vector("forces", forces, 4)
+    u = np.empty(4)
+    forces_to_inputs(vector(check_vector("forces", forces, 4)), mixing(params), u)
+    return u
 
 
 def inputs_to_rotor_forces(
     inputs: Sequence[float], params: QuadrotorParameters | None = None
 ) -> np.ndarray:
-    """Inverse of eq. 5.21: (u1, u2, u3, u4) -> rotor thrusts (F1, F2, F3, F4) in N.
-
-    Uses H H' = 4 I for the sign pattern H of 5.21 (exact, no matrix inversion). Negative
-    thrusts are returned as they are (the reduced model allows them).
+    """Inverse of eq. 5.21: (u1, u2, u3, u4) -> rotor thrusts (F1, F2, F3, F4) in N
+    (:func:`inputs_to_forces`). Negative thrusts are returned as they are (the reduced
+    model allows them).
     """
     params = params or QuadrotorParameters()
-    u = check_vector("inputs", inputs, 4)
+    F = np.empty(4)
+    inputs_to_forces(vector(check_vector("inputs", inputs, 4)), unmixing(params), F)
+    return F
+
+
+def mixing(params: QuadrotorParameters) -> np.ndarray:
+    """The parameters of :func:`forces_to_inputs`: A of 5.21, row by row."""
+    return vector(params.mixer())
+
+
+def unmixing(params: QuadrotorParameters) -> np.ndarray:
+    """The parameters of :func:`inputs_to_forces`: (m, I1/l, I2/l, I3/C)."""
     p = params
-    generalised = np.array(
-        [
-            p.mass * u[0],  # total thrust, N
-            p.inertia_pitch / p.arm_length * u[1],  # -F1 - F2 + F3 + F4, N
-            p.inertia_roll / p.arm_length * u[2],  # -F1 + F2 + F3 - F4, N
-            p.inertia_yaw / p.moment_factor * u[3],  # F1 - F2 + F3 - F4, N
-        ]
-    )
-    H = np.array(
-        [
-            [1.0, 1.0, 1.0, 1.0],
-            [-1.0, -1.0, 1.0, 1.0],
-            [-1.0, 1.0, 1.0, -1.0],
-            [1.0, -1.0, 1.0, -1.0],
-        ]
-    )
-    return H.T @ generalised / 4.0
+    pitch, roll = p.inertia_pitch / p.arm_length, p.inertia_roll / p.arm_length
+    return vector([p.mass, pitch, roll, p.inertia_yaw / p.moment_factor])
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
@@ -250,12 +273,52 @@ def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
     return Rz @ Ry @ Rx
 
 
-def thrust_direction(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
-    """R e3, the world direction of the body z axis (the thrust), in closed form."""
+@kernel(nt.UniTuple(F8, 3)(F8, F8, F8))
+def thrust_axis(phi, theta, psi):
+    """R e3 (:func:`thrust_direction`), the helper of ``quadrotor_rates``."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     return (cf * st * cp + sf * sp, sf * st * cp - cf * sp, ct * cp)
+
+
+def thrust_direction(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
+    """R e3, the world direction of the body z axis (the thrust), in closed form (kernel
+    ``thrust_axis``)."""
+    return entry(thrust_axis)(float(phi), float(theta), float(psi))
+
+
+@kernel(RATES)
+def quadrotor_rates(t, x, u, d, p, out):
+    """Eq. 5.20 (z row as in 5.22) with the additive disturbances d; p = (m, K1, K2, K3,
+    g, l, K4, K5, K6, I1, I2, I3) (:meth:`Quadrotor.compiled_rates`)."""
+    m, k1, k2, k3, g = p[0], p[1], p[2], p[3], p[4]
+    l_arm, k4, k5, k6, i1, i2, i3 = p[5], p[6], p[7], p[8], p[9], p[10], p[11]
+    theta, psi, phi = x[3], x[4], x[5]
+    vx, vy, vz, wt, wp, wf = x[6], x[7], x[8], x[9], x[10], x[11]
+    u1 = u[0]
+    ax, ay, az = thrust_axis(phi, theta, psi)
+    out[0], out[1], out[2], out[3], out[4], out[5] = vx, vy, vz, wt, wp, wf
+    out[6] = u1 * ax - k1 * vx / m + d[0]
+    out[7] = u1 * ay - k2 * vy / m + d[1]
+    out[8] = u1 * az - g - k3 * vz / m + d[2]
+    out[9] = u[1] - l_arm * k4 * wt / i1 + d[3]
+    out[10] = u[2] - l_arm * k5 * wp / i2 + d[4]
+    out[11] = u[3] - k6 * wf / i3 + d[5]
+
+
+@kernel(DOMAIN)
+def quadrotor_domain(x, p):
+    """0 inside (theta, psi) in (-pi/2, pi/2)^2, 1 for |theta| >= pi/2, 2 for |psi| >= pi/2
+    (:meth:`Quadrotor.domain_violation`: a NaN angle counts as inside, as there)."""
+    theta, psi = x[3], x[4]
+    if -_HALF_PI < theta < _HALF_PI and -_HALF_PI < psi < _HALF_PI:
+        return 0
+    if abs(theta) >= _HALF_PI:
+        return 1
+    if abs(psi) >= _HALF_PI:
+        return 2
+    return 0
 
 
 @dataclass(frozen=True)
@@ -268,30 +331,37 @@ class Quadrotor(ContinuousPlant):
     input_names = ("u1", "u2", "u3", "u4")
     disturbance_names = ("d_x", "d_y", "d_z", "d_theta", "d_psi", "d_phi")
 
-    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
+    def compiled_rates(self) -> RatesKernel:
+        """x' as the kernel ``quadrotor_rates`` (``rates`` and ``f`` call it)."""
         p = self.params
-        _, _, _, theta, psi, phi, vx, vy, vz, wt, wp, wf = x
-        u1, u2, u3, u4 = u
-        ax, ay, az = thrust_direction(phi, theta, psi)
-        m = p.mass
-        return (
-            vx,
-            vy,
-            vz,
-            wt,
-            wp,
-            wf,
-            u1 * ax - p.drag_x * vx / m + d[0],
-            u1 * ay - p.drag_y * vy / m + d[1],
-            u1 * az - p.gravity - p.drag_z * vz / m + d[2],
-            u2 - p.arm_length * p.drag_pitch * wt / p.inertia_pitch + d[3],
-            u3 - p.arm_length * p.drag_roll * wp / p.inertia_roll + d[4],
-            u4 - p.drag_yaw * wf / p.inertia_yaw + d[5],
+        return RatesKernel(
+            quadrotor_rates,
+            vector(
+                [
+                    p.mass,
+                    p.drag_x,
+                    p.drag_y,
+                    p.drag_z,
+                    p.gravity,
+                    p.arm_length,
+                    p.drag_pitch,
+                    p.drag_roll,
+                    p.drag_yaw,
+                    p.inertia_pitch,
+                    p.inertia_roll,
+                    p.inertia_yaw,
+                ]
+            ),
         )
+
+    def compiled_domain(self) -> DomainKernel:
+        """The test of ``domain_violation`` as the kernel ``quadrotor_domain``."""
+        return DomainKernel(quadrotor_domain, vector([]))
 
     def domain_violation(self, x: np.ndarray) -> str | None:
         """Outside (theta, psi) in (-pi/2, pi/2)^2 the Euler angles and the cascade form
-        (det df1/dx3 = cos theta cos^2 psi > 0, l. 6526) are singular."""
+        (det df1/dx3 = cos theta cos^2 psi > 0, l. 6526) are singular. The same test as the
+        kernel ``quadrotor_domain`` (:meth:`compiled_domain`), here with the message."""
         if -_HALF_PI < x[3] < _HALF_PI and -_HALF_PI < x[4] < _HALF_PI:
             return None  # inside the chart (the common case, without a float or abs)
         theta, psi = float(x[3]), float(x[4])
@@ -319,30 +389,34 @@ def _check_thrust(u1: float) -> float:
     return u1
 
 
+@kernel(nt.void(VEC, F8, VEC))
+def quadrotor_to_cascade(state, u1, out):
+    """Eq. 5.31: out = (x1, x2, x3, x4) (8) from the 12-state and the thrust u1 (nonzero:
+    :func:`to_cascade` checks it)."""
+    px, py, yaw, vx, vy = state[0], state[1], state[5], state[6], state[7]
+    c, sn = math.cos(yaw), math.sin(yaw)  # _reflection(yaw)
+    out[0] = (c * px + sn * py) / u1
+    out[1] = (sn * px - c * py) / u1
+    out[2] = (c * vx + sn * vy) / u1
+    out[3] = (sn * vx - c * vy) / u1
+    out[4], out[5], out[6], out[7] = state[3], state[4], state[9], state[10]
+
+
 def to_cascade(state: Sequence[float], u1: float) -> tuple[float, ...]:
     """Eq. 5.31: the cascade state (x1, x2, x3, x4), each block a 2-vector, as 8 floats.
 
     ``state`` is the 12-state of :class:`Quadrotor` (Python floats on the hot path);
     ``u1`` (m/s^2, nonzero) is the thrust in T = u1 T^(phi) (the rate-bounded thrust of eq.
-    5.25 in the closed loop).
+    5.25 in the closed loop). The kernel ``quadrotor_to_cascade``, after the checks.
     """
-    try:
-        px, py, _, theta, psi, yaw, vx, vy, _, theta_dot, psi_dot, _ = state
-    except ValueError:
-        raise ValueError(f"state must have 12 components, got {len(state)}") from None
+    state = vector(state)
+    if state.shape[0] != 12:
+        raise ValueError(f"state must have 12 components, got {state.shape[0]}")
     if not (u1 != 0.0 and _isfinite(u1)):
         _check_thrust(u1)  # raises, naming the value
-    c, sn = _cos(yaw), _sin(yaw)  # _reflection(yaw)
-    return (
-        (c * px + sn * py) / u1,
-        (sn * px - c * py) / u1,
-        (c * vx + sn * vy) / u1,
-        (sn * vx - c * vy) / u1,
-        theta,
-        psi,
-        theta_dot,
-        psi_dot,
-    )
+    out = np.empty(8)
+    entry(quadrotor_to_cascade)(state, float(u1), out)
+    return tuple(out.tolist())
 
 
 def from_cascade(cascade: Sequence[float], u1: float, phi: float) -> tuple[float, ...]:
@@ -365,13 +439,44 @@ def from_cascade(cascade: Sequence[float], u1: float, phi: float) -> tuple[float
     )
 
 
-def cascade_drift(x3: Sequence[float]) -> tuple[tuple[float, float], tuple[tuple[float, ...], ...]]:
-    """f1(x3) = (sin theta cos psi, sin psi) and df1/dx3 = [[ct cp, -st sp], [0, cp]]
-    (l. 6476 and l. 6496), as Python floats."""
-    theta, psi = float(x3[0]), float(x3[1])
+@kernel(FORM)
+def quadrotor_form(case, x, p, out):
+    """The cascade form 5.31 (:class:`QuadrotorCascadeForm`; p unused, empty): f1 = (st cp,
+    sp), J1 = J2 = J4 = 0, J3 = [[ct cp, -st sp], [0, cp]], b = I (row by row), then Case 1
+    (case == 1.0): e4_drift = (dJ3/dt) x4 along x3' = x4, or f2 = 0 (Case 2)."""
+    theta, psi = x[4], x[5]
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    return (st * cp, sp), ((ct * cp, -st * sp), (0.0, cp))
+    out[0], out[1] = st * cp, sp  # f1
+    for i in range(2, 10):  # J1, J2
+        out[i] = 0.0
+    out[10], out[11], out[12], out[13] = ct * cp, -st * sp, 0.0, cp  # J3
+    for i in range(14, 18):  # J4
+        out[i] = 0.0
+    out[18], out[19], out[20], out[21] = 1.0, 0.0, 0.0, 1.0  # b
+    if case == 1.0:
+        wt, wp = x[6], x[7]
+        # d/dt of [[ct cp, -st sp], [0, cp]] times (wt, wp).
+        out[22] = (-st * cp * wt - ct * sp * wp) * wt + (-ct * sp * wt - st * cp * wp) * wp
+        out[23] = -sp * wp * wp
+    else:
+        out[22], out[23] = 0.0, 0.0  # f2
+
+
+@kernel(MAP)
+def quadrotor_xi(x, p, out):
+    """xi(x) = x4 = (theta', psi'), the field of Assumption 8 (5.34)."""
+    out[0], out[1] = x[6], x[7]
+
+
+def cascade_drift(x3: Sequence[float]) -> tuple[tuple[float, float], tuple[tuple[float, ...], ...]]:
+    """f1(x3) = (sin theta cos psi, sin psi) and df1/dx3 = [[ct cp, -st sp], [0, cp]]
+    (l. 6476 and l. 6496), as Python floats (read from the kernel ``quadrotor_form``)."""
+    x = vector([0.0, 0.0, 0.0, 0.0, float(x3[0]), float(x3[1]), 0.0, 0.0])
+    out = np.empty(24)
+    entry(quadrotor_form)(2.0, x, vector([]), out)
+    v = out.tolist()
+    return (v[0], v[1]), ((v[10], v[11]), (v[12], v[13]))
 
 
 def _reflection_matrix(phi: float) -> np.ndarray:
@@ -451,6 +556,9 @@ class QuadrotorCascadeForm(CascadeForm):
     T^ diag(K1/m, K2/m) T^, which is (K1/m) I when K1 = K2 (Table 5.3) and is otherwise
     evaluated at ``yaw`` (rad). ``xi(x) = x4`` is the field of Assumption 8 (5.34).
     The law never uses the disturbances.
+
+    f1, f2, b, the Jacobians, e4_drift, ``evaluate`` and ``xi`` are the base class's, read
+    from the kernels ``quadrotor_form`` and ``quadrotor_xi``.
     """
 
     n = 2
@@ -463,51 +571,7 @@ class QuadrotorCascadeForm(CascadeForm):
         self._drag_xy = tuple(tuple(float(v) for v in row) for row in drag)
         self._drag_pitch = p.arm_length * p.drag_pitch / p.inertia_pitch
         self._drag_roll = p.arm_length * p.drag_roll / p.inertia_roll
-
-    def f1(self, x: Sequence[float]) -> tuple[float, float]:
-        return (math.sin(x[4]) * math.cos(x[5]), math.sin(x[5]))
-
-    def f2(self, x: Sequence[float]) -> tuple[float, float]:
-        return (0.0, 0.0)
-
-    def b(self, x: Sequence[float]) -> tuple[tuple[float, float], tuple[float, float]]:
-        return ((1.0, 0.0), (0.0, 1.0))
-
-    def jacobians(self, x: Sequence[float]):
-        ct, st = math.cos(x[4]), math.sin(x[4])
-        cp, sp = math.cos(x[5]), math.sin(x[5])
-        zero = ((0.0, 0.0), (0.0, 0.0))
-        return zero, zero, ((ct * cp, -st * sp), (0.0, cp)), zero
-
-    def e4_drift(self, x: Sequence[float]) -> tuple[float, float]:
-        ct, st = math.cos(x[4]), math.sin(x[4])
-        cp, sp = math.cos(x[5]), math.sin(x[5])
-        wt, wp = x[6], x[7]
-        # d/dt of [[ct cp, -st sp], [0, cp]] times (wt, wp).
-        row0 = (-st * cp * wt - ct * sp * wp) * wt + (-ct * sp * wt - st * cp * wp) * wp
-        row1 = -sp * wp * wp
-        return (row0, row1)
-
-    def evaluate(self, x: Sequence[float], case: int) -> tuple[float, ...]:
-        """f1, the Jacobians, b and e4_drift (Case 1) from one set of sines and cosines (flat:
-        f1, J1, J2, J3, J4, b row by row, e4_drift)."""
-        if case != 1:
-            return super().evaluate(x, case)
-        _, _, _, _, theta, psi, wt, wp = x
-        ct, st = _cos(theta), _sin(theta)
-        cp, sp = _cos(psi), _sin(psi)
-        row0 = (-st * cp * wt - ct * sp * wp) * wt + (-ct * sp * wt - st * cp * wp) * wp
-        # fmt: off
-        return (
-            st * cp, sp,                    # f1
-            0.0, 0.0, 0.0, 0.0,             # J1
-            0.0, 0.0, 0.0, 0.0,             # J2
-            ct * cp, -st * sp, 0.0, cp,     # J3
-            0.0, 0.0, 0.0, 0.0,             # J4
-            1.0, 0.0, 0.0, 1.0,             # b
-            row0, -sp * wp * wp,            # e4_drift
-        )
-        # fmt: on
+        self._use(quadrotor_form, (), xi_kernel=quadrotor_xi)
 
     def known_disturbance(self, x: Sequence[float]):
         D = self._drag_xy
@@ -515,6 +579,3 @@ class QuadrotorCascadeForm(CascadeForm):
         d2 = (-(D[0][0] * x2[0] + D[0][1] * x2[1]), -(D[1][0] * x2[0] + D[1][1] * x2[1]))
         d3 = (-self._drag_pitch * x[6], -self._drag_roll * x[7])
         return (0.0, 0.0), d2, d3
-
-    def xi(self, x: Sequence[float]) -> tuple[float, float]:
-        return (x[6], x[7])

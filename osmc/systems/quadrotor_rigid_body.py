@@ -446,4 +446,4 @@ def limit_rotor_forces(
     floats.
     """
     F = np.clip(inputs_to_rotor_forces(u, params), lower, upper)
-    return tuple(float(v) for v in rotor_forces_to_inputs(F, params))
+    return tuple(rotor_forces_to_inputs(F, params).tolist())

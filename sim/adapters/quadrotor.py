@@ -34,11 +34,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from math import asin, atan2, cos, sin
 
 import mujoco
 import numpy as np
 
+from osmc.kernels import READ, WRITE, entry, kernel, vector
 from osmc.systems.quadrotor import (
     ROTOR_POSITIONS,
     ROTOR_YAW_SIGNS,
@@ -47,7 +47,7 @@ from osmc.systems.quadrotor import (
     inputs_to_rotor_forces,
 )
 from osmc.systems.quadrotor_rigid_body import euler_rates_to_body_rates, quaternion_from_euler
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 
 __all__ = ["BODY", "DRAG_ACTUATORS", "JOINT", "ROTORS", "QuadrotorAdapter"]
 
@@ -63,6 +63,50 @@ _TOL = 1e-12
 def _check(ok: bool, what: str) -> None:
     if not ok:
         raise ValueError(f"quadrotor model: {what}")
+
+
+# The adapter's kernel parameters p (one vector for both kernels): the free joint's qpos
+# and dof addresses, the rotor actuators, their ctrl per newton, the rows of F = W u, and
+# per dof of the free joint its disturbance gain and the d it takes.
+_Q, _V, _ACT, _CTRL, _UNMIX, _GAIN, _INDEX = 0, 1, 2, 6, 10, 26, 32
+
+
+@kernel(READ)
+def quadrotor_read(qpos, qvel, p, x):
+    """x = (x, y, z, theta, psi, phi, x', y', z', theta', psi', phi') from the free joint:
+    the ZYX Euler angles of the normalised quaternion (``euler_from_quaternion``) and the
+    Euler rates W^-1 of the body rates (``body_rates_to_euler_rates``), their formulas."""
+    q, v = int(p[_Q]), int(p[_V])
+    w, qx, qy, qz = qpos[q + 3], qpos[q + 4], qpos[q + 5], qpos[q + 6]
+    pr, qr, r = qvel[v + 3], qvel[v + 4], qvel[v + 5]
+    n2 = w * w + qx * qx + qy * qy + qz * qz
+    s = 2.0 * (w * qy - qx * qz) / n2
+    theta = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+    psi = math.atan2(2.0 * (qy * qz + w * qx), n2 - 2.0 * (qx * qx + qy * qy))
+    phi = math.atan2(2.0 * (qx * qy + w * qz), n2 - 2.0 * (qy * qy + qz * qz))
+    cp, sp = math.cos(psi), math.sin(psi)
+    phi_dot = (sp * qr + cp * r) / math.cos(theta)
+    x[0], x[1], x[2] = qpos[q], qpos[q + 1], qpos[q + 2]
+    x[3], x[4], x[5] = theta, psi, phi
+    x[6], x[7], x[8] = qvel[v], qvel[v + 1], qvel[v + 2]
+    x[9] = cp * qr - sp * r
+    x[10] = pr + math.sin(theta) * phi_dot
+    x[11] = phi_dot
+
+
+@kernel(WRITE)
+def quadrotor_write(u, d, p, ctrl, qfrc):
+    """ctrl_i = F_i / gear_z with F = W u (the inverse of 5.21, nominal parameters);
+    qfrc_applied on the free joint's dofs: gain * d (m d_xyz, I2 d_psi, I1 d_theta,
+    I3 d_phi)."""
+    u1, u2, u3, u4 = u[0], u[1], u[2], u[3]
+    for i in range(4):
+        w = _UNMIX + 4 * i
+        force = p[w] * u1 + p[w + 1] * u2 + p[w + 2] * u3 + p[w + 3] * u4
+        ctrl[int(p[_ACT + i])] = p[_CTRL + i] * force
+    v = int(p[_V])
+    for i in range(6):
+        qfrc[v + i] = p[_GAIN + i] * d[int(p[_INDEX + i])]
 
 
 class QuadrotorAdapter(Adapter):
@@ -97,6 +141,17 @@ class QuadrotorAdapter(Adapter):
         # d (reduced order) -> generalised force per free-joint dof (x, y, z, wx, wy, wz).
         self._dist_gain = (p.mass, p.mass, p.mass, p.inertia_roll, p.inertia_pitch, p.inertia_yaw)
         self._dist_index = (0, 1, 2, 4, 3, 5)  # dof i takes d[_dist_index[i]]
+        self._p = vector(
+            [
+                self._q,
+                self._v,
+                *self._act,
+                *self._ctrl_per_newton,
+                *(w for row in self._unmix for w in row),
+                *self._dist_gain,
+                *self._dist_index,
+            ]
+        )
 
     # ------------------------------------------------------------------ parameters
     @classmethod
@@ -219,37 +274,19 @@ class QuadrotorAdapter(Adapter):
         return lo, hi
 
     # ------------------------------------------------------------------ state maps
+    def compiled(self) -> AdapterKernel:
+        return AdapterKernel(quadrotor_read, quadrotor_write, self._p)
+
     def state_from(self, qpos, qvel) -> list[float]:
-        # The formulas of euler_from_quaternion and body_rates_to_euler_rates, inlined (the
-        # hot path: two calls and their tuples cost as much as the arithmetic); tested equal
-        # to them bit for bit. qpos/qvel are lists of floats on the hot path, numpy arrays
-        # elsewhere (made lists first, so that the state is Python floats); the free joint is
-        # the model's only joint (qpos = its 7 values, qvel = its 6).
-        if type(qpos) is not list:
-            qpos, qvel = [float(v) for v in qpos], [float(v) for v in qvel]
-        px, py, pz, w, x, y, z = qpos
-        vx, vy, vz, p, qr, r = qvel
-        n2 = w * w + x * x + y * y + z * z
-        s = 2.0 * (w * y - x * z) / n2
-        theta = asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-        psi = atan2(2.0 * (y * z + w * x), n2 - 2.0 * (x * x + y * y))
-        phi = atan2(2.0 * (x * y + w * z), n2 - 2.0 * (y * y + z * z))
-        cp, sp = cos(psi), sin(psi)
-        phi_dot = (sp * qr + cp * r) / cos(theta)
-        return [
-            px,
-            py,
-            pz,
-            theta,
-            psi,
-            phi,
-            vx,
-            vy,
-            vz,
-            cp * qr - sp * r,
-            p + sin(theta) * phi_dot,
-            phi_dot,
-        ]
+        """The kernel ``quadrotor_read`` (qpos = the free joint's 7 values, qvel its 6)."""
+        qpos, qvel = vector(qpos), vector(qvel)
+        if qpos.shape[0] != 7 or qvel.shape[0] != 6:
+            raise ValueError(
+                f"qpos and qvel must have 7 and 6 values, got {qpos.shape[0]}, {qvel.shape[0]}"
+            )
+        x = np.empty(12)
+        entry(quadrotor_read)(qpos, qvel, self._p, x)
+        return x.tolist()
 
     def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """``state_from`` over recorded rows, vectorised (the same formulas: Euler angles of
@@ -293,34 +330,14 @@ class QuadrotorAdapter(Adapter):
         self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        # memoryviews of MjData's arrays: an item assignment costs half a numpy one.
-        ctrl, qfrc = memoryview(data.ctrl), memoryview(data.qfrc_applied)
-        (a1, a2, a3, a4), (k1, k2, k3, k4) = self._act, self._ctrl_per_newton
-        (
-            (w10, w11, w12, w13),
-            (w20, w21, w22, w23),
-            (w30, w31, w32, w33),
-            (w40, w41, w42, w43),
-        ) = self._unmix
-        v = self._v
-        dofs = tuple(
-            (v + i, gain, j)
-            for i, (gain, j) in enumerate(zip(self._dist_gain, self._dist_index, strict=True))
-        )
-        last_d = None
+        write, p, ctrl, qfrc = entry(quadrotor_write), self._p, data.ctrl, data.qfrc_applied
 
-        def write(u: Sequence[float], d: Sequence[float]) -> None:
-            nonlocal last_d
-            u1, u2, u3, u4 = u
-            ctrl[a1] = k1 * (w10 * u1 + w11 * u2 + w12 * u3 + w13 * u4)
-            ctrl[a2] = k2 * (w20 * u1 + w21 * u2 + w22 * u3 + w23 * u4)
-            ctrl[a3] = k3 * (w30 * u1 + w31 * u2 + w32 * u3 + w33 * u4)
-            ctrl[a4] = k4 * (w40 * u1 + w41 * u2 + w42 * u3 + w43 * u4)
-            # A held disturbance sample is the same tuple object from period to period (the
-            # schedule's): its forces are already in qfrc_applied.
-            if d is not last_d:
-                last_d = d
-                for dof, gain, j in dofs:
-                    qfrc[dof] = gain * d[j]
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            u, d = vector(u), vector(d)
+            if u.shape[0] != 4 or d.shape[0] != 6:
+                raise ValueError(
+                    f"u and d must have 4 and 6 values, got {u.shape[0]}, {d.shape[0]}"
+                )
+            write(u, d, p, ctrl, qfrc)
 
-        return write
+        return write_kernel

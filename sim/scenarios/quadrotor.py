@@ -20,10 +20,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 
-from osmc.controllers.base import Controller
+from osmc.controllers.base import CompiledController, Controller
+from osmc.kernels import LAW, as_law, kernel, vector
 from osmc.published import ch5_quadrotor as ch5
-from osmc.systems.quadrotor import QuadrotorParameters, inputs_to_rotor_forces
-from osmc.systems.quadrotor_rigid_body import limit_rotor_forces
+from osmc.systems.quadrotor import (
+    QuadrotorParameters,
+    forces_to_inputs,
+    inputs_to_forces,
+    mixing,
+    unmixing,
+)
 from sim.adapters.quadrotor import QuadrotorAdapter
 from sim.models import load_model
 from sim.scenario import Case, Ladder, Scenario, Target, TimestepStudy
@@ -55,8 +61,27 @@ TARGET = Target(
 _TAGS = ("quadrotor", "chapter5", *ch5.FIGURES, "rigid-body")
 
 
-class RotorLimitedControl(Controller):
-    """``inner`` behind rotors whose forces are clipped to [lower, upper] N.
+@kernel(LAW)
+def rotor_limited(t, x, p, z, u, g, parts):
+    """The inner law (parts[:2], its parameters p[23:], its parts parts[2:]), its rotor
+    forces (the inverse of 5.21) clipped to [p[1], p[2]] N, and u the inputs (5.21) of the
+    clipped forces; g = (the inner law's, then the applied forces). p = (inner diagnostics,
+    lower, upper, the unmixing (4) and mixing (16) parameters, ...)."""
+    n_g, lower, upper = int(p[0]), p[1], p[2]
+    inner = as_law(parts[0], parts[1])
+    inner(t, x, p[23:], z, u, g[:n_g], parts[2:])
+    F = g[n_g : n_g + 4]
+    inputs_to_forces(u, p[3:7], F)
+    for i in range(4):  # np.clip(F, lower, upper): NaN stays NaN
+        v = lower if F[i] < lower else F[i]
+        F[i] = upper if v > upper else v
+    forces_to_inputs(F, p[7:23], u)
+    inputs_to_forces(u, p[3:7], F)  # the forces of the inputs the plant receives
+
+
+class RotorLimitedControl(CompiledController):
+    """``inner`` behind rotors whose forces are clipped to [lower, upper] N (kernel
+    ``rotor_limited`` around a compiled inner law).
 
     Returns the inputs (5.21) of the clipped forces; the diagnostics are the inner law's
     (its F1..F4 are the commanded forces) followed by the applied forces F1_applied..F4_applied.
@@ -79,15 +104,15 @@ class RotorLimitedControl(Controller):
         self.input_names = inner.input_names
         self.diagnostic_names = (*inner.diagnostic_names, *(f"F{i}_applied" for i in range(1, 5)))
         self.control_dt = inner.control_dt
+        inside = inner.compiled()
+        if inside is None:
+            raise TypeError(f"RotorLimitedControl needs a compiled law, got {type(inner).__name__}")
+        head = [len(inner.diagnostic_names), self.lower, self.upper]
+        p = vector([*head, *unmixing(params), *mixing(params), *inside.p])
+        self._use(rotor_limited, p, inside.z, [*inside.address, *inside.parts])
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         self.inner.reset(x0, t0)
-
-    def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        u, diag = self.inner(t, x)
-        limited = limit_rotor_forces(u, self.params, self.lower, self.upper)
-        forces = tuple(float(v) for v in inputs_to_rotor_forces(limited, self.params))
-        return limited, (*diag, *forces)
 
 
 def _case(plant, params: Mapping[str, float], make: Callable[[], Controller]) -> Case:
