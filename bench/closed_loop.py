@@ -10,7 +10,9 @@ Rounds are interleaved (bare, closed, bare, closed, ...) and the median of each 
 so that a busy neighbour on a shared machine slows both sides alike.
 
 The bare loop does the same physics as the closed loop: from the same initial state it
-replays the closed loop's recorded ctrl, one ``data.ctrl[:] = row; mj_step`` per step. The
+replays the closed loop's recorded ctrl, one ``data.ctrl[:] = row; mj_step`` per step (and,
+for a twin with forces recomputed every physics step, the lane change's tires, the
+xfrc_applied rows the closed loop applied, recomputed from its recorded states). The
 cost of a step depends on the state where there is contact (the car's four wheels rolling
 and steering cost about eight times what a parked car costs), so a bare loop from the
 keyframe with ctrl = 0 would measure a different workload.
@@ -47,11 +49,34 @@ _MJ_STEP.restype = None
 
 
 @njit(nogil=True, cache=False)
-def _limit_loop(model_address, data_address, ctrl, rows):
+def _limit_loop(model_address, data_address, ctrl, rows, xfrc, forces):
     for i in range(rows.shape[0]):
         for j in range(rows.shape[1]):
             ctrl[j] = rows[i, j]
+        if forces.shape[0]:
+            for j in range(forces.shape[1]):
+                xfrc[j] = forces[i, j]
         _MJ_STEP(model_address, data_address)
+
+
+def _step_forces(prepared, rollout) -> np.ndarray:
+    """The xfrc_applied rows the closed loop applied before each physics step (an adapter
+    with step forces: the lane change's tires), recomputed from the recorded states and
+    ctrl by the adapter's own kernel; (0, 0) for a model without. The bare loops replay
+    them like ctrl, so that they step the same physics (MuJoCo applies a nonzero
+    xfrc_applied at a cost of its own)."""
+    adapter = prepared.adapter
+    if not adapter.has_step_forces:
+        return np.zeros((0, 0))
+    model, data = prepared.model, mujoco.MjData(prepared.model)
+    q, v = rollout.channels["qpos"], rollout.channels["qvel"]
+    c = rollout.channels["ctrl_applied"]
+    rows = np.empty((len(c), model.nbody * 6))
+    for i in range(len(c)):
+        data.qpos[:], data.qvel[:], data.ctrl[:] = q[i], v[i], c[i]
+        adapter.before_step(data)
+        rows[i] = data.xfrc_applied.reshape(-1)
+    return rows
 
 
 def _start(prepared):
@@ -64,25 +89,34 @@ def _start(prepared):
     return model, data
 
 
-def limit_rate(prepared, rollout) -> float:
-    """Steps per second of the compiled loop replaying ``rollout``'s ctrl (compiled once,
-    outside the timing, on the first call)."""
+def limit_rate(prepared, rollout, forces) -> float:
+    """Steps per second of the compiled loop replaying ``rollout``'s ctrl (and step
+    forces), compiled once, outside the timing, on the first call."""
     model, data = _start(prepared)
     rows = np.ascontiguousarray(rollout.channels["ctrl_applied"], dtype=np.float64)
+    xfrc = data.xfrc_applied.reshape(-1)
     t = time.perf_counter()
-    _limit_loop(model._address, data._address, data.ctrl, rows)
+    _limit_loop(model._address, data._address, data.ctrl, rows, xfrc, forces)
     return len(rows) / (time.perf_counter() - t)
 
 
-def bare_rate(prepared, rollout) -> float:
-    """Steps per second of a bare mj_step loop replaying ``rollout``'s ctrl."""
+def bare_rate(prepared, rollout, forces) -> float:
+    """Steps per second of a bare mj_step loop replaying ``rollout``'s ctrl (and step
+    forces)."""
     model, data = _start(prepared)
     rows = list(rollout.channels["ctrl_applied"])
-    ctrl, step = data.ctrl, mujoco.mj_step
+    ctrl, step, xfrc = data.ctrl, mujoco.mj_step, data.xfrc_applied.reshape(-1)
+    per_step = list(forces) if len(forces) else None
     t = time.perf_counter()
-    for row in rows:
-        ctrl[:] = row
-        step(model, data)
+    if per_step is None:
+        for row in rows:
+            ctrl[:] = row
+            step(model, data)
+    else:
+        for row, f in zip(rows, per_step, strict=True):
+            ctrl[:] = row
+            xfrc[:] = f
+            step(model, data)
     return len(rows) / (time.perf_counter() - t)
 
 
@@ -105,7 +139,8 @@ def main() -> None:
         bare, closed, limit = [], [], []
         for i in range(args.rounds + 1):  # the first round compiles the limit loop: dropped
             rate, rollout = closed_rate(p, args.duration)
-            rates = (rate, bare_rate(p, rollout), limit_rate(p, rollout))
+            forces = _step_forces(p, rollout)
+            rates = (rate, bare_rate(p, rollout, forces), limit_rate(p, rollout, forces))
             if i:
                 for kept, value in zip((closed, bare, limit), rates, strict=True):
                     kept.append(value)
@@ -117,16 +152,26 @@ def main() -> None:
         )
 
     p = prepare("inverted-pendulum/hjb")
-    cpu = []
+    cpu, bare_cpu = [], []
     for _ in range(args.rounds):
         t = time.process_time()
         m = run(p, "mujoco", duration=20.0)
         a = run(p, "analytic", duration=20.0)
         compare(m, a)
         cpu.append(time.process_time() - t)
+        model, data = _start(p)
+        rows = np.ascontiguousarray(m.channels["ctrl_applied"], dtype=np.float64)
+        t = time.process_time()
+        _limit_loop(
+            model._address, data._address, data.ctrl, rows, data.xfrc_applied.reshape(-1),
+            np.zeros((0, 0)),
+        )  # fmt: skip
+        bare_cpu.append(time.process_time() - t)
+    c, b = statistics.median(cpu), statistics.median(bare_cpu)
     print(
-        f"\n20 s pendulum validation case (mujoco + analytic + compare): "
-        f"{statistics.median(cpu):.3f} s CPU (median of {args.rounds})"
+        f"\n20 s pendulum validation case (mujoco + analytic + compare): {c:.3f} s CPU; its "
+        f"{len(rows)} bare mj_step calls (compiled): {b:.3f} s; ratio {c / b:.2f} "
+        f"(medians of {args.rounds})"
     )
 
 

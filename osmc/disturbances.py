@@ -66,6 +66,9 @@ class ZeroDisturbance(Disturbance):
     def schedule(self, times: Sequence[float]) -> list[tuple[float, ...]]:
         return [(0.0,) * self.n_channels] * len(times)
 
+    def schedule_array(self, times: Sequence[float]) -> np.ndarray:
+        return np.zeros((len(times), self.n_channels))
+
 
 @dataclass(frozen=True)
 class FunctionDisturbance(Disturbance):

@@ -6,6 +6,7 @@ A module of its own so that the backends need nothing of the runner, which impor
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -30,3 +31,9 @@ class Prepared:
     case: Case
     model_metadata: Mapping[str, Any] = field(default_factory=dict)
     params: Mapping[str, float] = field(default_factory=dict)
+
+    @functools.cached_property
+    def adapter(self) -> Any:
+        """The scenario's adapter on ``model`` (with the nominal model's conversions), made
+        once: an adapter holds no state of a run."""
+        return self.scenario.adapter(self.model, nominal=self.nominal)

@@ -288,23 +288,6 @@ class QuadrotorAdapter(Adapter):
         entry(quadrotor_read)(qpos, qvel, self._p, x)
         return x.tolist()
 
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """``state_from`` over recorded rows, vectorised (the same formulas: Euler angles of
-        the normalised quaternion, W^-1 of the body rates)."""
-        q, v = self._q, self._v
-        w, x, y, z = (qpos[:, q + i] for i in range(3, 7))
-        n2 = w * w + x * x + y * y + z * z
-        theta = np.arcsin(np.clip(2.0 * (w * y - x * z) / n2, -1.0, 1.0))
-        psi = np.arctan2(2.0 * (y * z + w * x), n2 - 2.0 * (x * x + y * y))
-        phi = np.arctan2(2.0 * (x * y + w * z), n2 - 2.0 * (y * y + z * z))
-        p, qr, r = qvel[:, v + 3], qvel[:, v + 4], qvel[:, v + 5]
-        cp, sp = np.cos(psi), np.sin(psi)
-        phi_dot = (sp * qr + cp * r) / np.cos(theta)
-        theta_dot, psi_dot = cp * qr - sp * r, p + np.sin(theta) * phi_dot
-        return np.column_stack(
-            [qpos[:, q : q + 3], theta, psi, phi, qvel[:, v : v + 3], theta_dot, psi_dot, phi_dot]
-        )
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         if len(x) != 12:
             raise ValueError(f"x must have the 12 reduced states, got {len(x)}")

@@ -73,7 +73,23 @@ FATAL_WARNINGS = tuple(
 )
 
 
+_CONSTRAINED: dict[int, tuple[mujoco.MjModel, bool]] = {}
+
+
 def uses_constraint_solver(model: mujoco.MjModel) -> bool:
+    """:func:`_uses_constraint_solver`, remembered per model (a model is not changed after
+    it is compiled here)."""
+    known = _CONSTRAINED.get(id(model))
+    if known is not None and known[0] is model:
+        return known[1]
+    if len(_CONSTRAINED) >= 64:
+        _CONSTRAINED.clear()
+    answer = _uses_constraint_solver(model)
+    _CONSTRAINED[id(model)] = (model, answer)
+    return answer
+
+
+def _uses_constraint_solver(model: mujoco.MjModel) -> bool:
     """Whether MuJoCo's constraint solver can run for ``model`` (equalities, explicit
     contact pairs, joint or tendon limits, friction loss, or two geoms of different bodies
     that may collide), so that a step depends on ``qacc_warmstart``."""
@@ -228,6 +244,15 @@ _STRIDE = 1000
 """Control periods per call of the compiled loop (between calls: Ctrl-C, progress)."""
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """``a``, made read-only with every array it is a view of (the piece is done)."""
+    b = a
+    while isinstance(b, np.ndarray):
+        b.setflags(write=False)
+        b = b.base
+    return a
+
+
 class _Run:
     """What every piece of one run shares: the model, its MjData, the adapter, the law and
     the names, and how a piece is assembled from what a loop recorded."""
@@ -265,12 +290,15 @@ class _Run:
             channels["act"] = act[: n_done + 1]
         if self.record_warm:
             channels["qacc_warmstart"] = warm[:k_done]
+        # Frozen, with the arrays they are views of: the rollout keeps them without a copy.
+        t = _frozen(self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1))
+        x = _frozen(self.adapter.states_from(qp, qv).reshape(n_done + 1, plant.n_states))
         return Rollout(
-            t=self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1),
-            x=self.adapter.states_from(qp, qv).reshape(n_done + 1, plant.n_states),
-            u=held(u),
-            d=held(d),
-            diagnostics=held(g),
+            t=t,
+            x=x,
+            u=_frozen(held(u)),
+            d=_frozen(held(d)),
+            diagnostics=_frozen(held(g)),
             state_names=plant.state_names,
             input_names=plant.input_names,
             disturbance_names=plant.disturbance_names,
@@ -588,7 +616,7 @@ def run_chunks(
 ) -> Iterator[Rollout]:
     """The scenario on its (possibly perturbed) MJCF twin, in pieces (:func:`chunks`)."""
     case, scenario = prepared.case, prepared.scenario
-    adapter = scenario.adapter(prepared.model, nominal=prepared.nominal)
+    adapter = prepared.adapter
     return chunks(
         prepared.model,
         adapter,
