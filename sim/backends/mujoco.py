@@ -513,8 +513,12 @@ def _interpreted_chunks(
         if type(plant).domain_violation is not ContinuousPlant.domain_violation
         else None
     )
-    warned = data.warning.number.tolist()
+    # MjData's arrays as views bound once (each attribute lookup builds a new view).
+    qpos, qvel, act, ctrl, warm = data.qpos, data.qvel, data.act, data.ctrl, data.qacc_warmstart
+    counters = data.warning.number
+    warned = counters.tolist()
     write = adapter.writer(data)
+    step, before_step, per_step = mujoco.mj_step, adapter.before_step, adapter.has_step_forces
     for k_start in range(0, n_ctrl, chunk_periods):
         k_stop = min(k_start + chunk_periods, n_ctrl)
         count = k_stop - k_start
@@ -525,7 +529,7 @@ def _interpreted_chunks(
         u_rows: list = []
         d_rows: list = []
         g_rows: list = []
-        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
+        Q[0], V[0], A[0] = qpos, qvel, act
         times = [ctx.t0 + k * ctx.control_dt for k in range(k_start, k_stop)]
         schedule = None if disturbance.state_dependent else disturbance.schedule(times)
         i = 0  # physics steps of this piece
@@ -545,7 +549,7 @@ def _interpreted_chunks(
                 k = k_start + j
                 if progress is not None and not k % 1000:
                     progress(k / n_ctrl)
-                x = adapter.state(data)
+                x = adapter.state_from(qpos.tolist(), qvel.tolist())
                 if domain_violation is not None:
                     why = domain_violation(x)
                     if why is not None:
@@ -565,23 +569,23 @@ def _interpreted_chunks(
                 u_rows.append(u)
                 d_rows.append(d)
                 g_rows.append(diag)
-                W[j] = data.qacc_warmstart
+                W[j] = warm
                 write(u, d)
-                C[j] = data.ctrl
+                C[j] = ctrl
                 try:
                     for _ in range(n_sub):
-                        if adapter.has_step_forces:
-                            adapter.before_step(data)
-                        mujoco.mj_step(model, data)
+                        if per_step:
+                            before_step(data)
+                        step(model, data)
                         i += 1
-                        Q[i], V[i], A[i] = data.qpos, data.qvel, data.act
+                        Q[i], V[i], A[i] = qpos, qvel, act
                 except mujoco.FatalError as exc:
                     why = f"MuJoCo failed in the control period from t={tk:.6g} s: {exc}"
                     raise stop(j * n_sub, Status.FAILED, why, tk, x) from exc
                 # With autoreset on, MuJoCo resets a state with bad qpos/qvel/qacc (and
                 # zeroes a bad ctrl) and counts a warning: the counters are the complete
                 # divergence test.
-                now = data.warning.number.tolist()
+                now = counters.tolist()
                 if now != warned:
                     if all(now[w] == warned[w] for w in FATAL_WARNINGS):
                         warned = now
