@@ -50,7 +50,9 @@ def _start(duration: float, log: Path) -> subprocess.Popen:
 
 
 def _trial(sig: int, delay: float, log: Path) -> tuple[int, str, float]:
-    proc = _start(60, log)
+    # Long enough that no run ends before its signal (2 s at most after its log opens):
+    # compiled, 60 s of the pendulum take under 2 s here, 3000 s about a minute.
+    proc = _start(3000, log)
     try:
         _started(proc, log)
         time.sleep(delay)
