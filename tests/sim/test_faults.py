@@ -129,15 +129,15 @@ def test_a_full_disk_keeps_the_good_log_and_says_where_the_partial_one_is(tmp_pa
 def test_a_second_run_onto_the_same_log_is_refused_before_it_simulates(tmp_path):
     pytest.importorskip("fcntl")
     log = tmp_path / "same.mcap"
-    first = _start(300, log)
+    first = _start(3000, log)  # still running when the second one is refused
     try:
         _started(first, log)
         second = subprocess.run(
-            [*RUN, "--duration", "300", "--log", str(log)],
+            [*RUN, "--duration", "3000", "--log", str(log)],
             cwd=ROOT,
             capture_output=True,
             text=True,
-            timeout=60,  # refused at once, not after 300 s of simulation
+            timeout=60,  # refused at once, not after 3000 s of simulation
         )
         assert second.returncode == 1
         assert second.stderr.count("\n") == 1 and "another process is writing" in second.stderr
