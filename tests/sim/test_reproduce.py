@@ -142,8 +142,8 @@ def test_the_long_steps_report_their_counts_as_they_go(tmp_path, monkeypatch):
     assert list(lines) == ["ladder", "sweeps: pendulum-costs", "robustness"]
     n_rungs = len(systems()) * len(LADDER)
     assert lines["ladder"] == [(k, n_rungs) for k in range(n_rungs + 1)]
-    # Two quick realisations of one analytic approach: one ensemble, one task.
-    assert lines["sweeps: pendulum-costs"] == [(0, 2), (2, 2)]
+    # Two quick realisations of one analytic approach, serially: counted case by case.
+    assert lines["sweeps: pendulum-costs"] == [(0, 2), (1, 2), (2, 2)]
     # One scenario x two factors x the two quick seeds, one case at a time (serial).
     assert lines["robustness"] == [(k, 4) for k in range(5)]
     assert [c for c in meter.calls if c[0] != "count"] == [
