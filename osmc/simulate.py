@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from operator import mul
 from typing import Any
 
 import numpy as np
@@ -110,12 +109,30 @@ def zoh_matrices(
 Stepper = Callable[[float, list[float], Sequence[float], Sequence[float]], list[float]]
 
 
+def _hold_stepper(method: int, rates, rows: np.ndarray, substeps: int, h: float) -> Stepper:
+    """A hold interval by the kernel :func:`hold` (the compiled loop's), called from Python:
+    for a law written in Python on a plant with compiled rates (or the exact method)."""
+    run = entry(hold)
+    rates_at = np.array(address(rates.kernel), dtype=np.int64)
+    work = np.empty(5 * len(rows) + rows.shape[1]) if rows.size else None
+
+    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
+        x = vector(xl)
+        scratch = work if work is not None else np.empty(5 * len(x))
+        out = np.empty(len(x))
+        run(method, rates_at, rates.p, rows, float(t), x, vector(u), vector(d), substeps, h,
+            scratch, out)  # fmt: skip
+        return out.tolist()
+
+    return advance
+
+
 def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
-    # Classical RK4 in plain floats: f gets lists and may return a list or an array (an
-    # array is converted once per stage); for the small plants here this is several times
-    # cheaper than numpy vector arithmetic on 2- to 12-element arrays.
-    # A plant with ``rates`` (plain floats, checked for its length on the first call) is
-    # called directly; one with only ``f`` through a wrapper that converts its array.
+    # Classical RK4 in plain floats, for a plant written in Python: f gets lists and may
+    # return a list or an array (an array is converted once per stage); for the small plants
+    # here this is several times cheaper than numpy vector arithmetic on 2- to 12-element
+    # arrays. A plant with ``rates`` (plain floats, checked for its length on the first
+    # call) is called directly; one with only ``f`` through a wrapper that converts its array.
     f = plant.f
     hh, h6 = 0.5 * h, h / 6.0
     n = plant.n_states
@@ -130,10 +147,8 @@ def _rk4_stepper(plant: ContinuousPlant, h: float, substeps: int) -> Stepper:
             )
         return k
 
-    compiled = plant.compiled_rates()
     direct = type(plant).rates is not ContinuousPlant.rates
-    rates = compiled if compiled is not None else (plant.rates if direct else checked)
-    direct = direct or compiled is not None
+    rates = plant.rates if direct else checked
     first = [direct]
 
     def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
@@ -175,17 +190,9 @@ def _scipy_stepper(plant: ContinuousPlant, control_dt: float, rtol: float, atol:
     return advance
 
 
-def _exact_stepper(plant: LinearPlant, control_dt: float) -> Stepper:
-    # x+ = F x + G u + Gd d in plain floats: one row of [F | G | Gd] per state (for the
-    # small plants here this is several times cheaper than three numpy matrix products).
-    F, G, Gd = zoh_matrices(*plant.matrices(), control_dt)
-    rows = [tuple(float(v) for v in row) for row in np.hstack([F, G, Gd])]
-
-    def advance(t: float, xl: list[float], u: Sequence[float], d: Sequence[float]) -> list[float]:
-        w = [*xl, *u, *d]
-        return [sum(map(mul, row, w)) for row in rows]
-
-    return advance
+def _exact_rows(plant: LinearPlant, control_dt: float) -> np.ndarray:
+    """[F | G | Gd] of the exact zero-order-hold step, one row per state."""
+    return np.ascontiguousarray(np.hstack(zoh_matrices(*plant.matrices(), control_dt)))
 
 
 def _discrete_stepper(plant: DiscretePlant) -> Stepper:
@@ -246,13 +253,19 @@ def _stepper(
     if method == "discrete":
         return "discrete", control_dt, _discrete_stepper(plant)
     if method == "exact":
-        return "exact", control_dt, _exact_stepper(plant, control_dt)
+        rows = _exact_rows(plant, control_dt)
+        no = RatesKernel(no_rates, vector([]))
+        return "exact", control_dt, _hold_stepper(_EXACT, no, rows, 1, control_dt)
     if method == "rk4":
         if integration_dt is None:
             substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
         else:
             substeps = whole_multiple("control_dt", control_dt, integration_dt, "integration_dt")
-        return "rk4", control_dt / substeps, _rk4_stepper(plant, control_dt / substeps, substeps)
+        h = control_dt / substeps
+        rates = plant.compiled_rates()
+        if rates is not None:
+            return "rk4", h, _hold_stepper(_RK4, rates, np.zeros((0, 0)), substeps, h)
+        return "rk4", h, _rk4_stepper(plant, h, substeps)
     return "scipy", control_dt, _scipy_stepper(plant, control_dt, rtol, atol)
 
 
@@ -369,7 +382,7 @@ def chunks(
     if compiled is not None:
         law, rates, rows = compiled
         if rows is None:
-            rows = np.ascontiguousarray(np.hstack(zoh_matrices(*plant.matrices(), control_dt)))
+            rows = _exact_rows(plant, control_dt)
         return _compiled_chunks(
             plant,
             controller,
@@ -411,6 +424,44 @@ _COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
 
+@kernel(nt.void(nt.int64, _A, VEC, _M, F8, VEC, VEC, VEC, nt.int64, F8, VEC, VEC))
+def hold(method, rates_at, pp, rows, t, x, u, d, substeps, h, work, x_next):
+    """The plant across one hold interval from (t, x) with u and d held, into x_next:
+    ``exact``, the rows of [F | G | Gd] times (x, u, d), each summed from 0 as Python's sum;
+    ``rk4``, ``substeps`` classical RK4 steps of h of the rates kernel at ``rates_at``.
+    ``work``: 5 n + columns of ``rows`` floats."""
+    n = x.shape[0]
+    if method == _EXACT:
+        m, q = u.shape[0], d.shape[0]
+        w = work[: n + m + q]
+        w[:n], w[n : n + m], w[n + m :] = x, u, d
+        for i in range(n):
+            acc = 0.0
+            for c in range(n + m + q):
+                acc += rows[i, c] * w[c]
+            x_next[i] = acc
+        return
+    rates = as_rates(rates_at[0], rates_at[1])
+    k1, k2, k3, k4 = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n : 4 * n]
+    xs = work[4 * n : 5 * n]
+    hh, h6 = 0.5 * h, h / 6.0
+    x_next[:] = x
+    for i in range(substeps):
+        ti = t + i * h
+        rates(ti, x_next, u, d, pp, k1)
+        for c in range(n):
+            xs[c] = x_next[c] + hh * k1[c]
+        rates(ti + hh, xs, u, d, pp, k2)
+        for c in range(n):
+            xs[c] = x_next[c] + hh * k2[c]
+        rates(ti + hh, xs, u, d, pp, k3)
+        for c in range(n):
+            xs[c] = x_next[c] + h * k3[c]
+        rates(ti + h, xs, u, d, pp, k4)
+        for c in range(n):
+            x_next[c] = x_next[c] + h6 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+
+
 @kernel(
     nt.UniTuple(nt.int64, 2)(
         *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
@@ -433,40 +484,14 @@ def _periods(
     beyond ``bound`` or not finite ends it as diverged, the first outside the plant's
     domain as left-domain."""
     law = as_law(law_at[0], law_at[1])
-    rates = as_rates(rates_at[0], rates_at[1])
     domain = as_domain(domain_at[0], domain_at[1])
     n = X.shape[1]
-    k1, k2, k3, k4, xs = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    w = np.empty(rows.shape[1])
-    hh, h6 = 0.5 * h, h / 6.0
+    work = np.empty(5 * n + rows.shape[1])
     for j in range(j0, j0 + count):
         tk = t0 + control_dt * (k0 + j)
         x, u, d, x_next = X[j], U[j], D[j], X[j + 1]
         law(tk, x, p, z, u, G[j], parts)
-        if method == _EXACT:
-            m, q = u.shape[0], d.shape[0]
-            w[:n], w[n : n + m], w[n + m : n + m + q] = x, u, d
-            for i in range(n):
-                acc = 0.0  # as Python's sum, from 0
-                for c in range(w.shape[0]):
-                    acc += rows[i, c] * w[c]
-                x_next[i] = acc
-        else:
-            x_next[:] = x
-            for i in range(substeps):
-                ti = tk + i * h
-                rates(ti, x_next, u, d, pp, k1)
-                for c in range(n):
-                    xs[c] = x_next[c] + hh * k1[c]
-                rates(ti + hh, xs, u, d, pp, k2)
-                for c in range(n):
-                    xs[c] = x_next[c] + hh * k2[c]
-                rates(ti + hh, xs, u, d, pp, k3)
-                for c in range(n):
-                    xs[c] = x_next[c] + h * k3[c]
-                rates(ti + h, xs, u, d, pp, k4)
-                for c in range(n):
-                    x_next[c] = x_next[c] + h6 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+        hold(method, rates_at, pp, rows, tk, x, u, d, substeps, h, work, x_next)
         for c in range(n):
             if not abs(x_next[c]) <= bound:  # also NaN
                 return j + 1, _DIVERGED
@@ -516,7 +541,7 @@ def _compiled_chunks(
         t = t0 + control_dt * np.arange(k_start, k_start + count + 1)
         X = np.empty((count + 1, n_x))
         U, G = np.empty((count, n_u)), np.empty((count, n_g))
-        D = np.ascontiguousarray(disturbance.schedule_array(t[:-1].tolist()), dtype=float)
+        D = np.ascontiguousarray(disturbance.schedule_array(t[:-1]), dtype=float)
         X[0] = x_start
         arrays = (t, X, U, D, G)
         done, ended = 0, _COMPLETED

@@ -447,7 +447,7 @@ def _compiled_chunks(
     x = np.empty(ctx.plant.n_states)
     for k_start in range(0, n_ctrl, chunk_periods):
         count = min(chunk_periods, n_ctrl - k_start)
-        times = (ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)).tolist()
+        times = ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)
         D = np.ascontiguousarray(disturbance.schedule_array(times), dtype=float)
         D = D.reshape(count, n_d)
         Q, V = np.empty((count * n_sub + 1, nq)), np.empty((count * n_sub + 1, nv))

@@ -147,6 +147,8 @@ def _module(module: str) -> dict[str, Scenario]:
 def _builtin(name: str) -> dict[str, Scenario]:
     """The scenarios of the module that ``name`` would belong to ({} when there is none)."""
     module = name.split("/", 1)[0].replace("-", "_")
+    if module in _LOADED:  # imported already: no scan of the package (a sweep asks per case)
+        return _LOADED[module]
     return _module(module) if module in modules() else {}
 
 
