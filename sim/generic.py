@@ -85,7 +85,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -98,7 +98,7 @@ from osmc.controllers.sliding_mode import LinearForm, LinearSurfaceRate, Sliding
 from osmc.controllers.state_feedback import LinearStateFeedback
 from osmc.design.lqr import lqr
 from osmc.design.osmc_lqr import osmc_lqr
-from osmc.kernels import READ, WRITE, entry, kernel, vector
+from osmc.kernels import READ, WRITE, kernel, vector
 from osmc.systems.base import LinearPlant
 from sim.adapters.base import Adapter, AdapterKernel
 from sim.linearise import Linearisation, controllability, linearise
@@ -249,12 +249,8 @@ class GenericAdapter(Adapter):
         return linearised_plant(model, cls.keyframe)
 
     def compiled(self) -> AdapterKernel:
-        return AdapterKernel(joints_read, actuators_write, self._p)
-
-    def state_from(self, qpos, qvel) -> list[float]:
-        x = np.empty(2 * len(self._qpos))
-        entry(joints_read)(vector(qpos), vector(qvel), self._p, x)
-        return x.tolist()
+        n, m = len(self._qpos), len(self._acts)
+        return AdapterKernel(joints_read, actuators_write, self._p, n_x=2 * n, n_u=m, n_d=0)
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         n = len(self._qpos)
@@ -262,17 +258,6 @@ class GenericAdapter(Adapter):
             data.qpos[i] = e + x[k]
         for k, i in enumerate(self._dofs):
             data.qvel[i] = x[n + k]
-
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        p, write, ctrl, qfrc = self._p, entry(actuators_write), data.ctrl, data.qfrc_applied
-
-        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
-            write(vector(u), vector(d), p, ctrl, qfrc)
-
-        return write_kernel
 
 
 @kernel(READ)

@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 from numba import types as nt
 
-from osmc.kernels import VEC, address, as_read, entry, kernel, no_forces
+from osmc.kernels import VEC, address, as_read, entry, kernel, no_forces, vector
 
 __all__ = ["Adapter", "AdapterKernel"]
 
@@ -55,6 +55,9 @@ class AdapterKernel:
     read: Any
     write: Any
     p: np.ndarray
+    n_x: int  # the reduced state's, the inputs' and the disturbances' sizes
+    n_u: int
+    n_d: int
     forces: Any = no_forces
 
     @property
@@ -91,8 +94,20 @@ class Adapter:
         raise NotImplementedError
 
     def state_from(self, qpos, qvel) -> list[float]:
-        """The reduced state from one (qpos, qvel) pair of arrays."""
-        raise NotImplementedError
+        """The reduced state from one (qpos, qvel) pair: the read kernel's, for a compiled
+        adapter."""
+        kernels = self.compiled()
+        if kernels is None:
+            raise NotImplementedError
+        qpos, qvel = vector(qpos), vector(qvel)
+        if qpos.shape[0] != self.model.nq or qvel.shape[0] != self.model.nv:
+            raise ValueError(
+                f"qpos and qvel must have {self.model.nq} and {self.model.nv} values, got "
+                f"{qpos.shape[0]} and {qvel.shape[0]}"
+            )
+        x = np.empty(kernels.n_x)
+        entry(kernels.read)(qpos, qvel, kernels.p, x)
+        return x.tolist()
 
     def state(self, data: mujoco.MjData) -> list[float]:
         return self.state_from(data.qpos, data.qvel)
@@ -106,7 +121,7 @@ class Adapter:
             return np.array([self.state_from(q, v) for q, v in zip(qpos, qvel, strict=True)])
         qpos = np.ascontiguousarray(qpos, dtype=float)
         qvel = np.ascontiguousarray(qvel, dtype=float)
-        x = np.empty((qpos.shape[0], len(self.state_from(qpos[0], qvel[0]))))
+        x = np.empty((qpos.shape[0], kernels.n_x))
         entry(read_rows)(kernels.read_address, kernels.p, qpos, qvel, x)
         return x
 
@@ -114,11 +129,28 @@ class Adapter:
         raise NotImplementedError
 
     def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        raise NotImplementedError
+        if self.compiled() is None:
+            raise NotImplementedError
+        self.writer(data)(u, d)
 
     def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        """``apply`` bound to ``data``: ``write(u, d)`` (the same effect, cheaper per call)."""
-        return functools.partial(self.apply, data)
+        """``apply`` bound to ``data``: ``write(u, d)`` (the write kernel, for a compiled
+        adapter)."""
+        kernels = self.compiled()
+        if kernels is None:
+            return functools.partial(self.apply, data)
+        write, p, ctrl, qfrc = entry(kernels.write), kernels.p, data.ctrl, data.qfrc_applied
+        n_u, n_d = kernels.n_u, kernels.n_d
+
+        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
+            u, d = vector(u), vector(d)
+            if u.shape[0] != n_u or d.shape[0] != n_d:  # the kernel does not check bounds
+                raise ValueError(
+                    f"u and d must have {n_u} and {n_d} values, got {u.shape[0]}, {d.shape[0]}"
+                )
+            write(u, d, p, ctrl, qfrc)
+
+        return write_kernel
 
     def compiled(self) -> AdapterKernel | None:
         """The kernels of ``state_from`` and ``writer``, or None (the backend's loop then

@@ -54,7 +54,7 @@ The state read, the ctrl write and the step forces are kernels (``lane_change_re
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 
 import mujoco
@@ -166,7 +166,13 @@ class LaneChangeAdapter(Adapter):
         forces += (self._front_load, self._rear_load, self._drive_front, self._drive_rear)
         forces += (self._A_rho, p.tires_per_axle, p.C_r, _SLIP_UNITS[p.slip_unit])
         self._kernels = AdapterKernel(
-            lane_change_read, lane_change_write, vector([*addresses, *forces]), lane_change_forces
+            lane_change_read,
+            lane_change_write,
+            vector([*addresses, *forces]),
+            n_x=6,
+            n_u=1,
+            n_d=0,
+            forces=lane_change_forces,
         )
 
     # ------------------------------------------------------------ parameters
@@ -215,11 +221,6 @@ class LaneChangeAdapter(Adapter):
         return LaneChangeVehicle(params=params)
 
     # ----------------------------------------------------------------- state
-    def state_from(self, qpos, qvel) -> list[float]:
-        x = np.empty(6)
-        entry(lane_change_read)(_vector(qpos), _vector(qvel), self._kernels.p, x)
-        return x.tolist()
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         theta, U, V = x[2], x[3], x[4]
         c, s = math.cos(theta), math.sin(theta)
@@ -250,27 +251,8 @@ class LaneChangeAdapter(Adapter):
         ]
 
     # -------------------------------------------------------------- controls
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
     def compiled(self) -> AdapterKernel:
         return self._kernels
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        p, write, ctrl, qfrc = (
-            self._kernels.p,
-            entry(lane_change_write),
-            data.ctrl,
-            data.qfrc_applied,
-        )
-
-        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
-            uv = vector(u)
-            if uv.shape[0] != 1:
-                raise ValueError(f"u must be (delta,), got {list(u)!r}")
-            write(uv, vector(d), p, ctrl, qfrc)
-
-        return write_kernel
 
     def steering(self, data: mujoco.MjData) -> float:
         """The steering angle the tire law uses, rad: ``ctrl`` clamped to the ctrlrange."""

@@ -8,11 +8,11 @@ body really does accelerate less).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import mujoco
 
-from osmc.kernels import READ, WRITE, entry, kernel, vector
+from osmc.kernels import READ, WRITE, kernel, vector
 from sim.adapters.base import Adapter, AdapterKernel
 
 __all__ = ["OneJointAdapter"]
@@ -56,29 +56,10 @@ class OneJointAdapter(Adapter):
         self._ctrl_per_u = inertia / float(model.actuator_gear[self._act, 0])
         self._force_per_d = inertia
 
-    def state_from(self, qpos, qvel) -> list[float]:
-        return [float(qpos[self._qpos]), float(qvel[self._dof])]
-
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._qpos] = x[0]
         data.qvel[self._dof] = x[1]
 
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
     def compiled(self) -> AdapterKernel:
         p = vector([self._qpos, self._dof, self._act, self._ctrl_per_u, self._force_per_d])
-        return AdapterKernel(one_joint_read, one_joint_write, p)
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        p, write, ctrl, qfrc = (
-            self.compiled().p,
-            entry(one_joint_write),
-            data.ctrl,
-            data.qfrc_applied,
-        )
-
-        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
-            write(vector(u), vector(d), p, ctrl, qfrc)
-
-        return write_kernel
+        return AdapterKernel(one_joint_read, one_joint_write, p, n_x=2, n_u=1, n_d=1)

@@ -33,12 +33,11 @@ Conventions (MuJoCo's free joint; see also :mod:`osmc.systems.quadrotor_rigid_bo
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import mujoco
-import numpy as np
 
-from osmc.kernels import READ, WRITE, entry, kernel, vector
+from osmc.kernels import READ, WRITE, kernel, vector
 from osmc.systems.quadrotor import (
     ROTOR_POSITIONS,
     ROTOR_YAW_SIGNS,
@@ -275,18 +274,7 @@ class QuadrotorAdapter(Adapter):
 
     # ------------------------------------------------------------------ state maps
     def compiled(self) -> AdapterKernel:
-        return AdapterKernel(quadrotor_read, quadrotor_write, self._p)
-
-    def state_from(self, qpos, qvel) -> list[float]:
-        """The kernel ``quadrotor_read`` (qpos = the free joint's 7 values, qvel its 6)."""
-        qpos, qvel = vector(qpos), vector(qvel)
-        if qpos.shape[0] != 7 or qvel.shape[0] != 6:
-            raise ValueError(
-                f"qpos and qvel must have 7 and 6 values, got {qpos.shape[0]}, {qvel.shape[0]}"
-            )
-        x = np.empty(12)
-        entry(quadrotor_read)(qpos, qvel, self._p, x)
-        return x.tolist()
+        return AdapterKernel(quadrotor_read, quadrotor_write, self._p, n_x=12, n_u=4, n_d=6)
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         if len(x) != 12:
@@ -308,19 +296,3 @@ class QuadrotorAdapter(Adapter):
         u1, u2, u3, u4 = u[0], u[1], u[2], u[3]
         W = self._unmix
         return tuple(W[i][0] * u1 + W[i][1] * u2 + W[i][2] * u3 + W[i][3] * u4 for i in range(4))
-
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        write, p, ctrl, qfrc = entry(quadrotor_write), self._p, data.ctrl, data.qfrc_applied
-
-        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
-            u, d = vector(u), vector(d)
-            if u.shape[0] != 4 or d.shape[0] != 6:
-                raise ValueError(
-                    f"u and d must have 4 and 6 values, got {u.shape[0]}, {d.shape[0]}"
-                )
-            write(u, d, p, ctrl, qfrc)
-
-        return write_kernel

@@ -9,12 +9,11 @@ disturbances w_z -> qfrc_applied on the slide (N), w_theta -> on the hinge (N m)
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import mujoco
-import numpy as np
 
-from osmc.kernels import READ, WRITE, entry, kernel, vector
+from osmc.kernels import READ, WRITE, kernel, vector
 from osmc.systems.tora import ToraParameters, ToraPlant
 from sim.adapters.base import Adapter, AdapterKernel
 from sim.adapters.inertia import axis_inertia, com_offset_from_axis
@@ -72,24 +71,8 @@ class ToraAdapter(Adapter):
 
     def compiled(self) -> AdapterKernel:
         p = vector([*self._q, *self._v, self._act, self._ctrl_per_v])
-        return AdapterKernel(tora_read, tora_write, p)
-
-    def state_from(self, qpos, qvel) -> list[float]:
-        x = np.empty(4)
-        entry(tora_read)(vector(qpos), vector(qvel), self.compiled().p, x)
-        return x.tolist()
+        return AdapterKernel(tora_read, tora_write, p, n_x=4, n_u=1, n_d=2)
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         data.qpos[self._q[0]], data.qvel[self._v[0]] = x[0], x[1]
         data.qpos[self._q[1]], data.qvel[self._v[1]] = x[2], x[3]
-
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        p, write, ctrl, qfrc = self.compiled().p, entry(tora_write), data.ctrl, data.qfrc_applied
-
-        def write_kernel(u: Sequence[float], d: Sequence[float]) -> None:
-            write(vector(u), vector(d), p, ctrl, qfrc)
-
-        return write_kernel

@@ -55,3 +55,25 @@ def test_reused_mjdata_gives_the_rollout_of_a_fresh_one():
     again = run(p, "mujoco", duration=0.5)
     np.testing.assert_array_equal(first.x, again.x)
     np.testing.assert_array_equal(first.channels["qvel"], again.channels["qvel"])
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_a_compiled_adapter_states_its_sizes_and_refuses_others(name):
+    # The kernels index without bounds checks: the Python side checks the lengths.
+    p = prepare(name)
+    kernels = p.adapter.compiled()
+    if kernels is None:
+        pytest.skip("an adapter written in Python")
+    plant = p.case.plant
+    assert (kernels.n_x, kernels.n_u, kernels.n_d) == (
+        plant.n_states,
+        plant.n_inputs,
+        plant.n_disturbances,
+    )
+    data = mujoco.MjData(p.model)
+    write = p.adapter.writer(data)
+    with pytest.raises(ValueError, match="u and d must have"):
+        write((0.0,) * (plant.n_inputs + 1), (0.0,) * plant.n_disturbances)
+    with pytest.raises(ValueError, match="qpos and qvel must have"):
+        p.adapter.state_from(data.qpos[:-1], data.qvel)
+
