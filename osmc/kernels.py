@@ -102,7 +102,6 @@ __all__ = [
     "no_forces",
     "no_rates",
     "no_terms",
-    "packed",
     "vector",
 ]
 
@@ -178,17 +177,6 @@ as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
 def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
     """A new C-contiguous float64 vector (a kernel's ``p``, ``z``, ``x``)."""
     return np.array(values, dtype=np.float64).reshape(-1)
-
-
-def packed(*segments: Sequence[float]) -> tuple[np.ndarray, tuple[int, ...]]:
-    """``segments`` in one vector, and the offset of each (then the end): a kernel reads
-    segment i as ``p[o[i]:o[i + 1]]``."""
-    offsets, n = [], 0
-    for s in segments:
-        offsets.append(n)
-        n += len(s)
-    offsets.append(n)
-    return vector([float(v) for s in segments for v in s]), tuple(offsets)
 
 
 @kernel(F8(VEC, VEC))

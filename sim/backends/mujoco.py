@@ -474,27 +474,24 @@ def _compiled_chunks(
             piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.INTERRUPTED,
                               message=why)  # fmt: skip
             raise RolloutError(why, piece, t, np.array(ctx.state_at(Q[n], V[n]))) from None
-        if ended == _DOMAIN:
+        if ended != _COMPLETED:
             n = done * n_sub
             tk = ctx.t0 + (k_start + done) * ctx.control_dt
             x_now = ctx.state_at(Q[n], V[n])
-            why = (
-                f"the state left the reduced model's domain at t={tk:.6g} s "
-                f"({ctx.plant.domain_violation(x_now)}): x={x_now}"
-            )
-            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.DOMAIN, message=why)
+            if ended == _DOMAIN:
+                status = Status.DOMAIN
+                why = (
+                    f"the state left the reduced model's domain at t={tk:.6g} s "
+                    f"({ctx.plant.domain_violation(x_now)}): x={x_now}"
+                )
+            else:
+                status = Status.DIVERGED
+                why = (
+                    f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
+                    f"from t={tk:.6g} s (u={U[done].tolist()}); last good state x={x_now}"
+                )
+            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=status, message=why)
             raise RolloutError(why, piece, tk, np.array(x_now))
-        if ended == _DIVERGED:
-            n = done * n_sub
-            tk = ctx.t0 + (k_start + done) * ctx.control_dt
-            x_last = ctx.state_at(Q[n], V[n])
-            why = (
-                f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
-                f"from t={tk:.6g} s (u={U[done].tolist()}); last good state x={x_last}"
-            )
-            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.DIVERGED,
-                              message=why)  # fmt: skip
-            raise RolloutError(why, piece, tk, np.array(x_last))
         yield ctx.piece(k_start, count * n_sub, Q, V, C, U, D, G)
 
 

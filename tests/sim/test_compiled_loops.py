@@ -229,3 +229,53 @@ def test_run_uses_the_compiled_loop_for_a_compiled_scenario(monkeypatch):
     monkeypatch.setattr(twin, "_compiled_chunks", lambda *a, **k: calls.append(1) or real(*a, **k))
     run(prepare("inverted-pendulum/hjb"), "mujoco", duration=0.1)
     assert calls == [1]
+
+
+def _both_loops(p, law_factory, duration, x0=None):
+    """The run of ``law_factory()`` on p's twin by the compiled loop and by the interpreted
+    one: (rollout or RolloutError) each."""
+    out = []
+    for wrap in (lambda c: c, _Interpreted):
+        adapter = p.adapter if wrap is not _Interpreted else _InterpretedAdapter(p.adapter)
+        try:
+            out.append(
+                twin.simulate(
+                    p.model,
+                    adapter,
+                    wrap(law_factory()),
+                    p.case.x0 if x0 is None else x0,
+                    duration=duration,
+                    control_dt=p.case.control_dt,
+                    plant=p.case.plant,
+                )
+            )
+        except RolloutError as err:
+            out.append(err)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("name", "x0", "duration", "status"),
+    [
+        # a hinge rate past MuJoCo's 1e10 limit: its bad-qvel warning in the first period
+        ("inverted-pendulum/hjb", (0.5, 0.0), 0.2, "completed"),
+        ("inverted-pendulum/hjb", (0.5, 2e10), 0.2, "diverged"),
+        # the rotors that only push lose the vehicle at about 6.5 s (|psi| -> pi/2)
+        ("quadrotor/nonnegative-thrust", None, 7.0, "left-domain"),
+    ],
+)
+def test_both_loops_stop_a_run_at_the_same_period_with_the_same_message(name, x0, duration, status):
+    p = prepare(name)
+    compiled, interpreted = _both_loops(p, p.case.make_controller, duration, x0)
+    if status == "completed":
+        assert compiled.ok and interpreted.ok
+        np.testing.assert_array_equal(compiled.x, interpreted.x)
+        return
+    assert isinstance(compiled, RolloutError) and isinstance(interpreted, RolloutError)
+    assert compiled.rollout.status.value == status == interpreted.rollout.status.value
+    assert str(compiled) == str(interpreted) and compiled.t == interpreted.t
+    np.testing.assert_array_equal(compiled.x, interpreted.x)
+    for key in ("t", "x", "u", "diagnostics"):
+        np.testing.assert_array_equal(
+            getattr(compiled.rollout, key), getattr(interpreted.rollout, key)
+        )
