@@ -18,12 +18,15 @@ The same compiled function runs everywhere:
 Arithmetic: no fast-math, so every operation is IEEE 754 double as written, in the order
 written (LLVM neither reassociates nor fuses a multiply and an add without it), and
 ``math.sin`` and its kin call the C library's functions, the ones Python's ``math``
-calls. A kernel computes the same bits as the same expression in Python floats.
+calls. A kernel computes the same bits as the same expression in Python floats, with one
+exception to write around: numba computes ``x ** 2`` as ``x * x`` where Python calls the
+C library's ``pow`` (1 argument in 1000 rounds otherwise here); the kernels write squares
+as products.
 
 Errors: the numpy error model (a division by zero gives inf or NaN): a kernel called
 through a function pointer cannot raise. A law that has no value (no stabilising Riccati
-solution) returns NaN; the loops stop a run at the first non-finite control or state, with
-the time and state.
+solution) returns NaN; the run then ends at the first non-finite state (the analytic
+loop's test) or MuJoCo bad-value warning, with the time and state.
 
 Signatures (``x``, ``p``, ... are C-contiguous float64 vectors; ``p`` holds a kernel's
 parameters, written once when its object is built, ``z`` a law's internal state, advanced
