@@ -95,7 +95,18 @@ class CompiledController(Controller):
     :meth:`_use`; ``reset`` writes ``z``. ``__call__`` runs the kernel once (about 1 us
     from Python); the backends run it inside their compiled loops."""
 
-    def _use(self, law: Any, p: np.ndarray, z: np.ndarray, parts: Sequence[int] = ()) -> None:
+    _n_x: int | None = None  # the state length the kernel reads, where the law knows it
+
+    def _use(
+        self,
+        law: Any,
+        p: np.ndarray,
+        z: np.ndarray,
+        parts: Sequence[int] = (),
+        *,
+        n_x: int | None = None,
+    ) -> None:
+        self._n_x = n_x
         self._kernel = LawKernel(law, p, z, np.array(parts, dtype=np.int64))
         self._entry = entry(law)
         self._u = np.zeros(len(self.input_names))
@@ -112,7 +123,10 @@ class CompiledController(Controller):
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         k, u, g = self._kernel, self._u, self._g
-        self._entry(float(t), vector(x), k.p, k.z, u, g, k.parts)
+        x = vector(x)
+        if self._n_x is not None and x.shape[0] != self._n_x:  # the kernel does not check
+            raise ValueError(f"x must have {self._n_x} values, got {x.shape[0]}")
+        self._entry(float(t), x, k.p, k.z, u, g, k.parts)
         return tuple(u.tolist()), tuple(g.tolist())
 
 

@@ -159,7 +159,7 @@ class QuadrotorCascadeControl(CompiledController):
             + [*pid.p, *yaw_law.p, *self.cascade.p, *design.form.p]
         )
         z = np.zeros(_Z_PID + _Z_YAW + 54 + len(_work(2)))
-        self._use(quadrotor_cascade, p, z, [*pid.parts, *yaw_law.parts])
+        self._use(quadrotor_cascade, p, z, [*pid.parts, *yaw_law.parts], n_x=len(STATE_NAMES))
         # The thrust and yaw laws keep their state in this controller's z (shared views).
         self.thrust._share(z[:_Z_PID])
         self.yaw._share(z[_Z_PID : _Z_PID + _Z_YAW])

@@ -201,7 +201,7 @@ class RateBoundedPid(CompiledController):
         p = vector([*head, float(input_gain is not None), *(part.p if part else ())])
         size = part.terms.size if part else 0
         parts = address(part.kernel) if part else ()
-        self._use(rate_bounded_pid, p, np.zeros(7 + size), parts)
+        self._use(rate_bounded_pid, p, np.zeros(7 + size), parts, n_x=self.n_states)
 
     def compiled(self):
         python_gain = self.input_gain is not None and not isinstance(self.input_gain, Part)

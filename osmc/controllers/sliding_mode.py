@@ -203,7 +203,7 @@ class SlidingModeControl(CompiledController):
         )
         rate_address = address(surface_rate.kernel) if surface_rate is not None else (0, 0)
         parts = (*address(plant_terms.kernel), *address(drift.kernel), *rate_address)
-        self._use(sliding_mode, p, np.zeros(3 + plant_terms.size), parts)
+        self._use(sliding_mode, p, np.zeros(3 + plant_terms.size), parts, n_x=len(self.C))
 
     @property
     def phi(self) -> float:
