@@ -913,6 +913,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if len(backends) == 2 and thresholds == "auto":
         thresholds = auto_thresholds(prepared, seed=args.seed)
     bar.start(f"{'+'.join(backends):8s} {prepared.scenario.name}")
+    stopped = False
     try:
         with signals.interruptible(), writer or contextlib.nullcontext() as log:
             on_piece = None if log is None else log.write_piece
@@ -930,6 +931,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                     rollouts = stream(prepared, backends, **options)
             except RunInterrupted as stop:  # what every backend made, to the log and below
                 comparison, rollouts = stop.comparison, stop.rollouts
+                stopped = True  # (with no rollout at all when it came before the first piece)
             if log is not None:
                 for backend, r in rollouts.items():
                     log.set_backend_status(backend, r.status.value, r.message)
@@ -938,6 +940,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 worst = next((r for r in rollouts.values() if not r.ok), None)
                 if worst is not None:
                     log.set_status(worst.status.value, worst.message)
+                elif stopped:
+                    log.set_status(Status.INTERRUPTED.value, "interrupted before the first piece")
     except (LogError, OSError) as exc:
         bar.done()
         print(f"osmc-sim {args.command}: {exc}", file=sys.stderr)
@@ -948,7 +952,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return signals.exit_code()
     bar.done()
     failed = any(not r.ok for r in rollouts.values())
-    interrupted = any(r.status is Status.INTERRUPTED for r in rollouts.values())
+    interrupted = stopped or any(r.status is Status.INTERRUPTED for r in rollouts.values())
     video = None
     if args.video and not interrupted:
         video, problem = _write_video(args, prepared, rollouts, bar)
@@ -976,6 +980,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if interrupted:
         # One line on stderr; the log (finished, status interrupted) holds what ran.
         where = ", ".join(f"{b} at t={r.t[-1]:g} s" for b, r in rollouts.items())
+        where = where or "before the first piece"
         print(
             f"osmc-sim {args.command}: {signals.signal_name()}: stopped ({where})", file=sys.stderr
         )

@@ -148,3 +148,24 @@ def test_a_second_run_onto_the_same_log_is_refused_before_it_simulates(tmp_path)
         if first.poll() is None:
             first.kill()
     assert open_log(log).status["status"] == "interrupted"
+
+
+def test_an_interrupt_before_the_first_piece_ends_the_run_interrupted(
+    tmp_path, monkeypatch, capsys
+):
+    # The signal came after the log opened and before either backend made a piece: no
+    # rollout at all. The run must still end interrupted (it exited 0 as if completed).
+    import sim.api
+    from sim.cli import main
+    from sim.runner import RunInterrupted
+
+    def stopped_at_once(*args, **kwargs):
+        raise RunInterrupted({})
+
+    monkeypatch.setattr(sim.api, "validate", stopped_at_once)
+    log = tmp_path / "early.mcap"
+    code = main(["run", "inverted-pendulum/hjb", "--quiet", "--log", str(log)])
+    err = capsys.readouterr().err
+    assert code == 130  # no signal was received: the interrupt convention's code
+    assert err.count("\n") == 1 and "stopped (before the first piece)" in err
+    assert open_log(log).status["status"] == "interrupted"
