@@ -124,6 +124,7 @@ def _hold_stepper(method: int, rates, rows: np.ndarray, substeps: int, h: float)
             scratch, out)  # fmt: skip
         return out.tolist()
 
+    advance.hold = (method, rates, rows)  # what the compiled loop runs instead
     return advance
 
 
@@ -378,11 +379,9 @@ def chunks(
         **_run_metadata(plant, controller, control_dt, used_method, used_dt),
         **(metadata or {}),
     }
-    compiled = _compiled_form(plant, controller, disturbance, used_method)
+    compiled = _compiled_form(plant, controller, disturbance, advance)
     if compiled is not None:
         law, rates, rows = compiled
-        if rows is None:
-            rows = _exact_rows(plant, control_dt)
         return _compiled_chunks(
             plant,
             controller,
@@ -505,20 +504,19 @@ _STRIDE = 10_000
 reports progress (10,000 periods of a small plant take a few milliseconds)."""
 
 
-def _compiled_form(plant, controller: Controller, disturbance: Disturbance, method: str):
+def _compiled_form(plant, controller: Controller, disturbance: Disturbance, advance: Stepper):
     """(law, rates, exact-step rows) when the run can go compiled, else None: a law with a
-    kernel, a state-independent disturbance, a plant without a validity domain, and the
-    ``exact`` method or ``rk4`` on a plant with compiled rates, and a domain test compiled
-    (``compiled_domain``)."""
+    kernel, a state-independent disturbance, a domain test compiled (``compiled_domain``),
+    and a hold interval by the kernel :func:`hold` (the exact method, or RK4 on a plant
+    with compiled rates: the stepper's own, see :func:`_hold_stepper`)."""
     law = controller.compiled()
-    if law is None or disturbance.state_dependent or plant.compiled_domain() is None:
+    hold_of = getattr(advance, "hold", None)
+    if law is None or hold_of is None or disturbance.state_dependent:
         return None
-    if method == "rk4":
-        rates = plant.compiled_rates()
-        return None if rates is None else (law, rates, np.zeros((0, 0)))
-    if method == "exact":
-        return law, RatesKernel(no_rates, vector([])), None  # rows: made by the caller
-    return None
+    if plant.compiled_domain() is None:
+        return None
+    _, rates, rows = hold_of
+    return law, rates, rows
 
 
 def _compiled_chunks(
