@@ -1,13 +1,13 @@
 """Scalar nonlinearities shared by every sliding-mode law: sign, saturation, real roots.
 
-``sign`` and ``sat`` are kernels (:mod:`osmc.kernels`): the compiled laws call them
-inline, and Python calls them as plain functions of floats.
+``sign``, ``sat`` and the roots ``odd_root`` and ``real_root`` are kernels
+(:mod:`osmc.kernels`): the compiled laws call them inline, and Python calls them as plain
+functions of floats.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from numba import types as nt
 
@@ -16,9 +16,9 @@ from osmc.kernels import kernel
 __all__ = [
     "boundary_layer",
     "odd_power",
-    "odd_power_function",
+    "odd_root",
     "real_power",
-    "real_power_function",
+    "real_root",
     "sat",
     "sign",
 ]
@@ -87,28 +87,22 @@ def real_power(x: float, num: int, den: int, floor: float = 0.0) -> float:
     return -v if (num % 2 == 1 and x < 0.0) else v
 
 
-def odd_power_function(p: int, q: int) -> Callable[[float], float]:
-    """:func:`odd_power` with ``p`` and ``q`` checked once: ``x -> odd_power(x, p, q)``, the
-    same value bit for bit, for a law that evaluates it every sample."""
-    odd_power(1.0, p, q)  # the checks
-    r, copysign = p / q, math.copysign
-    return lambda x: copysign(abs(x) ** r, x)
+@kernel(nt.float64(nt.float64, nt.float64))
+def odd_root(x: float, r: float) -> float:
+    """:func:`odd_power` with r = p / q: copysign(|x|**r, x), for a law's kernel."""
+    return math.copysign(abs(x) ** r, x)
 
 
-def real_power_function(num: int, den: int, floor: float = 0.0) -> Callable[[float], float]:
-    """:func:`real_power` with its arguments bound: ``x -> real_power(x, num, den, floor)``,
-    the same value bit for bit."""
-    r, odd = num / den, num % 2 == 1
-    if num > 0:
-        if odd:
-            return lambda x: -(abs(x) ** r) if x < 0.0 else abs(x) ** r
-        return lambda x: abs(x) ** r
-
-    def negative(x: float) -> float:
-        if x == 0.0:
-            return 0.0
+@kernel(nt.float64(nt.float64, nt.float64, nt.float64, nt.float64))
+def real_root(x: float, r: float, odd: float, floor: float) -> float:
+    """:func:`real_power` with r = num / den and ``odd`` = 1.0 for an odd ``num`` (0.0
+    otherwise), for a law's kernel: for r <= 0 a base of zero gives 0.0 and a nonzero
+    one's magnitude is floored at ``floor`` (a NaN magnitude gives the floor)."""
+    if r > 0.0:
+        v = abs(x) ** r
+    elif x == 0.0:
+        return 0.0
+    else:
         a = abs(x)
         v = (a if a > floor else floor) ** r
-        return -v if (odd and x < 0.0) else v
-
-    return negative
+    return -v if (odd != 0.0 and x < 0.0) else v

@@ -15,24 +15,78 @@ Internal state, set by ``reset(z0, t0)`` and advanced by each call:
 
 Switch instants are compared with a tolerance of 1e-9 s, so that a control grid
 t_k = t0 + k control_dt that lands on t0 + m Delta to rounding switches there.
+
+Both are compiled (:mod:`osmc.kernels`): the law is the kernel ``chained_smc_law``, its
+state (t0, sgn x1(0), stage, phase, t_last_switch, the previous call's time) the vector
+``z``; ``InChainedCoordinates`` runs it through a transformation's kernels (``to_chained``,
+``input_from_chained``) where the transformation has them (:class:`ChainedTransform`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
-from osmc.controllers.base import Controller
+import numpy as np
+
+from osmc.controllers.base import CompiledController, Controller
 from osmc.design.chained_form import ChainedFormSmcDesign
-from osmc.signals import odd_power_function, real_power_function
+from osmc.kernels import LAW, address, as_input, as_law, as_map, kernel, vector
+from osmc.signals import odd_power, odd_root, real_root, sign
 
 __all__ = ["ChainedFormSlidingModeControl", "ChainedTransform", "InChainedCoordinates"]
 
 _TIME_TOL = 1e-9  # s
+_T0, _SIGN0, _STAGE, _PHASE, _T_SWITCH, _T_PREV = range(6)  # the law's state z
 
 
-class ChainedFormSlidingModeControl(Controller):
+@kernel(LAW)
+def chained_smc_law(t, x, p, z, u, g, parts):
+    """Eqs 5.37-5.48 on the chained state x = (x1, x2, x3, x4): u = (u1, u2), g = (stage,
+    sigma, s1, s2, u1, u2, u2_eq). p = (Delta, T, c1, c2, r1, r2, M, k, epsilon, then
+    (r, odd, floor) of x4^(r1 - 1), x4^(r1 - 2), s1^(r2 - 1)); z as the module says."""
+    delta, t_stage, c1, c2, r1, r2, m, k, eps = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+    z[_T_PREV] = t
+    x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
+    if z[_STAGE] == 1.0 and t >= z[_T0] + t_stage - _TIME_TOL:
+        z[_STAGE] = 2.0
+    if z[_STAGE] == 1.0:
+        while t >= z[_T_SWITCH] + delta - _TIME_TOL:
+            z[_PHASE] += 1.0
+            z[_T_SWITCH] = z[_T0] + z[_PHASE] * delta
+        u1 = -z[_SIGN0] if z[_PHASE] % 2.0 == 0.0 else z[_SIGN0]
+        active = True
+    else:
+        u1 = -k * x1
+        active = abs(u1) > eps
+    sigma = -1.0 if u1 < 0.0 else 1.0
+
+    x4_r1m1 = real_root(x4, p[9], p[10], p[11])  # x4^(r1 - 1)
+    s1 = x3 + sigma * c1 * odd_root(x4, r1)
+    ds1 = sigma * x2 + c1 * r1 * x4_r1m1 * x3
+    s2 = ds1 + c2 * odd_root(s1, r2)
+    if active:
+        x4_r1m2 = real_root(x4, p[12], p[13], p[14])  # x4^(r1 - 2)
+        s1_r2m1 = real_root(s1, p[15], p[16], p[17])  # s1^(r2 - 1)
+        u2_eq = (
+            -c1 * r1 * ((r1 - 1.0) * x4_r1m2 * x3 * x3 + x4_r1m1 * x2)
+            - sigma * c2 * r2 * s1_r2m1 * ds1
+        )
+        u2 = u2_eq - sigma * m * sign(s2)
+    else:
+        u2_eq = u2 = 0.0
+    u[0], u[1] = u1, u2
+    g[0], g[1], g[2], g[3] = z[_STAGE], sigma, s1, s2
+    g[4], g[5], g[6] = u1, u2, u2_eq
+
+
+def _root(num: int, den: int, floor: float) -> tuple[float, float, float]:
+    """(r, odd, floor) of x^(num / den) for ``real_root``."""
+    return num / den, 1.0 if num % 2 == 1 else 0.0, floor
+
+
+class ChainedFormSlidingModeControl(CompiledController):
     """Two-stage chained-form SMC: u1 of 5.37 then 5.47, u2 of 5.44-5.46 and 5.48.
 
     Diagnostics: ``stage`` (1 or 2), ``sigma`` (the sign of u1 that selects the surfaces
@@ -46,24 +100,24 @@ class ChainedFormSlidingModeControl(Controller):
     def __init__(self, design: ChainedFormSmcDesign) -> None:
         self.design = design
         self.control_dt = design.control_dt
-        self._delta = float(design.switching_interval)
-        self._t_stage = float(design.first_stage_duration)
-        self._p1, self._q1 = int(design.p1), int(design.q1)
-        self._p2, self._q2 = int(design.p2), int(design.q2)
-        self._c1, self._c2 = float(design.c1), float(design.c2)
-        self._r1, self._r2 = self._p1 / self._q1, self._p2 / self._q2
-        self._m = float(design.switching_gain)
-        self._k = float(design.second_stage_gain)
-        self._eps = float(design.dead_zone)
-        self._x4_floor = float(design.x4_floor)
-        self._s1_floor = float(design.s1_floor)
-        # The four fractional powers of the law, checked and bound once (osmc.signals).
-        p1, q1, p2, q2 = self._p1, self._q1, self._p2, self._q2
-        self._x4_r1 = odd_power_function(p1, q1)  # x4^r1
-        self._s1_r2 = odd_power_function(p2, q2)  # s1^r2
-        self._x4_r1m1 = real_power_function(p1 - q1, q1, self._x4_floor)  # x4^(r1 - 1)
-        self._x4_r1m2 = real_power_function(p1 - 2 * q1, q1, self._x4_floor)  # x4^(r1 - 2)
-        self._s1_r2m1 = real_power_function(p2 - q2, q2, self._s1_floor)  # s1^(r2 - 1)
+        p1, q1, p2, q2 = int(design.p1), int(design.q1), int(design.p2), int(design.q2)
+        odd_power(1.0, p1, q1), odd_power(1.0, p2, q2)  # the checks of the exponents
+        x4_floor, s1_floor = float(design.x4_floor), float(design.s1_floor)
+        p = [
+            float(design.switching_interval),
+            float(design.first_stage_duration),
+            float(design.c1),
+            float(design.c2),
+            p1 / q1,
+            p2 / q2,
+            float(design.switching_gain),
+            float(design.second_stage_gain),
+            float(design.dead_zone),
+            *_root(p1 - q1, q1, x4_floor),  # x4^(r1 - 1)
+            *_root(p1 - 2 * q1, q1, x4_floor),  # x4^(r1 - 2)
+            *_root(p2 - q2, q2, s1_floor),  # s1^(r2 - 1)
+        ]
+        self._use(chained_smc_law, vector(p), np.zeros(6), n_x=4)
         self.reset((1.0, 0.0, 0.0, 0.0), 0.0)
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
@@ -71,53 +125,42 @@ class ChainedFormSlidingModeControl(Controller):
             raise ValueError(f"x0 must be the chained state (x1, x2, x3, x4), got {list(x0)}")
         if not all(math.isfinite(v) for v in x0):
             raise ValueError(f"x0 must be finite, got {list(x0)}")
-        self.t0 = float(t0)
-        self.first_sign = -1.0 if x0[0] < 0.0 else 1.0
-        self.stage = 1
-        self.phase = 0
-        self.t_last_switch = self.t0
-        self._t_prev = self.t0
+        t0 = float(t0)
+        self._kernel.z[:] = (t0, -1.0 if x0[0] < 0.0 else 1.0, 1.0, 0.0, t0, t0)
+
+    @property
+    def t0(self) -> float:
+        return float(self._kernel.z[_T0])
+
+    @property
+    def first_sign(self) -> float:
+        return float(self._kernel.z[_SIGN0])
+
+    @property
+    def stage(self) -> int:
+        return int(self._kernel.z[_STAGE])
+
+    @property
+    def phase(self) -> int:
+        return int(self._kernel.z[_PHASE])
+
+    @property
+    def t_last_switch(self) -> float:
+        return float(self._kernel.z[_T_SWITCH])
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        if t < self._t_prev - _TIME_TOL:
-            raise ValueError(f"time went back from {self._t_prev!r} s to {t!r} s; call reset")
-        self._t_prev = t
-        x1, x2, x3, x4 = x
-        stage = self.stage
-        if stage == 1 and t >= self.t0 + self._t_stage - _TIME_TOL:
-            stage = self.stage = 2
-        if stage == 1:
-            while t >= self.t_last_switch + self._delta - _TIME_TOL:
-                self.phase += 1
-                self.t_last_switch = self.t0 + self.phase * self._delta
-            u1 = -self.first_sign if self.phase % 2 == 0 else self.first_sign
-            active = True
-        else:
-            u1 = -self._k * x1
-            active = abs(u1) > self._eps
-        sigma = -1.0 if u1 < 0.0 else 1.0
-
-        c1, c2, r1, r2 = self._c1, self._c2, self._r1, self._r2
-        x4_r1m1 = self._x4_r1m1(x4)  # x4^(r1 - 1)
-        s1 = x3 + sigma * c1 * self._x4_r1(x4)
-        ds1 = sigma * x2 + c1 * r1 * x4_r1m1 * x3
-        s2 = ds1 + c2 * self._s1_r2(s1)
-        if active:
-            x4_r1m2 = self._x4_r1m2(x4)  # x4^(r1 - 2)
-            s1_r2m1 = self._s1_r2m1(s1)  # s1^(r2 - 1)
-            u2_eq = (
-                -c1 * r1 * ((r1 - 1.0) * x4_r1m2 * x3 * x3 + x4_r1m1 * x2)
-                - sigma * c2 * r2 * s1_r2m1 * ds1
-            )
-            # sign(s2), inlined
-            u2 = u2_eq - sigma * self._m * (1.0 if s2 > 0.0 else (-1.0 if s2 < 0.0 else 0.0))
-        else:
-            u2_eq = u2 = 0.0
-        return (u1, u2), (1.0 if stage == 1 else 2.0, sigma, s1, s2, u1, u2, u2_eq)
+        before = float(self._kernel.z[_T_PREV])
+        if t < before - _TIME_TOL:
+            raise ValueError(f"time went back from {before!r} s to {t!r} s; call reset")
+        return super().__call__(t, x)
 
 
 class ChainedTransform(Protocol):
-    """A state transformation to the chained form and the matching input change."""
+    """A state transformation to the chained form and the matching input change.
+
+    A transformation with kernels also has ``chained_kernel`` (``osmc.kernels.MAP``: state
+    -> chained state), ``input_kernel`` (``INPUT``: (state, chained state, (u1, u2), p,
+    plant input)) and their parameters ``p``; the law then runs compiled."""
 
     plant_input_names: tuple[str, ...]
 
@@ -128,9 +171,25 @@ class ChainedTransform(Protocol):
     ) -> tuple[float, ...]: ...
 
 
-class InChainedCoordinates(Controller):
+@kernel(LAW)
+def _in_chained(t, x, p, z, u, g, parts):
+    """y = to_chained(x) (the MAP at parts[:2]) kept in z[:n], the chained law (parts[4:6],
+    its parts parts[6:], its parameters p[o:], its state z[n + 2:]) writing (u1, u2) to
+    z[n:n + 2], then u = input_from_chained(x, y, (u1, u2)) (the INPUT at parts[2:4]) with
+    the transformation's parameters p[2:o]; p = (n, o, ...)."""
+    n, o = int(p[0]), int(p[1])
+    y, v = z[:n], z[n : n + 2]
+    as_map(parts[0], parts[1])(x, p[2:o], y)
+    as_law(parts[4], parts[5])(t, y, p[o:], z[n + 2 :], v, g, parts[6:])
+    as_input(parts[2], parts[3])(x, y, v, p[2:o], u)
+
+
+class InChainedCoordinates(CompiledController):
     """Runs a law written for the chained form on a plant: z = to_chained(x), (u1, u2) =
     law(t, z), plant input = input_from_chained(x, u). Diagnostics and period are the law's.
+
+    Compiled (kernel ``_in_chained``) when the law is and the transformation has kernels;
+    the law's state then lives in this law's ``z``. Otherwise it runs from Python.
     """
 
     def __init__(self, law: Controller, transform: ChainedTransform) -> None:
@@ -139,14 +198,33 @@ class InChainedCoordinates(Controller):
         self.input_names = tuple(transform.plant_input_names)
         self.diagnostic_names = law.diagnostic_names
         self.control_dt = law.control_dt
-        # Hot path: the bound methods, looked up once.
-        self._law = law.__call__
-        self._to_chained = transform.to_chained
-        self._input_from_chained = transform.input_from_chained
+        inside = law.compiled()
+        chained: Any = getattr(transform, "chained_kernel", None)
+        if inside is None or chained is None:
+            self._kernel = None
+            return
+        n = int(transform.n_chained)
+        tp = vector(transform.p)
+        z = vector([*np.zeros(n + 2), *inside.z])
+        self._use(
+            _in_chained,
+            vector([n, 2 + len(tp), *tp, *inside.p]),
+            z,
+            [*address(chained), *address(transform.input_kernel), *inside.address,
+             *inside.parts],
+            n_x=n,  # a diffeomorphism: as many chained states as plant states
+        )  # fmt: skip
+        law._share(z[n + 2 :])
+
+    def compiled(self) -> Any:
+        return self._kernel
 
     def reset(self, x0: Sequence[float], t0: float = 0.0) -> None:
         self.law.reset(self.transform.to_chained(x0), t0)
 
     def __call__(self, t: float, x: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        u, diag = self._law(t, self._to_chained(x))
-        return self._input_from_chained(x, u), diag
+        if self._kernel is None:
+            u, diag = self.law(t, self.transform.to_chained(x))
+            return self.transform.input_from_chained(x, u), diag
+        self.transform.to_chained(x)  # raises outside the chart (the loops test the domain)
+        return super().__call__(t, x)

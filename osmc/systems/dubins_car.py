@@ -35,11 +35,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from osmc.design.checks import check_positive
-from osmc.systems.base import ContinuousPlant
+from osmc.kernels import DOMAIN, INPUT, MAP, RATES, entry, kernel, vector
+from osmc.systems.base import ContinuousPlant, DomainKernel, RatesKernel
 
 __all__ = ["DubinsCar", "DubinsCarChainedTransform", "DubinsCarParameters"]
 
@@ -72,6 +74,30 @@ def _singularity(theta: float, phi: float) -> str | None:
     return None
 
 
+@kernel(RATES)
+def dubins_rates(t, x, u, d, p, out):
+    """Eq. 5.36 driven by u + d; p = (l,)."""
+    theta, phi = x[2], x[3]
+    v1 = u[0] + d[0]
+    v2 = u[1] + d[1]
+    out[0] = v1 * math.cos(theta)
+    out[1] = v1 * math.sin(theta)
+    out[2] = v1 * math.tan(phi) / p[0]
+    out[3] = v2
+
+
+@kernel(DOMAIN)
+def dubins_domain(x, p):
+    """0 inside |theta| < pi/2, |phi| < pi/2; else 1 (theta outside, or NaN) or 2 (phi), as
+    ``domain_violation`` tests it."""
+    theta, phi = x[2], x[3]
+    if -_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI:
+        return 0
+    if not abs(theta) < _HALF_PI:
+        return 1
+    return 2
+
+
 @dataclass(frozen=True)
 class DubinsCar(ContinuousPlant):
     """The kinematic car of eq. 5.36 (no-slip rear-wheel drive, front-wheel steering)."""
@@ -82,16 +108,11 @@ class DubinsCar(ContinuousPlant):
     input_names = ("v1", "v2")
     disturbance_names = ("d_v1", "d_v2")
 
-    def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
-        theta, phi = x[2], x[3]
-        v1 = u[0] + d[0]
-        v2 = u[1] + d[1]
-        return (
-            v1 * math.cos(theta),
-            v1 * math.sin(theta),
-            v1 * math.tan(phi) / self.parameters.wheelbase,
-            v2,
-        )
+    def compiled_rates(self) -> RatesKernel:
+        return RatesKernel(dubins_rates, vector([self.parameters.wheelbase]))
+
+    def compiled_domain(self) -> DomainKernel:
+        return DomainKernel(dubins_domain, vector([]))
 
     def domain_violation(self, x: np.ndarray) -> str | None:
         theta, phi = x[2], x[3]
@@ -100,17 +121,68 @@ class DubinsCar(ContinuousPlant):
         return _singularity(float(theta), float(phi))
 
 
+# The powers of the chained form are C's pow, as Python's ``**`` computes them, not
+# products: sec^3 is pow(sec, 3.0) (x * x * x differs in the last bit for 1 argument in 4),
+# and the squares are pow(x, 2.0) with the 2.0 read from p, since LLVM folds a literal
+# pow(x, 2.0) into x * x (which differs for 1 argument in 1000). The law switches on
+# sgn(s2): a last-bit change of v2 grows into a different chattering sequence and a car
+# 5 cm away at 8 s, so these bits are the ones the figures were computed with.
+_SQUARE = 2.0
+
+
+@kernel(MAP)
+def dubins_to_chained(state, p, out):
+    """(x, y, theta, phi) -> (x1, x2, x3, x4) = (x, sec^3 theta tan phi / l, tan theta, y);
+    p = (l, 2.0), the powers as Python's ``**`` takes them (``_SQUARE``)."""
+    theta = state[2]
+    sec = 1.0 / math.cos(theta)
+    out[0] = state[0]
+    out[1] = math.pow(sec, 3.0) * math.tan(state[3]) / p[0]
+    out[2] = math.tan(theta)
+    out[3] = state[1]
+
+
+@kernel(INPUT)
+def dubins_input(state, z, u, p, out):
+    """(u1, u2) of eq. 5.35 -> (v1, v2) of eq. 5.36 at ``state`` (l. 6750-6756); p = (l,
+    2.0), the powers as Python's ``**`` takes them (``_SQUARE``)."""
+    theta, phi = state[2], state[3]
+    u1, u2 = u[0], u[1]
+    l, two = p[0], p[1]  # l: the dissertation's symbol
+    c, s = math.cos(theta), math.sin(theta)
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    out[0] = u1 / c
+    out[1] = (
+        -(3.0 / l) * math.pow(sphi, two) * (s / c) / c * u1
+        + l * math.pow(cphi, two) * math.pow(c, 3.0) * u2
+    )
+
+
 @dataclass(frozen=True)
 class DubinsCarChainedTransform:
-    """The state transformation and input change that put eq. 5.36 into eq. 5.35 (n = 4).
-
-    Plain-float methods (they run on the control hot path). Each raises ValueError on a
-    state outside |theta| < pi/2, |phi| < pi/2, where the map is not a diffeomorphism.
+    """The state transformation and input change that put eq. 5.36 into eq. 5.35 (n = 4):
+    the kernels ``dubins_to_chained`` and ``dubins_input`` (``chained_kernel``,
+    ``input_kernel``, parameters ``p``), which the methods call. Each method raises
+    ValueError on a state outside |theta| < pi/2, |phi| < pi/2, where the map is not a
+    diffeomorphism.
     """
 
     parameters: DubinsCarParameters = field(default_factory=DubinsCarParameters)
 
     plant_input_names = ("v1", "v2")
+    n_chained = 4
+
+    @property
+    def chained_kernel(self) -> Any:
+        return dubins_to_chained
+
+    @property
+    def input_kernel(self) -> Any:
+        return dubins_input
+
+    @property
+    def p(self) -> np.ndarray:
+        return vector([self.parameters.wheelbase, _SQUARE])
 
     def _check(self, theta: float, phi: float) -> None:
         if -_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI:
@@ -119,13 +191,20 @@ class DubinsCarChainedTransform:
         if why is not None:
             raise ValueError(f"state outside the chained-form chart: {why}")
 
+    def _chart(self, state: Sequence[float]) -> np.ndarray:
+        """``state`` as a vector of 4, checked to lie in the chart (the kernels do not check)."""
+        state = vector(state)
+        if state.shape[0] != 4:
+            raise ValueError(f"state must be (x, y, theta, phi), got {state.tolist()}")
+        self._check(float(state[2]), float(state[3]))  # raises, naming the singularity
+        return state
+
     def to_chained(self, state: Sequence[float]) -> tuple[float, float, float, float]:
         """(x, y, theta, phi) -> (x1, x2, x3, x4)."""
-        x, y, theta, phi = state
-        if not (-_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI):
-            self._check(theta, phi)  # raises, naming the singularity
-        sec = 1.0 / math.cos(theta)
-        return (x, sec**3 * math.tan(phi) / self.parameters.wheelbase, math.tan(theta), y)
+        state = self._chart(state)
+        out = np.empty(4)
+        entry(dubins_to_chained)(state, self.p, out)
+        return tuple(out.tolist())
 
     def from_chained(self, z: Sequence[float]) -> tuple[float, float, float, float]:
         """(x1, x2, x3, x4) -> (x, y, theta, phi), the exact inverse of ``to_chained``."""
@@ -136,16 +215,10 @@ class DubinsCarChainedTransform:
 
     def input_from_chained(self, state: Sequence[float], u: Sequence[float]) -> tuple[float, float]:
         """(u1, u2) of eq. 5.35 -> (v1, v2) of eq. 5.36 at ``state`` (l. 6750-6756)."""
-        _, _, theta, phi = state
-        if not (-_HALF_PI < theta < _HALF_PI and -_HALF_PI < phi < _HALF_PI):
-            self._check(theta, phi)  # raises, naming the singularity
-        u1, u2 = u
-        l = self.parameters.wheelbase  # the dissertation's symbol
-        c, s = math.cos(theta), math.sin(theta)
-        cphi, sphi = math.cos(phi), math.sin(phi)
-        v1 = u1 / c
-        v2 = -(3.0 / l) * sphi**2 * (s / c) / c * u1 + l * cphi**2 * c**3 * u2
-        return (v1, v2)
+        state = self._chart(state)
+        out = np.empty(2)
+        entry(dubins_input)(state, state, vector(u).reshape(2), self.p, out)
+        return tuple(out.tolist())
 
     def input_to_chained(self, state: Sequence[float], v: Sequence[float]) -> tuple[float, float]:
         """(v1, v2) -> (u1, u2), the exact inverse of ``input_from_chained``."""

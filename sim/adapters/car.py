@@ -35,14 +35,15 @@ the wheelbase, track, radius and the drive's time constant and acceleration limi
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from osmc.kernels import READ, WRITE, kernel, vector
 from osmc.systems.dubins_car import DubinsCar, DubinsCarParameters
-from sim.adapters.base import Adapter
+from sim.adapters.base import Adapter, AdapterKernel
 from sim.adapters.inertia import axis_inertia
 
 __all__ = ["CarAdapter", "DriveResponse", "drive_response", "wheel_geometry"]
@@ -151,6 +152,28 @@ def _quartic_slope(coef, x: float) -> float:
     return a1 + x * (2.0 * a2 + x * (3.0 * a3 + x * 4.0 * a4))
 
 
+@kernel(READ)
+def car_read(qpos, qvel, p, x):
+    """x = (x, y, theta, phi): the free joint's position, its heading atan2(R[1, 0], R[0, 0])
+    from the quaternion (w, x, y, z), the steering joint; p = (root qpos address, steer qpos
+    address, ...)."""
+    a = int(p[0])
+    w, qx, qy, qz = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
+    x[0], x[1] = qpos[a], qpos[a + 1]
+    x[2] = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    x[3] = qpos[int(p[1])]
+
+
+@kernel(WRITE)
+def car_write(u, d, p, ctrl, qfrc):
+    """drive = (v1 + d_v1) / r, steer_angle = steer_rate = v2 + d_v2; p = (..., drive,
+    steer_angle, steer_rate actuators, 1 / r)."""
+    ctrl[int(p[2])] = p[5] * (u[0] + d[0])
+    rate = u[1] + d[1]
+    ctrl[int(p[3])] = rate
+    ctrl[int(p[4])] = rate
+
+
 class CarAdapter(Adapter):
     stem = "car"
 
@@ -205,21 +228,12 @@ class CarAdapter(Adapter):
     def reduced_plant(cls, model: mujoco.MjModel) -> DubinsCar:
         return DubinsCar(DubinsCarParameters(wheelbase=wheel_geometry(model)["wheelbase"]))
 
-    def state_from(self, qpos, qvel) -> list[float]:
-        # qpos is a list of floats on the hot path, a numpy array elsewhere (made a list
-        # first, so that the state is Python floats).
-        if type(qpos) is not list:
-            qpos = [float(v) for v in qpos]
-        a = self._q
-        w, qx, qy, qz = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
-        theta = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        return [qpos[a], qpos[a + 1], theta, qpos[self._q_steer]]
-
-    def states_from(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        a = self._q
-        w, qx, qy, qz = (qpos[:, a + i] for i in range(3, 7))
-        theta = np.arctan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        return np.column_stack([qpos[:, a], qpos[:, a + 1], theta, qpos[:, self._q_steer]])
+    def compiled(self) -> AdapterKernel:
+        p = vector(
+            [self._q, self._q_steer, self._drive, self._steer_angle, self._steer_rate,
+             self._ctrl_per_v1]
+        )  # fmt: skip
+        return AdapterKernel(car_read, car_write, p, n_x=4, n_u=2, n_d=2)
 
     def set_state(self, data: mujoco.MjData, x: Sequence[float]) -> None:
         a = self._q
@@ -262,19 +276,3 @@ class CarAdapter(Adapter):
             data.qvel[self._v_spin[2 + i]] = along / r
             data.qvel[self._v_knuckles[i]] = _quartic_slope(coef, phi) * v2
         data.qvel[self._v_steer] = v2
-
-    def apply(self, data: mujoco.MjData, u: Sequence[float], d: Sequence[float]) -> None:
-        self.writer(data)(u, d)
-
-    def writer(self, data: mujoco.MjData) -> Callable[[Sequence[float], Sequence[float]], None]:
-        ctrl = memoryview(data.ctrl)  # an item assignment costs half a numpy one
-        drive, angle, rate_act = self._drive, self._steer_angle, self._steer_rate
-        per_v1 = self._ctrl_per_v1
-
-        def write(u: Sequence[float], d: Sequence[float]) -> None:
-            ctrl[drive] = per_v1 * (u[0] + d[0])
-            rate = u[1] + d[1]
-            ctrl[angle] = rate
-            ctrl[rate_act] = rate
-
-        return write
