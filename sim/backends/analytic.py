@@ -10,6 +10,7 @@ from sim.prepared import Prepared
 
 __all__ = ["run", "run_chunks"]
 
+
 def _metadata(prepared: Prepared, seed: int) -> dict:
     return {"scenario": prepared.scenario.name, "seed": seed, **prepared.model_metadata}
 
