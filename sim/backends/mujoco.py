@@ -13,7 +13,7 @@ reset the state and carry on) stop the run at once with a RolloutError naming th
 state, holding everything recorded up to the period before; so does an ``mju_error``
 (``mujoco.FatalError``, e.g. an arena too small for the contacts).
 
-Two loops run a control period, with the same arithmetic (the same floats in, the same
+Three loops run a control period, with the same arithmetic (the same floats in, the same
 calls of MuJoCo, so the same bits out):
 
 - compiled (:func:`_periods`): where the law, the adapter and the plant have kernels
@@ -28,12 +28,20 @@ calls of MuJoCo, so the same bits out):
   state, so a step's stack and arena use is the same at every state), no plugin, no flex,
   no global callback, after one step through the bindings has been seen to fit
   (:func:`steps_safely`).
-- interpreted: every other run (a law written in Python, a model with contacts): the same
-  period, each call from Python, ``mujoco.mj_step`` through the bindings.
+- compiled, stepped by the bindings (:mod:`sim.backends.bindings_loop`): where the law,
+  the adapter and the plant have kernels and the model is not one of those (constraints,
+  actuator activations): one ``mujoco.mj_step(model, data, n_sub)`` a control period
+  (an ``mju_error`` raises ``mujoco.FatalError``), the state read, law, ctrl write and
+  recording between periods one kernel call, the steps inside a period recorded by a
+  native ``mjcb_control`` callback; not with an RK4 integrator or another
+  ``mjcb_control`` where the callback is needed (several steps a period, step forces).
+- interpreted: every other run (a law written in Python): the same period, each call from
+  Python, ``mujoco.mj_step`` through the bindings.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -64,6 +72,7 @@ from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
 from sim.adapters.base import Adapter, AdapterKernel
+from sim.backends import bindings_loop
 
 __all__ = ["FATAL_WARNINGS", "chunks", "run", "run_chunks", "simulate", "steps_safely"]
 
@@ -165,8 +174,10 @@ def steps_safely(model: mujoco.MjModel) -> bool:
     a fresh MjData through the bindings. A model whose first step already fails is not safe
     (its run takes the interpreted loop, which reports MuJoCo's error)."""
     callbacks = ("control", "passive", "act_bias", "act_dyn", "act_gain", "sensor")
-    if any(getattr(mujoco, f"get_mjcb_{name}")() is not None for name in callbacks):
-        return False  # set at any time: asked at every run
+    for name in callbacks:  # set at any time: asked at every run
+        callback = getattr(mujoco, f"get_mjcb_{name}")()
+        if callback is not None and not bindings_loop.is_ours(callback):
+            return False  # (the bindings loop's leaves every other run's data alone)
     if _SAFE.get(id(model)) is model:
         return True
     if _MJ_STEP is None or uses_constraint_solver(model) or model.nplugin or model.nflex:
@@ -181,7 +192,7 @@ def steps_safely(model: mujoco.MjModel) -> bool:
     return True
 
 
-_COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
+_COMPLETED, _DIVERGED, _DOMAIN, _FAILED = 0, 1, 2, 4  # how a compiled piece ended
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
 
@@ -386,10 +397,15 @@ def chunks(
         and plant.compiled_domain() is not None
         and not disturbance.state_dependent
         and (not adapter.has_step_forces or kernels.forces is not no_forces)
-        and model.na == 0
-        and steps_safely(model)
     )
-    loop = _compiled_chunks if compiled else _interpreted_chunks
+    if compiled and model.na == 0 and steps_safely(model):
+        loop = _compiled_chunks
+    elif compiled and (
+        (n_sub == 1 and not adapter.has_step_forces) or bindings_loop.callback_usable(model)
+    ):
+        loop = _bindings_chunks
+    else:
+        loop = _interpreted_chunks
     return _pieces(
         loop,
         model,
@@ -468,31 +484,125 @@ def _compiled_chunks(
                     k_start, done, step, n_sub, D, Q, V, C, U, G, x,
                 )  # fmt: skip
         except KeyboardInterrupt:
-            n = done * n_sub
-            t = ctx.t0 + (k_start * n_sub + n) * ctx.timestep
-            why = f"interrupted at t={t:.6g} s"
-            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=Status.INTERRUPTED,
-                              message=why)  # fmt: skip
-            raise RolloutError(why, piece, t, np.array(ctx.state_at(Q[n], V[n]))) from None
+            raise _interrupted(ctx, k_start, done, (Q, V, C, U, D, G)) from None
         if ended != _COMPLETED:
-            n = done * n_sub
-            tk = ctx.t0 + (k_start + done) * ctx.control_dt
-            x_now = ctx.state_at(Q[n], V[n])
-            if ended == _DOMAIN:
-                status = Status.DOMAIN
-                why = (
-                    f"the state left the reduced model's domain at t={tk:.6g} s "
-                    f"({ctx.plant.domain_violation(x_now)}): x={x_now}"
-                )
-            else:
-                status = Status.DIVERGED
-                why = (
-                    f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
-                    f"from t={tk:.6g} s (u={U[done].tolist()}); last good state x={x_now}"
-                )
-            piece = ctx.piece(k_start, n, Q, V, C, U, D, G, status=status, message=why)
-            raise RolloutError(why, piece, tk, np.array(x_now))
+            raise _stopped(ctx, k_start, done, ended, (Q, V, C, U, D, G))
         yield ctx.piece(k_start, count * n_sub, Q, V, C, U, D, G)
+
+
+def _stopped(ctx: _Run, k_start, done, ended, rows, why="") -> RolloutError:
+    """The RolloutError of a compiled piece that ended ``ended`` (``_DOMAIN``,
+    ``_DIVERGED``, or failed with the message ``why``) after ``done`` whole periods;
+    ``rows`` = (Q, V, C, U, D, G[, A, W])."""
+    Q, V, U = rows[0], rows[1], rows[3]
+    n = done * ctx.n_sub
+    tk = ctx.t0 + (k_start + done) * ctx.control_dt
+    x_now = ctx.state_at(Q[n], V[n])
+    if ended == _DOMAIN:
+        status = Status.DOMAIN
+        why = (
+            f"the state left the reduced model's domain at t={tk:.6g} s "
+            f"({ctx.plant.domain_violation(x_now)}): x={x_now}"
+        )
+    elif ended == _DIVERGED:
+        status = Status.DIVERGED
+        why = (
+            f"a MuJoCo warning (bad qacc/qvel/qpos/ctrl) in the control period "
+            f"from t={tk:.6g} s (u={U[done].tolist()}); last good state x={x_now}"
+        )
+    else:
+        status = Status.FAILED
+    piece = ctx.piece(k_start, n, *rows, status=status, message=why)
+    return RolloutError(why, piece, tk, np.array(x_now))
+
+
+def _interrupted(ctx: _Run, k_start, done, rows) -> RolloutError:
+    n = done * ctx.n_sub
+    t = ctx.t0 + (k_start * ctx.n_sub + n) * ctx.timestep
+    why = f"interrupted at t={t:.6g} s"
+    piece = ctx.piece(k_start, n, *rows, status=Status.INTERRUPTED, message=why)
+    return RolloutError(why, piece, t, np.array(ctx.state_at(rows[0][n], rows[1][n])))
+
+
+def _bindings_chunks(
+    ctx: _Run, *, law: LawKernel, kernels: AdapterKernel, n_ctrl, disturbance, progress,
+    chunk_periods,
+) -> Iterator[Rollout]:  # fmt: skip
+    """The compiled periods of a model MuJoCo steps through its bindings
+    (:mod:`sim.backends.bindings_loop`): one ``mj_step(model, data, n_sub)`` a period."""
+    model, data, n_sub = ctx.model, ctx.data, ctx.n_sub
+    nq, nv, na, nu = model.nq, model.nv, model.na, model.nu
+    n_x, n_u, n_d = ctx.plant.n_states, ctx.plant.n_inputs, ctx.plant.n_disturbances
+    n_g = len(ctx.controller.diagnostic_names)
+    per_step = ctx.adapter.has_step_forces
+    callback = n_sub > 1 or per_step
+    domain = ctx.plant.compiled_domain()
+    warnings = data.warning.number
+    seen = np.array(warnings, dtype=np.int32)
+    fatal = np.zeros(len(seen), dtype=bool)
+    fatal[list(FATAL_WARNINGS)] = True
+    xfrc = data.xfrc_applied.reshape(-1)
+    f = np.array([ctx.t0, ctx.control_dt])
+    law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
+    forces_at, domain_at = kernels.forces_address, address(domain.kernel)
+    fields = dict(
+        n_sub=n_sub, per_step=int(per_step), nw=len(seen),
+        warn_stride=warnings.strides[0] // warnings.itemsize,
+        qpos=data.qpos, nq=nq, qvel=data.qvel, nv=nv, act=data.act, na=na,
+        ctrl=data.ctrl, nu=nu, qfrc=data.qfrc_applied, xfrc=xfrc, nxfrc=len(xfrc),
+        warm=data.qacc_warmstart, warnings=warnings, seen=seen, fatal=fatal,
+        x=np.empty(n_x), n_x=n_x, n_u=n_u, n_g=n_g, n_d=n_d,
+        law_c=law_at[0], law_j=law_at[1], parts=law.parts, n_parts=len(law.parts),
+        p=law.p, n_p=len(law.p), z=law.z, n_z=len(law.z),
+        read_c=read_at[0], read_j=read_at[1], write_c=write_at[0], write_j=write_at[1],
+        forces_c=forces_at[0], forces_j=forces_at[1], ap=kernels.p, n_ap=len(kernels.p),
+        domain_c=domain_at[0], domain_j=domain_at[1], dp=domain.p, n_dp=len(domain.p),
+    )  # fmt: skip
+    boundary, step = entry(bindings_loop.boundary), mujoco.mj_step
+    for k_start in range(0, n_ctrl, chunk_periods):
+        count = min(chunk_periods, n_ctrl - k_start)
+        times = ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)
+        D = np.ascontiguousarray(disturbance.schedule_array(times), dtype=float)
+        D = D.reshape(count, n_d)
+        rows = count * n_sub + 1
+        Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
+        C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
+        W = np.empty((count, nv))
+        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
+        recorded = (Q, V, C, U, D, G, A, W)
+        context = bindings_loop.Context(
+            **fields, count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G,
+            D=D,
+        )  # fmt: skip
+        c = context.vector
+        done, ended, why = 0, _COMPLETED, ""
+        with bindings_loop.registered(data, c) if callback else contextlib.nullcontext():
+            try:
+                for j in range(count + 1):
+                    if progress is not None and j < count and not (k_start + j) % 1000:
+                        progress((k_start + j) / n_ctrl)
+                    ended = boundary(c, f, j)
+                    if ended != _COMPLETED:
+                        done = j if ended == _DOMAIN else j - 1
+                        break
+                    done = j
+                    if j < count:
+                        step(model, data, n_sub)
+            except KeyboardInterrupt:
+                raise _interrupted(ctx, k_start, done, recorded) from None
+            except mujoco.FatalError as exc:
+                tk = ctx.t0 + (k_start + done) * ctx.control_dt
+                why = f"MuJoCo failed in the control period from t={tk:.6g} s: {exc}"
+                ended = _FAILED
+        if ended == bindings_loop.LOST:
+            ended = _FAILED
+            why = (
+                "the control callback did not run every physics step (another mjcb_control "
+                "was set during the run)"
+            )
+        if ended != _COMPLETED:
+            raise _stopped(ctx, k_start, done, ended, recorded, why)
+        yield ctx.piece(k_start, count * n_sub, *recorded)
 
 
 def _interpreted_chunks(

@@ -76,4 +76,3 @@ def test_a_compiled_adapter_states_its_sizes_and_refuses_others(name):
         write((0.0,) * (plant.n_inputs + 1), (0.0,) * plant.n_disturbances)
     with pytest.raises(ValueError, match="qpos and qvel must have"):
         p.adapter.state_from(data.qpos[:-1], data.qvel)
-

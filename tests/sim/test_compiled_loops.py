@@ -47,12 +47,17 @@ def _scenarios_with_kernels() -> list[str]:
 
 
 COMPILED = _scenarios_with_kernels()
+BY_ADDRESS = [name for name in COMPILED if twin.steps_safely(prepare(name).model)]
 
 
 def test_the_compiled_path_covers_the_scenarios_it_should():
-    # Every law, plant and adapter written as kernels so far (the rest run interpreted).
-    for name in ("inverted-pendulum/hjb", "double-integrator/osmc", "tora/published"):
-        assert name in COMPILED
+    # Every scenario's law, plant and adapter are kernels; every model but the car's
+    # (contacts: the bindings step it) is stepped by address.
+    assert COMPILED == list(names())
+    assert [name for name in COMPILED if name not in BY_ADDRESS] == [
+        "dubins-car/published",
+        "dubins-car/single-interval",
+    ]
 
 
 @pytest.mark.parametrize("name", COMPILED)
@@ -131,19 +136,134 @@ class _Slide(OneJointAdapter):
         return 1.0
 
 
-def _drop(memory: str, **options):
-    model = mujoco.MjModel.from_xml_string(_DROP.format(memory=memory))
+def _drop(memory: str, *, integrator: str = "RK4", interpreted: bool = False, **options):
+    xml = _DROP.format(memory=memory).replace('integrator="RK4"', f'integrator="{integrator}"')
+    model = mujoco.MjModel.from_xml_string(xml)
     law = LinearStateFeedback([[0.0, 0.0]])  # compiled, and no force: the box falls
+    adapter = _Slide(model)
+    if interpreted:
+        law, adapter = _Interpreted(law), _InterpretedAdapter(adapter)
     return model, twin.chunks(
         model,
-        _Slide(model),
+        adapter,
         law,
         (0.0, 0.0),
-        duration=1.0,
-        control_dt=0.01,
+        duration=options.pop("duration", 1.0),
+        control_dt=options.pop("control_dt", 0.01),
         plant=DoubleIntegrator(),
         **options,
     )
+
+
+def _loop_of(monkeypatch) -> list[str]:
+    """The names of the loops the MuJoCo backend's runs take, appended as they start."""
+    taken = []
+    for name in ("_compiled_chunks", "_bindings_chunks", "_interpreted_chunks"):
+        real = getattr(twin, name)
+
+        def spy(*a, _real=real, _name=name, **k):
+            taken.append(_name)
+            return _real(*a, **k)
+
+        monkeypatch.setattr(twin, name, spy)
+    return taken
+
+
+def _pieces_or_error(pieces):
+    kept = []
+    try:
+        for piece in pieces:
+            kept.append(piece)
+    except RolloutError as err:
+        return kept, err
+    return kept, None
+
+
+@pytest.mark.parametrize(
+    ("integrator", "control_dt", "loop"),
+    [
+        ("RK4", 0.01, "_interpreted_chunks"),  # 10 RK4 steps a period: no callback
+        ("implicitfast", 0.01, "_bindings_chunks"),  # 10 steps: the callback records 9
+        ("RK4", 0.001, "_bindings_chunks"),  # one step a period: no callback needed
+    ],
+)
+def test_a_mujoco_error_ends_each_loop_the_way_it_ends_the_interpreted_one(
+    monkeypatch, integrator, control_dt, loop
+):
+    # The contact arena overflow (mju_error) inside mj_step, in the loop the model takes
+    # and in the interpreted loop: the same failed piece, message and time, bit for bit.
+    taken = _loop_of(monkeypatch)
+    runs = []
+    for interpreted in (False, True):
+        _, pieces = _drop(
+            "6K", integrator=integrator, interpreted=interpreted, control_dt=control_dt,
+            chunk_periods=round(0.1 / control_dt),
+        )  # fmt: skip
+        runs.append(_pieces_or_error(pieces))
+    assert taken == [loop, "_interpreted_chunks"]
+    (kept, err), (kept_i, err_i) = runs
+    assert err is not None and err.rollout.status is Status.FAILED
+    assert "mj_stackAlloc" in str(err) and str(err) == str(err_i) and err.t == err_i.t
+    assert len(kept) == len(kept_i) >= 1
+    for a, b in zip([*kept, err.rollout], [*kept_i, err_i.rollout], strict=True):
+        for key in ("t", "x", "u", "diagnostics"):
+            np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+        for key, value in a.channels.items():
+            np.testing.assert_array_equal(value, b.channels[key])
+
+
+def test_runs_of_the_callback_loop_in_threads_are_their_serial_runs(monkeypatch):
+    # mjcb_control is one global: each run's callback finds its own MjData in the table.
+    from concurrent.futures import ThreadPoolExecutor
+
+    taken = _loop_of(monkeypatch)
+    p = prepare("dubins-car/published")
+
+    def one(_):
+        return run(p, "mujoco", duration=0.3)
+
+    serial = [one(i) for i in range(2)]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(one, range(4)))
+    assert set(taken) == {"_bindings_chunks"} and mujoco.get_mjcb_control() is None
+    for r in threaded:
+        for key in ("t", "x", "u", "diagnostics"):
+            np.testing.assert_array_equal(getattr(r, key), getattr(serial[0], key))
+        for key, value in r.channels.items():
+            np.testing.assert_array_equal(value, serial[0].channels[key])
+
+
+def test_a_callback_replaced_mid_run_fails_the_run_and_keeps_the_periods_before(monkeypatch):
+    # Someone else's mjcb_control set while the car runs: the periods after it would go
+    # unrecorded, so the run stops at the first of them, as failed.
+    p = prepare("dubins-car/published")
+
+    def progress(fraction):
+        if fraction > 0.0:
+            mujoco.set_mjcb_control(None)
+
+    with pytest.raises(RolloutError) as err:
+        twin.simulate(
+            p.model, p.adapter, p.case.make_controller(), p.case.x0, duration=1.5,
+            control_dt=p.case.control_dt, plant=p.case.plant, progress=progress,
+        )  # fmt: skip
+    assert err.value.rollout.status is Status.FAILED
+    assert "control callback did not run" in str(err.value)
+    # progress at period 1000 (t = 1 s): the callback is gone for period 1000's steps.
+    assert err.value.t == pytest.approx(1.0) and err.value.rollout.t[-1] == pytest.approx(1.0)
+
+
+def test_a_python_callback_keeps_a_run_that_needs_one_out_of_the_callback_loop(monkeypatch):
+    p = prepare("dubins-car/published")
+    taken = _loop_of(monkeypatch)
+    calls = []
+    mujoco.set_mjcb_control(lambda m, d: calls.append(d.time))
+    try:
+        r = run(p, "mujoco", duration=0.01)
+    finally:
+        mujoco.set_mjcb_control(None)
+    # 20 physics steps and the forward pass that sets the initial state up
+    assert taken == ["_interpreted_chunks"] and r.ok and len(calls) == 21
 
 
 def test_a_mujoco_error_mid_run_fails_the_run_and_keeps_every_piece_before_it():
@@ -162,7 +282,7 @@ def test_a_mujoco_error_mid_run_fails_the_run_and_keeps_every_piece_before_it():
     assert err.value.t == pytest.approx(0.28)
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", BY_ADDRESS)
 def test_a_steps_memory_does_not_depend_on_the_state_without_constraints(name):
     # The premise of stepping outside the bindings: with nefc = 0 at every state, one
     # step's stack and arena use is the same from any state, so the probe step through the
