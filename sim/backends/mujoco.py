@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import sys
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -72,7 +73,6 @@ from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
 from sim.adapters.base import Adapter, AdapterKernel
-from sim.backends import bindings_loop
 
 __all__ = ["FATAL_WARNINGS", "chunks", "run", "run_chunks", "simulate", "steps_safely"]
 
@@ -168,6 +168,20 @@ _MJ_STEP = _mj_step_address()  # (C address, 0): called as a C function
 _SAFE: dict[int, mujoco.MjModel] = {}
 
 
+def _bindings_loop():
+    """:mod:`sim.backends.bindings_loop`, imported by the first run that takes it (its
+    callback and kernels cost ~0.1 s to load)."""
+    from sim.backends import bindings_loop
+
+    return bindings_loop
+
+
+def _ours(callback) -> bool:
+    """Whether ``callback`` is the bindings loop's (which only acts on its own runs)."""
+    loop = sys.modules.get("sim.backends.bindings_loop")
+    return loop is not None and loop.is_ours(callback)
+
+
 def steps_safely(model: mujoco.MjModel) -> bool:
     """Whether ``mj_step`` of ``model`` can be called outside the bindings: no ``mju_error``
     is possible (the module docstring's conditions), checked once per model by one step of
@@ -176,7 +190,7 @@ def steps_safely(model: mujoco.MjModel) -> bool:
     callbacks = ("control", "passive", "act_bias", "act_dyn", "act_gain", "sensor")
     for name in callbacks:  # set at any time: asked at every run
         callback = getattr(mujoco, f"get_mjcb_{name}")()
-        if callback is not None and not bindings_loop.is_ours(callback):
+        if callback is not None and not _ours(callback):
             return False  # (the bindings loop's leaves every other run's data alone)
     if _SAFE.get(id(model)) is model:
         return True
@@ -401,7 +415,7 @@ def chunks(
     if compiled and model.na == 0 and steps_safely(model):
         loop = _compiled_chunks
     elif compiled and (
-        (n_sub == 1 and not adapter.has_step_forces) or bindings_loop.callback_usable(model)
+        (n_sub == 1 and not adapter.has_step_forces) or _bindings_loop().callback_usable(model)
     ):
         loop = _bindings_chunks
     else:
@@ -558,6 +572,7 @@ def _bindings_chunks(
         forces_c=forces_at[0], forces_j=forces_at[1], ap=kernels.p, n_ap=len(kernels.p),
         domain_c=domain_at[0], domain_j=domain_at[1], dp=domain.p, n_dp=len(domain.p),
     )  # fmt: skip
+    bindings_loop = _bindings_loop()
     boundary, step = entry(bindings_loop.boundary), mujoco.mj_step
     for k_start in range(0, n_ctrl, chunk_periods):
         count = min(chunk_periods, n_ctrl - k_start)
