@@ -56,7 +56,7 @@ def quadratic_cost(
             raise ValueError(f"t_start={t_start!r} s is not a sample time of the rollout")
         t, x, u = t[first:], x[first:], u[first:]
     h = np.diff(t)
-    qx = np.einsum("ki,ij,kj->k", x, Q, x)
+    qx = _quadratic_form(x, Q)
     cost = float(np.sum(0.5 * (qx[:-1] + qx[1:]) * h))
     if R is not None:
         R = np.atleast_2d(np.asarray(R, dtype=float))
@@ -65,8 +65,20 @@ def quadratic_cost(
             raise ValueError(
                 f"R must be ({m}, {m}) for inputs {rollout.input_names}, got {R.shape}"
             )
-        cost += float(np.sum(np.einsum("ki,ij,kj->k", u, R, u) * h))
+        cost += float(np.sum(_quadratic_form(u, R) * h))
     return cost
+
+
+def _quadratic_form(v: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """v_k' M v_k for every row k, as sum_i sum_j M_ij v_ki v_kj in that order, by
+    elementwise operations over the rows: the same bits on every CPU (einsum's and BLAS's
+    summation orders depend on the build and the CPU), and ~10x faster than einsum for
+    the small M of a reduced model."""
+    out = np.zeros(v.shape[0])
+    for i in range(M.shape[0]):
+        for j in range(M.shape[1]):
+            out += M[i, j] * v[:, i] * v[:, j]
+    return out
 
 
 def final_value(rollout: Rollout, name: str) -> float:
