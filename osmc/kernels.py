@@ -127,9 +127,15 @@ STEP = nt.void(nt.int64, nt.int64)  # mj_step(const mjModel*, mjData*), by addre
 DOMAIN = nt.int64(_V, _V)  # (x, p): 0 inside a plant's domain of validity
 
 
-def kernel(signature) -> Callable[[Callable[..., Any]], Any]:
-    """Decorator: the function compiled for ``signature``, cached on disk (module doc)."""
-    return njit(signature, cache=True, nogil=True, error_model="numpy")
+def kernel(signature, *, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
+    """Decorator: the function compiled for ``signature``, cached on disk (module doc).
+    ``inline``: also inlined into every kernel that calls it by name (numba's
+    ``inline="always"``, before LLVM sees the caller; the same operations, no call and no
+    array arguments to pass: for the small helpers a loop calls every period)."""
+    return njit(
+        signature, cache=True, nogil=True, error_model="numpy",
+        inline="always" if inline else "never",
+    )  # fmt: skip
 
 
 @functools.cache
@@ -182,7 +188,7 @@ def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
     return np.array(values, dtype=np.float64).reshape(-1)
 
 
-@kernel(F8(VEC, VEC))
+@kernel(F8(VEC, VEC), inline=True)
 def dot(c, x):
     """c . x = c0 x0 + c1 x1 + ..., summed left to right (0 for no terms)."""
     if c.shape[0] == 0:

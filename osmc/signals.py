@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 
-@kernel(nt.float64(nt.float64))
+@kernel(nt.float64(nt.float64), inline=True)
 def sign(s: float) -> float:
     """Signum: -1.0, 0.0 or 1.0 (``sign(0) == 0``, as the dissertation's sgn of eq. 1.3;
     its eq. 2.5 has sgn(0) = 1, the reading of the ``.reading.sign0_is_1`` rows; NaN gives 0,
@@ -36,7 +36,7 @@ def sign(s: float) -> float:
     return 0.0
 
 
-@kernel(nt.float64(nt.float64))
+@kernel(nt.float64(nt.float64), inline=True)
 def sat(y: float) -> float:
     """Unit saturation: ``y`` clipped to [-1, 1] (NaN stays NaN)."""
     if y > 1.0:
@@ -87,13 +87,13 @@ def real_power(x: float, num: int, den: int, floor: float = 0.0) -> float:
     return -v if (num % 2 == 1 and x < 0.0) else v
 
 
-@kernel(nt.float64(nt.float64, nt.float64))
+@kernel(nt.float64(nt.float64, nt.float64), inline=True)
 def odd_root(x: float, r: float) -> float:
     """:func:`odd_power` with r = p / q: copysign(|x|**r, x), for a law's kernel."""
     return math.copysign(abs(x) ** r, x)
 
 
-@kernel(nt.float64(nt.float64, nt.float64, nt.float64, nt.float64))
+@kernel(nt.float64(nt.float64, nt.float64, nt.float64, nt.float64), inline=True)
 def real_root(x: float, r: float, odd: float, floor: float) -> float:
     """:func:`real_power` with r = num / den and ``odd`` = 1.0 for an odd ``num`` (0.0
     otherwise), for a law's kernel: for r <= 0 a base of zero gives 0.0 and a nonzero

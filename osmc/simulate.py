@@ -423,7 +423,7 @@ _COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
 
-@kernel(nt.void(nt.int64, _A, VEC, _M, F8, VEC, VEC, VEC, nt.int64, F8, VEC, VEC))
+@kernel(nt.void(nt.int64, _A, VEC, _M, F8, VEC, VEC, VEC, nt.int64, F8, VEC, VEC), inline=True)
 def hold(method, rates_at, pp, rows, t, x, u, d, substeps, h, work, x_next):
     """The plant across one hold interval from (t, x) with u and d held, into x_next:
     ``exact``, the rows of [F | G | Gd] times (x, u, d), each summed from 0 as Python's sum;
@@ -444,7 +444,8 @@ def hold(method, rates_at, pp, rows, t, x, u, d, substeps, h, work, x_next):
     k1, k2, k3, k4 = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n : 4 * n]
     xs = work[4 * n : 5 * n]
     hh, h6 = 0.5 * h, h / 6.0
-    x_next[:] = x
+    for c in range(n):
+        x_next[c] = x[c]
     for i in range(substeps):
         ti = t + i * h
         rates(ti, x_next, u, d, pp, k1)

@@ -70,7 +70,7 @@ def _check_dt(T: float) -> float:
     return check_positive("T (sampling period)", T)
 
 
-@kernel(F8(VEC, VEC))
+@kernel(F8(VEC, VEC), inline=True)
 def _sum_dot(a, x):
     """a . x as Python's ``sum(a_i * x_i)`` adds it: from 0.0, left to right (not
     ``osmc.kernels.dot``, which starts from the first product: the two differ in the sign

@@ -41,7 +41,7 @@ __all__ = [
 # Every part here reads the plant's terms w = (f(x), K(x)) (e.g. ``pendulum_terms``).
 
 
-@kernel(F8(VEC, F8, VEC, VEC))
+@kernel(F8(VEC, F8, VEC, VEC), inline=True)
 def fbar(x, phi, w, c_hat):
     """fbar(z) = f(x) + C_hat z (3.9), z = (x, phi): f(x) + (c_hat[n] phi + c_hat[0] x1 +
     ... + c_hat[n-1] xn)."""

@@ -113,7 +113,7 @@ def rate_bounded_pid_design(
     )
 
 
-@kernel(F8(VEC, F8, F8, VEC))
+@kernel(F8(VEC, F8, F8, VEC), inline=True)
 def desired(x, i, gain, p):
     """u_d of eq. 5.24: [kp (r - y) + ki i - kd y' + feedforward] / gain; p = (kp, ki,
     kd, r, feedforward, k0, k1, epsilon, k, output index, rate index, gain part?)."""

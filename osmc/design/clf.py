@@ -85,7 +85,7 @@ class ClfDesign:
         return float(g @ self.A @ z), float(g @ self.B[:, 0])
 
 
-@kernel(F8(F8, F8, F8))
+@kernel(F8(F8, F8, F8), inline=True)
 def sontag_formula(a: float, b: float, q: float) -> float:
     """Sontag's universal formula for scalar input: -(a + sqrt(a^2 + q b^2)) / b, 0 at b = 0.
 

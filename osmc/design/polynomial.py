@@ -229,7 +229,7 @@ class Polynomial:
         return out
 
 
-@kernel(F8(VEC, VEC, F8))
+@kernel(F8(VEC, VEC, F8), inline=True)
 def evaluate_packed(p, x, last):
     """A packed polynomial (:meth:`Polynomial.packed`) at z = (x[0], ..., x[nvars - 2],
     last): each term c z_0 z_0 z_1 ... multiplied left to right, the terms summed in their

@@ -179,7 +179,7 @@ def sdre_residual(A, B, Q, N, Pi) -> np.ndarray:
     return riccati_residual(A, B, Q, 1.0, Pi, N)
 
 
-@kernel(nt.UniTuple(F8, 3)(F8, F8, F8, F8, F8))
+@kernel(nt.UniTuple(F8, 3)(F8, F8, F8, F8, F8), inline=True)
 def chain2_solution(k1, k2, q11, q12, q22):
     """(p11, p12, p22) of :func:`chain2_riccati`, NaN where there is no stabilising solution
     (the kernel the SDRE surface rate calls; it cannot raise)."""

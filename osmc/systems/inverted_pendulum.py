@@ -81,14 +81,14 @@ class PendulumParameters:
         return self.beta / self.J
 
 
-@kernel(F8(F8))
+@kernel(F8(F8), inline=True)
 def sin_ratio(x: float) -> float:
     """sin(x)/x, 1 at x = 0: by its series 1 - x^2/6 for |x| < 1e-4 (relative error below
     1e-17 there)."""
     return 1.0 - x * x / 6.0 if abs(x) < 1e-4 else math.sin(x) / x
 
 
-@kernel(F8(F8, F8, F8, F8))
+@kernel(F8(F8, F8, F8, F8), inline=True)
 def pendulum_drift(a: float, b: float, x1: float, x2: float) -> float:
     """f(x) = a sin x1 - b x2 of (3.1)/(3.72)."""
     return a * math.sin(x1) - b * x2
@@ -103,10 +103,12 @@ def pendulum_rates(t, x, u, d, p, out):
 
 @kernel(TERMS)
 def pendulum_terms(x, p, w):
-    """The terms Chapter 3's parts read: w = (f(x), K(x)) with f = K(x) x (3.101)."""
-    a, b = p[0], p[1]
-    w[0] = pendulum_drift(a, b, x[0], x[1])
-    w[1] = a * sin_ratio(x[0])
+    """The terms Chapter 3's parts read: w = (f(x), K(x)) with f = K(x) x (3.101):
+    ``pendulum_drift`` and a ``sin_ratio``, sharing one sine."""
+    a, b, x1 = p[0], p[1], x[0]
+    s = math.sin(x1)  # once: pendulum_drift's and sin_ratio's (the same value)
+    w[0] = a * s - b * x[1]
+    w[1] = a * (1.0 - x1 * x1 / 6.0 if abs(x1) < 1e-4 else s / x1)
     w[2] = -b
 
 

@@ -104,7 +104,7 @@ __all__ = [
 _SLIP_UNITS = {"deg": 180.0 / math.pi, "rad": 1.0}
 
 
-@kernel(F8(F8))
+@kernel(F8(F8), inline=True)
 def slip_gain(lam: float) -> float:
     """f(lambda) of eq. 2.87 for lambda = |alpha| >= 0 in the slip unit (degrees)."""
     if lam <= 4.0:
@@ -114,7 +114,7 @@ def slip_gain(lam: float) -> float:
     return 4.5
 
 
-@kernel(F8(F8))
+@kernel(F8(F8), inline=True)
 def load_gain(w: float) -> float:
     """f_w(w) of eq. 2.88 for a tire normal load w >= 0, N (returns N)."""
     if w <= 4000.0:
@@ -122,7 +122,7 @@ def load_gain(w: float) -> float:
     return 0.05 * w + 600.0
 
 
-@kernel(F8(F8, F8, F8, F8, F8))
+@kernel(F8(F8, F8, F8, F8, F8), inline=True)
 def axle_force(alpha: float, normal_load: float, n: float, C_r: float, unit: float) -> float:
     """Axle side force of eqs 2.89/2.91, N, for slip angle ``alpha`` (rad), axle load (N),
     n tires per axle, tire scale C_r and ``unit`` (slip unit per rad)."""
@@ -221,7 +221,7 @@ _A, _B, _M, _IZ, _LOAD_F, _LOAD_R, _N, _CR, _UNIT, _ARHO, _DRIVE_F, _DRIVE_R = r
 _PAIR, _TRIPLE = nt.UniTuple(F8, 2), nt.UniTuple(F8, 3)
 
 
-@kernel(_PAIR(VEC, F8, VEC))
+@kernel(_PAIR(VEC, F8, VEC), inline=True)
 def bicycle_slip_angles(x, delta, p):
     """(alpha_f, alpha_r), rad (eqs 2.85-2.86 in the frame of 2.83); NaN for U = 0."""
     U, V, r = x[3], x[4], x[5]
@@ -230,7 +230,7 @@ def bicycle_slip_angles(x, delta, p):
     return delta + math.atan((V + p[_A] * r) / U), math.atan((V - p[_B] * r) / U)
 
 
-@kernel(_PAIR(VEC, F8, VEC))
+@kernel(_PAIR(VEC, F8, VEC), inline=True)
 def bicycle_tire_forces(x, delta, p):
     """(F_f, F_r), N, positive toward the body's left (eqs 2.89-2.92); NaN for U = 0."""
     if x[3] == 0.0:
@@ -243,7 +243,7 @@ def bicycle_tire_forces(x, delta, p):
     )
 
 
-@kernel(_TRIPLE(VEC, F8, VEC))
+@kernel(_TRIPLE(VEC, F8, VEC), inline=True)
 def bicycle_body_forces(x, delta, p):
     """(F_x, F_y, M_z) of eq. 2.84 (:meth:`LaneChangeVehicle.body_forces`)."""
     U = x[3]

@@ -203,7 +203,7 @@ class QuadrotorParameters:
         )
 
 
-@kernel(nt.void(VEC, VEC, VEC))
+@kernel(nt.void(VEC, VEC, VEC), inline=True)
 def forces_to_inputs(F, p, u):
     """Eq. 5.21: u = A F, each row summed left to right from 0; p = A row by row."""
     for i in range(4):
@@ -216,7 +216,7 @@ def forces_to_inputs(F, p, u):
 _H = ((1.0, 1.0, 1.0, 1.0), (-1.0, -1.0, 1.0, 1.0), (-1.0, 1.0, 1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
 
 
-@kernel(nt.void(VEC, VEC, VEC))
+@kernel(nt.void(VEC, VEC, VEC), inline=True)
 def inputs_to_forces(u, p, F):
     """The inverse of 5.21 by H H' = 4 I (exact, no matrix inversion): the generalised
     forces g = (m u1, I1/l u2, I2/l u3, I3/C u4) (N), then F_j = sum_i H_ij g_i / 4, summed
@@ -273,7 +273,7 @@ def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
     return Rz @ Ry @ Rx
 
 
-@kernel(nt.UniTuple(F8, 3)(F8, F8, F8))
+@kernel(nt.UniTuple(F8, 3)(F8, F8, F8), inline=True)
 def thrust_axis(phi, theta, psi):
     """R e3 (:func:`thrust_direction`), the helper of ``quadrotor_rates``."""
     cf, sf = math.cos(phi), math.sin(phi)

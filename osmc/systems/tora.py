@@ -157,7 +157,7 @@ def from_cascade(x: Sequence[float], eps: float) -> tuple[float, float, float, f
     return (x1 - eps * math.sin(x3), x2 - eps * x4 * math.cos(x3), x3, x4)
 
 
-@kernel(F8(VEC, F8, F8))
+@kernel(F8(VEC, F8, F8), inline=True)
 def input_map_kernel(x, u, eps):
     """v such that theta1'' = u (derived from 5.17; the printed map is its inverse)."""
     x1, x3, x4 = x[0], x[2], x[3]
