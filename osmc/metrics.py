@@ -74,10 +74,11 @@ def _quadratic_form(v: np.ndarray, M: np.ndarray) -> np.ndarray:
     elementwise operations over the rows: the same bits on every CPU (einsum's and BLAS's
     summation orders depend on the build and the CPU), and ~10x faster than einsum for
     the small M of a reduced model."""
+    columns = np.ascontiguousarray(v.T)  # each column's values side by side
     out = np.zeros(v.shape[0])
     for i in range(M.shape[0]):
         for j in range(M.shape[1]):
-            out += M[i, j] * v[:, i] * v[:, j]
+            out += M[i, j] * columns[i] * columns[j]
     return out
 
 
