@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 from numba import njit
 
+from osmc.rollout import RolloutError
 from sim.comparison import compare
 from sim.runner import prepare, run
 from sim.scenarios import names
@@ -121,8 +122,13 @@ def bare_rate(prepared, rollout, forces) -> float:
 
 
 def closed_rate(prepared, duration: float):
+    """Steps per second of the closed loop and its rollout (a run that stops early, as the
+    quadrotor whose rotors only push does at 6.5 s, is measured over the steps it ran)."""
     t = time.perf_counter()
-    r = run(prepared, "mujoco", duration=duration)
+    try:
+        r = run(prepared, "mujoco", duration=duration)
+    except RolloutError as err:
+        r = err.rollout
     return r.n_intervals / (time.perf_counter() - t), r
 
 

@@ -71,7 +71,7 @@ DET_RTOL = 4.0 * EPS
 _SOLVED, _SINGULAR_1, _SINGULAR_2, _SINGULAR_PIVOT = 0, 1, 2, 3
 
 
-@kernel(nt.int64(VEC, VEC, VEC, VEC))
+@kernel(nt.int64(VEC, VEC, VEC, VEC), inline=True)
 def solve(A, y, z, work):
     """z = A^-1 y for an n x n matrix A (row-major, n = len(y)): closed forms for n = 1 and
     2, else Gaussian elimination with partial pivoting on ``work`` (n (n + 1) floats).
@@ -149,7 +149,7 @@ def solve_small(A: Sequence[Sequence[float]], y: Sequence[float]) -> tuple[float
     return tuple(z.tolist())
 
 
-@kernel(F8(VEC, VEC, F8, VEC, VEC, VEC))
+@kernel(F8(VEC, VEC, F8, VEC, VEC, VEC), inline=True)
 def cascade_law(x, ev, xi_sq, p, work, g):
     """The law on cascade coordinates x (module docstring): ev = the form's terms (f1, J1,
     J2, J3, J4, b, then e4_drift or f2), xi_sq = ||xi(x)||^2 (0 unless M_xi != 0), p = (n,

@@ -122,7 +122,7 @@ def desired(x, i, gain, p):
     return (kp * (r - y) + ki * i - kd * y_rate + ff) / gain
 
 
-@kernel(nt.void(F8, VEC, F8, VEC, VEC, VEC, VEC))
+@kernel(nt.void(F8, VEC, F8, VEC, VEC, VEC, VEC), inline=True)
 def pid_step(t, x, gain, p, z, u, g):
     """One sample of 5.24-5.25 with gain(x) given: z = (u, ∫(r - y), ∫(u_d - u), t_prev,
     previous output error, previous tracking error, previous u'), advanced by forward Euler

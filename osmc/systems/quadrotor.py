@@ -389,7 +389,7 @@ def _check_thrust(u1: float) -> float:
     return u1
 
 
-@kernel(nt.void(VEC, F8, VEC))
+@kernel(nt.void(VEC, F8, VEC), inline=True)
 def quadrotor_to_cascade(state, u1, out):
     """Eq. 5.31: out = (x1, x2, x3, x4) (8) from the 12-state and the thrust u1 (nonzero:
     :func:`to_cascade` checks it)."""
