@@ -13,28 +13,24 @@ reset the state and carry on) stop the run at once with a RolloutError naming th
 state, holding everything recorded up to the period before; so does an ``mju_error``
 (``mujoco.FatalError``, e.g. an arena too small for the contacts).
 
-Three loops run a control period, with the same arithmetic (the same floats in, the same
+Two loops run a control period, with the same arithmetic (the same floats in, the same
 calls of MuJoCo, so the same bits out):
 
-- compiled (:func:`_periods`): where the law, the adapter and the plant have kernels
-  (:mod:`osmc.kernels`) and the model's memory use cannot depend on its state. State read,
-  law, ctrl write, the adapter's step forces, the physics steps (libmujoco's ``mj_step``,
-  called by address) and the
-  recording into arrays made once a piece all run in machine code without the GIL,
-  returning to Python every 1000 periods (Ctrl-C, progress) and at the end of each piece.
-  ``mj_step`` called outside the bindings cannot turn an ``mju_error`` into an exception
-  (MuJoCo would end the process), so this loop runs only a model whose step cannot raise
-  one: no constraint (no contact, limit, equality or friction loss: ``nefc = 0`` at every
-  state, so a step's stack and arena use is the same at every state), no plugin, no flex,
-  no global callback, after one step through the bindings has been seen to fit
-  (:func:`steps_safely`).
-- compiled, stepped by the bindings (:mod:`sim.backends.bindings_loop`): where the law,
-  the adapter and the plant have kernels and the model is not one of those (constraints,
-  actuator activations): one ``mujoco.mj_step(model, data, n_sub)`` a control period
-  (an ``mju_error`` raises ``mujoco.FatalError``), the state read, law, ctrl write and
-  recording between periods one kernel call, the steps inside a period recorded by a
-  native ``mjcb_control`` callback; not with an RK4 integrator or another
-  ``mjcb_control`` where the callback is needed (several steps a period, step forces).
+- compiled (:mod:`sim.backends.periods`), where the law, the adapter and the plant have
+  kernels (:mod:`osmc.kernels`): state read, law, ctrl write, the adapter's step forces
+  and the recording into arrays made once a piece run in machine code without the GIL.
+  The physics steps are libmujoco's ``mj_step`` called by address, the whole loop
+  compiled and back in Python every 1000 periods (Ctrl-C, progress) and at the end of
+  each piece, for a model whose step cannot raise an ``mju_error`` (outside the bindings
+  MuJoCo would end the process): no constraint (no contact, limit, equality or friction
+  loss: ``nefc = 0`` at every state, so a step's stack and arena use is the same at every
+  state), no plugin, no flex, no actuator activation, no global callback, after one step
+  through the bindings has been seen to fit (:func:`steps_safely`). Every other model
+  (the car: contacts) is stepped by the bindings, one ``mujoco.mj_step(model, data,
+  n_sub)`` a control period (an ``mju_error`` raises ``mujoco.FatalError``), with the
+  steps inside a period recorded by a native ``mjcb_control`` (:mod:`sim.backends.callback`;
+  not with an RK4 integrator or another ``mjcb_control`` where the callback is needed:
+  several steps a period, or step forces).
 - interpreted: every other run (a law written in Python): the same period, each call from
   Python, ``mujoco.mj_step`` through the bindings.
 """
@@ -43,6 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import sys
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -51,28 +48,19 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from numba import types as nt
 
 from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
 from osmc.kernels import (
-    F8,
-    VEC,
     address,
-    as_domain,
-    as_forces,
-    as_law,
-    as_read,
-    as_step,
-    as_write,
     entry,
-    kernel,
     no_forces,
 )
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
 from osmc.simulate import piece_periods, whole_multiple
 from osmc.systems.base import ContinuousPlant, check_vector
 from sim.adapters.base import Adapter, AdapterKernel
+from sim.backends import periods
 
 __all__ = ["FATAL_WARNINGS", "chunks", "run", "run_chunks", "simulate", "steps_safely"]
 
@@ -168,18 +156,18 @@ _MJ_STEP = _mj_step_address()  # (C address, 0): called as a C function
 _SAFE: dict[int, mujoco.MjModel] = {}
 
 
-def _bindings_loop():
-    """:mod:`sim.backends.bindings_loop`, imported by the first run that takes it (its
-    callback and kernels cost ~0.1 s to load)."""
-    from sim.backends import bindings_loop
+def _callback():
+    """:mod:`sim.backends.callback`, imported by the first run that needs it (its callback
+    costs ~0.1 s to load)."""
+    from sim.backends import callback
 
-    return bindings_loop
+    return callback
 
 
 def _ours(callback) -> bool:
-    """Whether ``callback`` is the bindings loop's (which only acts on its own runs)."""
-    loop = sys.modules.get("sim.backends.bindings_loop")
-    return loop is not None and loop.is_ours(callback)
+    """Whether ``callback`` is the compiled periods' own (which acts on its runs only)."""
+    module = sys.modules.get("sim.backends.callback")
+    return module is not None and module.is_ours(callback)
 
 
 def steps_safely(model: mujoco.MjModel) -> bool:
@@ -191,7 +179,7 @@ def steps_safely(model: mujoco.MjModel) -> bool:
     for name in callbacks:  # set at any time: asked at every run
         callback = getattr(mujoco, f"get_mjcb_{name}")()
         if callback is not None and not _ours(callback):
-            return False  # (the bindings loop's leaves every other run's data alone)
+            return False  # (the compiled periods' callback leaves other runs' data alone)
     if _SAFE.get(id(model)) is model:
         return True
     if _MJ_STEP is None or uses_constraint_solver(model) or model.nplugin or model.nflex:
@@ -206,65 +194,8 @@ def steps_safely(model: mujoco.MjModel) -> bool:
     return True
 
 
-_COMPLETED, _DIVERGED, _DOMAIN, _FAILED = 0, 1, 2, 4  # how a compiled piece ended
-_A, _M = nt.int64[::1], nt.float64[:, ::1]
-
-
-@kernel(
-    nt.UniTuple(nt.int64, 2)(
-        *(_A, nt.int64, nt.int64),  # mj_step, model, data (addresses)
-        *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
-        *(_A, _A, _A, VEC, nt.boolean),  # the adapter: read, write, forces; p; forces?
-        *(_A, VEC),  # the reduced model's domain test: address, p
-        *(VEC, VEC, VEC, VEC, VEC),  # MjData's qpos, qvel, ctrl, qfrc_applied, xfrc_applied
-        *(nt.int32[:], nt.int32[::1], nt.boolean[::1]),  # warning counters
-        *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64),
-        *(_M, _M, _M, _M, _M, _M, VEC),  # D (given), Q, V, C, U, G (written), x (scratch)
-    )
-)
-def _periods(
-    step_at, model, data, law_at, parts, p, z, read_at, write_at, forces_at, ap, per_step,
-    domain_at, dp, qpos, qvel, ctrl, qfrc, xfrc, warnings, seen, fatal,
-    t0, control_dt, k0, j0, count, n_sub,
-    D, Q, V, C, U, G, x,
-):  # fmt: skip
-    """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the
-    run: read x (outside the reduced model's domain: the run ends as left-domain before
-    period j), the law's U[j] and G[j], the adapter's write of U[j] and D[j], C[j] =
-    ctrl, then n_sub physics steps (each after the adapter's step forces, where
-    ``per_step``), each recorded in Q and V (row j n_sub + i + 1); after
-    the period, MuJoCo's warning counters against ``seen`` (a change of a fatal one ends
-    the run as diverged before period j; of another, moves ``seen``). Returns (periods
-    done, how it ended)."""
-    step = as_step(step_at[0], step_at[1])
-    law = as_law(law_at[0], law_at[1])
-    read = as_read(read_at[0], read_at[1])
-    write = as_write(write_at[0], write_at[1])
-    forces = as_forces(forces_at[0], forces_at[1])
-    domain = as_domain(domain_at[0], domain_at[1])
-    for j in range(j0, j0 + count):
-        tk = t0 + control_dt * (k0 + j)
-        read(qpos, qvel, ap, x)
-        if domain(x, dp) != 0:
-            return j, _DOMAIN
-        law(tk, x, p, z, U[j], G[j], parts)
-        write(U[j], D[j], ap, ctrl, qfrc)
-        C[j] = ctrl
-        for i in range(n_sub):
-            if per_step:
-                forces(qpos, qvel, ctrl, ap, xfrc)
-            step(model, data)
-            r = j * n_sub + i + 1
-            Q[r] = qpos
-            V[r] = qvel
-        for w in range(warnings.shape[0]):
-            if warnings[w] != seen[w]:
-                if fatal[w]:
-                    return j, _DIVERGED
-                seen[w] = warnings[w]
-    return j0 + count, _COMPLETED
-
-
+_COMPLETED, _DIVERGED, _DOMAIN = periods.COMPLETED, periods.DIVERGED, periods.DOMAIN
+_FAILED = 4  # how a compiled piece ended: those, or failed
 _STRIDE = 1000
 """Control periods per call of the compiled loop (between calls: Ctrl-C, progress)."""
 
@@ -412,14 +343,13 @@ def chunks(
         and not disturbance.state_dependent
         and (not adapter.has_step_forces or kernels.forces is not no_forces)
     )
+    loop = _interpreted_chunks
     if compiled and model.na == 0 and steps_safely(model):
-        loop = _compiled_chunks
+        loop = functools.partial(_compiled_chunks, by_address=True)
     elif compiled and (
-        (n_sub == 1 and not adapter.has_step_forces) or _bindings_loop().callback_usable(model)
+        (n_sub == 1 and not adapter.has_step_forces) or _callback().callback_usable(model)
     ):
-        loop = _bindings_chunks
-    else:
-        loop = _interpreted_chunks
+        loop = functools.partial(_compiled_chunks, by_address=False)
     return _pieces(
         loop,
         model,
@@ -459,49 +389,101 @@ def _pieces(loop, model, adapter, controller, x0, *, n_sub, control_dt, t0, plan
 
 def _compiled_chunks(
     ctx: _Run, *, law: LawKernel, kernels: AdapterKernel, n_ctrl, disturbance, progress,
-    chunk_periods,
+    chunk_periods, by_address: bool,
 ) -> Iterator[Rollout]:  # fmt: skip
+    """The compiled periods (:mod:`sim.backends.periods`), stepped by address (the whole
+    loop compiled, returning to Python every 1000 periods) or by the bindings (one
+    ``mj_step(model, data, n_sub)`` a period, the inner steps recorded by the callback of
+    :mod:`sim.backends.callback` where a period has several or step forces)."""
     model, data, n_sub = ctx.model, ctx.data, ctx.n_sub
-    nq, nv, nu = model.nq, model.nv, model.nu
-    n_u, n_d = ctx.plant.n_inputs, ctx.plant.n_disturbances
+    nq, nv, na, nu = model.nq, model.nv, model.na, model.nu
+    n_x, n_u, n_d = ctx.plant.n_states, ctx.plant.n_inputs, ctx.plant.n_disturbances
     n_g = len(ctx.controller.diagnostic_names)
-    run = entry(_periods)
-    law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
+    per_step = ctx.adapter.has_step_forces
+    callback = not by_address and (n_sub > 1 or per_step)
     domain = ctx.plant.compiled_domain()
-    domain_at = np.array(address(domain.kernel), dtype=np.int64)
     warnings = data.warning.number
-    xfrc = data.xfrc_applied.reshape(-1)  # a view
     seen = np.array(warnings, dtype=np.int32)
     fatal = np.zeros(len(seen), dtype=bool)
     fatal[list(FATAL_WARNINGS)] = True
-    x = np.empty(ctx.plant.n_states)
+    xfrc = data.xfrc_applied.reshape(-1)
+    f = np.array([ctx.t0, ctx.control_dt])
+    law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
+    forces_at, domain_at = kernels.forces_address, address(domain.kernel)
+    fields = dict(
+        n_sub=n_sub, per_step=int(per_step), callback=int(callback), nw=len(seen),
+        warn_stride=warnings.strides[0] // warnings.itemsize,
+        qpos=data.qpos, nq=nq, qvel=data.qvel, nv=nv, act=data.act, na=na,
+        ctrl=data.ctrl, nu=nu, qfrc=data.qfrc_applied, xfrc=xfrc, nxfrc=len(xfrc),
+        warm=data.qacc_warmstart, warnings=warnings, seen=seen, fatal=fatal,
+        x=np.empty(n_x), n_x=n_x, n_u=n_u, n_g=n_g, n_d=n_d,
+        law_c=law_at[0], law_j=law_at[1], parts=law.parts, n_parts=len(law.parts),
+        p=law.p, n_p=len(law.p), z=law.z, n_z=len(law.z),
+        read_c=read_at[0], read_j=read_at[1], write_c=write_at[0], write_j=write_at[1],
+        forces_c=forces_at[0], forces_j=forces_at[1], ap=kernels.p, n_ap=len(kernels.p),
+        domain_c=domain_at[0], domain_j=domain_at[1], dp=domain.p, n_dp=len(domain.p),
+    )  # fmt: skip
+    boundary, step = entry(periods.boundary), mujoco.mj_step
+    compiled_loop = entry(periods.by_address)
+    registered = _callback().registered if callback else None
     for k_start in range(0, n_ctrl, chunk_periods):
         count = min(chunk_periods, n_ctrl - k_start)
         times = ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)
         D = np.ascontiguousarray(disturbance.schedule_array(times), dtype=float)
         D = D.reshape(count, n_d)
-        Q, V = np.empty((count * n_sub + 1, nq)), np.empty((count * n_sub + 1, nv))
+        rows = count * n_sub + 1
+        Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
         C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
-        Q[0], V[0] = data.qpos, data.qvel
-        done, ended = 0, _COMPLETED
-        try:
-            while done < count and ended == _COMPLETED:
-                if progress is not None:
-                    progress((k_start + done) / n_ctrl)
-                step = min(_STRIDE, count - done)
-                done, ended = run(
-                    _MJ_STEP, model._address, data._address, law_at, law.parts, law.p, law.z,
-                    read_at, write_at, kernels.forces_address, kernels.p,
-                    ctx.adapter.has_step_forces, domain_at, domain.p, data.qpos, data.qvel,
-                    data.ctrl, data.qfrc_applied, xfrc, warnings, seen, fatal, ctx.t0,
-                    ctx.control_dt,
-                    k_start, done, step, n_sub, D, Q, V, C, U, G, x,
-                )  # fmt: skip
-        except KeyboardInterrupt:
-            raise _interrupted(ctx, k_start, done, (Q, V, C, U, D, G)) from None
+        W = np.empty((count, nv))
+        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
+        recorded = (Q, V, C, U, D, G, A, W)
+        context = periods.Context(
+            **fields, count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G,
+            D=D,
+        )  # fmt: skip
+        c = context.vector
+        done, ended, why = 0, _COMPLETED, ""
+        with registered(data, c) if callback else contextlib.nullcontext():
+            try:
+                if by_address:
+                    while done < count and ended == _COMPLETED:
+                        if progress is not None:
+                            progress((k_start + done) / n_ctrl)
+                        j, ended = compiled_loop(
+                            c, f, _MJ_STEP, model._address, data._address, done,
+                            min(_STRIDE, count - done),
+                        )  # fmt: skip
+                        done = j
+                    if ended == _COMPLETED:  # the last period's row and warnings
+                        ended = boundary(c, f, count)
+                        j = count
+                else:
+                    for j in range(count + 1):
+                        if progress is not None and j < count and not (k_start + j) % 1000:
+                            progress((k_start + j) / n_ctrl)
+                        ended = boundary(c, f, j)
+                        if ended != _COMPLETED:
+                            break
+                        done = j
+                        if j < count:
+                            step(model, data, n_sub)
+                if ended != _COMPLETED:
+                    done = j if ended == _DOMAIN else j - 1  # (else: period j - 1 failed)
+            except KeyboardInterrupt:
+                raise _interrupted(ctx, k_start, done, recorded) from None
+            except mujoco.FatalError as exc:
+                tk = ctx.t0 + (k_start + done) * ctx.control_dt
+                why = f"MuJoCo failed in the control period from t={tk:.6g} s: {exc}"
+                ended = _FAILED
+        if ended == periods.LOST:
+            ended = _FAILED
+            why = (
+                "the control callback did not run every physics step (another mjcb_control "
+                "was set during the run)"
+            )
         if ended != _COMPLETED:
-            raise _stopped(ctx, k_start, done, ended, (Q, V, C, U, D, G))
-        yield ctx.piece(k_start, count * n_sub, Q, V, C, U, D, G)
+            raise _stopped(ctx, k_start, done, ended, recorded, why)
+        yield ctx.piece(k_start, count * n_sub, *recorded)
 
 
 def _stopped(ctx: _Run, k_start, done, ended, rows, why="") -> RolloutError:
@@ -536,88 +518,6 @@ def _interrupted(ctx: _Run, k_start, done, rows) -> RolloutError:
     why = f"interrupted at t={t:.6g} s"
     piece = ctx.piece(k_start, n, *rows, status=Status.INTERRUPTED, message=why)
     return RolloutError(why, piece, t, np.array(ctx.state_at(rows[0][n], rows[1][n])))
-
-
-def _bindings_chunks(
-    ctx: _Run, *, law: LawKernel, kernels: AdapterKernel, n_ctrl, disturbance, progress,
-    chunk_periods,
-) -> Iterator[Rollout]:  # fmt: skip
-    """The compiled periods of a model MuJoCo steps through its bindings
-    (:mod:`sim.backends.bindings_loop`): one ``mj_step(model, data, n_sub)`` a period."""
-    model, data, n_sub = ctx.model, ctx.data, ctx.n_sub
-    nq, nv, na, nu = model.nq, model.nv, model.na, model.nu
-    n_x, n_u, n_d = ctx.plant.n_states, ctx.plant.n_inputs, ctx.plant.n_disturbances
-    n_g = len(ctx.controller.diagnostic_names)
-    per_step = ctx.adapter.has_step_forces
-    callback = n_sub > 1 or per_step
-    domain = ctx.plant.compiled_domain()
-    warnings = data.warning.number
-    seen = np.array(warnings, dtype=np.int32)
-    fatal = np.zeros(len(seen), dtype=bool)
-    fatal[list(FATAL_WARNINGS)] = True
-    xfrc = data.xfrc_applied.reshape(-1)
-    f = np.array([ctx.t0, ctx.control_dt])
-    law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
-    forces_at, domain_at = kernels.forces_address, address(domain.kernel)
-    fields = dict(
-        n_sub=n_sub, per_step=int(per_step), nw=len(seen),
-        warn_stride=warnings.strides[0] // warnings.itemsize,
-        qpos=data.qpos, nq=nq, qvel=data.qvel, nv=nv, act=data.act, na=na,
-        ctrl=data.ctrl, nu=nu, qfrc=data.qfrc_applied, xfrc=xfrc, nxfrc=len(xfrc),
-        warm=data.qacc_warmstart, warnings=warnings, seen=seen, fatal=fatal,
-        x=np.empty(n_x), n_x=n_x, n_u=n_u, n_g=n_g, n_d=n_d,
-        law_c=law_at[0], law_j=law_at[1], parts=law.parts, n_parts=len(law.parts),
-        p=law.p, n_p=len(law.p), z=law.z, n_z=len(law.z),
-        read_c=read_at[0], read_j=read_at[1], write_c=write_at[0], write_j=write_at[1],
-        forces_c=forces_at[0], forces_j=forces_at[1], ap=kernels.p, n_ap=len(kernels.p),
-        domain_c=domain_at[0], domain_j=domain_at[1], dp=domain.p, n_dp=len(domain.p),
-    )  # fmt: skip
-    bindings_loop = _bindings_loop()
-    boundary, step = entry(bindings_loop.boundary), mujoco.mj_step
-    for k_start in range(0, n_ctrl, chunk_periods):
-        count = min(chunk_periods, n_ctrl - k_start)
-        times = ctx.t0 + ctx.control_dt * np.arange(k_start, k_start + count)
-        D = np.ascontiguousarray(disturbance.schedule_array(times), dtype=float)
-        D = D.reshape(count, n_d)
-        rows = count * n_sub + 1
-        Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
-        C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
-        W = np.empty((count, nv))
-        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
-        recorded = (Q, V, C, U, D, G, A, W)
-        context = bindings_loop.Context(
-            **fields, count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G,
-            D=D,
-        )  # fmt: skip
-        c = context.vector
-        done, ended, why = 0, _COMPLETED, ""
-        with bindings_loop.registered(data, c) if callback else contextlib.nullcontext():
-            try:
-                for j in range(count + 1):
-                    if progress is not None and j < count and not (k_start + j) % 1000:
-                        progress((k_start + j) / n_ctrl)
-                    ended = boundary(c, f, j)
-                    if ended != _COMPLETED:
-                        done = j if ended == _DOMAIN else j - 1
-                        break
-                    done = j
-                    if j < count:
-                        step(model, data, n_sub)
-            except KeyboardInterrupt:
-                raise _interrupted(ctx, k_start, done, recorded) from None
-            except mujoco.FatalError as exc:
-                tk = ctx.t0 + (k_start + done) * ctx.control_dt
-                why = f"MuJoCo failed in the control period from t={tk:.6g} s: {exc}"
-                ended = _FAILED
-        if ended == bindings_loop.LOST:
-            ended = _FAILED
-            why = (
-                "the control callback did not run every physics step (another mjcb_control "
-                "was set during the run)"
-            )
-        if ended != _COMPLETED:
-            raise _stopped(ctx, k_start, done, ended, recorded, why)
-        yield ctx.piece(k_start, count * n_sub, *recorded)
 
 
 def _interpreted_chunks(

@@ -156,16 +156,21 @@ def _drop(memory: str, *, integrator: str = "RK4", interpreted: bool = False, **
 
 
 def _loop_of(monkeypatch) -> list[str]:
-    """The names of the loops the MuJoCo backend's runs take, appended as they start."""
+    """How the MuJoCo backend's runs are stepped, appended as they start: "by address",
+    "by the bindings" (both compiled) or "interpreted"."""
     taken = []
-    for name in ("_compiled_chunks", "_bindings_chunks", "_interpreted_chunks"):
-        real = getattr(twin, name)
+    compiled, interpreted = twin._compiled_chunks, twin._interpreted_chunks
 
-        def spy(*a, _real=real, _name=name, **k):
-            taken.append(_name)
-            return _real(*a, **k)
+    def spy_compiled(*a, by_address, **k):
+        taken.append("by address" if by_address else "by the bindings")
+        return compiled(*a, by_address=by_address, **k)
 
-        monkeypatch.setattr(twin, name, spy)
+    def spy_interpreted(*a, **k):
+        taken.append("interpreted")
+        return interpreted(*a, **k)
+
+    monkeypatch.setattr(twin, "_compiled_chunks", spy_compiled)
+    monkeypatch.setattr(twin, "_interpreted_chunks", spy_interpreted)
     return taken
 
 
@@ -182,9 +187,9 @@ def _pieces_or_error(pieces):
 @pytest.mark.parametrize(
     ("integrator", "control_dt", "loop"),
     [
-        ("RK4", 0.01, "_interpreted_chunks"),  # 10 RK4 steps a period: no callback
-        ("implicitfast", 0.01, "_bindings_chunks"),  # 10 steps: the callback records 9
-        ("RK4", 0.001, "_bindings_chunks"),  # one step a period: no callback needed
+        ("RK4", 0.01, "interpreted"),  # 10 RK4 steps a period: no callback
+        ("implicitfast", 0.01, "by the bindings"),  # 10 steps: the callback records 9
+        ("RK4", 0.001, "by the bindings"),  # one step a period: no callback needed
     ],
 )
 def test_a_mujoco_error_ends_each_loop_the_way_it_ends_the_interpreted_one(
@@ -200,7 +205,7 @@ def test_a_mujoco_error_ends_each_loop_the_way_it_ends_the_interpreted_one(
             chunk_periods=round(0.1 / control_dt),
         )  # fmt: skip
         runs.append(_pieces_or_error(pieces))
-    assert taken == [loop, "_interpreted_chunks"]
+    assert taken == [loop, "interpreted"]
     (kept, err), (kept_i, err_i) = runs
     assert err is not None and err.rollout.status is Status.FAILED
     assert "mj_stackAlloc" in str(err) and str(err) == str(err_i) and err.t == err_i.t
@@ -225,7 +230,7 @@ def test_runs_of_the_callback_loop_in_threads_are_their_serial_runs(monkeypatch)
     serial = [one(i) for i in range(2)]
     with ThreadPoolExecutor(max_workers=4) as pool:
         threaded = list(pool.map(one, range(4)))
-    assert set(taken) == {"_bindings_chunks"} and mujoco.get_mjcb_control() is None
+    assert set(taken) == {"by the bindings"} and mujoco.get_mjcb_control() is None
     for r in threaded:
         for key in ("t", "x", "u", "diagnostics"):
             np.testing.assert_array_equal(getattr(r, key), getattr(serial[0], key))
@@ -263,7 +268,7 @@ def test_a_python_callback_keeps_a_run_that_needs_one_out_of_the_callback_loop(m
     finally:
         mujoco.set_mjcb_control(None)
     # 20 physics steps and the forward pass that sets the initial state up
-    assert taken == ["_interpreted_chunks"] and r.ok and len(calls) == 21
+    assert taken == ["interpreted"] and r.ok and len(calls) == 21
 
 
 def test_a_mujoco_error_mid_run_fails_the_run_and_keeps_every_piece_before_it():
@@ -344,11 +349,10 @@ def test_a_python_callback_keeps_runs_out_of_the_compiled_loop():
 
 
 def test_run_uses_the_compiled_loop_for_a_compiled_scenario(monkeypatch):
-    calls = []
-    real = twin._compiled_chunks
-    monkeypatch.setattr(twin, "_compiled_chunks", lambda *a, **k: calls.append(1) or real(*a, **k))
+    taken = _loop_of(monkeypatch)
     run(prepare("inverted-pendulum/hjb"), "mujoco", duration=0.1)
-    assert calls == [1]
+    run(prepare("dubins-car/published"), "mujoco", duration=0.01)
+    assert taken == ["by address", "by the bindings"]
 
 
 def _both_loops(p, law_factory, duration, x0=None):
