@@ -219,8 +219,9 @@ class _Run:
         self.meta = meta
         self.timestep = float(model.opt.timestep)
         self.record_act, self.record_warm = model.na > 0, uses_constraint_solver(model)
-        self.lo, self.hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-        self.limited = model.actuator_ctrllimited.astype(bool)
+        limited = model.actuator_ctrllimited.astype(bool)
+        self.lo = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
+        self.hi = np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
 
     def piece(self, k_start, n_done, qp, qv, ctrl, u, d, g, act=None, warm=None,
               status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
@@ -230,18 +231,21 @@ class _Run:
         n_sub, plant = self.n_sub, self.plant
         i0 = k_start * n_sub  # physics steps before the piece
         k_done = -(-n_done // n_sub)  # control periods touched
-        idx = np.arange(n_done) // n_sub
+        idx = np.arange(n_done) // n_sub if n_sub > 1 else None
         qp, qv = qp[: n_done + 1], qv[: n_done + 1]
 
         def held(rows: np.ndarray) -> np.ndarray:
             rows = rows[:k_done]
             return rows[idx] if n_sub > 1 else rows
 
-        applied = held(ctrl).copy()
-        lim = self.limited
-        applied[:, lim] = np.clip(applied[:, lim], self.lo[lim], self.hi[lim])
+        # ctrl as MuJoCo applies it: clamped to the ctrlrange where limited (the bounds of
+        # an unlimited actuator are -inf and inf, which leave every value, NaN included)
+        applied = np.clip(held(ctrl), self.lo, self.hi)
         channels = {"qpos": qp, "qvel": qv, "ctrl_applied": applied}
-        channels["control_index"] = (idx + k_start).astype(float)
+        channels["control_index"] = (
+            (idx + k_start).astype(float) if n_sub > 1
+            else np.arange(k_start, k_start + n_done, dtype=float)
+        )  # fmt: skip
         if self.record_act:
             channels["act"] = act[: n_done + 1]
         if self.record_warm:
@@ -410,19 +414,53 @@ def _compiled_chunks(
     f = np.array([ctx.t0, ctx.control_dt])
     law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
     forces_at, domain_at = kernels.forces_address, address(domain.kernel)
-    fields = dict(
-        n_sub=n_sub, per_step=int(per_step), callback=int(callback), nw=len(seen),
+    context = periods.Context(
+        n_sub=n_sub,
+        per_step=int(per_step),
+        callback=int(callback),
+        nw=len(seen),
         warn_stride=warnings.strides[0] // warnings.itemsize,
-        qpos=data.qpos, nq=nq, qvel=data.qvel, nv=nv, act=data.act, na=na,
-        ctrl=data.ctrl, nu=nu, qfrc=data.qfrc_applied, xfrc=xfrc, nxfrc=len(xfrc),
-        warm=data.qacc_warmstart, warnings=warnings, seen=seen, fatal=fatal,
-        x=np.empty(n_x), n_x=n_x, n_u=n_u, n_g=n_g, n_d=n_d,
-        law_c=law_at[0], law_j=law_at[1], parts=law.parts, n_parts=len(law.parts),
-        p=law.p, n_p=len(law.p), z=law.z, n_z=len(law.z),
-        read_c=read_at[0], read_j=read_at[1], write_c=write_at[0], write_j=write_at[1],
-        forces_c=forces_at[0], forces_j=forces_at[1], ap=kernels.p, n_ap=len(kernels.p),
-        domain_c=domain_at[0], domain_j=domain_at[1], dp=domain.p, n_dp=len(domain.p),
-    )  # fmt: skip
+        qpos=data.qpos,
+        nq=nq,
+        qvel=data.qvel,
+        nv=nv,
+        act=data.act,
+        na=na,
+        ctrl=data.ctrl,
+        nu=nu,
+        qfrc=data.qfrc_applied,
+        xfrc=xfrc,
+        nxfrc=len(xfrc),
+        warm=data.qacc_warmstart,
+        warnings=warnings,
+        seen=seen,
+        fatal=fatal,
+        x=np.empty(n_x),
+        n_x=n_x,
+        n_u=n_u,
+        n_g=n_g,
+        n_d=n_d,
+        law_c=law_at[0],
+        law_j=law_at[1],
+        parts=law.parts,
+        n_parts=len(law.parts),
+        p=law.p,
+        n_p=len(law.p),
+        z=law.z,
+        n_z=len(law.z),
+        read_c=read_at[0],
+        read_j=read_at[1],
+        write_c=write_at[0],
+        write_j=write_at[1],
+        forces_c=forces_at[0],
+        forces_j=forces_at[1],
+        ap=kernels.p,
+        n_ap=len(kernels.p),
+        domain_c=domain_at[0],
+        domain_j=domain_at[1],
+        dp=domain.p,
+        n_dp=len(domain.p),
+    )  # fmt: skip (and the piece's arrays, below)
     boundary, step = entry(periods.boundary), mujoco.mj_step
     compiled_loop = entry(periods.by_address)
     registered = _callback().registered if callback else None
@@ -437,11 +475,9 @@ def _compiled_chunks(
         W = np.empty((count, nv))
         Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
         recorded = (Q, V, C, U, D, G, A, W)
-        context = periods.Context(
-            **fields, count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G,
-            D=D,
-        )  # fmt: skip
-        c = context.vector
+        c = context.piece(
+            count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D
+        )
         done, ended, why = 0, _COMPLETED, ""
         with registered(data, c) if callback else contextlib.nullcontext():
             try:

@@ -163,16 +163,23 @@ def by_address(c, f, step_at, model, data, j0, count):
 
 
 class Context:
-    """The int64 context vector of one piece (:data:`_FIELDS`), holding the arrays whose
-    addresses it lists (alive as long as the context is)."""
+    """The int64 context vector of a run (:data:`_FIELDS`), holding the arrays whose
+    addresses it lists (alive as long as the context is). ``piece(**arrays)`` points it at
+    the next piece's recording arrays."""
 
     def __init__(self, **fields) -> None:
         self.vector = np.zeros(N_FIELDS, dtype=np.int64)
-        self._keep = []
+        self._keep: dict[str, np.ndarray] = {}
+        self.piece(**fields)
+
+    def piece(self, **fields) -> np.ndarray:
+        """Set ``fields`` (arrays by their address, numbers as they are); the vector."""
+        vector, keep = self.vector, self._keep
         for name, value in fields.items():
             if isinstance(value, np.ndarray):
                 if name != "warnings" and not value.flags.c_contiguous:
                     raise ValueError(f"{name} must be C-contiguous")
-                self._keep.append(value)
-                value = value.ctypes.data
-            self.vector[_I[name]] = int(value)
+                keep[name] = value
+                value = value.__array_interface__["data"][0]
+            vector[_I[name]] = value
+        return vector
