@@ -32,7 +32,6 @@ from numba.extending import intrinsic
 
 from osmc.kernels import as_forces, kernel
 from sim.backends.periods import (
-    ACT,
     AP,
     CTRL,
     FORCES_C,
@@ -40,7 +39,6 @@ from sim.backends.periods import (
     N_AP,
     N_FIELDS,
     N_SUB,
-    NA,
     NQ,
     NU,
     NV,
@@ -49,15 +47,11 @@ from sim.backends.periods import (
     QPOS,
     QVEL,
     ROW,
-    ROWS,
     STEP,
     XFRC,
-    A,
-    Q,
-    V,
-    _f8,
     _i8,
     _vec,
+    record,
 )  # fmt: skip
 
 __all__ = ["callback_usable", "is_ours", "on_step", "registered"]
@@ -94,20 +88,17 @@ def _slots(typingctx):
 @kernel(nt.void(nt.int64))
 def on_step(context):
     """One physics step of a period, from inside ``mj_step`` (the context at ``context``):
-    the state after the period's previous step recorded (rows Q, V, A of the step's
-    index), then the step forces. A step's second call (MuJoCo's reset of a bad
+    the state after the period's previous step recorded (``record``, the row of the
+    step's index), then the step forces. A step's second call (MuJoCo's reset of a bad
     acceleration runs the forward pass again) records nothing past the period."""
     c = carray(_i8(context), (N_FIELDS,))
     i = c[STEP]
     c[STEP] = i + 1
-    qpos, qvel, act = _vec(c, QPOS, NQ), _vec(c, QVEL, NV), _vec(c, ACT, NA)
     if 0 < i < c[N_SUB]:
-        r = c[ROW] + i
-        carray(_f8(c[Q]), (c[ROWS], c[NQ]))[r] = qpos
-        carray(_f8(c[V]), (c[ROWS], c[NV]))[r] = qvel
-        carray(_f8(c[A]), (c[ROWS], c[NA]))[r] = act
+        record(c, c[ROW] + i)
     if c[PER_STEP] != 0:
         forces = as_forces(c[FORCES_C], c[FORCES_J])
+        qpos, qvel = _vec(c, QPOS, NQ), _vec(c, QVEL, NV)
         forces(qpos, qvel, _vec(c, CTRL, NU), _vec(c, AP, N_AP), _vec(c, XFRC, NXFRC))
 
 

@@ -224,10 +224,11 @@ class _Run:
         self.hi = np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
 
     def piece(self, k_start, n_done, qp, qv, ctrl, u, d, g, act=None, warm=None,
-              status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
+              states=None, status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
         """The piece of the first ``n_done`` physics steps from control period ``k_start``:
-        ``qp``, ``qv`` (and ``act``) with at least n_done + 1 rows, ``ctrl``, ``u``, ``d``,
-        ``g`` (and ``warm``) one row per control period touched."""
+        ``qp``, ``qv`` (and ``act``, and the reduced ``states`` the compiled loop read
+        from them) with at least n_done + 1 rows, ``ctrl``, ``u``, ``d``, ``g`` (and
+        ``warm``) one row per control period touched."""
         n_sub, plant = self.n_sub, self.plant
         i0 = k_start * n_sub  # physics steps before the piece
         k_done = -(-n_done // n_sub)  # control periods touched
@@ -252,7 +253,12 @@ class _Run:
             channels["qacc_warmstart"] = warm[:k_done]
         # Frozen, with the arrays they are views of: the rollout keeps them without a copy.
         t = _frozen(self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1))
-        x = _frozen(self.adapter.states_from(qp, qv).reshape(n_done + 1, plant.n_states))
+        x = (
+            states[: n_done + 1]
+            if states is not None
+            else self.adapter.states_from(qp, qv).reshape(n_done + 1, plant.n_states)
+        )
+        x = _frozen(x)
         return Rollout(
             t=t,
             x=x,
@@ -472,11 +478,11 @@ def _compiled_chunks(
         rows = count * n_sub + 1
         Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
         C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
-        W = np.empty((count, nv))
+        W, XS = np.empty((count, nv)), np.empty((rows, n_x))
         Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
-        recorded = (Q, V, C, U, D, G, A, W)
+        recorded = (Q, V, C, U, D, G, A, W, XS)
         c = context.piece(
-            count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D
+            count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D, xs=XS
         )
         done, ended, why = 0, _COMPLETED, ""
         with registered(data, c) if callback else contextlib.nullcontext():
@@ -599,7 +605,9 @@ def _interpreted_chunks(
             q, v, a, w, c = rec
             n = len(rows[0])
             u, d, g = (stack_rows(r, m) for r, m in zip(rows, (n_u, n_d, n_g), strict=True))
-            piece = ctx.piece(k0, n_done, q, v, c[:n], u, d, g, a, w[:n], status, why)
+            piece = ctx.piece(
+                k0, n_done, q, v, c[:n], u, d, g, a, w[:n], status=status, message=why
+            )
             return RolloutError(why, piece, t, np.array(x))
 
         try:

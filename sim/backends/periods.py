@@ -32,7 +32,9 @@ from numba.extending import intrinsic
 
 from osmc.kernels import as_domain, as_forces, as_law, as_read, as_step, as_write, kernel
 
-__all__ = ["COMPLETED", "DIVERGED", "DOMAIN", "LOST", "Context", "boundary", "by_address"]
+__all__ = [
+    "COMPLETED", "DIVERGED", "DOMAIN", "LOST", "Context", "boundary", "by_address", "record",
+]  # fmt: skip
 
 COMPLETED, DIVERGED, DOMAIN, LOST = 0, 1, 2, 3  # how :func:`boundary` ended
 
@@ -41,7 +43,7 @@ _FIELDS = (
     "step", "n_sub", "row", "per_step", "callback", "count", "rows", "nw", "warn_stride", "k0",
     "qpos", "nq", "qvel", "nv", "act", "na", "ctrl", "nu", "qfrc", "xfrc", "nxfrc",
     "warm", "warnings", "seen", "fatal",
-    "Q", "V", "A", "W", "C", "U", "n_u", "G", "n_g", "D", "n_d", "x", "n_x",
+    "Q", "V", "A", "W", "C", "U", "n_u", "G", "n_g", "D", "n_d", "x", "n_x", "xs",
     "law_c", "law_j", "parts", "n_parts", "p", "n_p", "z", "n_z",
     "read_c", "read_j", "write_c", "write_j", "forces_c", "forces_j", "ap", "n_ap",
     "domain_c", "domain_j", "dp", "n_dp",
@@ -50,7 +52,7 @@ _I = {name: i for i, name in enumerate(_FIELDS)}
 N_FIELDS = len(_FIELDS)
 (STEP, N_SUB, ROW, PER_STEP, CALLBACK, COUNT, ROWS, NW, WARN_STRIDE, K0, QPOS, NQ, QVEL,
  NV, ACT, NA, CTRL, NU, QFRC, XFRC, NXFRC, WARM, WARNINGS, SEEN, FATAL, Q, V, A, W, C, U,
- N_U, G, N_G, D, N_D, X, N_X, LAW_C, LAW_J, PARTS, N_PARTS, P, N_P, Z, N_Z, READ_C,
+ N_U, G, N_G, D, N_D, X, N_X, XS, LAW_C, LAW_J, PARTS, N_PARTS, P, N_P, Z, N_Z, READ_C,
  READ_J, WRITE_C, WRITE_J, FORCES_C, FORCES_J, AP, N_AP, DOMAIN_C, DOMAIN_J, DP, N_DP) = (
     range(N_FIELDS)
 )  # fmt: skip
@@ -87,21 +89,31 @@ def _vec(c, k, n):
     return carray(_f8(c[k]), (c[n],))
 
 
+@kernel(nt.void(nt.int64[::1], nt.int64), inline=True)
+def record(c, r):
+    """Row r of the recording: MjData's qpos, qvel and act, and the reduced state the
+    adapter reads from them (the same read as the law's at a period's start)."""
+    qpos, qvel = _vec(c, QPOS, NQ), _vec(c, QVEL, NV)
+    carray(_f8(c[Q]), (c[ROWS], c[NQ]))[r] = qpos
+    carray(_f8(c[V]), (c[ROWS], c[NV]))[r] = qvel
+    carray(_f8(c[A]), (c[ROWS], c[NA]))[r] = _vec(c, ACT, NA)
+    xs = carray(_f8(c[XS]), (c[ROWS], c[N_X]))
+    as_read(c[READ_C], c[READ_J])(qpos, qvel, _vec(c, AP, N_AP), xs[r])
+
+
 @kernel(nt.int64(nt.int64[::1], nt.float64[::1], nt.int64), inline=True)
 def boundary(c, f, j):
-    """Between the periods j - 1 and j of a piece (f = (t0, control_dt)): for j > 0, row
-    j n_sub recorded (the state period j - 1 ended in) and the warning counters checked
+    """Between the periods j - 1 and j of a piece (f = (t0, control_dt)): row j n_sub
+    recorded (:func:`record`: the state period j - 1 ended in); for j > 0, the warning
+    counters checked
     (a change of a fatal one: DIVERGED, period j - 1 not done; of another: ``seen``
     moves; a period whose steps the callback did not all see: LOST); then, for j <
     count, period j begun (outside the reduced model's domain: DOMAIN, before the law),
     ``c[STEP]`` = 0 and ``c[ROW]`` = j n_sub. COMPLETED otherwise."""
     n_sub = c[N_SUB]
-    qpos, qvel, act = _vec(c, QPOS, NQ), _vec(c, QVEL, NV), _vec(c, ACT, NA)
     r = j * n_sub
+    record(c, r)  # (row 0: the values the piece began with, again)
     if j > 0:
-        carray(_f8(c[Q]), (c[ROWS], c[NQ]))[r] = qpos
-        carray(_f8(c[V]), (c[ROWS], c[NV]))[r] = qvel
-        carray(_f8(c[A]), (c[ROWS], c[NA]))[r] = act
         nw, stride = c[NW], c[WARN_STRIDE]
         warnings = carray(_i4(c[WARNINGS]), (nw * stride,))
         seen, fatal = carray(_i4(c[SEEN]), (nw,)), carray(_b1(c[FATAL]), (nw,))
@@ -115,8 +127,9 @@ def boundary(c, f, j):
             return LOST
     if j == c[COUNT]:
         return COMPLETED
-    x = _vec(c, X, N_X)
-    as_read(c[READ_C], c[READ_J])(qpos, qvel, _vec(c, AP, N_AP), x)
+    x, read = _vec(c, X, N_X), carray(_f8(c[XS]), (c[ROWS], c[N_X]))[r]
+    for i in range(x.shape[0]):
+        x[i] = read[i]  # the law's own vector (the row stays as read)
     if as_domain(c[DOMAIN_C], c[DOMAIN_J])(x, _vec(c, DP, N_DP)) != 0:
         return DOMAIN
     u = carray(_f8(c[U]), (c[COUNT], c[N_U]))[j]
@@ -144,7 +157,7 @@ def by_address(c, f, step_at, model, data, j0, count):
     records its last row and checks its last period."""
     step = as_step(step_at[0], step_at[1])
     n_sub = c[N_SUB]
-    qpos, qvel, act = _vec(c, QPOS, NQ), _vec(c, QVEL, NV), _vec(c, ACT, NA)
+    qpos, qvel = _vec(c, QPOS, NQ), _vec(c, QVEL, NV)
     for j in range(j0, j0 + count):
         ended = boundary(c, f, j)
         if ended != COMPLETED:
@@ -155,10 +168,7 @@ def by_address(c, f, step_at, model, data, j0, count):
                 forces(qpos, qvel, _vec(c, CTRL, NU), _vec(c, AP, N_AP), _vec(c, XFRC, NXFRC))
             step(model, data)
             if i < n_sub - 1:
-                r = j * n_sub + i + 1
-                carray(_f8(c[Q]), (c[ROWS], c[NQ]))[r] = qpos
-                carray(_f8(c[V]), (c[ROWS], c[NV]))[r] = qvel
-                carray(_f8(c[A]), (c[ROWS], c[NA]))[r] = act
+                record(c, j * n_sub + i + 1)
     return j0 + count, COMPLETED
 
 
