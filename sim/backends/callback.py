@@ -127,6 +127,7 @@ def callback_usable(model: mujoco.MjModel) -> bool:
 
 
 def is_ours(callback) -> bool:
+    """Whether ``callback`` (what ``mujoco.get_mjcb_control`` returned) is this one."""
     return callback is _CONTROL
 
 

@@ -531,7 +531,7 @@ def _compiled_chunks(
 def _stopped(ctx: _Run, k_start, done, ended, rows, why="") -> RolloutError:
     """The RolloutError of a compiled piece that ended ``ended`` (``_DOMAIN``,
     ``_DIVERGED``, or failed with the message ``why``) after ``done`` whole periods;
-    ``rows`` = (Q, V, C, U, D, G[, A, W])."""
+    ``rows`` = (Q, V, C, U, D, G[, A, W, the reduced states]), as :meth:`_Run.piece` takes them."""
     Q, V, U = rows[0], rows[1], rows[3]
     n = done * ctx.n_sub
     tk = ctx.t0 + (k_start + done) * ctx.control_dt

@@ -75,14 +75,6 @@ def _pointer(dtype):
 _f8, _i8, _i4, _b1 = (_pointer(t) for t in (nt.float64, nt.int64, nt.int32, nt.boolean))
 
 
-@intrinsic
-def _address_of(typingctx, pointer):
-    def codegen(context, builder, sig, args):
-        return builder.ptrtoint(args[0], context.get_value_type(nt.int64))
-
-    return nt.int64(nt.voidptr), codegen
-
-
 @njit(cache=True, inline="always")
 def _vec(c, k, n):
     """The float64 vector at address c[k] of c[n] values."""
