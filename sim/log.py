@@ -1549,16 +1549,6 @@ class LogWriter:
                 )
         info["t_end"] = float(t[stop - 1])
 
-    def write_rollout(self, backend: str, rollout: Rollout, *, block: int = 0) -> None:
-        """The whole rollout (from the first sample not yet logged), in blocks of ``block``
-        samples (0: one block)."""
-        info = self._backends.get(backend)
-        start = info["n_samples"] if info else 0
-        end = rollout.n_intervals + 1
-        step = block if block > 0 else max(end - start, 1)
-        for lo in range(start, end, step):
-            self.write_rollout_block(backend, rollout, lo, min(lo + step, end))
-
     @_whole
     def write_comparison(self, comparison: Any) -> None:
         """``/compare/summary``: one message, the comparison's ``as_dict()``, at the end time

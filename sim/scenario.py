@@ -248,10 +248,6 @@ class Scenario:
             values[name] = value
         return values
 
-    def make_case(self, plant: Any, overrides: Mapping[str, float | str] | None = None) -> Case:
-        """``build(plant, resolve(overrides))``."""
-        return self.build(plant, self.resolve(overrides))
-
     def figures(self, rollout: Any) -> dict[str, float]:
         """The observables the dissertation reports for this example (costs, peaks, final
         values), evaluated on ``rollout``: the scenario's own, plus every state's final

@@ -140,15 +140,6 @@ class InvertedPendulum(ContinuousPlant):
         """f(x) = a sin x1 - b x2 of (3.1)/(3.72), rad/s^2."""
         return pendulum_drift(self._a, self._b, float(x[0]), float(x[1]))
 
-    def drift_vector(self, x: Sequence[float]) -> tuple[float, float]:
-        """F(x) = [x2, f(x)] of x' = F(x) + B (u + xi)."""
-        return (float(x[1]), self.drift(x))
-
-    @property
-    def input_vector(self) -> np.ndarray:
-        """B = [0, 1] (u and xi enter the second equation only)."""
-        return np.array([0.0, 1.0])
-
     def compiled_rates(self) -> RatesKernel:
         return RatesKernel(pendulum_rates, vector([self._a, self._b]))
 

@@ -245,7 +245,15 @@ def bicycle_tire_forces(x, delta, p):
 
 @kernel(_TRIPLE(VEC, F8, VEC), inline=True)
 def bicycle_body_forces(x, delta, p):
-    """(F_x, F_y, M_z) of eq. 2.84 (:meth:`LaneChangeVehicle.body_forces`)."""
+    """(F_x, F_y, M_z): the net force along and across the body, N, and the yaw moment
+    about the centre of gravity, N m, that eq. 2.84 applies (tires, drive, drag)::
+
+        F_x = -A_rho U|U| + T_f/R_f + T_r/R_r + delta F_f
+        F_y = F_f + F_r - delta T_f/R_f
+        M_z = a (F_f - delta T_f/R_f) - b F_r
+
+    (the front wheel, steered by delta toward -y_E, carries its side force F_f and the
+    drive force T_f/R_f; small-angle products as printed)."""
     U = x[3]
     F_f, F_r = bicycle_tire_forces(x, delta, p)
     drive_f = p[_DRIVE_F]
@@ -370,22 +378,6 @@ class LaneChangeVehicle(ContinuousPlant):
     def slip_angles(self, x: Sequence[float], delta: float) -> tuple[float, float]:
         """(alpha_f, alpha_r), rad (eqs 2.85-2.86 in the frame of 2.83)."""
         return entry(bicycle_slip_angles)(_state(x), float(delta), self._p)
-
-    def tire_forces(self, x: Sequence[float], delta: float) -> tuple[float, float]:
-        """(F_f, F_r), N, positive toward the body's left (eqs 2.89-2.92)."""
-        return entry(bicycle_tire_forces)(_state(x), float(delta), self._p)
-
-    def body_forces(self, x: Sequence[float], delta: float) -> tuple[float, float, float]:
-        """(F_x, F_y, M_z): the net force along and across the body, N, and the yaw moment
-        about the centre of gravity, N m, that eq. 2.84 applies (tires, drive, drag)::
-
-            F_x = -A_rho U|U| + T_f/R_f + T_r/R_r + delta F_f
-            F_y = F_f + F_r - delta T_f/R_f
-            M_z = a (F_f - delta T_f/R_f) - b F_r
-
-        (the front wheel, steered by delta toward -y_E, carries its side force F_f and the
-        drive force T_f/R_f; small-angle products as printed)."""
-        return entry(bicycle_body_forces)(_state(x), float(delta), self._p)
 
     def compiled_rates(self) -> RatesKernel:
         return RatesKernel(bicycle_rates, self._p)

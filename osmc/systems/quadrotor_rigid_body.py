@@ -94,10 +94,6 @@ __all__ = [
 
 DROPPED_TERMS = ("input_mapping", "euler_kinematics", "gyroscopic", "drag_placement")
 
-# Body axis (0 = x, 1 = y, 2 = z) of each Euler angle in the state's order (theta, psi, phi):
-# pitch theta is about y, roll psi about x, yaw phi about z (P of the module docstring).
-_AXIS_OF_ANGLE = (1, 0, 2)
-
 
 # ----------------------------------------------------------------------- parameters
 def body_inertia(params: QuadrotorParameters) -> tuple[float, float, float]:
@@ -249,15 +245,6 @@ def rigid_body_accelerations(
     if torque_disturbance is not None:
         tau = tau + check_vector("torque_disturbance", torque_disturbance, 3)
     return a, tau / inertia
-
-
-def _body_disturbance(params: QuadrotorParameters, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The reduced model's d (6,) as (world force, body moment) (module docstring)."""
-    inertia = body_inertia(params)
-    torque = np.zeros(3)
-    for k, axis in enumerate(_AXIS_OF_ANGLE):
-        torque[axis] = inertia[axis] * d[3 + k]
-    return params.mass * d[:3], torque
 
 
 def _euler_rate_matrix_dot(theta: float, psi: float, theta_dot: float, psi_dot: float):

@@ -91,12 +91,6 @@ def lane_change_write(u, d, p, ctrl, qfrc):
     ctrl[int(p[6])] = u[0]
 
 
-def _vector(v) -> np.ndarray:
-    """``v`` as a C-contiguous float64 vector, without a copy where it is one already (a
-    row of MjData or of a recorded array)."""
-    return np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
-
-
 @kernel(FORCES)
 def lane_change_forces(qpos, qvel, ctrl, p, xfrc):
     """Tire, drive and drag forces at the state -> ``xfrc_applied`` of the chassis (eqs

@@ -290,9 +290,3 @@ class QuadrotorAdapter(Adapter):
             theta, psi, float(x[9]), float(x[10]), float(x[11])
         )
 
-    # ------------------------------------------------------------------ forces
-    def rotor_forces(self, u: Sequence[float]) -> tuple[float, float, float, float]:
-        """F (N) for the reduced inputs u: the inverse of 5.21, nominal parameters."""
-        u1, u2, u3, u4 = u[0], u[1], u[2], u[3]
-        W = self._unmix
-        return tuple(W[i][0] * u1 + W[i][1] * u2 + W[i][2] * u3 + W[i][3] * u4 for i in range(4))

@@ -164,6 +164,39 @@ def by_address(c, f, step_at, model, data, j0, count):
     return j0 + count, COMPLETED
 
 
+# The arrays a context vector points at, by their types: their addresses read by compiled
+# code (0.4 us an array; numpy's ``__array_interface__`` or ``.ctypes`` build an object
+# each time: 3 us).
+_ADDRESSED = (nt.float64[::1], nt.float64[:, ::1], nt.int64[::1], nt.int32[:], nt.boolean[::1])
+
+
+@njit([nt.int64(t) for t in _ADDRESSED], cache=True, nogil=True)
+def _address(a):
+    return a.ctypes.data
+
+
+def _address_of(name: str, value: np.ndarray) -> int:
+    """The address of ``value``, an array of a type the kernels read (:data:`_ADDRESSED`),
+    C-contiguous (but for MjData's warning counters, read with their stride)."""
+    dtype = value.dtype
+    got = _ENTRIES.get((dtype.kind, dtype.itemsize, value.ndim))
+    if got is None or (name != "warnings" and not value.flags.c_contiguous):
+        raise ValueError(
+            f"{name} must be a C-contiguous float64 vector or matrix, or an int64, int32 or "
+            f"bool vector, got {value.dtype} of shape {value.shape}"
+            f"{'' if value.flags.c_contiguous else ', not C-contiguous'}"
+        )
+    return got(value)
+
+
+_ENTRIES = {
+    (np.dtype(t.dtype.name).kind, np.dtype(t.dtype.name).itemsize, t.ndim): (
+        _address.overloads[(t,)].entry_point
+    )
+    for t in _ADDRESSED
+}
+
+
 class Context:
     """The int64 context vector of a run (:data:`_FIELDS`), holding the arrays whose
     addresses it lists (alive as long as the context is). ``piece(**arrays)`` points it at
@@ -179,9 +212,7 @@ class Context:
         vector, keep = self.vector, self._keep
         for name, value in fields.items():
             if isinstance(value, np.ndarray):
-                if name != "warnings" and not value.flags.c_contiguous:
-                    raise ValueError(f"{name} must be C-contiguous")
                 keep[name] = value
-                value = value.__array_interface__["data"][0]
+                value = _address_of(name, value)
             vector[_I[name]] = value
         return vector
