@@ -289,4 +289,3 @@ class QuadrotorAdapter(Adapter):
         data.qvel[v + 3 : v + 6] = euler_rates_to_body_rates(
             theta, psi, float(x[9]), float(x[10]), float(x[11])
         )
-
