@@ -115,7 +115,7 @@ class Rollout:
         t = arrays["t"]
         if t.ndim != 1 or t.shape[0] < 1:
             raise ValueError(f"t must be a non-empty vector, got shape {t.shape}")
-        if t.shape[0] > 1 and not np.all(np.diff(t) > 0):
+        if t.shape[0] > 1 and not (t[1:] > t[:-1]).all():
             raise ValueError("t must be strictly increasing")
         n = t.shape[0] - 1
         expected = {

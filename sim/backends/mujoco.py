@@ -113,26 +113,29 @@ class _DataPool:
     """MjData per model and thread, reused: building one costs ~0.65 ms (as much as 60
     physics steps), ``mj_resetData`` 5 us (it restores every field a new MjData has: state,
     warnings, time). A data held by an unfinished run (a suspended ``chunks`` generator) is
-    not handed out again: a second run of the same model gets its own."""
+    not handed out again: a second run of the same model gets its own. Each data comes with
+    the compiled loop's context vector pointed at its arrays (:class:`periods.Context`,
+    made by the first compiled run on it, or None), since those addresses live as long as
+    the data."""
 
     def __init__(self) -> None:
         self.local = threading.local()
 
-    def take(self, model: mujoco.MjModel) -> mujoco.MjData:
+    def take(self, model: mujoco.MjModel) -> tuple[mujoco.MjData, periods.Context | None]:
         free = getattr(self.local, "free", None)
         if free is None:
             free = self.local.free = {}
         entry = free.pop(id(model), None)
         if entry is not None and entry[0] is model:
             mujoco.mj_resetData(model, entry[1])
-            return entry[1]
-        return mujoco.MjData(model)
+            return entry[1], entry[2]
+        return mujoco.MjData(model), None
 
-    def give_back(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    def give_back(self, model, data, context: periods.Context | None) -> None:
         free = self.local.free
         if len(free) >= 8:
             free.clear()
-        free[id(model)] = (model, data)
+        free[id(model)] = (model, data, context)
 
 
 _POOL = _DataPool()
@@ -213,22 +216,22 @@ class _Run:
     """What every piece of one run shares: the model, its MjData, the adapter, the law and
     the names, and how a piece is assembled from what a loop recorded."""
 
-    def __init__(self, model, data, adapter, controller, plant, *, n_sub, control_dt, t0, meta):
+    def __init__(
+        self, model, data, adapter, controller, plant, *, n_sub, control_dt, t0, meta, context
+    ) -> None:
         self.model, self.data, self.adapter, self.controller = model, data, adapter, controller
         self.plant, self.n_sub, self.control_dt, self.t0 = plant, n_sub, control_dt, t0
-        self.meta = meta
+        self.meta, self.context = meta, context
         self.timestep = float(model.opt.timestep)
         self.record_act, self.record_warm = model.na > 0, uses_constraint_solver(model)
-        limited = model.actuator_ctrllimited.astype(bool)
-        self.lo = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
-        self.hi = np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
 
-    def piece(self, k_start, n_done, qp, qv, ctrl, u, d, g, act=None, warm=None,
-              states=None, status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
+    def piece(self, k_start, n_done, qp, qv, applied, u, d, g, act=None, warm=None,
+              states=None, times=None, status=Status.COMPLETED, message="") -> Rollout:  # fmt: skip
         """The piece of the first ``n_done`` physics steps from control period ``k_start``:
         ``qp``, ``qv`` (and ``act``, and the reduced ``states`` the compiled loop read
-        from them) with at least n_done + 1 rows, ``ctrl``, ``u``, ``d``, ``g`` (and
-        ``warm``) one row per control period touched."""
+        from them, and the ``times``) with at least n_done + 1 rows, the ``applied`` ctrl
+        (clamped to the ctrlrange: :func:`_bounds`), ``u``, ``d``, ``g`` (and ``warm``) one
+        row per control period touched."""
         n_sub, plant = self.n_sub, self.plant
         i0 = k_start * n_sub  # physics steps before the piece
         k_done = -(-n_done // n_sub)  # control periods touched
@@ -239,10 +242,7 @@ class _Run:
             rows = rows[:k_done]
             return rows[idx] if n_sub > 1 else rows
 
-        # ctrl as MuJoCo applies it: clamped to the ctrlrange where limited (the bounds of
-        # an unlimited actuator are -inf and inf, which leave every value, NaN included)
-        applied = np.clip(held(ctrl), self.lo, self.hi)
-        channels = {"qpos": qp, "qvel": qv, "ctrl_applied": applied}
+        channels = {"qpos": qp, "qvel": qv, "ctrl_applied": held(applied)}
         channels["control_index"] = (
             (idx + k_start).astype(float) if n_sub > 1
             else np.arange(k_start, k_start + n_done, dtype=float)
@@ -252,7 +252,11 @@ class _Run:
         if self.record_warm:
             channels["qacc_warmstart"] = warm[:k_done]
         # Frozen, with the arrays they are views of: the rollout keeps them without a copy.
-        t = _frozen(self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1))
+        t = _frozen(
+            times[: n_done + 1]
+            if times is not None
+            else self.t0 + self.timestep * np.arange(i0, i0 + n_done + 1)
+        )
         x = (
             states[: n_done + 1]
             if states is not None
@@ -384,17 +388,56 @@ def _pieces(loop, model, adapter, controller, x0, *, n_sub, control_dt, t0, plan
             **options) -> Iterator[Rollout]:  # fmt: skip
     """The run's MjData (from the pool, given back when the run ends), set to x0; the
     pieces of ``loop``."""
-    data = _POOL.take(model)
+    data, context = _POOL.take(model)
+    ctx = None
     try:
         data.time = t0
         adapter.set_state(data, x0.tolist())
         mujoco.mj_forward(model, data)
         controller.reset(adapter.state(data), t0)
         ctx = _Run(model, data, adapter, controller, plant, n_sub=n_sub, control_dt=control_dt,
-                   t0=t0, meta=meta)  # fmt: skip
+                   t0=t0, meta=meta, context=context)  # fmt: skip
         yield from loop(ctx, **options)
     finally:
-        _POOL.give_back(model, data)
+        _POOL.give_back(model, data, context if ctx is None else ctx.context)
+
+
+def _bounds(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """Each ctrl's bounds as MuJoCo clamps it: its ctrlrange where limited, -inf and inf
+    (which leave every value, NaN included) where not."""
+    limited = model.actuator_ctrllimited.astype(bool)
+    lo = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
+    return lo, np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
+
+
+def _data_context(model: mujoco.MjModel, data: mujoco.MjData) -> periods.Context:
+    """The context vector pointed at ``data``'s arrays (and the model's ctrl bounds: -inf
+    and inf where a ctrl is unlimited), kept with the data in the pool."""
+    warnings, xfrc = data.warning.number, data.xfrc_applied.reshape(-1)
+    fatal = np.zeros(len(warnings), dtype=bool)
+    fatal[list(FATAL_WARNINGS)] = True
+    lo, hi = _bounds(model)
+    return periods.Context(
+        nw=len(warnings),
+        warn_stride=warnings.strides[0] // warnings.itemsize,
+        warnings=warnings,
+        seen=np.zeros(len(warnings), dtype=np.int32),
+        fatal=fatal,
+        qpos=data.qpos,
+        nq=model.nq,
+        qvel=data.qvel,
+        nv=model.nv,
+        act=data.act,
+        na=model.na,
+        ctrl=data.ctrl,
+        nu=model.nu,
+        qfrc=data.qfrc_applied,
+        xfrc=xfrc,
+        nxfrc=len(xfrc),
+        warm=data.qacc_warmstart,
+        lo=lo,
+        hi=hi,
+    )
 
 
 def _compiled_chunks(
@@ -412,35 +455,17 @@ def _compiled_chunks(
     per_step = ctx.adapter.has_step_forces
     callback = not by_address and (n_sub > 1 or per_step)
     domain = ctx.plant.compiled_domain()
-    warnings = data.warning.number
-    seen = np.array(warnings, dtype=np.int32)
-    fatal = np.zeros(len(seen), dtype=bool)
-    fatal[list(FATAL_WARNINGS)] = True
-    xfrc = data.xfrc_applied.reshape(-1)
-    f = np.array([ctx.t0, ctx.control_dt])
+    if ctx.context is None:  # the first compiled run on this MjData: its arrays
+        ctx.context = _data_context(model, data)
+    context = ctx.context
+    context["seen"][:] = data.warning.number  # the counters the run begins with
     law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
     forces_at, domain_at = kernels.forces_address, address(domain.kernel)
-    context = periods.Context(
+    context.piece(
         n_sub=n_sub,
         per_step=int(per_step),
         callback=int(callback),
-        nw=len(seen),
-        warn_stride=warnings.strides[0] // warnings.itemsize,
-        qpos=data.qpos,
-        nq=nq,
-        qvel=data.qvel,
-        nv=nv,
-        act=data.act,
-        na=na,
-        ctrl=data.ctrl,
-        nu=nu,
-        qfrc=data.qfrc_applied,
-        xfrc=xfrc,
-        nxfrc=len(xfrc),
-        warm=data.qacc_warmstart,
-        warnings=warnings,
-        seen=seen,
-        fatal=fatal,
+        f=np.array([ctx.t0, ctx.control_dt, ctx.timestep]),
         x=np.empty(n_x),
         n_x=n_x,
         n_u=n_u,
@@ -478,12 +503,13 @@ def _compiled_chunks(
         rows = count * n_sub + 1
         Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
         C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
-        W, XS = np.empty((count, nv)), np.empty((rows, n_x))
+        W, XS, T = np.empty((count, nv)), np.empty((rows, n_x)), np.empty(rows)
         Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
-        recorded = (Q, V, C, U, D, G, A, W, XS)
+        recorded = (Q, V, C, U, D, G, A, W, XS, T)
         c = context.piece(
-            count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D, xs=XS
-        )
+            count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D, xs=XS,
+            T=T,
+        )  # fmt: skip
         done, ended, why = 0, _COMPLETED, ""
         with registered(data, c) if callback else contextlib.nullcontext():
             try:
@@ -492,18 +518,18 @@ def _compiled_chunks(
                         if progress is not None:
                             progress((k_start + done) / n_ctrl)
                         j, ended = compiled_loop(
-                            c, f, _MJ_STEP, model._address, data._address, done,
+                            c, _MJ_STEP, model._address, data._address, done,
                             min(_STRIDE, count - done),
                         )  # fmt: skip
                         done = j
                     if ended == _COMPLETED:  # the last period's row and warnings
-                        ended = boundary(c, f, count)
+                        ended = boundary(c, count)
                         j = count
                 else:
                     for j in range(count + 1):
                         if progress is not None and j < count and not (k_start + j) % 1000:
                             progress((k_start + j) / n_ctrl)
-                        ended = boundary(c, f, j)
+                        ended = boundary(c, j)
                         if ended != _COMPLETED:
                             break
                         done = j
@@ -583,6 +609,11 @@ def _interpreted_chunks(
     warned = counters.tolist()
     write = adapter.writer(data)
     step, before_step, per_step = mujoco.mj_step, adapter.before_step, adapter.has_step_forces
+    lo, hi = _bounds(model)
+
+    def clamp(rows: np.ndarray) -> np.ndarray:  # ctrl as MuJoCo applies it
+        return np.clip(rows, lo, hi)
+
     for k_start in range(0, n_ctrl, chunk_periods):
         k_stop = min(k_start + chunk_periods, n_ctrl)
         count = k_stop - k_start
@@ -606,7 +637,7 @@ def _interpreted_chunks(
             n = len(rows[0])
             u, d, g = (stack_rows(r, m) for r, m in zip(rows, (n_u, n_d, n_g), strict=True))
             piece = ctx.piece(
-                k0, n_done, q, v, c[:n], u, d, g, a, w[:n], status=status, message=why
+                k0, n_done, q, v, clamp(c[:n]), u, d, g, a, w[:n], status=status, message=why
             )
             return RolloutError(why, piece, t, np.array(x))
 
@@ -671,7 +702,7 @@ def _interpreted_chunks(
             raise stop(n, Status.INTERRUPTED, f"interrupted at t={t:.6g} s", t,
                        ctx.state_at(Q[n], V[n])) from None  # fmt: skip
         yield ctx.piece(
-            k_start, i, Q, V, C, stack_rows(u_rows, n_u), stack_rows(d_rows, n_d),
+            k_start, i, Q, V, clamp(C), stack_rows(u_rows, n_u), stack_rows(d_rows, n_d),
             stack_rows(g_rows, n_g), A, W,
         )  # fmt: skip
 

@@ -43,7 +43,8 @@ _FIELDS = (
     "step", "n_sub", "row", "per_step", "callback", "count", "rows", "nw", "warn_stride", "k0",
     "qpos", "nq", "qvel", "nv", "act", "na", "ctrl", "nu", "qfrc", "xfrc", "nxfrc",
     "warm", "warnings", "seen", "fatal",
-    "Q", "V", "A", "W", "C", "U", "n_u", "G", "n_g", "D", "n_d", "x", "n_x", "xs",
+    "Q", "V", "A", "W", "C", "U", "n_u", "G", "n_g", "D", "n_d", "x", "n_x", "xs", "T",
+    "f", "lo", "hi",
     "law_c", "law_j", "parts", "n_parts", "p", "n_p", "z", "n_z",
     "read_c", "read_j", "write_c", "write_j", "forces_c", "forces_j", "ap", "n_ap",
     "domain_c", "domain_j", "dp", "n_dp",
@@ -52,8 +53,9 @@ _I = {name: i for i, name in enumerate(_FIELDS)}
 N_FIELDS = len(_FIELDS)
 (STEP, N_SUB, ROW, PER_STEP, CALLBACK, COUNT, ROWS, NW, WARN_STRIDE, K0, QPOS, NQ, QVEL,
  NV, ACT, NA, CTRL, NU, QFRC, XFRC, NXFRC, WARM, WARNINGS, SEEN, FATAL, Q, V, A, W, C, U,
- N_U, G, N_G, D, N_D, X, N_X, XS, LAW_C, LAW_J, PARTS, N_PARTS, P, N_P, Z, N_Z, READ_C,
- READ_J, WRITE_C, WRITE_J, FORCES_C, FORCES_J, AP, N_AP, DOMAIN_C, DOMAIN_J, DP, N_DP) = (
+ N_U, G, N_G, D, N_D, X, N_X, XS, T, F, LO, HI, LAW_C, LAW_J, PARTS, N_PARTS, P, N_P, Z,
+ N_Z, READ_C, READ_J, WRITE_C, WRITE_J, FORCES_C, FORCES_J, AP, N_AP, DOMAIN_C, DOMAIN_J,
+ DP, N_DP) = (
     range(N_FIELDS)
 )  # fmt: skip
 
@@ -83,8 +85,11 @@ def _vec(c, k, n):
 
 @kernel(nt.void(nt.int64[::1], nt.int64), inline=True)
 def record(c, r):
-    """Row r of the recording: MjData's qpos, qvel and act, and the reduced state the
-    adapter reads from them (the same read as the law's at a period's start)."""
+    """Row r of the recording: the time, MjData's qpos, qvel and act, and the reduced state
+    the adapter reads from them (the same read as the law's at a period's start). The time
+    of physics step i of the run is t0 + timestep i, f = (t0, control_dt, timestep)."""
+    f = carray(_f8(c[F]), (3,))
+    carray(_f8(c[T]), (c[ROWS],))[r] = f[0] + f[2] * (c[K0] * c[N_SUB] + r)
     qpos, qvel = _vec(c, QPOS, NQ), _vec(c, QVEL, NV)
     carray(_f8(c[Q]), (c[ROWS], c[NQ]))[r] = qpos
     carray(_f8(c[V]), (c[ROWS], c[NV]))[r] = qvel
@@ -93,9 +98,9 @@ def record(c, r):
     as_read(c[READ_C], c[READ_J])(qpos, qvel, _vec(c, AP, N_AP), xs[r])
 
 
-@kernel(nt.int64(nt.int64[::1], nt.float64[::1], nt.int64), inline=True)
-def boundary(c, f, j):
-    """Between the periods j - 1 and j of a piece (f = (t0, control_dt)): row j n_sub
+@kernel(nt.int64(nt.int64[::1], nt.int64), inline=True)
+def boundary(c, j):
+    """Between the periods j - 1 and j of a piece: row j n_sub
     recorded (:func:`record`: the state period j - 1 ended in); for j > 0, the warning
     counters checked
     (a change of a fatal one: DIVERGED, period j - 1 not done; of another: ``seen``
@@ -128,20 +133,30 @@ def boundary(c, f, j):
     g = carray(_f8(c[G]), (c[COUNT], c[N_G]))[j]
     parts = carray(_i8(c[PARTS]), (c[N_PARTS],))
     law = as_law(c[LAW_C], c[LAW_J])
+    f = carray(_f8(c[F]), (3,))
     law(f[0] + f[1] * (c[K0] + j), x, _vec(c, P, N_P), _vec(c, Z, N_Z), u, g, parts)
     ctrl = _vec(c, CTRL, NU)
     d = carray(_f8(c[D]), (c[COUNT], c[N_D]))[j]
     as_write(c[WRITE_C], c[WRITE_J])(u, d, _vec(c, AP, N_AP), ctrl, _vec(c, QFRC, NV))
-    carray(_f8(c[C]), (c[COUNT], c[NU]))[j] = ctrl
+    # ctrl as MuJoCo applies it: clamped to [lo, hi] (-inf and inf where unlimited), a NaN
+    # left as it is, a value on a bound kept with its sign of zero (numpy's clip, too)
+    applied, lo, hi = carray(_f8(c[C]), (c[COUNT], c[NU]))[j], _vec(c, LO, NU), _vec(c, HI, NU)
+    for i in range(ctrl.shape[0]):
+        v = ctrl[i]
+        if v < lo[i]:
+            v = lo[i]
+        elif v > hi[i]:
+            v = hi[i]
+        applied[i] = v
     carray(_f8(c[W]), (c[COUNT], c[NV]))[j] = _vec(c, WARM, NV)
     c[STEP] = 0
     c[ROW] = r
     return COMPLETED
 
 
-@kernel(nt.UniTuple(nt.int64, 2)(nt.int64[::1], nt.float64[::1], nt.int64[::1], nt.int64,
-        nt.int64, nt.int64, nt.int64))  # fmt: skip
-def by_address(c, f, step_at, model, data, j0, count):
+@kernel(nt.UniTuple(nt.int64, 2)(nt.int64[::1], nt.int64[::1], nt.int64, nt.int64, nt.int64,
+        nt.int64))  # fmt: skip
+def by_address(c, step_at, model, data, j0, count):
     """Control periods j0 .. j0 + count - 1 of a piece, each begun by :func:`boundary`,
     its steps by libmujoco's ``mj_step`` at ``step_at`` (each after the step forces), the
     steps after its first recorded. Returns (the period :func:`boundary` stopped at, how;
@@ -151,7 +166,7 @@ def by_address(c, f, step_at, model, data, j0, count):
     n_sub = c[N_SUB]
     qpos, qvel = _vec(c, QPOS, NQ), _vec(c, QVEL, NV)
     for j in range(j0, j0 + count):
-        ended = boundary(c, f, j)
+        ended = boundary(c, j)
         if ended != COMPLETED:
             return j, ended
         for i in range(n_sub):
@@ -206,6 +221,10 @@ class Context:
         self.vector = np.zeros(N_FIELDS, dtype=np.int64)
         self._keep: dict[str, np.ndarray] = {}
         self.piece(**fields)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """The array the vector points at as ``name``."""
+        return self._keep[name]
 
     def piece(self, **fields) -> np.ndarray:
         """Set ``fields`` (arrays by their address, numbers as they are); the vector."""
