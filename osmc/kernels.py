@@ -6,6 +6,8 @@ numba compiles it to machine code (nopython, ``nogil``) and caches the code on d
 later process loads it in milliseconds: in ``__pycache__`` beside the source, or, where
 that folder is read-only (an installed package), in the user's cache folder
 (``$NUMBA_CACHE_DIR`` when set, else numba's user-wide folder, ``~/.cache/numba`` on Linux).
+The cached code is valid while every source it can have compiled in is unchanged
+(:mod:`osmc.kernel_cache`: a digest of osmc's files, not only the kernel's own file).
 
 The same compiled function runs everywhere:
 
@@ -68,6 +70,8 @@ from numba.core import cgutils
 from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 from numba.extending import intrinsic
 
+from osmc import kernel_cache
+
 __all__ = [
     "DOMAIN",
     "F8",
@@ -108,6 +112,8 @@ __all__ = [
     "vector",
 ]
 
+kernel_cache.install()  # before the first kernel below compiles
+
 # First-class function values are the backbone here (numba 0.68, pinned).
 warnings.filterwarnings("ignore", category=errors.NumbaExperimentalFeatureWarning)
 
@@ -132,10 +138,16 @@ def kernel(signature, *, inline: bool = False) -> Callable[[Callable[..., Any]],
     ``inline``: also inlined into every kernel that calls it by name (numba's
     ``inline="always"``, before LLVM sees the caller; the same operations, no call and no
     array arguments to pass: for the small helpers a loop calls every period)."""
-    return njit(
+    compile_ = njit(
         signature, cache=True, nogil=True, error_model="numpy",
         inline="always" if inline else "never",
     )  # fmt: skip
+
+    def decorate(fn: Callable[..., Any]) -> Any:
+        setattr(fn, kernel_cache.MARK, True)  # its cache stamped with osmc's sources too
+        return compile_(fn)
+
+    return decorate
 
 
 @functools.cache
