@@ -11,8 +11,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numba import types as nt
 
+from osmc.kernels import F8, VEC, kernel
 from osmc.rollout import Rollout
+
+_MAT = nt.float64[:, ::1]
+# a rollout's arrays are read-only (a writable array passes too)
+_T, _ROWS = nt.Array(nt.float64, 1, "C", readonly=True), nt.Array(nt.float64, 2, "C", readonly=True)
 
 __all__ = [
     "final_value",
@@ -55,9 +61,10 @@ def quadratic_cost(
         if first > 0 and abs(t[first] - t_start) > 1e-9:
             raise ValueError(f"t_start={t_start!r} s is not a sample time of the rollout")
         t, x, u = t[first:], x[first:], u[first:]
-    h = np.diff(t)
-    qx = _quadratic_form(x, Q)
-    cost = float(np.sum(0.5 * (qx[:-1] + qx[1:]) * h))
+    # x and u against the sample times: float64 and C-contiguous for the kernels (no copy
+    # for a rollout's own arrays)
+    t, x, u = (np.ascontiguousarray(a, dtype=float) for a in (t, x, u))
+    cost = _sampled_cost(t, x, Q)
     if R is not None:
         R = np.atleast_2d(np.asarray(R, dtype=float))
         m = rollout.u.shape[1]
@@ -65,21 +72,77 @@ def quadratic_cost(
             raise ValueError(
                 f"R must be ({m}, {m}) for inputs {rollout.input_names}, got {R.shape}"
             )
-        cost += float(np.sum(_quadratic_form(u, R) * h))
+        cost += _held_cost(t, u, R)
     return cost
 
 
-def _quadratic_form(v: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """v_k' M v_k for every row k, as sum_i sum_j M_ij v_ki v_kj in that order, by
-    elementwise operations over the rows: the same bits on every CPU (einsum's and BLAS's
-    summation orders depend on the build and the CPU), and ~10x faster than einsum for
-    the small M of a reduced model."""
-    columns = np.ascontiguousarray(v.T)  # each column's values side by side
-    out = np.zeros(v.shape[0])
-    for i in range(M.shape[0]):
-        for j in range(M.shape[1]):
-            out += M[i, j] * columns[i] * columns[j]
-    return out
+# The integrals as compiled loops over the samples: per sample, v' M v as
+# sum_i sum_j (M_ij v_i) v_j in that order, and the sum of the intervals' terms as numpy's
+# np.sum computes it (its pairwise summation, :func:`pairwise_sum`): the same bits on every
+# CPU (einsum's and BLAS's summation orders depend on the build and the CPU) and on every
+# numpy, in one pass over the rows (the numpy form cost ~15 array operations, 180 us for a
+# 10 s pendulum run, where this costs ~20 us).
+@kernel(F8(_ROWS, nt.int64, _MAT), inline=True)
+def _form(v, k, M):
+    """v_k' M v_k, as sum_i sum_j (M_ij v_ki) v_kj in that order."""
+    n = M.shape[0]
+    acc = 0.0
+    for i in range(n):
+        for j in range(n):
+            acc += M[i, j] * v[k, i] * v[k, j]
+    return acc
+
+
+@kernel(F8(VEC, nt.int64, nt.int64))
+def pairwise_sum(a, i0, n):
+    """a[i0] + ... + a[i0 + n - 1] summed as numpy's ``np.sum`` of a float64 vector sums
+    (its pairwise summation: runs of 8 partial sums in blocks of at most 128, blocks
+    halved at a multiple of 8), so that the bits are numpy's."""
+    if n < 8:
+        res = 0.0
+        for i in range(i0, i0 + n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = a[i0], a[i0 + 1], a[i0 + 2], a[i0 + 3]
+        r4, r5, r6, r7 = a[i0 + 4], a[i0 + 5], a[i0 + 6], a[i0 + 7]
+        i = 8
+        while i < n - (n % 8):
+            j = i0 + i
+            r0, r1, r2, r3 = r0 + a[j], r1 + a[j + 1], r2 + a[j + 2], r3 + a[j + 3]
+            r4, r5, r6, r7 = r4 + a[j + 4], r5 + a[j + 5], r6 + a[j + 6], r7 + a[j + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[i0 + i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return pairwise_sum(a, i0, n2) + pairwise_sum(a, i0 + n2, n - n2)
+
+
+@kernel(F8(_T, _ROWS, _MAT))
+def _sampled_cost(t, x, Q):
+    """The trapezoidal sum of x' Q x over the samples, (0.5 (q_k + q_k+1)) h_k."""
+    n = t.shape[0] - 1
+    terms = np.empty(max(n, 0))
+    q_prev = _form(x, 0, Q) if n >= 0 else 0.0
+    for k in range(n):
+        q = _form(x, k + 1, Q)
+        terms[k] = 0.5 * (q_prev + q) * (t[k + 1] - t[k])
+        q_prev = q
+    return pairwise_sum(terms, 0, n)
+
+
+@kernel(F8(_T, _ROWS, _MAT))
+def _held_cost(t, u, R):
+    """The sum of u_k' R u_k h_k over the intervals (u held over each)."""
+    n = t.shape[0] - 1
+    terms = np.empty(max(n, 0))
+    for k in range(n):
+        terms[k] = _form(u, k, R) * (t[k + 1] - t[k])
+    return pairwise_sum(terms, 0, n)
 
 
 def final_value(rollout: Rollout, name: str) -> float:

@@ -344,6 +344,22 @@ def test_quadratic_cost_window_and_refusals():
         quadratic_cost(r, [[1.0]], t_start=0.2)
 
 
+def test_pairwise_sum_is_numpys_sum_bit_for_bit():
+    # osmc.metrics sums a cost's terms as numpy's np.sum does (its pairwise summation)
+    # and promises those bits: every length up to two blocks of 128 and a few long ones,
+    # terms of magnitudes 1e-8 to 1e8 (where another order rounds differently).
+    from osmc.metrics import pairwise_sum
+
+    rng = np.random.default_rng(11)
+    for n in [*range(300), 1023, 1024, 4097, 10_001, 100_003]:
+        a = rng.normal(size=n) * 10.0 ** rng.integers(-8, 9, size=n)
+        assert pairwise_sum(a, 0, n) == np.sum(a), n
+        if n > 3:  # from an offset: a window of a rollout
+            assert pairwise_sum(a, 3, n - 3) == np.sum(a[3:]), n
+    b = rng.normal(size=1000) * 10.0 ** rng.integers(-8, 9, size=1000)
+    assert pairwise_sum(b, 0, 1000) != math.fsum(b)  # the order matters here
+
+
 def test_lqr_stabilizable_pair_needs_require_stabilizable():
     from osmc.design.lqr import lqr, riccati_residual
 
