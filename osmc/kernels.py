@@ -77,6 +77,7 @@ __all__ = [
     "F8",
     "FORCES",
     "FORM",
+    "HOLD",
     "INPUT",
     "LAW",
     "MAP",
@@ -93,6 +94,7 @@ __all__ = [
     "as_domain",
     "as_forces",
     "as_form",
+    "as_hold",
     "as_input",
     "as_law",
     "as_map",
@@ -109,6 +111,8 @@ __all__ = [
     "no_forces",
     "no_rates",
     "no_terms",
+    "rk4",
+    "rk4_by_address",
     "vector",
 ]
 
@@ -131,6 +135,9 @@ WRITE = nt.void(_V, _V, _V, _V, _V)
 FORCES = nt.void(_V, _V, _V, _V, _V)  # (qpos, qvel, ctrl, p, xfrc_applied flat): per step
 STEP = nt.void(nt.int64, nt.int64)  # mj_step(const mjModel*, mjData*), by address
 DOMAIN = nt.int64(_V, _V)  # (x, p): 0 inside a plant's domain of validity
+# (t, x, u, d, p, rates address, exact-step rows, substeps, h, work, x_next): a plant
+# across one hold interval (osmc.simulate; :func:`rk4` with the rates inlined, for a plant)
+HOLD = nt.void(_F, _V, _V, _V, _V, _A, nt.float64[:, ::1], nt.int64, _F, _V, _V)
 
 
 def kernel(signature, *, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
@@ -193,6 +200,7 @@ as_terms, as_part, as_law = (_from_address(s) for s in (TERMS, PART, LAW))
 as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
 as_step, as_domain, as_forces = (_from_address(s) for s in (STEP, DOMAIN, FORCES))
 as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
+as_hold = _from_address(HOLD)
 
 
 def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -209,6 +217,40 @@ def dot(c, x):
     for i in range(1, c.shape[0]):
         acc += c[i] * x[i]
     return acc
+
+
+@njit(cache=True, inline="always")
+def rk4(rates, t, x, u, d, p, substeps, h, work, x_next):
+    """``substeps`` classical RK4 steps of h from (t, x) with u and d held, into x_next;
+    ``rates`` a RATES kernel (called by name: a plant's HOLD kernel, compiled with its
+    rates inlined, makes no call at all; or a function value from :func:`as_rates`).
+    ``work``: 5 n floats."""
+    n = x.shape[0]
+    k1, k2, k3, k4 = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n : 4 * n]
+    xs = work[4 * n : 5 * n]
+    hh, h6 = 0.5 * h, h / 6.0
+    for c in range(n):
+        x_next[c] = x[c]
+    for i in range(substeps):
+        ti = t + i * h
+        rates(ti, x_next, u, d, p, k1)
+        for c in range(n):
+            xs[c] = x_next[c] + hh * k1[c]
+        rates(ti + hh, xs, u, d, p, k2)
+        for c in range(n):
+            xs[c] = x_next[c] + hh * k2[c]
+        rates(ti + hh, xs, u, d, p, k3)
+        for c in range(n):
+            xs[c] = x_next[c] + h * k3[c]
+        rates(ti + h, xs, u, d, p, k4)
+        for c in range(n):
+            x_next[c] = x_next[c] + h6 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+
+
+@kernel(HOLD)
+def rk4_by_address(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """:func:`rk4` of the rates kernel at ``rates_at`` (a plant without a hold of its own)."""
+    rk4(as_rates(rates_at[0], rates_at[1]), t, x, u, d, p, substeps, h, work, x_next)
 
 
 @kernel(TERMS)

@@ -33,14 +33,16 @@ from osmc.design.checks import check_finite, check_positive, real_number
 from osmc.disturbances import Disturbance, ZeroDisturbance
 from osmc.kernels import (
     F8,
+    HOLD,
     VEC,
     address,
     as_domain,
+    as_hold,
     as_law,
-    as_rates,
     entry,
     kernel,
     no_rates,
+    rk4_by_address,
     vector,
 )
 from osmc.rollout import Rollout, RolloutError, Status, collect, stack_rows
@@ -109,10 +111,11 @@ def zoh_matrices(
 Stepper = Callable[[float, list[float], Sequence[float], Sequence[float]], list[float]]
 
 
-def _hold_stepper(method: int, rates, rows: np.ndarray, substeps: int, h: float) -> Stepper:
-    """A hold interval by the kernel :func:`hold` (the compiled loop's), called from Python:
-    for a law written in Python on a plant with compiled rates (or the exact method)."""
-    run = entry(hold)
+def _hold_stepper(hold_kernel, rates, rows: np.ndarray, substeps: int, h: float) -> Stepper:
+    """A hold interval by ``hold_kernel`` (signature ``osmc.kernels.HOLD``, the compiled
+    loop's), called from Python: for a law written in Python on a plant with compiled rates
+    (or the exact method)."""
+    run = entry(hold_kernel)
     rates_at = np.array(address(rates.kernel), dtype=np.int64)
     work = np.empty(5 * len(rows) + rows.shape[1]) if rows.size else None
 
@@ -120,11 +123,11 @@ def _hold_stepper(method: int, rates, rows: np.ndarray, substeps: int, h: float)
         x = vector(xl)
         scratch = work if work is not None else np.empty(5 * len(x))
         out = np.empty(len(x))
-        run(method, rates_at, rates.p, rows, float(t), x, vector(u), vector(d), substeps, h,
-            scratch, out)  # fmt: skip
+        run(float(t), x, vector(u), vector(d), rates.p, rates_at, rows, substeps, h, scratch,
+            out)  # fmt: skip
         return out.tolist()
 
-    advance.hold = (method, rates, rows)  # what the compiled loop runs instead
+    advance.hold = (hold_kernel, rates, rows)  # what the compiled loop runs instead
     return advance
 
 
@@ -256,7 +259,7 @@ def _stepper(
     if method == "exact":
         rows = _exact_rows(plant, control_dt)
         no = RatesKernel(no_rates, vector([]))
-        return "exact", control_dt, _hold_stepper(_EXACT, no, rows, 1, control_dt)
+        return "exact", control_dt, _hold_stepper(exact_hold, no, rows, 1, control_dt)
     if method == "rk4":
         if integration_dt is None:
             substeps = max(1, math.ceil(control_dt / _DEFAULT_MAX_STEP - 1e-9))
@@ -265,7 +268,8 @@ def _stepper(
         h = control_dt / substeps
         rates = plant.compiled_rates()
         if rates is not None:
-            return "rk4", h, _hold_stepper(_RK4, rates, np.zeros((0, 0)), substeps, h)
+            own = rates.hold if rates.hold is not None else rk4_by_address
+            return "rk4", h, _hold_stepper(own, rates, np.zeros((0, 0)), substeps, h)
         return "rk4", h, _rk4_stepper(plant, h, substeps)
     return "scipy", control_dt, _scipy_stepper(plant, control_dt, rtol, atol)
 
@@ -381,15 +385,15 @@ def chunks(
     }
     compiled = _compiled_form(plant, controller, disturbance, advance)
     if compiled is not None:
-        law, rates, rows = compiled
+        law, hold_kernel, rates, rows = compiled
         return _compiled_chunks(
             plant,
             controller,
             law,
+            hold_kernel,
             rates,
             rows,
             x.tolist(),
-            method=used_method,
             substeps=round(control_dt / used_dt),
             h=used_dt,
             n_steps=n_steps,
@@ -417,73 +421,49 @@ def chunks(
     )
 
 
-_EXACT, _RK4 = 0, 1  # the compiled integrators of :func:`_periods`
 _COMPLETED, _DIVERGED, _DOMAIN = 0, 1, 2  # how :func:`_periods` ended
 
 _A, _M = nt.int64[::1], nt.float64[:, ::1]
 
 
-@kernel(nt.void(nt.int64, _A, VEC, _M, F8, VEC, VEC, VEC, nt.int64, F8, VEC, VEC), inline=True)
-def hold(method, rates_at, pp, rows, t, x, u, d, substeps, h, work, x_next):
-    """The plant across one hold interval from (t, x) with u and d held, into x_next:
-    ``exact``, the rows of [F | G | Gd] times (x, u, d), each summed from 0 as Python's sum;
-    ``rk4``, ``substeps`` classical RK4 steps of h of the rates kernel at ``rates_at``.
-    ``work``: 5 n + columns of ``rows`` floats."""
-    n = x.shape[0]
-    if method == _EXACT:
-        m, q = u.shape[0], d.shape[0]
-        w = work[: n + m + q]
-        w[:n], w[n : n + m], w[n + m :] = x, u, d
-        for i in range(n):
-            acc = 0.0
-            for c in range(n + m + q):
-                acc += rows[i, c] * w[c]
-            x_next[i] = acc
-        return
-    rates = as_rates(rates_at[0], rates_at[1])
-    k1, k2, k3, k4 = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n : 4 * n]
-    xs = work[4 * n : 5 * n]
-    hh, h6 = 0.5 * h, h / 6.0
-    for c in range(n):
-        x_next[c] = x[c]
-    for i in range(substeps):
-        ti = t + i * h
-        rates(ti, x_next, u, d, pp, k1)
-        for c in range(n):
-            xs[c] = x_next[c] + hh * k1[c]
-        rates(ti + hh, xs, u, d, pp, k2)
-        for c in range(n):
-            xs[c] = x_next[c] + hh * k2[c]
-        rates(ti + hh, xs, u, d, pp, k3)
-        for c in range(n):
-            xs[c] = x_next[c] + h * k3[c]
-        rates(ti + h, xs, u, d, pp, k4)
-        for c in range(n):
-            x_next[c] = x_next[c] + h6 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c])
+@kernel(HOLD)
+def exact_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """The exact step across one hold interval: the rows of [F | G | Gd] times (x, u, d),
+    each summed from 0 as Python's sum. ``work``: n + columns of ``rows`` floats."""
+    n, m, q = x.shape[0], u.shape[0], d.shape[0]
+    w = work[: n + m + q]
+    w[:n], w[n : n + m], w[n + m :] = x, u, d
+    for i in range(n):
+        acc = 0.0
+        for c in range(n + m + q):
+            acc += rows[i, c] * w[c]
+        x_next[i] = acc
 
 
 @kernel(
     nt.UniTuple(nt.int64, 2)(
         *(_A, _A, VEC, VEC),  # the law: address, parts, p, z
-        *(nt.int64, _A, VEC, _M),  # integrator, rates address and p, exact-step rows
+        *(_A, _A, VEC, _M),  # the hold's and the rates' addresses, rates p, exact-step rows
         *(_A, VEC),  # the plant's domain test: address, p
         *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64, F8, F8),
         *(_M, _M, _M, _M),  # D (given), X, U, G (written)
     )
 )
 def _periods(
-    law_at, parts, p, z, method, rates_at, pp, rows, domain_at, dp,
+    law_at, parts, p, z, hold_at, rates_at, pp, rows, domain_at, dp,
     t0, control_dt, k0, j0, count, substeps, h, bound,
     D, X, U, G,
 ):  # fmt: skip
     """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the run:
     at t_k = t0 + k control_dt the law maps X[j] to U[j] and G[j], and the plant is
-    integrated across the hold with U[j] and D[j] into X[j + 1] (``exact``: the rows of
-    [F | G | Gd]; ``rk4``: ``substeps`` classical RK4 steps of h, stage for stage the
-    Python stepper's arithmetic). Returns (samples done, how it ended): the first sample
+    integrated across the hold with U[j] and D[j] into X[j + 1] by the HOLD kernel at
+    ``hold_at`` (:func:`exact_hold`: the rows of [F | G | Gd]; a plant's RK4 hold or
+    ``rk4_by_address``: ``substeps`` classical RK4 steps of h, stage for stage the Python
+    stepper's arithmetic). Returns (samples done, how it ended): the first sample
     beyond ``bound`` or not finite ends it as diverged, the first outside the plant's
     domain as left-domain."""
     law = as_law(law_at[0], law_at[1])
+    hold = as_hold(hold_at[0], hold_at[1])
     domain = as_domain(domain_at[0], domain_at[1])
     n = X.shape[1]
     work = np.empty(5 * n + rows.shape[1])
@@ -491,11 +471,11 @@ def _periods(
         tk = t0 + control_dt * (k0 + j)
         x, u, d, x_next = X[j], U[j], D[j], X[j + 1]
         law(tk, x, p, z, u, G[j], parts)
-        hold(method, rates_at, pp, rows, tk, x, u, d, substeps, h, work, x_next)
+        hold(tk, x, u, d, pp, rates_at, rows, substeps, h, work, x_next)
         for c in range(n):
             if not abs(x_next[c]) <= bound:  # also NaN
                 return j + 1, _DIVERGED
-        if domain(x_next, dp) != 0:
+        if domain_at[0] != 0 and domain(x_next, dp) != 0:  # (0: valid everywhere)
             return j + 1, _DOMAIN
     return j0 + count, _COMPLETED
 
@@ -506,33 +486,33 @@ reports progress (10,000 periods of a small plant take a few milliseconds)."""
 
 
 def _compiled_form(plant, controller: Controller, disturbance: Disturbance, advance: Stepper):
-    """(law, rates, exact-step rows) when the run can go compiled, else None: a law with a
-    kernel, a state-independent disturbance, a domain test compiled (``compiled_domain``),
-    and a hold interval by the kernel :func:`hold` (the exact method, or RK4 on a plant
-    with compiled rates: the stepper's own, see :func:`_hold_stepper`)."""
+    """(law, hold kernel, rates, exact-step rows) when the run can go compiled, else None:
+    a law with a kernel, a state-independent disturbance, a domain test compiled
+    (``compiled_domain``), and a hold interval by a HOLD kernel (the exact method, or RK4
+    on a plant with compiled rates: the stepper's own, see :func:`_hold_stepper`)."""
     law = controller.compiled()
     hold_of = getattr(advance, "hold", None)
     if law is None or hold_of is None or disturbance.state_dependent:
         return None
     if plant.compiled_domain() is None:
         return None
-    _, rates, rows = hold_of
-    return law, rates, rows
+    hold_kernel, rates, rows = hold_of
+    return law, hold_kernel, rates, rows
 
 
 def _compiled_chunks(
-    plant, controller, law: LawKernel, rates, rows, x0, *, method, substeps, h, n_steps,
-    control_dt, disturbance, t0, bound, meta, progress, chunk_periods,
+    plant, controller, law: LawKernel, hold_kernel, rates, rows, x0, *, substeps, h,
+    n_steps, control_dt, disturbance, t0, bound, meta, progress, chunk_periods,
 ) -> Iterator[Rollout]:  # fmt: skip
     """:func:`_chunks` with the periods run by :func:`_periods`: the same pieces, bit for
     bit (the same operations in the same order)."""
     n_x, n_u, n_g = plant.n_states, plant.n_inputs, len(controller.diagnostic_names)
     run = entry(_periods)
     law_at = law.address
+    hold_at = np.array(address(hold_kernel), dtype=np.int64)
     rates_at = np.array(address(rates.kernel), dtype=np.int64)
     domain = plant.compiled_domain()
-    domain_at = np.array(address(domain.kernel), dtype=np.int64)
-    code = _EXACT if method == "exact" else _RK4
+    domain_at = np.array(domain.address, dtype=np.int64)
     controller.reset(list(x0), t0)
     x_start = np.array(x0, dtype=float)
     for k_start in range(0, n_steps, chunk_periods):
@@ -550,7 +530,7 @@ def _compiled_chunks(
                     progress((k_start + done) / n_steps)
                 step = min(_STRIDE, count - done)
                 done, ended = run(
-                    law_at, law.parts, law.p, law.z, code, rates_at, rates.p, rows, domain_at,
+                    law_at, law.parts, law.p, law.z, hold_at, rates_at, rates.p, rows, domain_at,
                     domain.p, t0, control_dt, k_start, done, step, substeps, h, bound, D, X, U,
                     G,
                 )  # fmt: skip

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from osmc.kernels import RATES, entry, everywhere, kernel, vector
+from osmc.kernels import HOLD, RATES, address, entry, everywhere, kernel, rk4, vector
 
 __all__ = [
     "ContinuousPlant",
@@ -39,10 +39,14 @@ __all__ = [
 @dataclass(frozen=True)
 class RatesKernel:
     """A plant's x' as the compiled integrators run it: ``kernel`` (signature
-    ``osmc.kernels.RATES``) with parameters ``p``."""
+    ``osmc.kernels.RATES``) with parameters ``p``; ``hold``, where the plant has one, its
+    RK4 hold interval (signature ``osmc.kernels.HOLD``: ``osmc.kernels.rk4`` with the rates
+    called by name, inlined: about half the time of an RK4 step that calls them by address,
+    ``rk4_by_address``, with the same bits)."""
 
     kernel: Any
     p: np.ndarray
+    hold: Any = None
 
     def __call__(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         out = np.empty(len(x))
@@ -67,6 +71,12 @@ class DomainKernel:
 
     kernel: Any
     p: np.ndarray
+
+    @property
+    def address(self) -> tuple[int, int]:
+        """The kernel's addresses for the compiled loops (``osmc.kernels.address``), or
+        (0, 0) for ``everywhere``: the loops then make no call."""
+        return (0, 0) if self.kernel is everywhere else address(self.kernel)
 
 
 EVERYWHERE = DomainKernel(everywhere, vector([]))
@@ -160,6 +170,12 @@ def linear_rates(t, x, u, d, p, out):
         out[i] = acc
 
 
+@kernel(HOLD)
+def linear_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``linear_rates`` inlined."""
+    rk4(linear_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @dataclass(frozen=True)
 class LinearPlant(ContinuousPlant):
     """x' = A x + B u + E d, with ``A`` (n, n), ``B`` (n, m) and ``E`` (n, p).
@@ -174,4 +190,5 @@ class LinearPlant(ContinuousPlant):
     def compiled_rates(self) -> RatesKernel:
         A, B, E = (np.atleast_2d(np.asarray(m, dtype=float)) for m in self.matrices())
         n, m, q = A.shape[0], B.shape[1], E.shape[1]
-        return RatesKernel(linear_rates, vector([n, m, q, *A.ravel(), *B.ravel(), *E.ravel()]))
+        p = vector([n, m, q, *A.ravel(), *B.ravel(), *E.ravel()])
+        return RatesKernel(linear_rates, p, linear_hold)

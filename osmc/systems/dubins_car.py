@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from osmc.design.checks import check_positive
-from osmc.kernels import DOMAIN, INPUT, MAP, RATES, entry, kernel, vector
+from osmc.kernels import DOMAIN, HOLD, INPUT, MAP, RATES, entry, kernel, rk4, vector
 from osmc.systems.base import ContinuousPlant, DomainKernel, RatesKernel
 
 __all__ = ["DubinsCar", "DubinsCarChainedTransform", "DubinsCarParameters"]
@@ -86,6 +86,12 @@ def dubins_rates(t, x, u, d, p, out):
     out[3] = v2
 
 
+@kernel(HOLD)
+def dubins_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``dubins_rates`` inlined."""
+    rk4(dubins_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @kernel(DOMAIN)
 def dubins_domain(x, p):
     """0 inside |theta| < pi/2, |phi| < pi/2; else 1 (theta outside, or NaN) or 2 (phi), as
@@ -109,7 +115,7 @@ class DubinsCar(ContinuousPlant):
     disturbance_names = ("d_v1", "d_v2")
 
     def compiled_rates(self) -> RatesKernel:
-        return RatesKernel(dubins_rates, vector([self.parameters.wheelbase]))
+        return RatesKernel(dubins_rates, vector([self.parameters.wheelbase]), dubins_hold)
 
     def compiled_domain(self) -> DomainKernel:
         return DomainKernel(dubins_domain, vector([]))

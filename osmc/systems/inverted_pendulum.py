@@ -34,7 +34,7 @@ import numpy as np
 
 from osmc.design.polynomial import Polynomial
 from osmc.disturbances import BandLimitedNoise
-from osmc.kernels import F8, RATES, TERMS, Terms, kernel, vector
+from osmc.kernels import F8, HOLD, RATES, TERMS, Terms, kernel, rk4, vector
 from osmc.systems.base import ContinuousPlant, RatesKernel
 
 __all__ = [
@@ -101,6 +101,12 @@ def pendulum_rates(t, x, u, d, p, out):
     out[1] = pendulum_drift(p[0], p[1], x[0], x[1]) + (u[0] + d[0])
 
 
+@kernel(HOLD)
+def pendulum_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``pendulum_rates`` inlined."""
+    rk4(pendulum_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @kernel(TERMS)
 def pendulum_terms(x, p, w):
     """The terms Chapter 3's parts read: w = (f(x), K(x)) with f = K(x) x (3.101):
@@ -141,7 +147,7 @@ class InvertedPendulum(ContinuousPlant):
         return pendulum_drift(self._a, self._b, float(x[0]), float(x[1]))
 
     def compiled_rates(self) -> RatesKernel:
-        return RatesKernel(pendulum_rates, vector([self._a, self._b]))
+        return RatesKernel(pendulum_rates, vector([self._a, self._b]), pendulum_hold)
 
     def terms(self) -> Terms:
         """f(x) and K(x) for the parts of Chapter 3's laws (``pendulum_terms``)."""

@@ -86,7 +86,7 @@ import numpy as np
 import scipy.optimize
 from numba import types as nt
 
-from osmc.kernels import DOMAIN, F8, MAP, RATES, VEC, Terms, entry, kernel, vector
+from osmc.kernels import DOMAIN, F8, HOLD, MAP, RATES, VEC, Terms, entry, kernel, rk4, vector
 from osmc.systems.base import ContinuousPlant, DomainKernel, LinearPlant, RatesKernel
 
 __all__ = [
@@ -285,6 +285,12 @@ def bicycle_rates(t, x, u, d, p, out):
     out[5] = M_z / p[_IZ]
 
 
+@kernel(HOLD)
+def bicycle_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``bicycle_rates`` inlined."""
+    rk4(bicycle_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @kernel(MAP)
 def lateral_state_map(x, p, out):
     """(y_E, eta) of the bicycle state, eta = U sin(theta_r) + V cos(theta_r); no p."""
@@ -380,7 +386,7 @@ class LaneChangeVehicle(ContinuousPlant):
         return entry(bicycle_slip_angles)(_state(x), float(delta), self._p)
 
     def compiled_rates(self) -> RatesKernel:
-        return RatesKernel(bicycle_rates, self._p)
+        return RatesKernel(bicycle_rates, self._p, bicycle_hold)
 
     def rates(self, t: float, x: Sequence[float], u: Sequence[float], d: Sequence[float]):
         """x' (eqs 2.83-2.84, kernel ``bicycle_rates``) as a tuple of floats; NaN for U = 0."""

@@ -98,7 +98,7 @@ from numba import types as nt
 
 from osmc.design.cascade import CascadeForm
 from osmc.design.checks import check_positive
-from osmc.kernels import DOMAIN, F8, FORM, MAP, RATES, VEC, entry, kernel, vector
+from osmc.kernels import DOMAIN, F8, FORM, HOLD, MAP, RATES, VEC, entry, kernel, rk4, vector
 from osmc.systems.base import ContinuousPlant, DomainKernel, RatesKernel, check_vector
 
 __all__ = [
@@ -307,6 +307,12 @@ def quadrotor_rates(t, x, u, d, p, out):
     out[11] = u[3] - k6 * wf / i3 + d[5]
 
 
+@kernel(HOLD)
+def quadrotor_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``quadrotor_rates`` inlined."""
+    rk4(quadrotor_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @kernel(DOMAIN)
 def quadrotor_domain(x, p):
     """0 inside (theta, psi) in (-pi/2, pi/2)^2, 1 for |theta| >= pi/2, 2 for |psi| >= pi/2
@@ -352,6 +358,7 @@ class Quadrotor(ContinuousPlant):
                     p.inertia_yaw,
                 ]
             ),
+            quadrotor_hold,
         )
 
     def compiled_domain(self) -> DomainKernel:

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from osmc.design.cascade import CascadeForm, CascadeTransformation
-from osmc.kernels import F8, FORM, INPUT, MAP, RATES, VEC, entry, kernel, vector
+from osmc.kernels import F8, FORM, HOLD, INPUT, MAP, RATES, VEC, entry, kernel, rk4, vector
 from osmc.systems.base import ContinuousPlant, RatesKernel
 
 __all__ = [
@@ -117,6 +117,12 @@ def tora_rates(t, x, u, d, p, out):
     out[3] = (eps * c * (z1 - eps * om * om * s - wz) + v) / den
 
 
+@kernel(HOLD)
+def tora_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
+    """RK4 across a hold interval (``osmc.kernels.rk4``), ``tora_rates`` inlined."""
+    rk4(tora_rates, t, x, u, d, p, substeps, h, work, x_next)
+
+
 @dataclass(frozen=True)
 class ToraPlant(ContinuousPlant):
     """Eq. 5.17 in normalised units: states (z1, z2, theta1, theta2), input v, and the
@@ -129,7 +135,7 @@ class ToraPlant(ContinuousPlant):
     disturbance_names = ("w_z", "w_theta")
 
     def compiled_rates(self) -> RatesKernel:
-        return RatesKernel(tora_rates, vector([self.params.epsilon]))
+        return RatesKernel(tora_rates, vector([self.params.epsilon]), tora_hold)
 
 
 # ---------------------------------------------------------------------- 5.18 and inverse

@@ -52,7 +52,6 @@ import numpy as np
 from osmc.controllers.base import Controller, LawKernel, check_period
 from osmc.disturbances import Disturbance, ZeroDisturbance
 from osmc.kernels import (
-    address,
     entry,
     no_forces,
 )
@@ -460,7 +459,7 @@ def _compiled_chunks(
     context = ctx.context
     context["seen"][:] = data.warning.number  # the counters the run begins with
     law_at, read_at, write_at = law.address, kernels.read_address, kernels.write_address
-    forces_at, domain_at = kernels.forces_address, address(domain.kernel)
+    forces_at, domain_at = kernels.forces_address, domain.address
     context.piece(
         n_sub=n_sub,
         per_step=int(per_step),

@@ -127,8 +127,8 @@ def boundary(c, j):
     x, read = _vec(c, X, N_X), carray(_f8(c[XS]), (c[ROWS], c[N_X]))[r]
     for i in range(x.shape[0]):
         x[i] = read[i]  # the law's own vector (the row stays as read)
-    if as_domain(c[DOMAIN_C], c[DOMAIN_J])(x, _vec(c, DP, N_DP)) != 0:
-        return DOMAIN
+    if c[DOMAIN_C] != 0 and as_domain(c[DOMAIN_C], c[DOMAIN_J])(x, _vec(c, DP, N_DP)) != 0:
+        return DOMAIN  # (DOMAIN_C 0: valid everywhere, no call)
     u = carray(_f8(c[U]), (c[COUNT], c[N_U]))[j]
     g = carray(_f8(c[G]), (c[COUNT], c[N_G]))[j]
     parts = carray(_i8(c[PARTS]), (c[N_PARTS],))
