@@ -22,13 +22,14 @@ from __future__ import annotations
 
 import math
 
-from osmc.controllers.sliding_mode import Part, SlidingModeControl
+from osmc.controllers.sliding_mode import Part, SlidingModeControl, bind, sliding_mode_with
 from osmc.design.clf import ClfDesign, sontag_formula
 from osmc.design.hjb_series import HjbSeriesDesign
 from osmc.design.nonlinear_osmc import NonlinearOsmcProblem
 from osmc.design.polynomial import evaluate_packed
 from osmc.design.sdre import SdreDesign, chain2_solution, sdre_rate
-from osmc.kernels import F8, PART, VEC, kernel
+from osmc.kernels import F8, LAW, PART, VEC, kernel
+from osmc.systems.inverted_pendulum import pendulum_terms
 
 __all__ = [
     "ChainSurfaceDrift",
@@ -182,6 +183,32 @@ class SdreSurfaceRate(Part):
         """The rate with Pi from scipy's CARE solver (any n; the reference)."""
         del t
         return sdre_rate(self.design, x, phi)
+
+
+# The three laws on the pendulum (the scenarios and sweeps of §3.6), compiled with their
+# parts called by name (``sliding_mode.bind``): the same operations, three calls fewer a
+# period. The same law on another chain plant runs ``sliding_mode`` with its parts' addresses.
+@kernel(LAW)
+def pendulum_hjb_law(t, x, p, z, u, g, parts):
+    """The HJB law (3.94) on the pendulum (``sliding_mode_with``, parts inlined)."""
+    sliding_mode_with(pendulum_terms, chain_drift, hjb_rate, t, x, p, z, u, g)
+
+
+@kernel(LAW)
+def pendulum_clf_law(t, x, p, z, u, g, parts):
+    """The CLF law (3.100) on the pendulum (``sliding_mode_with``, parts inlined)."""
+    sliding_mode_with(pendulum_terms, chain_drift, sontag_rate, t, x, p, z, u, g)
+
+
+@kernel(LAW)
+def pendulum_sdre_law(t, x, p, z, u, g, parts):
+    """The SDRE law (3.103) on the pendulum (``sliding_mode_with``, parts inlined)."""
+    sliding_mode_with(pendulum_terms, chain_drift, sdre_closed_rate, t, x, p, z, u, g)
+
+
+bind(pendulum_hjb_law, pendulum_terms, chain_drift, hjb_rate)
+bind(pendulum_clf_law, pendulum_terms, chain_drift, sontag_rate)
+bind(pendulum_sdre_law, pendulum_terms, chain_drift, sdre_closed_rate)
 
 
 def nonlinear_sliding_mode(problem: NonlinearOsmcProblem, surface_rate) -> SlidingModeControl:

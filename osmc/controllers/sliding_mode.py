@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from osmc.controllers.base import CompiledController
 from osmc.design.checks import as_vector, check_finite, check_non_negative, check_positive
@@ -42,11 +43,12 @@ from osmc.kernels import (
     dot,
     entry,
     kernel,
+    no_terms,
     vector,
 )
 from osmc.signals import sat, sign
 
-__all__ = ["LinearForm", "LinearSurfaceRate", "Part", "SlidingModeControl"]
+__all__ = ["LinearForm", "LinearSurfaceRate", "Part", "SlidingModeControl", "bind"]
 
 
 class Part:
@@ -104,23 +106,22 @@ class LinearSurfaceRate(Part):
         return self.value(t, x, phi)
 
 
-@kernel(LAW)
-def sliding_mode(t, x, p, z, u, g, parts):
-    """u = -(CB)^-1 [C F(x) + phi' + M sigma_eps(s) + k s], s = C x + phi (2.18, 3.5).
+@njit(cache=True, inline="always")
+def sliding_mode_with(terms, drift, rate, t, x, p, z, u, g):
+    """u = -(CB)^-1 [C F(x) + phi' + M sigma_eps(s) + k s], s = C x + phi (2.18, 3.5),
+    with the plant's ``terms`` (TERMS), the ``drift`` C F(x) and the surface ``rate``
+    phi' (PART kernels, called by name: a law bound to its parts by :func:`bind`, or
+    function values from their addresses: :func:`sliding_mode`).
 
     p = (1/CB, M, epsilon, k, moving, n, offsets of the drift's, the rate's and the terms'
-    parameters and their end, C); z = (phi, t_prev, v_prev, plant terms);
-    parts = (terms, drift, rate) addresses."""
+    parameters and their end, C); z = (phi, t_prev, v_prev, plant terms)."""
     inv_cb, M, eps, k, moving = p[0], p[1], p[2], p[3], p[4]
     n, o_drift, o_rate, o_terms, o_end = int(p[5]), int(p[6]), int(p[7]), int(p[8]), int(p[9])
-    terms = as_terms(parts[0], parts[1])
-    drift = as_part(parts[2], parts[3])
     w = z[3:]
     terms(x, p[o_terms:o_end], w)
     if moving != 0.0:
         # phi advanced by forward Euler over the last hold (module docstring)
         phi = z[0] + (t - z[1]) * z[2]
-        rate = as_part(parts[4], parts[5])
         v = rate(t, x, phi, w, p[o_rate:o_terms])
     else:
         phi = z[0]
@@ -133,6 +134,51 @@ def sliding_mode(t, x, p, z, u, g, parts):
     u_sw = -inv_cb * (M * sw + k * s)
     u[0] = u_eq + u_sw
     g[0], g[1], g[2], g[3], g[4] = s, phi, v, u_eq, u_sw
+
+
+@kernel(LAW)
+def sliding_mode(t, x, p, z, u, g, parts):
+    """:func:`sliding_mode_with` its parts at the addresses ``parts`` = (terms, drift,
+    rate; the rate (0, 0) for a static surface)."""
+    terms = as_terms(parts[0], parts[1])
+    drift = as_part(parts[2], parts[3])
+    rate = as_part(parts[4], parts[5])
+    sliding_mode_with(terms, drift, rate, t, x, p, z, u, g)
+
+
+_BOUND: dict[tuple, Any] = {}
+
+
+def bind(law: Any, terms: Any, drift: Any, rate: Any = None) -> Any:
+    """Declare ``law`` (a LAW kernel: :func:`sliding_mode_with` of these TERMS and PART
+    kernels called by name, ``rate`` None for a static surface) the kernel of every
+    :class:`SlidingModeControl` on these parts: the same operations as
+    :func:`sliding_mode`, without its three calls by address (the parts inlined). Returns
+    ``law``."""
+    _BOUND[(terms, drift, rate)] = law
+    return law
+
+
+@kernel(PART)
+def static_rate(t, x, phi, w, p):
+    """The rate of a static surface, for a bound law's signature (never called)."""
+    return 0.0
+
+
+@kernel(LAW)
+def static_sliding_mode(t, x, p, z, u, g, parts):
+    """:func:`sliding_mode_with` on a linear plant's surface C x (no terms, static)."""
+    sliding_mode_with(no_terms, linear_form, static_rate, t, x, p, z, u, g)
+
+
+@kernel(LAW)
+def linear_sliding_mode(t, x, p, z, u, g, parts):
+    """:func:`sliding_mode_with` on a linear plant's surface C x + phi, phi' linear (2.26)."""
+    sliding_mode_with(no_terms, linear_form, linear_rate, t, x, p, z, u, g)
+
+
+bind(static_sliding_mode, no_terms, linear_form)
+bind(linear_sliding_mode, no_terms, linear_form, linear_rate)
 
 
 class SlidingModeControl(CompiledController):
@@ -201,9 +247,11 @@ class SlidingModeControl(CompiledController):
         p = vector(
             [*header, o_drift, o_rate, o_terms, o_end, *self.C, *drift.p, *rate_p, *plant_terms.p]
         )
-        rate_address = address(surface_rate.kernel) if surface_rate is not None else (0, 0)
+        rate = surface_rate.kernel if surface_rate is not None else None
+        rate_address = address(rate) if rate is not None else (0, 0)
         parts = (*address(plant_terms.kernel), *address(drift.kernel), *rate_address)
-        self._use(sliding_mode, p, np.zeros(3 + plant_terms.size), parts, n_x=len(self.C))
+        law = _BOUND.get((plant_terms.kernel, drift.kernel, rate), sliding_mode)
+        self._use(law, p, np.zeros(3 + plant_terms.size), parts, n_x=len(self.C))
 
     @property
     def phi(self) -> float:
