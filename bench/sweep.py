@@ -91,12 +91,14 @@ def main() -> None:
     rows.append((f"analytic {args.cases} x {args.duration:g} s, serial", args.cases, dt, cpu))
     dt, cpu, pooled = timed(cases, "process", args.workers)
     rows.append((f"analytic, process x {args.workers}", args.cases, dt, cpu))
-    dt, cpu, m1 = timed(twin, "serial", None)
-    rows.append(
-        (f"mujoco {args.mujoco_cases} x {args.mujoco_duration:g} s, serial", len(twin), dt, cpu)
-    )
-    dt, cpu, m2 = timed(twin, "process", args.workers)
-    rows.append((f"mujoco, process x {args.workers}", len(twin), dt, cpu))
+    m1 = m2 = []
+    if twin:
+        dt, cpu, m1 = timed(twin, "serial", None)
+        rows.append(
+            (f"mujoco {args.mujoco_cases} x {args.mujoco_duration:g} s, serial", len(twin), dt, cpu)
+        )
+        dt, cpu, m2 = timed(twin, "process", args.workers)
+        rows.append((f"mujoco, process x {args.workers}", len(twin), dt, cpu))
     base_rate = rows[0][1] / rows[0][3]
     print(f"{'run':44s}{'wall s':>9s}{'cases/s':>10s}{'CPU s':>9s}{'/CPU s':>9s}{'x base':>8s}")
     for label, n, dt, cpu in rows:
@@ -104,7 +106,8 @@ def main() -> None:
             f"{label:44s}{dt:9.2f}{n / dt:10.1f}{cpu:9.2f}{n / cpu:9.1f}{n / cpu / base_rate:8.1f}"
         )
     print(f"analytic pool / serial (wall): {rows[1][2] / rows[2][2]:.2f}x")
-    print(f"mujoco {args.workers} workers / 1 (wall): {rows[3][2] / rows[4][2]:.2f}x")
+    if twin:
+        print(f"mujoco {args.workers} workers / 1 (wall): {rows[3][2] / rows[4][2]:.2f}x")
     print(
         f"serial == pool, bit for bit: analytic {_bits(serial) == _bits(pooled)}, "
         f"mujoco {_bits(m1) == _bits(m2)}"
