@@ -93,33 +93,62 @@ def _form(v, k, M):
     return acc
 
 
-@kernel(F8(VEC, nt.int64, nt.int64))
-def pairwise_sum(a, i0, n):
-    """a[i0] + ... + a[i0 + n - 1] summed as numpy's ``np.sum`` of a float64 vector sums
-    (its pairwise summation: runs of 8 partial sums in blocks of at most 128, blocks
-    halved at a multiple of 8), so that the bits are numpy's."""
+@kernel(F8(VEC, nt.int64, nt.int64), inline=True)
+def _block(a, i0, n):
+    """np.sum's sum of a block of at most 128 values: under 8 one by one from 0, else 8
+    partial sums, combined pairwise, then the remainder one by one."""
     if n < 8:
         res = 0.0
         for i in range(i0, i0 + n):
             res += a[i]
         return res
-    if n <= 128:
-        r0, r1, r2, r3 = a[i0], a[i0 + 1], a[i0 + 2], a[i0 + 3]
-        r4, r5, r6, r7 = a[i0 + 4], a[i0 + 5], a[i0 + 6], a[i0 + 7]
-        i = 8
-        while i < n - (n % 8):
-            j = i0 + i
-            r0, r1, r2, r3 = r0 + a[j], r1 + a[j + 1], r2 + a[j + 2], r3 + a[j + 3]
-            r4, r5, r6, r7 = r4 + a[j + 4], r5 + a[j + 5], r6 + a[j + 6], r7 + a[j + 7]
-            i += 8
-        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < n:
-            res += a[i0 + i]
-            i += 1
-        return res
-    n2 = n // 2
-    n2 -= n2 % 8
-    return pairwise_sum(a, i0, n2) + pairwise_sum(a, i0 + n2, n - n2)
+    r0, r1, r2, r3 = a[i0], a[i0 + 1], a[i0 + 2], a[i0 + 3]
+    r4, r5, r6, r7 = a[i0 + 4], a[i0 + 5], a[i0 + 6], a[i0 + 7]
+    i = 8
+    while i < n - (n % 8):
+        j = i0 + i
+        r0, r1, r2, r3 = r0 + a[j], r1 + a[j + 1], r2 + a[j + 2], r3 + a[j + 3]
+        r4, r5, r6, r7 = r4 + a[j + 4], r5 + a[j + 5], r6 + a[j + 6], r7 + a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i0 + i]
+        i += 1
+    return res
+
+
+@kernel(F8(VEC, nt.int64, nt.int64))
+def pairwise_sum(a, i0, n):
+    """a[i0] + ... + a[i0 + n - 1] summed as numpy's ``np.sum`` of a float64 vector sums
+    (its pairwise summation: a block of at most 128 by :func:`_block`, a longer run halved
+    at a multiple of 8 and its halves' sums added), so that the bits are numpy's. The
+    halving runs on an explicit stack (numba's cache does not reload a recursive kernel)."""
+    start, size = np.empty(64, np.int64), np.empty(64, np.int64)
+    stage, left = np.zeros(64, np.int64), np.empty(64)
+    top, ret, returned = 0, 0.0, False
+    start[0], size[0], stage[0] = i0, n, 0
+    while True:
+        if returned:  # ret: the sum of the run at top + 1
+            if top < 0:
+                return ret
+            if stage[top] == 1:  # its left half: on to the right half
+                left[top], stage[top], returned = ret, 2, False
+                half = size[top] // 2 - (size[top] // 2) % 8
+                top += 1
+                start[top], size[top], stage[top] = start[top - 1] + half, size[top - 1] - half, 0
+            else:  # its right half: the run's sum
+                ret = left[top] + ret
+                top -= 1
+            continue
+        m = size[top]
+        if m <= 128:
+            ret, returned = _block(a, start[top], m), True
+            top -= 1
+            continue
+        stage[top] = 1
+        half = m // 2 - (m // 2) % 8
+        top += 1
+        start[top], size[top], stage[top] = start[top - 1], half, 0
 
 
 @kernel(F8(_T, _ROWS, _MAT))
