@@ -398,6 +398,8 @@ def _pieces(loop, model, adapter, controller, x0, *, n_sub, control_dt, t0, plan
                    t0=t0, meta=meta, context=context)  # fmt: skip
         yield from loop(ctx, **options)
     finally:
+        if ctx is not None and ctx.context is not None:
+            ctx.context.release()  # the run's rows stay with its rollout only
         _POOL.give_back(model, data, context if ctx is None else ctx.context)
 
 

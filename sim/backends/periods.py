@@ -221,6 +221,15 @@ class Context:
         self.vector = np.zeros(N_FIELDS, dtype=np.int64)
         self._keep: dict[str, np.ndarray] = {}
         self.piece(**fields)
+        self._own = frozenset(self._keep)  # the arrays it was made with
+
+    def release(self) -> None:
+        """Forget the arrays set since it was made (a run's law and recording: a context
+        kept with its MjData would otherwise keep the last run's rows alive), their
+        addresses zeroed."""
+        for name in [n for n in self._keep if n not in self._own]:
+            del self._keep[name]
+            self.vector[_I[name]] = 0
 
     def __getitem__(self, name: str) -> np.ndarray:
         """The array the vector points at as ``name``."""

@@ -403,3 +403,21 @@ def test_both_loops_stop_a_run_at_the_same_period_with_the_same_message(name, x0
         np.testing.assert_array_equal(
             getattr(compiled.rollout, key), getattr(interpreted.rollout, key)
         )
+
+
+@pytest.mark.parametrize("name", ["double-integrator/smc", "dubins-car/published"])
+def test_a_pooled_mjdata_keeps_none_of_the_last_runs_rows(name):
+    # The context vector stays with its MjData in the pool, the rows with the rollout
+    # only: once the rollout is dropped, its recorded arrays are freed (weak references
+    # to them die), whichever way the loop stepped.
+    import gc
+    import weakref
+
+    p = prepare(name)
+    r = run(p, "mujoco", duration=0.05)
+    arrays = (r.t, r.x, r.channels["qpos"], r.channels["ctrl_applied"])
+    refs = [weakref.ref(a.base if a.base is not None else a) for a in arrays]
+    del arrays
+    del r
+    gc.collect()
+    assert all(ref() is None for ref in refs)
