@@ -140,14 +140,25 @@ DOMAIN = nt.int64(_V, _V)  # (x, p): 0 inside a plant's domain of validity
 HOLD = nt.void(_F, _V, _V, _V, _V, _A, nt.float64[:, ::1], nt.int64, _F, _V, _V)
 
 
-def kernel(signature, *, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
+def kernel(
+    signature, *, inline: bool = False, runtime: bool = False
+) -> Callable[[Callable[..., Any]], Any]:
     """Decorator: the function compiled for ``signature``, cached on disk (module doc).
     ``inline``: also inlined into every kernel that calls it by name (numba's
     ``inline="always"``, before LLVM sees the caller; the same operations, no call and no
-    array arguments to pass: for the small helpers a loop calls every period)."""
+    array arguments to pass: for the small helpers a loop calls every period).
+
+    ``runtime``: the kernel makes arrays (``np.empty``; a slice assignment ``a[:] = b``
+    makes one; ``carray`` views of raw pointers), so it needs numba's reference-counted
+    runtime. Every other kernel is compiled without it (numba's ``_nrt=False``): its views
+    (``X[j]``, ``p[o:]``) then cost no atomic increment and decrement of their owner's
+    count (the pendulum's analytic loop made 24 a period). Its arrays are its caller's,
+    alive for the call. A kernel without it that makes an array fails to compile, at
+    import, naming the line.
+    """
     compile_ = njit(
         signature, cache=True, nogil=True, error_model="numpy",
-        inline="always" if inline else "never",
+        inline="always" if inline else "never", _nrt=runtime,
     )  # fmt: skip
 
     def decorate(fn: Callable[..., Any]) -> Any:

@@ -117,7 +117,7 @@ def _block(a, i0, n):
     return res
 
 
-@kernel(F8(VEC, nt.int64, nt.int64))
+@kernel(F8(VEC, nt.int64, nt.int64), runtime=True)
 def pairwise_sum(a, i0, n):
     """a[i0] + ... + a[i0 + n - 1] summed as numpy's ``np.sum`` of a float64 vector sums
     (its pairwise summation: a block of at most 128 by :func:`_block`, a longer run halved
@@ -151,7 +151,7 @@ def pairwise_sum(a, i0, n):
         start[top], size[top], stage[top] = start[top - 1], half, 0
 
 
-@kernel(F8(_T, _ROWS, _MAT))
+@kernel(F8(_T, _ROWS, _MAT), runtime=True)
 def _sampled_cost(t, x, Q):
     """The trapezoidal sum of x' Q x over the samples, (0.5 (q_k + q_k+1)) h_k."""
     n = t.shape[0] - 1
@@ -164,7 +164,7 @@ def _sampled_cost(t, x, Q):
     return pairwise_sum(terms, 0, n)
 
 
-@kernel(F8(_T, _ROWS, _MAT))
+@kernel(F8(_T, _ROWS, _MAT), runtime=True)
 def _held_cost(t, u, R):
     """The sum of u_k' R u_k h_k over the intervals (u held over each)."""
     n = t.shape[0] - 1

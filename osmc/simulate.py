@@ -432,7 +432,12 @@ def exact_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
     each summed from 0 as Python's sum. ``work``: n + columns of ``rows`` floats."""
     n, m, q = x.shape[0], u.shape[0], d.shape[0]
     w = work[: n + m + q]
-    w[:n], w[n : n + m], w[n + m :] = x, u, d
+    for c in range(n):
+        w[c] = x[c]
+    for c in range(m):
+        w[n + c] = u[c]
+    for c in range(q):
+        w[n + m + c] = d[c]
     for i in range(n):
         acc = 0.0
         for c in range(n + m + q):
@@ -446,13 +451,13 @@ def exact_hold(t, x, u, d, p, rates_at, rows, substeps, h, work, x_next):
         *(_A, _A, VEC, _M),  # the hold's and the rates' addresses, rates p, exact-step rows
         *(_A, VEC),  # the plant's domain test: address, p
         *(F8, F8, nt.int64, nt.int64, nt.int64, nt.int64, F8, F8),
-        *(_M, _M, _M, _M),  # D (given), X, U, G (written)
+        *(_M, _M, _M, _M, VEC),  # D (given), X, U, G (written), the hold's work
     )
 )
 def _periods(
     law_at, parts, p, z, hold_at, rates_at, pp, rows, domain_at, dp,
     t0, control_dt, k0, j0, count, substeps, h, bound,
-    D, X, U, G,
+    D, X, U, G, work,
 ):  # fmt: skip
     """Control periods j0 .. j0 + count - 1 of a piece whose first period is k0 of the run:
     at t_k = t0 + k control_dt the law maps X[j] to U[j] and G[j], and the plant is
@@ -461,12 +466,11 @@ def _periods(
     ``rk4_by_address``: ``substeps`` classical RK4 steps of h, stage for stage the Python
     stepper's arithmetic). Returns (samples done, how it ended): the first sample
     beyond ``bound`` or not finite ends it as diverged, the first outside the plant's
-    domain as left-domain."""
+    domain as left-domain. ``work``: at least 5 n + columns of ``rows`` floats."""
     law = as_law(law_at[0], law_at[1])
     hold = as_hold(hold_at[0], hold_at[1])
     domain = as_domain(domain_at[0], domain_at[1])
     n = X.shape[1]
-    work = np.empty(5 * n + rows.shape[1])
     for j in range(j0, j0 + count):
         tk = t0 + control_dt * (k0 + j)
         x, u, d, x_next = X[j], U[j], D[j], X[j + 1]
@@ -515,6 +519,7 @@ def _compiled_chunks(
     domain_at = np.array(domain.address, dtype=np.int64)
     controller.reset(list(x0), t0)
     x_start = np.array(x0, dtype=float)
+    work = np.empty(5 * n_x + rows.shape[1])
     for k_start in range(0, n_steps, chunk_periods):
         count = min(chunk_periods, n_steps - k_start)
         t = t0 + control_dt * np.arange(k_start, k_start + count + 1)
@@ -532,7 +537,7 @@ def _compiled_chunks(
                 done, ended = run(
                     law_at, law.parts, law.p, law.z, hold_at, rates_at, rates.p, rows, domain_at,
                     domain.p, t0, control_dt, k_start, done, step, substeps, h, bound, D, X, U,
-                    G,
+                    G, work,
                 )  # fmt: skip
         except KeyboardInterrupt:
             why = f"interrupted at t={t[done]:.6g} s"

@@ -208,13 +208,15 @@ class CascadeForm:
 @kernel(MAP)
 def identity_map(x, p, out):
     """out = x."""
-    out[:] = x
+    for i in range(x.shape[0]):
+        out[i] = x[i]
 
 
 @kernel(INPUT)
 def identity_input(state, x, u, p, out):
     """out = u."""
-    out[:] = u
+    for i in range(u.shape[0]):
+        out[i] = u[i]
 
 
 class CascadeTransformation:

@@ -85,7 +85,7 @@ def _slots(typingctx):
     return pointer_type(), codegen
 
 
-@kernel(nt.void(nt.int64))
+@kernel(nt.void(nt.int64), runtime=True)
 def on_step(context):
     """One physics step of a period, from inside ``mj_step`` (the context at ``context``):
     the state after the period's previous step recorded (``record``, the row of the

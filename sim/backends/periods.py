@@ -83,7 +83,7 @@ def _vec(c, k, n):
     return carray(_f8(c[k]), (c[n],))
 
 
-@kernel(nt.void(nt.int64[::1], nt.int64), inline=True)
+@kernel(nt.void(nt.int64[::1], nt.int64), inline=True, runtime=True)
 def record(c, r):
     """Row r of the recording: the time, MjData's qpos, qvel and act, and the reduced state
     the adapter reads from them (the same read as the law's at a period's start). The time
@@ -98,7 +98,7 @@ def record(c, r):
     as_read(c[READ_C], c[READ_J])(qpos, qvel, _vec(c, AP, N_AP), xs[r])
 
 
-@kernel(nt.int64(nt.int64[::1], nt.int64), inline=True)
+@kernel(nt.int64(nt.int64[::1], nt.int64), inline=True, runtime=True)
 def boundary(c, j):
     """Between the periods j - 1 and j of a piece: row j n_sub
     recorded (:func:`record`: the state period j - 1 ended in); for j > 0, the warning
@@ -155,7 +155,7 @@ def boundary(c, j):
 
 
 @kernel(nt.UniTuple(nt.int64, 2)(nt.int64[::1], nt.int64[::1], nt.int64, nt.int64, nt.int64,
-        nt.int64))  # fmt: skip
+        nt.int64), runtime=True)  # fmt: skip
 def by_address(c, step_at, model, data, j0, count):
     """Control periods j0 .. j0 + count - 1 of a piece, each begun by :func:`boundary`,
     its steps by libmujoco's ``mj_step`` at ``step_at`` (each after the step forces), the
