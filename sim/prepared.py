@@ -37,3 +37,20 @@ class Prepared:
         """The scenario's adapter on ``model`` (with the nominal model's conversions), made
         once: an adapter holds no state of a run."""
         return self.scenario.adapter(self.model, nominal=self.nominal)
+
+    def controller(self) -> Any:
+        """A controller for one run: a fresh copy of the case's compiled law, built once
+        (``CompiledController.fresh``: its own state, the build's checks and packing not
+        repeated: 0.1-0.6 ms a run), or, for a law that cannot be copied (one written in
+        Python), ``case.make_controller()`` again."""
+        prototype = self._prototype
+        law = prototype.fresh() if prototype is not None else None
+        return law if law is not None else self.case.make_controller()
+
+    @functools.cached_property
+    def _prototype(self) -> Any:
+        """The case's law, built once and never run (None where it is not compiled)."""
+        from osmc.controllers.base import CompiledController
+
+        law = self.case.make_controller()
+        return law if isinstance(law, CompiledController) and law.fresh() is not None else None

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import types as nt
 
 from osmc.kernels import LAW, MAP, address, as_law, as_map, entry, kernel, vector
 
@@ -115,6 +116,22 @@ class CompiledController(Controller):
     def compiled(self) -> LawKernel:
         return self._kernel
 
+    def fresh(self) -> CompiledController | None:
+        """A copy of this law for another run, or None where the law runs from Python or
+        holds a law written in Python (whose state this cannot know). The copy shares what
+        no run writes (the parameters ``p``, the parts, the kernels, a helper's scratch)
+        and has its own state vector ``z`` and scratch, the views into ``z`` of the laws it
+        holds (:meth:`_share`) pointed at its copy: what building the law again from the
+        same arguments makes, without the build's checks and packing (0.1-0.6 ms). A
+        compiled law keeps every state of a run in ``z`` (``reset`` writes it, the kernel
+        advances it), so two copies run apart."""
+        if self.compiled() is None:
+            return None
+        try:
+            return _fresh(self, {}, {})
+        except _NotFresh:
+            return None
+
     def _share(self, z: np.ndarray) -> None:
         """Keep the law's state in ``z`` (a view into a composite law's state vector, so
         that the composite's kernel advances it): the current values are copied there."""
@@ -128,6 +145,54 @@ class CompiledController(Controller):
             raise ValueError(f"x must have {self._n_x} values, got {x.shape[0]}")
         self._entry(float(t), x, k.p, k.z, u, g, k.parts)
         return tuple(u.tolist()), tuple(g.tolist())
+
+
+class _NotFresh(Exception):
+    """A law that :meth:`CompiledController.fresh` cannot copy."""
+
+
+def _fresh(law: CompiledController, done: dict, roots: dict) -> CompiledController:
+    """:meth:`CompiledController.fresh` of ``law`` and of each law it holds, once each
+    (``done``), every state vector copied once (``roots``: by the array it is a view of)."""
+    if id(law) in done:
+        return done[id(law)]
+    new = done[id(law)] = object.__new__(type(law))  # copy.copy, without its protocol
+    new.__dict__.update(law.__dict__)
+    for name, value in law.__dict__.items():
+        if isinstance(value, _PLAIN):
+            if name in ("_u", "_g"):
+                setattr(new, name, np.zeros(value.shape[0]))
+        elif isinstance(value, LawKernel):
+            if value.z.size:
+                z = _state_copy(value.z, roots)
+                setattr(new, name, LawKernel(value.kernel, value.p, z, value.parts))
+        elif isinstance(value, Controller):
+            if not isinstance(value, CompiledController) or value.compiled() is None:
+                raise _NotFresh(name)
+            setattr(new, name, _fresh(value, done, roots))
+    return new
+
+
+_PLAIN = (float, int, str, tuple, np.ndarray, type(None))  # a law's attributes that hold no law
+
+
+@kernel(nt.int64(nt.float64[::1]))
+def _data_address(a):
+    """The address of a vector's first value (numpy's ``.ctypes`` costs 8 us, this 0.4)."""
+    return a.ctypes.data
+
+
+def _state_copy(z: np.ndarray, roots: dict) -> np.ndarray:
+    """The view of the copy of ``z``'s base (made once, in ``roots``) where ``z`` lies."""
+    root = z
+    while isinstance(root.base, np.ndarray):
+        root = root.base
+    if id(root) not in roots:
+        roots[id(root)] = (root, root.copy())  # (the root kept: its id stays its own)
+    original, copied = roots[id(root)]
+    address = entry(_data_address)
+    offset = (address(z) - address(original.reshape(-1))) // z.itemsize
+    return copied.reshape(-1)[offset : offset + z.size]
 
 
 def check_period(controller: Controller, control_dt: float, *, rtol: float = 1e-12) -> None:

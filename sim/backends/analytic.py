@@ -32,7 +32,7 @@ def run_chunks(
     case = prepared.case
     return chunks(
         case.plant,
-        case.make_controller(),
+        prepared.controller(),
         case.x0,
         duration=duration,
         control_dt=case.control_dt,

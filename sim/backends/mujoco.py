@@ -722,7 +722,7 @@ def run_chunks(
     return chunks(
         prepared.model,
         adapter,
-        case.make_controller(),
+        prepared.controller(),
         case.x0,
         duration=duration,
         control_dt=case.control_dt,
