@@ -11,11 +11,20 @@ shell's code for the signal, ``128 + signum`` (130 for SIGINT, 143 for SIGTERM),
 A signal that comes inside :func:`deferred` (the log writer's records: an MCAP file whose
 bookkeeping was cut between a write and its offset would finish with a wrong index) is
 held, and raised when the outermost deferred block ends.
+
+A signal that comes while a finaliser runs (a ``__del__``, a weakref callback: numba runs
+some while it loads compiled code) raises inside it, and Python only prints such an
+exception: the interrupt would be lost and the run go on. Inside :func:`interruptible`
+one swallowed that way is delivered again to the main thread (``_thread.interrupt_main``,
+from a timer thread), which raises it after the finaliser has returned.
 """
 
 from __future__ import annotations
 
+import _thread
+import functools
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -87,10 +96,25 @@ def interruptible() -> Iterator[None]:
         return
     _State.received = _State.pending = None
     previous = {s: signal.getsignal(s) for s in _HANDLED}
+    hook = sys.unraisablehook
     for s in _HANDLED:
         signal.signal(s, _handler)
+    sys.unraisablehook = functools.partial(_unraisable, hook)
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+def _unraisable(hook, unraisable) -> None:
+    """``sys.unraisablehook`` inside :func:`interruptible`: an :class:`Interrupted` that a
+    finaliser swallowed is delivered again (module docstring); anything else goes to
+    ``hook``, the hook before."""
+    if isinstance(unraisable.exc_value, Interrupted):
+        # From another thread, once this hook and the finaliser have returned (delivered
+        # here, the signal would raise inside them again); swallowed again, again.
+        threading.Timer(0.001, _thread.interrupt_main, (unraisable.exc_value.signum,)).start()
+        return
+    hook(unraisable)

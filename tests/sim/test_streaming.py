@@ -256,3 +256,39 @@ def test_a_signal_inside_a_pieces_bookkeeping_waits_for_it(monkeypatch):
     assert sent and signals.exit_code() == 143
     for r in stop.value.rollouts.values():  # built at all: t and x rows agree
         assert r.status is Status.INTERRUPTED and r.x.shape[0] == r.t.shape[0]
+
+
+def test_a_signal_that_a_finaliser_swallows_still_stops_the_run(monkeypatch):
+    """SIGTERM handled while a ``__del__`` runs raises inside it, where Python only prints
+    the exception (numba runs finalisers while it loads code): inside interruptible() it is
+    delivered again once the finaliser has returned, so the run stops interrupted, not
+    after its whole 20 s."""
+    import os
+    import signal
+
+    from osmc import simulate
+    from sim import signals
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(10_000):  # its handler runs, and raises, in here
+                pass
+
+    real = simulate._piece
+    sent = []
+
+    def piece_then_finalise(*args, **kwargs):
+        piece = real(*args, **kwargs)
+        if not sent:  # the analytic backend's first piece (outside any deferred block)
+            sent.append(True)
+            Finalised()  # dropped at once: its finaliser runs here
+        return piece
+
+    monkeypatch.setattr(simulate, "_piece", piece_then_finalise)
+    p = prepare("inverted-pendulum/hjb")
+    with signals.interruptible(), pytest.raises(RunInterrupted) as stop:
+        stream(p, chunk_seconds=0.5)
+    assert sent and signals.exit_code() == 143
+    for r in stop.value.rollouts.values():
+        assert r.status is Status.INTERRUPTED and r.t[-1] < 20.0
