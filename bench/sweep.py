@@ -55,14 +55,17 @@ def _bits(results):
 @contextlib.contextmanager
 def interpreted(name: str):
     """The scenario's laws with their kernels hidden (the loops that run a law written in
-    Python), in this process."""
-    case = _prepared(name, ()).case
+    Python), in this process: each run builds its law (no compiled prototype to copy)."""
+    prepared = _prepared(name, ())
+    case = prepared.case
     make = case.make_controller
     object.__setattr__(case, "make_controller", lambda: _Interpreted(make()))
+    prepared.__dict__["_prototype"] = None  # (Prepared.controller: built anew each run)
     try:
         yield
     finally:
         object.__setattr__(case, "make_controller", make)
+        del prepared.__dict__["_prototype"]
 
 
 def main() -> None:
