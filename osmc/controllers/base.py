@@ -119,12 +119,13 @@ class CompiledController(Controller):
     def fresh(self) -> CompiledController | None:
         """A copy of this law for another run, or None where the law runs from Python or
         holds a law written in Python (whose state this cannot know). The copy shares what
-        no run writes (the parameters ``p``, the parts, the kernels, a helper's scratch)
-        and has its own state vector ``z`` and scratch, the views into ``z`` of the laws it
-        holds (:meth:`_share`) pointed at its copy: what building the law again from the
-        same arguments makes, without the build's checks and packing (0.1-0.6 ms). A
-        compiled law keeps every state of a run in ``z`` (``reset`` writes it, the kernel
-        advances it), so two copies run apart."""
+        no run writes (the parameters ``p``, the parts, the kernels, a design, a helper)
+        and has its own state vector ``z``, arrays, lists, dicts and sets, the views into
+        ``z`` of the laws it holds (:meth:`_share`) pointed at its copy: what building the
+        law again from the same arguments makes, without the build's checks and packing
+        (0.1-0.6 ms). A compiled law keeps every state of a run in ``z`` (``reset`` writes
+        it, the kernel advances it), so two copies run apart; a subclass that keeps state
+        of a run in another object must override this."""
         if self.compiled() is None:
             return None
         try:
@@ -153,15 +154,16 @@ class _NotFresh(Exception):
 
 def _fresh(law: CompiledController, done: dict, roots: dict) -> CompiledController:
     """:meth:`CompiledController.fresh` of ``law`` and of each law it holds, once each
-    (``done``), every state vector copied once (``roots``: by the array it is a view of)."""
+    (``done``), every array copied once (``roots``: by the array it is a view of)."""
     if id(law) in done:
         return done[id(law)]
     new = done[id(law)] = object.__new__(type(law))  # copy.copy, without its protocol
     new.__dict__.update(law.__dict__)
     for name, value in law.__dict__.items():
-        if isinstance(value, _PLAIN):
-            if name in ("_u", "_g"):
-                setattr(new, name, np.zeros(value.shape[0]))
+        if isinstance(value, _IMMUTABLE):
+            continue
+        if isinstance(value, np.ndarray):
+            setattr(new, name, _state_copy(value, roots))
         elif isinstance(value, LawKernel):
             if value.z.size:
                 z = _state_copy(value.z, roots)
@@ -170,10 +172,17 @@ def _fresh(law: CompiledController, done: dict, roots: dict) -> CompiledControll
             if not isinstance(value, CompiledController) or value.compiled() is None:
                 raise _NotFresh(name)
             setattr(new, name, _fresh(value, done, roots))
+        elif isinstance(value, list | dict | set):
+            items = value.values() if isinstance(value, dict) else value
+            if not all(isinstance(v, _IMMUTABLE) for v in items):
+                raise _NotFresh(name)  # a container of objects a run might change
+            setattr(new, name, value.copy())
     return new
 
 
-_PLAIN = (float, int, str, tuple, np.ndarray, type(None))  # a law's attributes that hold no law
+# A law's attributes that no run can change; any other object (a part, a design, a
+# helper) is shared by the copies, as a law's parts are: read, never written, by a run.
+_IMMUTABLE = (float, int, str, tuple, frozenset, type(None))
 
 
 @kernel(nt.int64(nt.float64[::1]))
@@ -183,7 +192,10 @@ def _data_address(a):
 
 
 def _state_copy(z: np.ndarray, roots: dict) -> np.ndarray:
-    """The view of the copy of ``z``'s base (made once, in ``roots``) where ``z`` lies."""
+    """The view of the copy of ``z``'s base (made once, in ``roots``) where ``z`` lies: a
+    float64 vector (a law's state, or a view of another law's); any other array, a copy."""
+    if z.dtype != np.float64 or z.ndim != 1 or not z.flags.c_contiguous:
+        return z.copy()
     root = z
     while isinstance(root.base, np.ndarray):
         root = root.base

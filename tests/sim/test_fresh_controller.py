@@ -86,3 +86,15 @@ def test_a_law_written_in_python_is_built_anew_for_each_run():
             return (0.0,), ()
 
     assert SaturatedControl(Python(), [-1.0], [1.0]).fresh() is None
+
+
+def test_a_copy_owns_its_arrays_and_lists_and_refuses_a_list_of_objects():
+    from osmc.controllers.state_feedback import LinearStateFeedback
+
+    law = LinearStateFeedback([[1.0, 2.0]])
+    law.notes = [1.0, 2.0]  # a list of plain values: copied
+    copy = law.fresh()
+    assert copy.notes == law.notes and copy.notes is not law.notes
+    assert not np.shares_memory(copy._u, law._u)
+    law.log = [[1.0]]  # a list of lists a run could change: no copy, built anew instead
+    assert law.fresh() is None
