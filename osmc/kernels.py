@@ -113,6 +113,7 @@ __all__ = [
     "no_terms",
     "rk4",
     "rk4_by_address",
+    "signature_of",
     "vector",
 ]
 
@@ -143,47 +144,65 @@ HOLD = nt.void(_F, _V, _V, _V, _V, _A, nt.float64[:, ::1], nt.int64, _F, _V, _V)
 def kernel(
     signature, *, inline: bool = False, runtime: bool = False
 ) -> Callable[[Callable[..., Any]], Any]:
-    """Decorator: the function compiled for ``signature``, cached on disk (module doc).
-    ``inline``: also inlined into every kernel that calls it by name (numba's
-    ``inline="always"``, before LLVM sees the caller; the same operations, no call and no
-    array arguments to pass: for the small helpers a loop calls every period).
+    """Decorator: the function, to be compiled for ``signature`` and cached on disk (module
+    doc). Compiled when first used (:func:`entry`, :func:`address`, a kernel that calls it
+    by name, a call), not when its module is imported: a run compiles, or loads from the
+    cache, only the kernels it runs (an interrupt that numba's loading swallows is
+    delivered again: ``sim.signals``). ``inline``: also inlined into every kernel that
+    calls it by name (numba's ``inline="always"``, before LLVM sees the caller; the same
+    operations, no call and no array arguments to pass: for the small helpers a loop calls
+    every period).
 
     ``runtime``: the kernel makes arrays (``np.empty``; a slice assignment ``a[:] = b``
     makes one; ``carray`` views of raw pointers), so it needs numba's reference-counted
     runtime. Every other kernel is compiled without it (numba's ``_nrt=False``): its views
     (``X[j]``, ``p[o:]``) then cost no atomic increment and decrement of their owner's
     count (the pendulum's analytic loop made 24 a period). Its arrays are its caller's,
-    alive for the call. A kernel without it that makes an array fails to compile, at
-    import, naming the line.
+    alive for the call. A kernel without it that makes an array fails to compile, naming
+    the line.
     """
     compile_ = njit(
-        signature, cache=True, nogil=True, error_model="numpy",
+        cache=True, nogil=True, error_model="numpy",
         inline="always" if inline else "never", _nrt=runtime,
     )  # fmt: skip
 
     def decorate(fn: Callable[..., Any]) -> Any:
         setattr(fn, kernel_cache.MARK, True)  # its cache stamped with osmc's sources too
-        return compile_(fn)
+        dispatcher = compile_(fn)
+        dispatcher.osmc_signature = signature
+        return dispatcher
 
     return decorate
 
 
+def signature_of(dispatcher) -> Any:
+    """The signature a kernel is declared with (None for anything else)."""
+    return getattr(dispatcher, "osmc_signature", None)
+
+
+@functools.cache
+def _compiled(dispatcher) -> Any:
+    """``dispatcher`` compiled (or loaded from the cache) for its declared signature."""
+    signature = dispatcher.osmc_signature
+    dispatcher.compile(signature)
+    return signature
+
+
 @functools.cache
 def entry(dispatcher) -> Callable[..., Any]:
-    """The compiled entry point of a kernel with one signature: a call from Python skips
+    """The compiled entry point of a kernel for its signature: a call from Python skips
     numba's dispatch (the typing of every argument)."""
-    (overload,) = dispatcher.overloads.values()
-    return overload.entry_point
+    return dispatcher.overloads[_compiled(dispatcher).args].entry_point
 
 
 @functools.cache
 def address(dispatcher) -> tuple[int, int]:
-    """The two addresses by which compiled code calls ``dispatcher`` (a kernel with one
-    signature) as a first-class function: its C wrapper's and its own. A law receives its
-    parts, and a loop its law, as these addresses in an int64 vector (unboxing function
-    objects at every call from Python would cost ~25 us; a vector costs nothing), turned
-    back into callable values by the ``as_*`` functions below."""
-    (signature,) = dispatcher.nopython_signatures
+    """The two addresses by which compiled code calls ``dispatcher`` (a kernel) as a
+    first-class function: its C wrapper's and its own. A law receives its parts, and a
+    loop its law, as these addresses in an int64 vector (unboxing function objects at
+    every call from Python would cost ~25 us; a vector costs nothing), turned back into
+    callable values by the ``as_*`` functions below."""
+    signature = _compiled(dispatcher)
     return _get_wrapper_address(dispatcher, signature), _get_jit_address(dispatcher, signature)
 
 

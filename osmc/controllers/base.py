@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numba import types as nt
 
-from osmc.kernels import LAW, MAP, address, as_law, as_map, entry, kernel, vector
+from osmc.kernels import LAW, MAP, address, as_law, as_map, entry, kernel, signature_of, vector
 
 __all__ = [
     "CompiledController",
@@ -256,8 +256,7 @@ class ObservedStateController(CompiledController):
         self.diagnostic_names = inner.diagnostic_names
         self.control_dt = inner.control_dt
         kernel_ = getattr(measure, "kernel", None)
-        signatures = getattr(kernel_, "nopython_signatures", None)
-        self._map = kernel_ if signatures == [MAP] else None  # a compiled map
+        self._map = kernel_ if signature_of(kernel_) == MAP else None  # a compiled map
         self._map_p = vector(measure.p) if self._map is not None else vector([])
         self._size = int(measure.size) if self._map is not None else 0
         inside = inner.compiled()

@@ -10,13 +10,14 @@ from osmc.kernels import MAP, entry, kernel
 from osmc.systems.inverted_pendulum import pendulum_hold
 
 
-def test_a_kernel_without_the_runtime_that_makes_an_array_fails_at_compile_time():
-    with pytest.raises(errors.NumbaError, match=r"empty|NRT"):
+def test_a_kernel_without_the_runtime_that_makes_an_array_fails_to_compile():
+    @kernel(MAP)
+    def makes_an_array(x, p, out):
+        w = np.empty(x.shape[0])
+        out[0] = w[0]
 
-        @kernel(MAP)
-        def makes_an_array(x, p, out):
-            w = np.empty(x.shape[0])
-            out[0] = w[0]
+    with pytest.raises(errors.NumbaError, match=r"empty|NRT"):
+        entry(makes_an_array)  # compiled when first used
 
 
 def test_a_kernel_without_the_runtime_reads_views_of_its_callers_arrays():
