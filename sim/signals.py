@@ -46,6 +46,7 @@ class _State:
     received: int | None = None
     depth = 0  # nesting of deferred blocks
     pending: int | None = None  # a signal held until the deferred blocks end
+    block: object | None = None  # the interruptible block the main thread is in
 
 
 def exit_code(default: int = 130) -> int:
@@ -99,22 +100,32 @@ def interruptible() -> Iterator[None]:
     hook = sys.unraisablehook
     for s in _HANDLED:
         signal.signal(s, _handler)
-    sys.unraisablehook = functools.partial(_unraisable, hook)
+    outer, block = _State.block, object()
+    _State.block = block
+    sys.unraisablehook = functools.partial(_unraisable, hook, block)
     try:
         yield
     finally:
+        _State.block = outer
         sys.unraisablehook = hook
         for s, h in previous.items():
             signal.signal(s, h)
 
 
-def _unraisable(hook, unraisable) -> None:
-    """``sys.unraisablehook`` inside :func:`interruptible`: an :class:`Interrupted` that a
-    finaliser swallowed is delivered again (module docstring); anything else goes to
+def _unraisable(hook, block, unraisable) -> None:
+    """``sys.unraisablehook`` inside the interruptible ``block``: an :class:`Interrupted`
+    that a finaliser swallowed is delivered again (module docstring); anything else goes to
     ``hook``, the hook before."""
     if isinstance(unraisable.exc_value, Interrupted):
         # From another thread, once this hook and the finaliser have returned (delivered
         # here, the signal would raise inside them again); swallowed again, again.
-        threading.Timer(0.001, _thread.interrupt_main, (unraisable.exc_value.signum,)).start()
+        threading.Timer(0.001, _deliver, (block, unraisable.exc_value.signum)).start()
         return
     hook(unraisable)
+
+
+def _deliver(block, signum: int) -> None:
+    """The signal again, to the main thread, if it is still in the block it came in (after
+    the block, the handlers before it are back: a late SIGINT would stop their program)."""
+    if _State.block is block:
+        _thread.interrupt_main(signum)
