@@ -104,6 +104,7 @@ __all__ = [
     "as_step",
     "as_terms",
     "as_write",
+    "data_address",
     "dot",
     "entry",
     "everywhere",
@@ -231,6 +232,35 @@ as_rates, as_read, as_write = (_from_address(s) for s in (RATES, READ, WRITE))
 as_step, as_domain, as_forces = (_from_address(s) for s in (STEP, DOMAIN, FORCES))
 as_map, as_form, as_input = (_from_address(s) for s in (MAP, FORM, INPUT))
 as_hold = _from_address(HOLD)
+
+
+# The arrays whose data addresses Python reads through compiled code (0.4 us an array;
+# numpy's ``__array_interface__`` or ``.ctypes`` build an object each time: 3-8 us).
+_ADDRESSED = (nt.float64[::1], nt.float64[:, ::1], nt.int64[::1], nt.int32[:], nt.boolean[::1])
+
+
+@njit([nt.int64(t) for t in _ADDRESSED], cache=True, nogil=True)
+def _data_address(a):
+    return a.ctypes.data
+
+
+_DATA_ADDRESS = {
+    (np.dtype(t.dtype.name).kind, np.dtype(t.dtype.name).itemsize, t.ndim): (
+        _data_address.overloads[(t,)].entry_point
+    )
+    for t in _ADDRESSED
+}
+
+
+def data_address(value: np.ndarray) -> int | None:
+    """The address of ``value``'s first element, for a C-contiguous float64 vector or
+    matrix, an int64 or bool vector, or an int32 vector of any stride; None for another
+    array (the caller says what it needs)."""
+    dtype = value.dtype
+    got = _DATA_ADDRESS.get((dtype.kind, dtype.itemsize, value.ndim))
+    if got is None or (value.ndim and dtype.itemsize != 4 and not value.flags.c_contiguous):
+        return None
+    return got(value)
 
 
 def vector(values: Sequence[float] | np.ndarray) -> np.ndarray:

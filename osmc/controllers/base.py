@@ -30,9 +30,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import types as nt
 
-from osmc.kernels import LAW, MAP, address, as_law, as_map, entry, kernel, signature_of, vector
+from osmc.kernels import (
+    LAW,
+    MAP,
+    address,
+    as_law,
+    as_map,
+    data_address,
+    entry,
+    kernel,
+    signature_of,
+    vector,
+)
 
 __all__ = [
     "CompiledController",
@@ -185,12 +195,6 @@ def _fresh(law: CompiledController, done: dict, roots: dict) -> CompiledControll
 _IMMUTABLE = (float, int, str, tuple, frozenset, type(None))
 
 
-@kernel(nt.int64(nt.float64[::1]))
-def _data_address(a):
-    """The address of a vector's first value (numpy's ``.ctypes`` costs 8 us, this 0.4)."""
-    return a.ctypes.data
-
-
 def _state_copy(z: np.ndarray, roots: dict) -> np.ndarray:
     """The view of the copy of ``z``'s base (made once, in ``roots``) where ``z`` lies: a
     float64 vector (a law's state, or a view of another law's); any other array, a copy."""
@@ -202,8 +206,7 @@ def _state_copy(z: np.ndarray, roots: dict) -> np.ndarray:
     if id(root) not in roots:
         roots[id(root)] = (root, root.copy())  # (the root kept: its id stays its own)
     original, copied = roots[id(root)]
-    address = entry(_data_address)
-    offset = (address(z) - address(original.reshape(-1))) // z.itemsize
+    offset = (data_address(z) - data_address(original.reshape(-1))) // z.itemsize
     return copied.reshape(-1)[offset : offset + z.size]
 
 

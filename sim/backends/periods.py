@@ -30,7 +30,16 @@ from numba import carray, njit
 from numba import types as nt
 from numba.extending import intrinsic
 
-from osmc.kernels import as_domain, as_forces, as_law, as_read, as_step, as_write, kernel
+from osmc.kernels import (
+    as_domain,
+    as_forces,
+    as_law,
+    as_read,
+    as_step,
+    as_write,
+    data_address,
+    kernel,
+)
 
 __all__ = [
     "COMPLETED", "DIVERGED", "DOMAIN", "LOST", "Context", "boundary", "by_address", "record",
@@ -179,37 +188,18 @@ def by_address(c, step_at, model, data, j0, count):
     return j0 + count, COMPLETED
 
 
-# The arrays a context vector points at, by their types: their addresses read by compiled
-# code (0.4 us an array; numpy's ``__array_interface__`` or ``.ctypes`` build an object
-# each time: 3 us).
-_ADDRESSED = (nt.float64[::1], nt.float64[:, ::1], nt.int64[::1], nt.int32[:], nt.boolean[::1])
-
-
-@njit([nt.int64(t) for t in _ADDRESSED], cache=True, nogil=True)
-def _address(a):
-    return a.ctypes.data
-
-
 def _address_of(name: str, value: np.ndarray) -> int:
-    """The address of ``value``, an array of a type the kernels read (:data:`_ADDRESSED`),
-    C-contiguous (but for MjData's warning counters, read with their stride)."""
-    dtype = value.dtype
-    got = _ENTRIES.get((dtype.kind, dtype.itemsize, value.ndim))
+    """The address of ``value``, an array of a type the kernels read
+    (``osmc.kernels.data_address``), C-contiguous (but for MjData's warning counters, an
+    int32 vector read with its stride)."""
+    got = data_address(value)
     if got is None or (name != "warnings" and not value.flags.c_contiguous):
         raise ValueError(
             f"{name} must be a C-contiguous float64 vector or matrix, or an int64, int32 or "
             f"bool vector, got {value.dtype} of shape {value.shape}"
             f"{'' if value.flags.c_contiguous else ', not C-contiguous'}"
         )
-    return got(value)
-
-
-_ENTRIES = {
-    (np.dtype(t.dtype.name).kind, np.dtype(t.dtype.name).itemsize, t.ndim): (
-        _address.overloads[(t,)].entry_point
-    )
-    for t in _ADDRESSED
-}
+    return got
 
 
 class Context:
