@@ -264,7 +264,12 @@ def observables(spec: CaseSpec) -> CaseResult:
 # after each call; a case is single-threaded Python with small array operations, so those
 # threads only compete with it for the cores (measured: a double-integrator case on the
 # analytic backend takes 200 ms with them, 140 ms with one thread) and with the sweep's
-# other workers. Each chunk therefore runs with one BLAS thread, and restores the count.
+# other workers. A sweep therefore runs with one BLAS thread, set once in this process
+# before the fork pool starts (its workers inherit it) and restored at the end; a chunk on
+# another executor's worker (Dask) sets it for the chunk, which costs a call where it is
+# one already. Setting and restoring per chunk cost 2.5 ms a chunk here (the libraries
+# found in /proc/self/maps), and the threads a restore brings back spin between chunks:
+# 0.1-0.2 s of CPU per worker in a 200-case MuJoCo sweep.
 _BLAS_NAMES = (
     ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
     ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"),
@@ -273,8 +278,19 @@ _BLAS_NAMES = (
 )
 
 
+_CONTROLS: dict[int, list[tuple[Any, Any]]] = {}
+
+
 def _blas_controls() -> list[tuple[Any, Any]]:
-    """(set, get) of every OpenBLAS loaded in this process now (Linux; elsewhere none)."""
+    """(set, get) of every OpenBLAS loaded in this process (Linux; elsewhere none), found
+    once per process (numpy and scipy load theirs when imported, before any case runs)."""
+    found = _CONTROLS.get(os.getpid())
+    if found is None:
+        found = _CONTROLS[os.getpid()] = _find_blas_controls()
+    return found
+
+
+def _find_blas_controls() -> list[tuple[Any, Any]]:
     import ctypes
 
     found: list[tuple[Any, Any]] = []
@@ -300,14 +316,14 @@ def _blas_controls() -> list[tuple[Any, Any]]:
 
 @contextlib.contextmanager
 def _one_blas_thread() -> Iterator[None]:
-    controls = _blas_controls()
-    before = [get() for _, get in controls]
-    for setter, _ in controls:
+    controls = [(s, g, g()) for s, g in _blas_controls()]
+    controls = [c for c in controls if c[2] != 1]
+    for setter, _, _ in controls:
         setter(1)
     try:
         yield
     finally:
-        for (setter, _), n in zip(controls, before, strict=True):
+        for setter, _, n in controls:
             setter(n)
 
 
@@ -421,7 +437,7 @@ def run_sweep(
         raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
     if chunksize is not None and chunksize < 1:
         raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
-    with _open(executor, workers) as (ex, n_workers):
+    with _one_blas_thread(), _open(executor, workers) as (ex, n_workers):
         if progress is not None:
             progress(0, len(cases))
         if not cases or (ex is None and progress is None):

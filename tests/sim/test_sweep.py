@@ -180,17 +180,25 @@ def _blas_threads(spec):
     return {f"lib{i}": get() for i, (_, get) in enumerate(_blas_controls())}
 
 
-def test_cases_run_with_one_blas_thread_and_the_count_is_restored():
+@pytest.mark.parametrize("executor", ["serial", "process"])
+def test_cases_run_with_one_blas_thread_and_the_count_is_restored(executor):
     """A case is single-threaded: the engine sets every loaded OpenBLAS to one thread for
-    the chunk (its idle threads otherwise compete for the cores) and restores the count."""
+    the sweep (its idle threads otherwise compete for the cores; the fork pool's workers
+    inherit it) and restores this process's count after."""
     from sim.sweep import _blas_controls
 
-    before = [get() for _, get in _blas_controls()]
-    if not before:
+    controls = _blas_controls()
+    if not controls:
         pytest.skip("no OpenBLAS loaded (numpy built on another BLAS)")
-    (r,) = run_sweep(CASES[:1], _blas_threads, executor="serial")
-    assert set(r.metrics.values()) == {1.0}
-    assert [get() for _, get in _blas_controls()] == before
+    before = [get() for _, get in controls]
+    controls[0][0](2)  # more than one, so that one is a change to see
+    try:
+        results = run_sweep(CASES[:2], _blas_threads, executor=executor, workers=2)
+        assert [set(r.metrics.values()) for r in results] == [{1.0}, {1.0}]
+        assert controls[0][1]() == 2
+    finally:
+        for (setter, _), n in zip(controls, before, strict=True):
+            setter(n)
 
 
 def _summary(rollout):
