@@ -20,16 +20,28 @@ One warm-up case first (imports and the HJB design, which every later case reuse
 timed. Targets: the 1000 analytic cases in <= 3 s on one core; the MuJoCo sweep >= 1.8x
 from 1 to 2 workers.
 
+The machine's own scaling is printed beside the MuJoCo sweep's, as its limit: the same
+number of bare physics steps of the pendulum twin (``mujoco.mj_step(model, data, nstep)``,
+no law, no Python between the steps) in one process, then split over ``--workers`` fork
+processes, in each of ``--rounds`` rounds (serial sweep, pool sweep, the bare steps):
+the neighbours' load moves within seconds, so each figure is a median over rounds. Where
+the cores are shared (hyperthreads, or neighbours), no pool of processes scales better
+than that.
+
     python bench/sweep.py [--cases 1000] [--workers 2] [--duration 10] [--baseline 50]
-                          [--mujoco-cases 200] [--mujoco-duration 1]
+                          [--mujoco-cases 200] [--mujoco-duration 1] [--rounds 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import multiprocessing
 import os
+import statistics
 import time
+
+import mujoco
 
 from osmc.published.ch3_inverted_pendulum import costs as cost
 from sim.doctor import _Interpreted
@@ -46,6 +58,31 @@ def timed(cases, executor, workers):
     t, c = time.perf_counter(), _cpu()
     results = run_sweep(cases, Evaluate(cost), executor=executor, workers=workers)
     return time.perf_counter() - t, _cpu() - c, results
+
+
+def _bare_steps(task):
+    """``task`` = (scenario, steps): that many bare physics steps of its twin."""
+    model = _prepared(task[0], ()).model
+    data = mujoco.MjData(model)
+    for _ in range(task[1] // 1000):
+        mujoco.mj_step(model, data, 1000)
+    return task[1]
+
+
+def machine_scaling(name: str, steps: int, workers: int, rounds: int = 3) -> list[float]:
+    """Per round, the wall time of ``steps`` bare physics steps in this process over that
+    of the same steps split over ``workers`` fork processes (the two interleaved)."""
+    ratios = []
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        pool.map(_bare_steps, [(name, 1000)] * workers)  # started before the timing
+        for _ in range(rounds):
+            t = time.perf_counter()
+            _bare_steps((name, steps))
+            one = time.perf_counter() - t
+            t = time.perf_counter()
+            pool.map(_bare_steps, [(name, steps // workers)] * workers, chunksize=1)
+            ratios.append(one / (time.perf_counter() - t))
+    return ratios
 
 
 def _bits(results):
@@ -76,6 +113,7 @@ def main() -> None:
     parser.add_argument("--baseline", type=int, default=50, help="interpreted cases")
     parser.add_argument("--mujoco-cases", type=int, default=200)
     parser.add_argument("--mujoco-duration", type=float, default=1.0)
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of the MuJoCo sweep")
     args = parser.parse_args()
     name = "inverted-pendulum/hjb"
     cases = [CaseSpec(name, "analytic", seed=s, duration=args.duration) for s in range(args.cases)]
@@ -95,13 +133,21 @@ def main() -> None:
     dt, cpu, pooled = timed(cases, "process", args.workers)
     rows.append((f"analytic, process x {args.workers}", args.cases, dt, cpu))
     m1 = m2 = []
+    steps = round(len(twin) * args.mujoco_duration / _prepared(name, ()).model.opt.timestep)
+    scalings, limits = [], []
     if twin:
-        dt, cpu, m1 = timed(twin, "serial", None)
-        rows.append(
-            (f"mujoco {args.mujoco_cases} x {args.mujoco_duration:g} s, serial", len(twin), dt, cpu)
-        )
-        dt, cpu, m2 = timed(twin, "process", args.workers)
-        rows.append((f"mujoco, process x {args.workers}", len(twin), dt, cpu))
+        one, two = [], []
+        for _ in range(args.rounds):  # interleaved: the neighbours' load moves within seconds
+            dt, cpu, m1 = timed(twin, "serial", None)
+            one.append((dt, cpu))
+            dt, cpu, m2 = timed(twin, "process", args.workers)
+            two.append((dt, cpu))
+            scalings.append(one[-1][0] / two[-1][0])
+            limits += machine_scaling(name, steps, args.workers, rounds=1)
+        label = f"mujoco {len(twin)} x {args.mujoco_duration:g} s, serial (median)"
+        rows.append((label, len(twin), *(statistics.median(v) for v in zip(*one, strict=True))))
+        label = f"mujoco, process x {args.workers} (median)"
+        rows.append((label, len(twin), *(statistics.median(v) for v in zip(*two, strict=True))))
     base_rate = rows[0][1] / rows[0][3]
     print(f"{'run':44s}{'wall s':>9s}{'cases/s':>10s}{'CPU s':>9s}{'/CPU s':>9s}{'x base':>8s}")
     for label, n, dt, cpu in rows:
@@ -110,7 +156,14 @@ def main() -> None:
         )
     print(f"analytic pool / serial (wall): {rows[1][2] / rows[2][2]:.2f}x")
     if twin:
-        print(f"mujoco {args.workers} workers / 1 (wall): {rows[3][2] / rows[4][2]:.2f}x")
+        scaling, limit = statistics.median(scalings), statistics.median(limits)
+        print(
+            f"mujoco {args.workers} workers / 1 (wall, median of {args.rounds} rounds): "
+            f"{scaling:.2f}x (range {min(scalings):.2f}-{max(scalings):.2f}); the machine's "
+            f"({steps} bare steps in 1 and {args.workers} processes, each round): "
+            f"{limit:.2f}x (range {min(limits):.2f}-{max(limits):.2f}); the sweep at "
+            f"{scaling / limit:.2f} of it"
+        )
     print(
         f"serial == pool, bit for bit: analytic {_bits(serial) == _bits(pooled)}, "
         f"mujoco {_bits(m1) == _bits(m2)}"
