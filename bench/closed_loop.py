@@ -6,8 +6,10 @@ factor, and the ratios to two bare loops on the same model in the same process: 
 loop of ``mujoco.mj_step``, and the limit, a compiled loop (numba, ``nogil``) that writes
 the same ctrl rows and calls libmujoco's ``mj_step`` through ctypes with the model's and
 data's addresses: nothing steps a MuJoCo model faster than that.
-Rounds are interleaved (bare, closed, bare, closed, ...) and the median of each is taken,
-so that a busy neighbour on a shared machine slows both sides alike.
+Rounds are interleaved (closed, bare, limit, closed, ...) and the median of each is taken,
+so that a busy neighbour on a shared machine slows both sides alike; ``paired`` is the
+median over rounds of each round's closed/limit ratio (a burst of load that slows one
+round, all three loops in it, moves the ratio of medians but not the paired ratio).
 
 The bare loop does the same physics as the closed loop: from the same initial state it
 replays the closed loop's recorded ctrl, one ``data.ctrl[:] = row; mj_step`` per step (and,
@@ -138,7 +140,10 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="simulated s per round")
     parser.add_argument("--only", nargs="*", help="scenario names")
     args = parser.parse_args()
-    head = ("scenario", "steps/s", "bare/s", "limit/s", "/bare", "/limit", "bare/limit", "RTF")
+    head = (
+        "scenario", "steps/s", "bare/s", "limit/s", "/bare", "/limit", "paired", "bare/limit",
+        "RTF",
+    )  # fmt: skip
     print(f"{head[0]:36s}" + "".join(f"{h:>11s}" for h in head[1:]))
     for name in args.only or names():
         p = prepare(name)
@@ -151,10 +156,11 @@ def main() -> None:
                 for kept, value in zip((closed, bare, limit), rates, strict=True):
                     kept.append(value)
         c, b, lim = (statistics.median(v) for v in (closed, bare, limit))
+        paired = statistics.median(x / y for x, y in zip(closed, limit, strict=True))
         rtf = c * p.model.opt.timestep
         print(
             f"{name:36s}{c:11.0f}{b:11.0f}{lim:11.0f}{c / b:11.2f}{c / lim:11.2f}"
-            f"{b / lim:11.2f}{rtf:11.1f}"
+            f"{paired:11.2f}{b / lim:11.2f}{rtf:11.1f}"
         )
 
     p = prepare("inverted-pendulum/hjb")
