@@ -1290,7 +1290,7 @@ def build_parser() -> argparse.ArgumentParser:
         "  python -m sim reproduce --verify        # quick run against results/summary.json\n"
         "  python -m sim reproduce --verify --full # everything against it\n"
         "  python -m sim reproduce --executor dask://scheduler:8786\n"
-        "time: everything 374 s, --quick 78 s, on the shared 2-core x86_64 machine (AMD\n"
+        "time: everything 287 s, --quick 78 s, on the shared 2-core x86_64 machine (AMD\n"
         "EPYC) that made the committed results: the wall time of each step, which reproduce\n"
         "writes to summary.json's timings (results/summary.json has the committed run's);\n"
         "250 s with that machine quieter, 16 min with its two cores busy. On a terminal\n"
