@@ -191,11 +191,12 @@ def test_cases_run_with_one_blas_thread_and_the_count_is_restored(executor):
     if not controls:
         pytest.skip("no OpenBLAS loaded (numpy built on another BLAS)")
     before = [get() for _, get in controls]
-    controls[0][0](2)  # more than one, so that one is a change to see
+    controls[0][0](2)  # more than one (where the library allows it), so that one is a change
+    count = controls[0][1]()
     try:
         results = run_sweep(CASES[:2], _blas_threads, executor=executor, workers=2)
         assert [set(r.metrics.values()) for r in results] == [{1.0}, {1.0}]
-        assert controls[0][1]() == 2
+        assert controls[0][1]() == count
     finally:
         for (setter, _), n in zip(controls, before, strict=True):
             setter(n)
