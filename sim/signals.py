@@ -12,11 +12,21 @@ A signal that comes inside :func:`deferred` (the log writer's records: an MCAP f
 bookkeeping was cut between a write and its offset would finish with a wrong index) is
 held, and raised when the outermost deferred block ends.
 
-A signal that comes while a finaliser runs (a ``__del__``, a weakref callback: numba runs
-some while it loads compiled code) raises inside it, and Python only prints such an
-exception: the interrupt would be lost and the run go on. Inside :func:`interruptible`
-one swallowed that way is delivered again to the main thread (``_thread.interrupt_main``,
-from a timer thread), which raises it after the finaliser has returned.
+A signal that comes while numba or llvmlite runs (a kernel compiled, or loaded from the
+cache, when a run first needs it; one of their finalisers) is held too: an exception
+raised there, between an LLVM object's disposal and its Python wrapper's bookkeeping,
+corrupts the heap (measured: SIGTERM 0-60 ms after a run's log opened, 3 of 100 runs died,
+one of a double free, one of a segfault, one with a traceback from llvmlite's ``close``).
+It is delivered again to the main thread every 5 ms (``_thread.interrupt_main``, from a
+timer thread) until the main thread is out of their code, and raised there.
+
+A signal that comes while a finaliser runs (a ``__del__``, a weakref callback) raises
+inside it, and Python only prints such an exception: the interrupt would be lost and the
+run go on. Inside :func:`interruptible` one swallowed that way is delivered again the same
+way, and raised after the finaliser has returned.
+
+Either delivery is dropped once the interruptible block it came in has ended (the handlers
+before it are back).
 """
 
 from __future__ import annotations
@@ -28,6 +38,7 @@ import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 __all__ = ["Interrupted", "deferred", "exit_code", "interruptible", "signal_name"]
 
@@ -60,13 +71,28 @@ def signal_name() -> str:
     return signal.Signals(_State.received).name if _State.received is not None else "interrupt"
 
 
-def _handler(signum: int, frame: object) -> None:
-    del frame
+_COMPILER = frozenset({"numba", "llvmlite"})
+_AGAIN_S = 0.005  # how soon a signal held in the compiler's code is delivered again
+
+
+def _handler(signum: int, frame: Any) -> None:
     _State.received = signum
     if _State.depth:
         _State.pending = signum
         return
+    if _in_compiler(frame):
+        threading.Timer(_AGAIN_S, _deliver, (_State.block, signum)).start()
+        return
     raise Interrupted(signum)
+
+
+def _in_compiler(frame: Any) -> bool:
+    """Whether ``frame`` or a frame that called it runs numba's or llvmlite's code."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).partition(".")[0] in _COMPILER:
+            return True
+        frame = frame.f_back
+    return False
 
 
 @contextmanager
@@ -119,7 +145,7 @@ def _unraisable(hook, block, unraisable) -> None:
     if isinstance(unraisable.exc_value, Interrupted):
         # From another thread, once this hook and the finaliser have returned (delivered
         # here, the signal would raise inside them again); swallowed again, again.
-        threading.Timer(0.001, _deliver, (block, unraisable.exc_value.signum)).start()
+        threading.Timer(_AGAIN_S, _deliver, (block, unraisable.exc_value.signum)).start()
         return
     hook(unraisable)
 

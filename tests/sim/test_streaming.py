@@ -258,6 +258,35 @@ def test_a_signal_inside_a_pieces_bookkeeping_waits_for_it(monkeypatch):
         assert r.status is Status.INTERRUPTED and r.x.shape[0] == r.t.shape[0]
 
 
+def test_a_signal_while_numba_runs_is_raised_once_its_code_has_returned():
+    """SIGTERM handled while numba's or llvmlite's code runs (a kernel loaded from the cache
+    when a run first needs it) is not raised there, where it can leave LLVM's objects freed
+    twice (a double free, a segfault): it is delivered again once the main thread is back
+    in other code, within the same interruptible block."""
+    import os
+    import signal
+    import time
+
+    from sim import signals
+
+    compiler = {"__name__": "numba.core.stand_in"}  # a function of numba's, as Python sees it
+    exec(
+        "def compile_(send):\n"
+        "    send()\n"
+        "    total = 0\n"
+        "    for i in range(200_000):  # the handler runs in here\n"
+        "        total += i\n"
+        "    return total\n",
+        compiler,
+    )
+    returned = []
+    with pytest.raises(signals.Interrupted) as stop, signals.interruptible():
+        returned.append(compiler["compile_"](lambda: os.kill(os.getpid(), signal.SIGTERM)))
+        time.sleep(2.0)  # delivered again in here
+    assert returned == [sum(range(200_000))]
+    assert stop.value.signum == signal.SIGTERM and signals.exit_code() == 143
+
+
 def test_a_signal_that_a_finaliser_swallows_still_stops_the_run(monkeypatch):
     """SIGTERM handled while a ``__del__`` runs raises inside it, where Python only prints
     the exception (numba runs finalisers while it loads code): inside interruptible() it is
