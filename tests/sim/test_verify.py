@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import copy
 import json
+import math
+import re
 
+import numpy as np
 import pytest
 
 from sim.reproduce import RESULTS
@@ -146,8 +149,11 @@ def test_tolerances_are_stated_for_every_kind():
 def test_a_message_compares_its_words_exactly_and_its_numbers_by_tolerance(edited, committed):
     backend = edited["twins"]["quadrotor/nonnegative-thrust"]["comparison"]["backends"]["mujoco"]
     message = backend["message"]
-    assert "t=6.467 s" in message and "x=[5.906636579155521," in message
-    backend["message"] = message.replace("x=[5.906636579155521,", "x=[5.906636579155522,")
+    first = re.search(r"x=\[([^,\]]+),", message).group(1)  # the state's first value
+    assert "t=6.467 s" in message
+    nudged = repr(float(np.nextafter(float(first), math.inf)))  # the next double up
+    backend["message"] = message.replace(f"x=[{first},", f"x=[{nudged},")
+    assert backend["message"] != message
     assert verify(edited, committed) == []  # the last digit of a repr: rounding
     backend["message"] = message.replace("t=6.467 s", "t=6.468 s")  # a sample later
     assert [f.path.rsplit(".", 1)[-1] for f in verify(edited, committed)] == ["message"]
