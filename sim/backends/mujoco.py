@@ -493,7 +493,7 @@ def _compiled_chunks(
         dp=domain.p,
         n_dp=len(domain.p),
     )  # fmt: skip (and the piece's arrays, below)
-    boundary, step = entry(periods.boundary), mujoco.mj_step
+    boundary, step, read = entry(periods.boundary), mujoco.mj_step, entry(kernels.read)
     compiled_loop = entry(periods.by_address)
     registered = _callback().registered if callback else None
     for k_start in range(0, n_ctrl, chunk_periods):
@@ -506,6 +506,10 @@ def _compiled_chunks(
         C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
         W, XS, T = np.empty((count, nv)), np.empty((rows, n_x)), np.empty(rows)
         Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
+        # Row 0's time and reduced state as record() writes them, there before the loop
+        # runs: an interrupt before its first period keeps a piece of that one sample.
+        T[0] = ctx.t0 + ctx.timestep * (k_start * n_sub)
+        read(Q[0], V[0], kernels.p, XS[0])
         recorded = (Q, V, C, U, D, G, A, W, XS, T)
         c = context.piece(
             count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D, xs=XS,

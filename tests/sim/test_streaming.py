@@ -258,6 +258,34 @@ def test_a_signal_inside_a_pieces_bookkeeping_waits_for_it(monkeypatch):
         assert r.status is Status.INTERRUPTED and r.x.shape[0] == r.t.shape[0]
 
 
+@pytest.mark.parametrize("name", ["inverted-pendulum/hjb", "dubins-car/published"])
+def test_an_interrupt_before_a_pieces_first_period_keeps_its_one_sample(name):
+    """An interrupt after a piece's arrays are made and before its compiled loop has run a
+    period (here from the progress callback, called there) stops the run with a piece of
+    one sample: the time and state the previous piece ended at, bit for bit (a fault
+    injection once logged a piece whose time was uninitialised memory). Both compiled
+    loops: by address (the pendulum) and by the bindings (the car, whose loop calls
+    progress every 1000 periods: pieces of 1000)."""
+    prepared = prepare(name)
+    periods = 1000 if name.startswith("dubins-car") else 20
+
+    def progress(fraction):
+        if fraction > 0.0:  # the second piece's start
+            raise KeyboardInterrupt
+
+    duration = 2 * periods * prepared.case.control_dt
+    chunks = mujoco_backend.run_chunks(
+        prepared, duration=duration, seed=0, chunk_periods=periods, progress=progress
+    )
+    first = next(chunks)
+    with pytest.raises(RolloutError) as stop:
+        next(chunks)
+    piece = stop.value.rollout
+    assert piece.status is Status.INTERRUPTED and piece.n_intervals == 0
+    assert piece.t.tolist() == first.t[-1:].tolist()
+    assert piece.x.tolist() == first.x[-1:].tolist()
+
+
 def test_a_signal_while_numba_runs_is_raised_once_its_code_has_returned():
     """SIGTERM handled while numba's or llvmlite's code runs (a kernel loaded from the cache
     when a run first needs it) is not raised there, where it can leave LLVM's objects freed
