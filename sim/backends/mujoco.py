@@ -493,7 +493,7 @@ def _compiled_chunks(
         dp=domain.p,
         n_dp=len(domain.p),
     )  # fmt: skip (and the piece's arrays, below)
-    boundary, step, read = entry(periods.boundary), mujoco.mj_step, entry(kernels.read)
+    boundary, record, step = entry(periods.boundary), entry(periods.record), mujoco.mj_step
     compiled_loop = entry(periods.by_address)
     registered = _callback().registered if callback else None
     for k_start in range(0, n_ctrl, chunk_periods):
@@ -505,16 +505,15 @@ def _compiled_chunks(
         Q, V, A = np.empty((rows, nq)), np.empty((rows, nv)), np.empty((rows, na))
         C, U, G = np.empty((count, nu)), np.empty((count, n_u)), np.empty((count, n_g))
         W, XS, T = np.empty((count, nv)), np.empty((rows, n_x)), np.empty(rows)
-        Q[0], V[0], A[0] = data.qpos, data.qvel, data.act
-        # Row 0's time and reduced state as record() writes them, there before the loop
-        # runs: an interrupt before its first period keeps a piece of that one sample.
-        T[0] = ctx.t0 + ctx.timestep * (k_start * n_sub)
-        read(Q[0], V[0], kernels.p, XS[0])
         recorded = (Q, V, C, U, D, G, A, W, XS, T)
         c = context.piece(
             count=count, rows=rows, k0=k_start, Q=Q, V=V, A=A, W=W, C=C, U=U, G=G, D=D, xs=XS,
             T=T,
         )  # fmt: skip
+        # Row 0 (the time, MjData's state and the reduced state the piece begins with)
+        # recorded before the loop runs, which records it again: an interrupt before the
+        # piece's first period keeps a piece of that one sample.
+        record(c, 0)
         done, ended, why = 0, _COMPLETED, ""
         with registered(data, c) if callback else contextlib.nullcontext():
             try:
